@@ -1,0 +1,328 @@
+//! One diagnostic type shared by every stage (syntax, plan, runtime).
+//!
+//! Diagnostics are data: a stable code, a message, the span of the offending text, optional
+//! secondary labels and a `help:` line. They are rendered like rustc's (`error[E020]: …`,
+//! `--> file:line:col`, the source line with a caret) by `annotate-snippets`, the renderer
+//! rustc itself uses.
+
+use annotate_snippets::{Level, Renderer, Snippet};
+use serde::{Deserialize, Serialize};
+
+/// A byte range in one source file.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Span {
+    pub start: usize,
+    pub end: usize,
+}
+
+impl Span {
+    pub fn new(start: usize, end: usize) -> Self {
+        Span { start, end }
+    }
+    /// The smallest span covering both.
+    pub fn to(self, other: Span) -> Span {
+        Span::new(self.start.min(other.start), self.end.max(other.end))
+    }
+    pub fn shifted(self, offset: usize) -> Span {
+        Span::new(self.start + offset, self.end + offset)
+    }
+}
+
+/// A script's text and the name it is reported under.
+#[derive(Clone, Debug)]
+pub struct SourceFile {
+    pub name: String,
+    pub text: String,
+    /// Byte offset of the start of each line, for O(log n) line/column look-ups.
+    line_starts: Vec<usize>,
+}
+
+impl SourceFile {
+    pub fn new(name: impl Into<String>, text: impl Into<String>) -> Self {
+        let text = text.into();
+        let line_starts = std::iter::once(0)
+            .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+            .collect();
+        SourceFile {
+            name: name.into(),
+            text,
+            line_starts,
+        }
+    }
+
+    /// 1-based line and column (in characters) of a byte offset.
+    pub fn line_col(&self, offset: usize) -> (usize, usize) {
+        let offset = floor_char_boundary(&self.text, offset.min(self.text.len()));
+        let line = self.line_starts.partition_point(|&s| s <= offset);
+        let line_start = self.line_starts[line.saturating_sub(1)];
+        let col = self.text[line_start..offset].chars().count() + 1;
+        (line, col)
+    }
+
+    /// The text of a span, clamped to the file.
+    pub fn slice(&self, span: Span) -> &str {
+        let s = floor_char_boundary(&self.text, span.start.min(self.text.len()));
+        let e = floor_char_boundary(&self.text, span.end.clamp(s, self.text.len()));
+        &self.text[s..e]
+    }
+}
+
+pub(crate) fn floor_char_boundary(text: &str, mut i: usize) -> usize {
+    while i > 0 && !text.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+macro_rules! codes {
+    ($($code:ident => $summary:literal,)*) => {
+        /// Stable diagnostic codes. `docs/errors.md` explains each; a test keeps the two in sync.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+        pub enum Code { $($code,)* }
+        impl Code {
+            pub const ALL: &'static [Code] = &[$(Code::$code,)*];
+            pub fn as_str(self) -> &'static str {
+                match self { $(Code::$code => stringify!($code),)* }
+            }
+            /// One line saying what the code is about.
+            pub fn summary(self) -> &'static str {
+                match self { $(Code::$code => $summary,)* }
+            }
+        }
+    };
+}
+
+codes! {
+    // syntax
+    E001 => "syntax error: the text does not fit the grammar here",
+    E002 => "unknown command",
+    E003 => "unknown or malformed clause",
+    E004 => "missing unit",
+    E005 => "wrong separator (`,` vs `;`)",
+    E006 => "unclosed block: missing `}`",
+    E007 => "unmatched `}`",
+    E008 => "invalid number (NaN, infinite or out of range)",
+    E009 => "input too large",
+    E010 => "nesting too deep",
+    E011 => "input is not valid UTF-8",
+    E012 => "unterminated string",
+    // units and names
+    E020 => "wrong unit for this quantity",
+    E021 => "unknown unit",
+    E022 => "unknown name",
+    E023 => "duplicate definition",
+    E024 => "missing declaration (robot, tool)",
+    E025 => "cyclic frame definition",
+    E026 => "wrong kind of name (a frame where a pose is expected, …)",
+    E027 => "declaration not allowed here",
+    E028 => "wrong number of components",
+    // commands and clauses
+    E030 => "axis both position- and force-controlled",
+    E031 => "moment on an axis that has an orientation target",
+    E032 => "speed, time or distance must be positive",
+    E033 => "degenerate path (zero length or non-positive parameter)",
+    E034 => "`within` without `until`",
+    E035 => "clause given twice",
+    E036 => "required clause missing",
+    E037 => "value out of range",
+    E038 => "joint target outside the joint limits",
+    E039 => "pose out of reach of the robot",
+    E040 => "robot description (URDF) cannot be used",
+    E041 => "unknown policy",
+    E042 => "unknown gain, limit or metric",
+    E043 => "clause not allowed in this command",
+    // run time
+    E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
+}
+
+/// A secondary label pointing at related text.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Label {
+    pub span: Span,
+    pub text: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    pub code: Code,
+    pub message: String,
+    pub span: Span,
+    /// Text under the caret.
+    pub label: String,
+    pub secondary: Vec<Label>,
+    pub help: Option<String>,
+}
+
+impl Diagnostic {
+    pub fn error(code: Code, span: Span, message: impl Into<String>) -> Self {
+        Diagnostic {
+            severity: Severity::Error,
+            code,
+            message: message.into(),
+            span,
+            label: String::new(),
+            secondary: Vec::new(),
+            help: None,
+        }
+    }
+    pub fn warning(code: Code, span: Span, message: impl Into<String>) -> Self {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(code, span, message)
+        }
+    }
+    pub fn label(mut self, text: impl Into<String>) -> Self {
+        self.label = text.into();
+        self
+    }
+    pub fn with_secondary(mut self, span: Span, text: impl Into<String>) -> Self {
+        self.secondary.push(Label {
+            span,
+            text: text.into(),
+        });
+        self
+    }
+    pub fn help(mut self, text: impl Into<String>) -> Self {
+        self.help = Some(text.into());
+        self
+    }
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+
+    /// Render like rustc, without colour.
+    pub fn render(&self, source: &SourceFile) -> String {
+        self.render_with(source, &Renderer::plain())
+    }
+
+    pub fn render_with(&self, source: &SourceFile, renderer: &Renderer) -> String {
+        let level = match self.severity {
+            Severity::Error => Level::Error,
+            Severity::Warning => Level::Warning,
+        };
+        let primary = visible_range(&source.text, self.span);
+        let mut snippet = Snippet::source(&source.text)
+            .origin(&source.name)
+            .fold(true)
+            .annotation(level.span(primary).label(&self.label));
+        for l in &self.secondary {
+            snippet = snippet.annotation(Level::Info.span(visible_range(&source.text, l.span)).label(&l.text));
+        }
+        let mut message = level.title(&self.message).id(self.code.as_str()).snippet(snippet);
+        if let Some(help) = &self.help {
+            message = message.footer(Level::Help.title(help));
+        }
+        renderer.render(message).to_string()
+    }
+}
+
+/// A span made safe to draw: inside the text, on character boundaries, and one character
+/// wide when it is empty (so the caret shows where something is missing).
+fn visible_range(text: &str, span: Span) -> std::ops::Range<usize> {
+    let len = text.len();
+    let start = floor_char_boundary(text, span.start.min(len));
+    let mut end = floor_char_boundary(text, span.end.clamp(start, len));
+    if end == start {
+        if let Some(c) = text[start..].chars().next() {
+            if c != '\n' {
+                end = start + c.len_utf8();
+            }
+        }
+    }
+    start..end
+}
+
+/// Render a list of diagnostics followed by rustc's summary line.
+pub fn render_all(diags: &[Diagnostic], source: &SourceFile) -> String {
+    let mut out = String::new();
+    for d in diags {
+        out.push_str(&d.render(source));
+        out.push_str("\n\n");
+    }
+    if let Some(line) = summary_line(diags, source) {
+        out.push_str(&line);
+        out.push('\n');
+    }
+    out
+}
+
+/// rustc's closing line: "error: `file` has 3 errors".
+pub fn summary_line(diags: &[Diagnostic], source: &SourceFile) -> Option<String> {
+    let errors = diags.iter().filter(|d| d.is_error()).count();
+    let warnings = diags.len() - errors;
+    let plural = |n: usize| if n == 1 { "" } else { "s" };
+    if errors > 0 {
+        let w = if warnings > 0 {
+            format!(" and {warnings} warning{}", plural(warnings))
+        } else {
+            String::new()
+        };
+        Some(format!(
+            "error: `{}` has {errors} error{}{w}",
+            source.name,
+            plural(errors)
+        ))
+    } else if warnings > 0 {
+        Some(format!(
+            "warning: `{}` has {warnings} warning{}",
+            source.name,
+            plural(warnings)
+        ))
+    } else {
+        None
+    }
+}
+
+/// "did you mean `board`?" — the closest candidate within a small edit distance.
+pub fn did_you_mean<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let mut best: Option<(usize, &str)> = None;
+    for c in candidates {
+        let d = edit_distance(&word.to_lowercase(), &c.to_lowercase());
+        let limit = (c.chars().count().max(word.chars().count()) / 3).max(1);
+        if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, c));
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let cost = usize::from(ca != *cb);
+            cur[j + 1] = (prev[j] + cost).min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_col_counts_characters() {
+        let s = SourceFile::new("t", "ab\ncdé f\n");
+        assert_eq!(s.line_col(0), (1, 1));
+        assert_eq!(s.line_col(3), (2, 1));
+        assert_eq!(s.line_col(7), (2, 4)); // after the two-byte é
+    }
+
+    #[test]
+    fn suggestions_are_close_words_only() {
+        assert_eq!(did_you_mean("bord", ["board", "home"]), Some("board"));
+        assert_eq!(did_you_mean("xyz", ["board", "home"]), None);
+    }
+}
