@@ -1,0 +1,534 @@
+//! The checked plan: plain serde data, all values in SI units and world frame where a frame
+//! matters. It is what `tactus compile` prints and what the runtime executes.
+
+use serde::{Deserialize, Serialize};
+
+/// Where a step came from in the script, so run-time reports can point at the text.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SourceRef {
+    pub start: usize,
+    pub end: usize,
+    pub line: usize,
+    pub column: usize,
+}
+
+/// A rigid transform: position in m and orientation as a unit quaternion `[x, y, z, w]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    pub position: [f64; 3],
+    pub quaternion: [f64; 4],
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub task: String,
+    pub source: String,
+    pub robot: RobotSpec,
+    pub tool: ToolSpec,
+    pub frames: Vec<NamedFrame>,
+    pub workpieces: Vec<WorkpieceSpec>,
+    /// Friction model the controller compensates with (`F̂_d` of eq. 10).
+    pub friction: FrictionModel,
+    pub steps: Vec<Step>,
+    pub expectations: Vec<ExpectationSpec>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotSpec {
+    pub name: String,
+    /// Path as written in the script, relative to the script's directory.
+    pub urdf: String,
+    /// Tip link of the chain; the URDF's last link of the longest chain when not given.
+    pub tip: String,
+    pub joints: Vec<String>,
+    /// Reflected rotor inertia per joint, kg·m² (the simulator integrates the same values).
+    pub armature: Vec<f64>,
+    /// Viscous joint damping per joint, N·m·s/rad.
+    pub damping: Vec<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ToolSpec {
+    pub name: String,
+    pub mass: f64,
+    /// Tool centre point in the flange (tip link) frame.
+    pub tcp: Pose,
+    pub shape: ShapeSpec,
+    /// Contact compliance of the tool's working face (felt, pad), N/m and N·s/m.
+    pub compliance: Compliance,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Compliance {
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ShapeSpec {
+    /// Full extents along x, y, z, m.
+    Box {
+        size: [f64; 3],
+    },
+    /// Axis along z.
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NamedFrame {
+    pub name: String,
+    /// Pose in the world (robot base) frame.
+    pub pose: Pose,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorkpieceSpec {
+    pub name: String,
+    pub shape: ShapeSpec,
+    pub frame: String,
+    /// Where the program believes the part is: its surface at the frame origin, frame z
+    /// pointing into the part. The collider's centre lies half a thickness along +z.
+    pub nominal: Pose,
+    /// Where the part really is (nominal with the stated deviation). Only the simulator
+    /// sees this; the controller works from `nominal`.
+    pub actual: Pose,
+    pub friction: f64,
+    pub deviation: DeviationSpec,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DeviationSpec {
+    /// Tilt angles about the frame's x, y, z axes, rad.
+    pub tilt: [f64; 3],
+    /// Offset along the frame's x, y, z axes, m.
+    pub offset: [f64; 3],
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum FrictionModel {
+    /// Pre-measured Coulomb coefficient (seed §0081).
+    Fixed { mu: f64 },
+    /// Friction force measured by the sensor.
+    Sensor,
+}
+
+/// The control laws of eq. (9) and eq. (10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Policy {
+    Case1,
+    Case2,
+    Case3,
+    Case4,
+    Conventional,
+}
+
+impl Policy {
+    pub const ALL: [Policy; 5] = [
+        Policy::Case1,
+        Policy::Case2,
+        Policy::Case3,
+        Policy::Case4,
+        Policy::Conventional,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Policy::Case1 => "case1",
+            Policy::Case2 => "case2",
+            Policy::Case3 => "case3",
+            Policy::Case4 => "case4",
+            Policy::Conventional => "conventional",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Policy> {
+        Policy::ALL.into_iter().find(|p| p.name() == s)
+    }
+}
+
+/// Diagonals of the switching matrices (method.md): 1 selects the axis. For each axis
+/// exactly one of `s_p`/`s_f` and one of `s_o`/`s_m` is 1 — the plan guarantees it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Switching {
+    #[serde(rename = "S_p")]
+    pub s_p: [u8; 3],
+    #[serde(rename = "S_o")]
+    pub s_o: [u8; 3],
+    #[serde(rename = "S_f")]
+    pub s_f: [u8; 3],
+    #[serde(rename = "S_m")]
+    pub s_m: [u8; 3],
+}
+
+impl Switching {
+    /// From the force- and moment-controlled axes.
+    pub fn from_selected(force: [bool; 3], moment: [bool; 3]) -> Self {
+        let f = force.map(u8::from);
+        let m = moment.map(u8::from);
+        Switching {
+            s_p: f.map(|v| 1 - v),
+            s_f: f,
+            s_o: m.map(|v| 1 - v),
+            s_m: m,
+        }
+    }
+
+    /// Pure motion control (`S = 0`).
+    pub fn motion_only() -> Self {
+        Switching::from_selected([false; 3], [false; 3])
+    }
+
+    /// Diagonal of the 6×6 `S = diag(S_f, S_m)` of eq. (7).
+    pub fn s_diagonal(&self) -> [f64; 6] {
+        let f = self.s_f;
+        let m = self.s_m;
+        [f[0], f[1], f[2], m[0], m[1], m[2]].map(f64::from)
+    }
+}
+
+/// Gains of the motion loop (impedance, eq. 10 line 5) and the force loop (line 6).
+/// Six components: x, y, z translations then rotations about x, y, z of the task frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Gains {
+    /// `K`: N/m ×3, N·m/rad ×3.
+    pub stiffness: [f64; 6],
+    /// `C`: N·s/m ×3, N·m·s/rad ×3.
+    pub damping: [f64; 6],
+    /// `M`: kg ×3, kg·m² ×3.
+    pub inertia: [f64; 6],
+    /// `K_fm`: integral gain of the force loop per control tick (dimensionless).
+    pub force_integral: f64,
+    /// `D_f`: velocity damping on the force/moment axes (method.md, our addition).
+    pub force_damping: [f64; 6],
+    pub force_loop: ForceLoop,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForceLoop {
+    /// `F_fm = F_ref − K_fm Σ(F_ref − F) − D_f Ẋ_S` (default).
+    Damped,
+    /// The seed's literal `F_fm = F_ref − K_fm Σ(F_ref − F)`.
+    Literal,
+}
+
+impl Default for Gains {
+    fn default() -> Self {
+        let stiffness = [3000.0, 3000.0, 3000.0, 300.0, 300.0, 300.0];
+        let inertia = [2.0, 2.0, 2.0, 0.05, 0.05, 0.05];
+        Gains {
+            stiffness,
+            damping: critical_damping(stiffness, inertia),
+            inertia,
+            force_integral: 0.002,
+            force_damping: [40.0, 40.0, 40.0, 1.0, 1.0, 1.0],
+            force_loop: ForceLoop::Damped,
+        }
+    }
+}
+
+/// `C = 2 √(K M)`: the damping that makes each impedance axis critically damped.
+pub fn critical_damping(k: [f64; 6], m: [f64; 6]) -> [f64; 6] {
+    let mut c = [0.0; 6];
+    for i in 0..6 {
+        c[i] = 2.0 * (k[i] * m[i]).sqrt();
+    }
+    c
+}
+
+/// Gains changed by `set gains` or a step's `gains` block: only the named ones.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct GainsOverride {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<[f64; 6]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping: Option<[f64; 6]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<[f64; 6]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_integral: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_damping: Option<[f64; 6]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_loop: Option<ForceLoop>,
+}
+
+impl GainsOverride {
+    /// Apply to `base`. When stiffness or inertia change but damping is not given, damping
+    /// follows so that the axis stays critically damped.
+    pub fn apply(&self, base: &Gains) -> Gains {
+        let mut g = *base;
+        if let Some(v) = self.stiffness {
+            g.stiffness = v;
+        }
+        if let Some(v) = self.inertia {
+            g.inertia = v;
+        }
+        g.damping = match self.damping {
+            Some(v) => v,
+            None if self.stiffness.is_some() || self.inertia.is_some() => critical_damping(g.stiffness, g.inertia),
+            None => base.damping,
+        };
+        if let Some(v) = self.force_integral {
+            g.force_integral = v;
+        }
+        if let Some(v) = self.force_damping {
+            g.force_damping = v;
+        }
+        if let Some(v) = self.force_loop {
+            g.force_loop = v;
+        }
+        g
+    }
+}
+
+/// Supervision limits; violating one is a protective stop.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    /// Largest contact force magnitude, N.
+    pub force: f64,
+    /// Largest contact moment magnitude about the TCP, N·m.
+    pub moment: f64,
+    /// Largest tilt of the tool face against the surface, rad.
+    pub tilt: f64,
+    /// Largest deviation of the TCP from the path in the motion-controlled directions, m.
+    pub deviation: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            force: 100.0,
+            moment: 10.0,
+            tilt: 10f64.to_radians(),
+            deviation: 0.02,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Comparison {
+    Ge,
+    Gt,
+    Le,
+    Lt,
+}
+
+impl Comparison {
+    pub fn holds(self, a: f64, b: f64) -> bool {
+        match self {
+            Comparison::Ge => a >= b,
+            Comparison::Gt => a > b,
+            Comparison::Le => a <= b,
+            Comparison::Lt => a < b,
+        }
+    }
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Comparison::Ge => ">=",
+            Comparison::Gt => ">",
+            Comparison::Le => "<=",
+            Comparison::Lt => "<",
+        }
+    }
+}
+
+/// A stop condition of a guarded motion. Forces and moments are measured in the step's frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum GuardSpec {
+    Any {
+        of: Vec<GuardSpec>,
+    },
+    All {
+        of: Vec<GuardSpec>,
+    },
+    /// `axis` 0..2, or the magnitude when absent.
+    Force {
+        axis: Option<usize>,
+        cmp: Comparison,
+        value: f64,
+    },
+    Moment {
+        axis: Option<usize>,
+        cmp: Comparison,
+        value: f64,
+    },
+    Distance {
+        cmp: Comparison,
+        value: f64,
+    },
+    Time {
+        cmp: Comparison,
+        value: f64,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "action", rename_all = "snake_case")]
+pub enum OnContactLost {
+    Abort,
+    Skip,
+    Retry { times: u64 },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HybridKind {
+    Wipe,
+    FollowEdge,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "pattern", rename_all = "snake_case")]
+pub enum PathPattern {
+    Line,
+    Zigzag { width: f64, pitch: f64 },
+    Spiral { radius: f64, pitch: f64 },
+    Raster { size: [f64; 2], pitch: f64, angle: f64 },
+    Edge,
+}
+
+/// A path in the step's frame, expanded to waypoints (frame coordinates, m) so that the
+/// runtime only interpolates straight segments.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PathPlan {
+    #[serde(flatten)]
+    pub pattern: PathPattern,
+    pub waypoints: Vec<[f64; 3]>,
+    /// Total length, m.
+    pub length: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HybridStep {
+    pub kind: HybridKind,
+    pub frame: String,
+    /// The task (constrained-space) frame in the world at the start of the step.
+    pub frame_pose: Pose,
+    pub switching: Switching,
+    /// Force targets along the frame's x, y, z (N); zero on position-controlled axes.
+    pub force_ref: [f64; 3],
+    /// Moment targets about the frame's x, y, z (N·m); zero on orientation-controlled axes.
+    pub moment_ref: [f64; 3],
+    /// Target orientation of the tool in the frame for the orientation-controlled rotations.
+    pub orientation: [f64; 4],
+    pub path: PathPlan,
+    /// Cruise speed along the path, m/s.
+    pub speed: f64,
+    /// Acceleration limit of the path profile, m/s².
+    pub accel: f64,
+    pub policy: Policy,
+    pub gains: Gains,
+    pub limits: Limits,
+    /// Force ramp in and out, s.
+    pub ramp: f64,
+    /// Time to settle on the surface before the tool moves, s (kept out of the metrics).
+    pub settle: f64,
+    pub on_contact_lost: OnContactLost,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Step {
+    pub span: SourceRef,
+    #[serde(flatten)]
+    pub kind: StepKind,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "command", rename_all = "snake_case")]
+pub enum StepKind {
+    /// Joint-space move; `speed` is the largest joint speed, rad/s.
+    MoveJoint {
+        target: Vec<f64>,
+        speed: f64,
+        accel: f64,
+    },
+    /// Straight-line TCP move to a world pose; `speed` m/s.
+    MoveLinear {
+        target: Pose,
+        speed: f64,
+        accel: f64,
+    },
+    ZeroSensor,
+    /// Guarded approach along `direction` (world unit vector) until `guard` holds.
+    Contact {
+        frame: String,
+        direction: [f64; 3],
+        speed: f64,
+        guard: GuardSpec,
+        timeout: Option<f64>,
+        limits: Limits,
+    },
+    Hybrid(Box<HybridStep>),
+    /// Move the TCP `distance` along `direction` (world unit vector).
+    Retreat {
+        direction: [f64; 3],
+        distance: f64,
+        speed: f64,
+    },
+    Wait {
+        duration: f64,
+    },
+    SetPolicy {
+        policy: Policy,
+    },
+    SetGains {
+        gains: GainsOverride,
+    },
+    SetFriction {
+        friction: FrictionModel,
+    },
+    Repeat {
+        count: u64,
+        steps: Vec<Step>,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Statistic {
+    Max,
+    Min,
+    Mean,
+    Rms,
+    Final,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// Tilt of the tool face against the surface, rad.
+    Tilt,
+    /// Normal force error against the target during hybrid steps, N.
+    ForceError,
+    /// Contact force magnitude, N.
+    Force,
+    /// Contact moment magnitude about the TCP, N·m.
+    Moment,
+    /// Time without contact during hybrid steps, s.
+    ContactLoss,
+    /// Deviation of the TCP from the path, m.
+    PathError,
+    /// Duration of the run, s.
+    Duration,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExpectationSpec {
+    pub statistic: Statistic,
+    pub metric: Metric,
+    pub cmp: Comparison,
+    pub value: f64,
+    pub span: SourceRef,
+}
