@@ -1,0 +1,199 @@
+//! The `tactus` command line: thin wrappers over the library stages.
+
+pub mod bench;
+
+use crate::diag::{summary_line, Code, Diagnostic, SourceFile, Span};
+use crate::plan;
+use annotate_snippets::Renderer;
+use clap::{Parser, Subcommand};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Exit status: the task ran or the script is clean.
+pub const EXIT_OK: u8 = 0;
+/// The script has errors, or the run stopped (protective stop, failed expectation).
+pub const EXIT_FAILED: u8 = 1;
+/// Bad command line or a file that cannot be read.
+pub const EXIT_USAGE: u8 = 2;
+
+#[derive(Parser)]
+#[command(
+    name = "tactus",
+    version,
+    about = "Program robot contact work — wiping, grinding, deburring — in a small task language",
+    long_about = "Tactus checks and compiles task scripts (`*.tact`) with `move`, `contact` and `wipe` \
+commands into a step plan, and runs them with a decoupled hybrid force/position controller.\n\n\
+Exit status: 0 success, 1 errors in the script or a failed run, 2 bad usage or unreadable file.",
+    after_help = "Examples:\n  tactus check programs/*.tact\n  tactus compile programs/wipe_whiteboard.tact -o plan.json\n  tactus bench parse"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Check scripts for errors without running them; prints every diagnostic.
+    #[command(
+        after_help = "Exit status: 0 when every file is clean, 1 when any has an error, 2 when a file cannot be read."
+    )]
+    Check {
+        /// Task scripts to check.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Compile a script to its step plan as pretty JSON (SI units, world frame, spans).
+    Compile {
+        /// The task script.
+        file: PathBuf,
+        /// Write the plan here instead of standard output.
+        #[arg(short, long, value_name = "OUT.json")]
+        output: Option<PathBuf>,
+    },
+    /// Measure performance; prints figures (no pass/fail).
+    Bench {
+        #[command(subcommand)]
+        what: bench::Bench,
+    },
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let code = match cli.command {
+        Command::Check { files } => check(&files),
+        Command::Compile { file, output } => compile(&file, output.as_deref()),
+        Command::Bench { what } => bench::run(what),
+    };
+    ExitCode::from(code)
+}
+
+fn renderer() -> Renderer {
+    if std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none() {
+        Renderer::styled()
+    } else {
+        Renderer::plain()
+    }
+}
+
+fn print_diags(diags: &[Diagnostic], source: &SourceFile) {
+    let r = renderer();
+    for d in diags {
+        eprintln!("{}\n", d.render_with(source, &r));
+    }
+    if let Some(line) = summary_line(diags, source) {
+        eprintln!("{line}");
+    }
+}
+
+/// Read a script: size limit before reading, UTF-8 check with a positioned diagnostic.
+pub fn load_source(path: &Path) -> Result<SourceFile, LoadError> {
+    let name = path.display().to_string();
+    let meta = std::fs::metadata(path).map_err(|e| LoadError::Io(format!("cannot read `{name}`: {e}")))?;
+    if meta.is_dir() {
+        return Err(LoadError::Io(format!("`{name}` is a directory, not a script")));
+    }
+    if meta.len() > crate::syntax::MAX_SOURCE_BYTES as u64 {
+        let d = Diagnostic::error(
+            Code::E009,
+            Span::new(0, 0),
+            format!(
+                "script is {} bytes; the limit is {} bytes",
+                meta.len(),
+                crate::syntax::MAX_SOURCE_BYTES
+            ),
+        )
+        .help("split the task into several scripts");
+        return Err(LoadError::Invalid(Box::new((SourceFile::new(name, ""), d))));
+    }
+    let bytes = std::fs::read(path).map_err(|e| LoadError::Io(format!("cannot read `{name}`: {e}")))?;
+    source_from_bytes(name, bytes)
+}
+
+/// Bytes → source, refusing non-UTF-8 with a diagnostic at the first bad byte.
+pub fn source_from_bytes(name: String, bytes: Vec<u8>) -> Result<SourceFile, LoadError> {
+    match String::from_utf8(bytes) {
+        Ok(text) => Ok(SourceFile::new(name, text)),
+        Err(e) => {
+            let at = e.utf8_error().valid_up_to();
+            let lossy = String::from_utf8_lossy(e.as_bytes()).into_owned();
+            let d = Diagnostic::error(
+                Code::E011,
+                Span::new(at, at + 1),
+                format!("the file is not valid UTF-8 (byte {at})"),
+            )
+            .label("invalid byte here")
+            .help("save the script as UTF-8");
+            Err(LoadError::Invalid(Box::new((SourceFile::new(name, lossy), d))))
+        }
+    }
+}
+
+pub enum LoadError {
+    Io(String),
+    Invalid(Box<(SourceFile, Diagnostic)>),
+}
+
+fn base_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Load and compile; diagnostics are printed. `Err(exit code)` when there is no plan.
+fn load_plan(file: &Path) -> Result<plan::Plan, u8> {
+    let source = match load_source(file) {
+        Ok(s) => s,
+        Err(LoadError::Io(msg)) => {
+            eprintln!("error: {msg}");
+            return Err(EXIT_USAGE);
+        }
+        Err(LoadError::Invalid(invalid)) => {
+            let (src, d) = *invalid;
+            print_diags(&[d], &src);
+            return Err(EXIT_FAILED);
+        }
+    };
+    let (plan, diags) = plan::compile(&source, &base_dir(file));
+    print_diags(&diags, &source);
+    plan.ok_or(EXIT_FAILED)
+}
+
+fn check(files: &[PathBuf]) -> u8 {
+    let mut worst = EXIT_OK;
+    for f in files {
+        match load_plan(f) {
+            Ok(p) => eprintln!("ok: `{}` ({} steps)", f.display(), p.steps.len()),
+            Err(code) => worst = worst.max(code),
+        }
+    }
+    worst
+}
+
+fn compile(file: &Path, output: Option<&Path>) -> u8 {
+    let plan = match load_plan(file) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    let json = match serde_json::to_string_pretty(&plan) {
+        Ok(j) => j + "\n",
+        Err(e) => {
+            eprintln!("error: cannot serialise the plan: {e}");
+            return EXIT_FAILED;
+        }
+    };
+    match output {
+        Some(out) => match std::fs::write(out, json) {
+            Ok(()) => EXIT_OK,
+            Err(e) => {
+                eprintln!("error: cannot write `{}`: {e}", out.display());
+                EXIT_USAGE
+            }
+        },
+        None => {
+            print!("{json}");
+            EXIT_OK
+        }
+    }
+}

@@ -1,0 +1,16 @@
+//! Tactus: program robot contact work (wiping, grinding, deburring) in a small task language.
+//!
+//! Data flows one way through the stages, each a module that depends only on those before it:
+//!
+//! ```text
+//! script text ──syntax──▶ AST (spans) ──plan──▶ Plan: Vec<Step> (serde) ──runtime──▶ run
+//! ```
+//!
+//! Every arrow is plain data that can be printed, diffed and golden-tested.
+#![cfg_attr(not(test), deny(clippy::unwrap_used))]
+
+pub mod cli;
+pub mod diag;
+pub mod plan;
+pub mod robot;
+pub mod syntax;

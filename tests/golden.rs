@@ -1,0 +1,98 @@
+//! Golden files: every program → its plan JSON; every malformed script → its diagnostics.
+
+mod common;
+
+use common::{assert_golden, files, root};
+use tactus::diag::{render_all, Code, SourceFile};
+
+fn source(rel: &str) -> SourceFile {
+    let text = std::fs::read_to_string(root().join(rel)).expect("read script");
+    SourceFile::new(rel, text)
+}
+
+#[test]
+fn programs_compile_to_their_golden_plans() {
+    let programs = files(&root().join("programs"), "tact");
+    assert!(programs.len() >= 3, "the bundled programs are missing");
+    for p in programs {
+        let name = p.file_stem().and_then(|s| s.to_str()).expect("file name").to_string();
+        let src = source(&format!("programs/{name}.tact"));
+        let (plan, diags) = tactus::plan::compile(&src, &root().join("programs"));
+        assert!(
+            diags.is_empty(),
+            "{name} has diagnostics:\n{}",
+            render_all(&diags, &src)
+        );
+        let plan = plan.expect("a clean script has a plan");
+        let json = serde_json::to_string_pretty(&plan).expect("serialise") + "\n";
+        assert_golden(&root().join(format!("tests/golden/programs/{name}.steps.json")), &json);
+        // The JSON is the plan: it reads back to the same value.
+        let back: tactus::plan::Plan = serde_json::from_str(&json).expect("plan JSON reads back");
+        assert_eq!(back, plan);
+    }
+}
+
+#[test]
+fn malformed_scripts_give_their_golden_diagnostics() {
+    let cases = files(&root().join("tests/golden/diag"), "tact");
+    assert!(
+        cases.len() >= 40,
+        "need at least 40 malformed scripts, have {}",
+        cases.len()
+    );
+    for c in cases {
+        let name = c.file_stem().and_then(|s| s.to_str()).expect("file name").to_string();
+        let src = source(&format!("tests/golden/diag/{name}.tact"));
+        let (plan, diags) = tactus::plan::compile(&src, &root().join("tests/golden/diag"));
+        assert!(
+            diags.iter().any(|d| d.is_error()),
+            "{name} should be rejected but is clean"
+        );
+        assert!(plan.is_none(), "{name}: a plan despite errors");
+        for d in &diags {
+            assert!(
+                d.span.end <= src.text.len() && d.span.start <= d.span.end,
+                "{name}: span out of the file"
+            );
+        }
+        assert_golden(
+            &root().join(format!("tests/golden/diag/{name}.diag")),
+            &render_all(&diags, &src),
+        );
+    }
+}
+
+/// The acceptance case: a wrong unit, an unknown frame, a missing brace and a
+/// contradictory axis are all reported in one run, each at its text.
+#[test]
+fn four_mistakes_give_four_diagnostics_at_the_right_text() {
+    let src = source("tests/golden/diag/four_mistakes.tact");
+    let (_, diags) = tactus::plan::compile(&src, &root().join("tests/golden/diag"));
+    let got: Vec<(Code, &str)> = diags.iter().map(|d| (d.code, src.slice(d.span))).collect();
+    assert_eq!(
+        got,
+        vec![
+            (Code::E022, "bord"),
+            (Code::E020, "m"),
+            (Code::E006, ""),
+            (Code::E030, "(0, -0.3, 0.01) m")
+        ],
+        "{}",
+        render_all(&diags, &src)
+    );
+    // The missing brace is reported where the `}` belongs: right after the last clause.
+    let (line, _) = src.line_col(diags[2].span.start);
+    assert_eq!(src.text.lines().nth(line - 1).map(str::trim), Some("speed 0.2 m/s"));
+}
+
+#[test]
+fn every_error_code_is_documented() {
+    let doc = std::fs::read_to_string(root().join("docs/errors.md")).expect("docs/errors.md");
+    for c in Code::ALL {
+        assert!(
+            doc.contains(&format!("## {}", c.as_str())),
+            "docs/errors.md lacks {}",
+            c.as_str()
+        );
+    }
+}
