@@ -1,6 +1,7 @@
 //! The `tactus` command line: thin wrappers over the library stages.
 
 pub mod bench;
+mod robot;
 
 use crate::diag::{summary_line, Code, Diagnostic, SourceFile, Span};
 use crate::plan;
@@ -51,6 +52,11 @@ enum Command {
         #[arg(short, long, value_name = "OUT.json")]
         output: Option<PathBuf>,
     },
+    /// Inspect a robot description (URDF): joints, kinematics, dynamics, inverse kinematics.
+    Robot {
+        #[command(subcommand)]
+        what: robot::RobotCmd,
+    },
     /// Measure performance; prints figures (no pass/fail).
     Bench {
         #[command(subcommand)]
@@ -63,6 +69,7 @@ pub fn main() -> ExitCode {
     let code = match cli.command {
         Command::Check { files } => check(&files),
         Command::Compile { file, output } => compile(&file, output.as_deref()),
+        Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };
     ExitCode::from(code)

@@ -138,6 +138,8 @@ pub enum ModelError {
     BadLimits { joint: String, lower: f64, upper: f64 },
     #[error("joint `{joint}` is of type {kind}, which a serial arm chain cannot use")]
     UnsupportedJoint { joint: String, kind: String },
+    #[error("the chain to `{tip}` has {dof} movable joints; at most {max} are supported")]
+    TooManyJoints { tip: String, dof: usize, max: usize },
     #[error("the chain from `{root}` to `{tip}` has no movable joint")]
     NoJoints { root: String, tip: String },
 }
@@ -394,6 +396,13 @@ impl RobotModel {
             if let Some(o) = o {
                 joints[o].body.lump(&bodies[l], &pose);
             }
+        }
+        if joints.len() > super::dynamics::MAX_DOF {
+            return Err(ModelError::TooManyJoints {
+                tip: urdf.links[tip_link].name.clone(),
+                dof: joints.len(),
+                max: super::dynamics::MAX_DOF,
+            });
         }
         Ok(RobotModel {
             name: urdf.name.clone(),

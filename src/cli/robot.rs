@@ -1,0 +1,224 @@
+//! `tactus robot info|ik`: inspect a URDF the way Tactus sees it.
+
+use crate::robot::ik::IkOptions;
+use crate::robot::RobotModel;
+use clap::Subcommand;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use serde::Serialize;
+use std::path::PathBuf;
+
+#[derive(Subcommand)]
+pub enum RobotCmd {
+    /// Joints, limits and, at a configuration, the tip pose, Jacobian, mass matrix and gravity torques.
+    #[command(
+        after_help = "The Jacobian's rows are linear x, y, z then angular x, y, z, in world-aligned axes, \
+with the tip link's origin as reference point. The mass matrix is that of the rigid bodies \
+(without armature); gravity is 9.81 m/s² along −z."
+    )]
+    Info {
+        urdf: PathBuf,
+        /// Tip link of the chain (default: the deepest leaf).
+        #[arg(long)]
+        tip: Option<String>,
+        /// Joint angles in rad, comma separated (default: all zero).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        q: Option<Vec<f64>>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse kinematics (seed eq. 6): joint angles for a tip pose.
+    Ik {
+        urdf: PathBuf,
+        #[arg(long)]
+        tip: Option<String>,
+        /// Target pose of the tip link: x,y,z (m), roll,pitch,yaw (rad, URDF convention).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
+        pose: Vec<f64>,
+        /// Warm-start joint angles in rad (default: mid-range).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        seed_q: Option<Vec<f64>>,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Serialize)]
+struct JointInfo {
+    name: String,
+    #[serde(rename = "type")]
+    kind: &'static str,
+    lower: f64,
+    upper: f64,
+}
+
+#[derive(Serialize)]
+struct PoseJson {
+    position: [f64; 3],
+    quaternion: [f64; 4],
+}
+
+#[derive(Serialize)]
+struct Info {
+    joints: Vec<JointInfo>,
+    tip: String,
+    q: Vec<f64>,
+    pose: PoseJson,
+    jacobian: Vec<Vec<f64>>,
+    mass_matrix: Vec<Vec<f64>>,
+    gravity: Vec<f64>,
+}
+
+fn load(urdf: &std::path::Path, tip: Option<&str>) -> Result<RobotModel, u8> {
+    RobotModel::from_urdf_file(urdf, tip).map_err(|e| {
+        eprintln!("error: {}: {e}", urdf.display());
+        super::EXIT_FAILED
+    })
+}
+
+/// Everything `robot info` reports, at configuration `q`.
+fn info(model: &RobotModel, q: &[f64]) -> Info {
+    let n = model.dof();
+    let f = model.frames(q);
+    let (jac, pose) = model.jacobian_fixed(&f, &Isometry3::identity());
+    let m = model.crba(&f);
+    let g = model.rnea(&f, &vec![0.0; n], &vec![0.0; n], &crate::robot::dynamics::GRAVITY);
+    let quat = pose.rotation.coords;
+    let s = if quat[3] < 0.0 { -1.0 } else { 1.0 };
+    Info {
+        joints: model
+            .joints
+            .iter()
+            .map(|j| JointInfo {
+                name: j.name.clone(),
+                kind: j.kind.urdf_name(),
+                lower: j.lower,
+                upper: j.upper,
+            })
+            .collect(),
+        tip: model.tip.clone(),
+        q: q.to_vec(),
+        pose: PoseJson {
+            position: pose.translation.vector.into(),
+            quaternion: [s * quat[0], s * quat[1], s * quat[2], s * quat[3]],
+        },
+        jacobian: (0..6).map(|r| (0..n).map(|c| jac[(r, c)]).collect()).collect(),
+        mass_matrix: (0..n).map(|r| (0..n).map(|c| m[(r, c)]).collect()).collect(),
+        gravity: g.as_slice()[..n].to_vec(),
+    }
+}
+
+pub fn run(cmd: RobotCmd) -> u8 {
+    match cmd {
+        RobotCmd::Info { urdf, tip, q, json } => {
+            let model = match load(&urdf, tip.as_deref()) {
+                Ok(m) => m,
+                Err(c) => return c,
+            };
+            let q = q.unwrap_or_else(|| vec![0.0; model.dof()]);
+            if q.len() != model.dof() || q.iter().any(|v| !v.is_finite()) {
+                eprintln!("error: --q needs {} finite joint angles, got {}", model.dof(), q.len());
+                return super::EXIT_USAGE;
+            }
+            let i = info(&model, &q);
+            if json {
+                println!("{}", serde_json::to_string(&i).unwrap_or_default());
+            } else {
+                print_info(&model, &i);
+            }
+            super::EXIT_OK
+        }
+        RobotCmd::Ik {
+            urdf,
+            tip,
+            pose,
+            seed_q,
+            json,
+        } => {
+            let model = match load(&urdf, tip.as_deref()) {
+                Ok(m) => m,
+                Err(c) => return c,
+            };
+            if pose.len() != 6 || pose.iter().any(|v| !v.is_finite()) {
+                eprintln!(
+                    "error: --pose needs x,y,z,roll,pitch,yaw (6 finite numbers), got {}",
+                    pose.len()
+                );
+                return super::EXIT_USAGE;
+            }
+            let seed: Vec<f64> = seed_q.unwrap_or_else(|| model.neutral_q().as_slice().to_vec());
+            if seed.len() != model.dof() {
+                eprintln!("error: --seed-q needs {} joint angles", model.dof());
+                return super::EXIT_USAGE;
+            }
+            let target = Isometry3::from_parts(
+                Translation3::new(pose[0], pose[1], pose[2]),
+                UnitQuaternion::from_euler_angles(pose[3], pose[4], pose[5]),
+            );
+            match model.inverse_kinematics(&target, &Isometry3::identity(), &seed, &IkOptions::default()) {
+                Ok(sol) => {
+                    if json {
+                        println!(
+                            "{}",
+                            serde_json::json!({"q": sol.q, "iterations": sol.iterations, "residual": sol.residual})
+                        );
+                    } else {
+                        println!("q (rad): {}", fmt_list(&sol.q));
+                        println!(
+                            "q (deg): {}",
+                            fmt_list(&sol.q.iter().map(|v| v.to_degrees()).collect::<Vec<_>>())
+                        );
+                        println!("residual {:.2e} after {} iterations", sol.residual, sol.iterations);
+                    }
+                    super::EXIT_OK
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    super::EXIT_FAILED
+                }
+            }
+        }
+    }
+}
+
+fn fmt_list(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:.6}")).collect::<Vec<_>>().join(", ")
+}
+
+fn print_info(model: &RobotModel, i: &Info) {
+    println!(
+        "robot `{}`: {} joints from `{}` to `{}`",
+        model.name,
+        model.dof(),
+        model.root,
+        model.tip
+    );
+    println!(
+        "{:<24} {:<11} {:>10} {:>10} {:>9} {:>9} {:>9}",
+        "joint", "type", "lower°", "upper°", "vel rad/s", "effort", "armature"
+    );
+    for j in &model.joints {
+        println!(
+            "{:<24} {:<11} {:>10.1} {:>10.1} {:>9.2} {:>9.1} {:>9.3}",
+            j.name,
+            j.kind.urdf_name(),
+            j.lower.to_degrees(),
+            j.upper.to_degrees(),
+            j.velocity,
+            j.effort,
+            j.armature
+        );
+    }
+    println!("\nq (rad): {}", fmt_list(&i.q));
+    println!("tip position (m): {}", fmt_list(&i.pose.position));
+    println!("tip quaternion (x, y, z, w): {}", fmt_list(&i.pose.quaternion));
+    println!("\nJacobian (rows vx vy vz wx wy wz):");
+    for r in &i.jacobian {
+        println!("  {}", r.iter().map(|x| format!("{x:>9.4}")).collect::<String>());
+    }
+    println!("\nmass matrix (rigid bodies, kg·m²):");
+    for r in &i.mass_matrix {
+        println!("  {}", r.iter().map(|x| format!("{x:>9.4}")).collect::<String>());
+    }
+    println!("\ngravity torques (N·m): {}", fmt_list(&i.gravity));
+}

@@ -1,0 +1,220 @@
+//! Rigid-body dynamics of the chain, in the world frame: RNEA (inverse dynamics), CRBA
+//! (mass matrix), the bias acceleration `J̇q̇`, and the task-space quantities of seed
+//! eq. (8): `Λ = (J M⁻¹ Jᵀ)⁻¹` and `H`. Fixed sizes (≤ `MAX_DOF` joints), no allocation.
+
+use super::kinematics::joint_motion;
+use super::model::{JointKind, RobotModel};
+use nalgebra::{Isometry3, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
+
+/// Largest chain the fixed-size routines handle.
+pub const MAX_DOF: usize = 7;
+pub type JointVector = SVector<f64, MAX_DOF>;
+pub type JointMatrix = SMatrix<f64, MAX_DOF, MAX_DOF>;
+/// Geometric Jacobian: rows linear x, y, z then angular x, y, z.
+pub type Jacobian = SMatrix<f64, 6, MAX_DOF>;
+
+pub const GRAVITY: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
+
+/// World-frame geometry of every body at one configuration.
+#[derive(Clone, Copy, Debug)]
+pub struct Frames {
+    pub n: usize,
+    /// Body frame (after the joint's motion).
+    pub body: [Isometry3<f64>; MAX_DOF],
+    /// Joint axis in world.
+    pub axis: [Vector3<f64>; MAX_DOF],
+    /// Centre of mass in world.
+    pub com: [Vector3<f64>; MAX_DOF],
+    /// Inertia about the centre of mass, world axes.
+    pub inertia: [Matrix3<f64>; MAX_DOF],
+    pub kind: [JointKind; MAX_DOF],
+    pub mass: [f64; MAX_DOF],
+}
+
+impl RobotModel {
+    pub fn frames(&self, q: &[f64]) -> Frames {
+        let n = self.dof().min(MAX_DOF);
+        let mut f = Frames {
+            n,
+            body: [Isometry3::identity(); MAX_DOF],
+            axis: [Vector3::zeros(); MAX_DOF],
+            com: [Vector3::zeros(); MAX_DOF],
+            inertia: [Matrix3::zeros(); MAX_DOF],
+            kind: [JointKind::Revolute; MAX_DOF],
+            mass: [0.0; MAX_DOF],
+        };
+        let mut t = Isometry3::identity();
+        for i in 0..n {
+            let j = &self.joints[i];
+            t *= j.origin;
+            f.axis[i] = t.rotation * j.axis.into_inner();
+            t *= joint_motion(j.kind, &j.axis, q[i]);
+            f.body[i] = t;
+            let r = t.rotation.to_rotation_matrix().into_inner();
+            f.com[i] = (t * nalgebra::Point3::from(j.body.com)).coords;
+            f.inertia[i] = r * j.body.inertia * r.transpose();
+            f.kind[i] = j.kind;
+            f.mass[i] = j.body.mass;
+        }
+        f
+    }
+
+    /// Recursive Newton–Euler: `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)` with gravity `gravity`
+    /// (pass zero to drop it). Rigid bodies only: armature and damping are not included.
+    pub fn rnea(&self, f: &Frames, qd: &[f64], qdd: &[f64], gravity: &Vector3<f64>) -> JointVector {
+        let n = f.n;
+        let mut w = [Vector3::zeros(); MAX_DOF];
+        let mut wd = [Vector3::zeros(); MAX_DOF];
+        let mut vd_o = [Vector3::zeros(); MAX_DOF]; // acceleration of the body origin
+        let mut force = [Vector3::zeros(); MAX_DOF];
+        let mut torque = [Vector3::zeros(); MAX_DOF]; // about the centre of mass
+                                                      // The base accelerates upwards at g: gravity acts on every body.
+        let (mut w_p, mut wd_p, mut vd_p, mut o_p) = (Vector3::zeros(), Vector3::zeros(), -gravity, Vector3::zeros());
+        for i in 0..n {
+            let a = f.axis[i];
+            let o = f.body[i].translation.vector;
+            let r = o - o_p;
+            let base = vd_p + wd_p.cross(&r) + w_p.cross(&w_p.cross(&r));
+            match f.kind[i] {
+                JointKind::Prismatic => {
+                    w[i] = w_p;
+                    wd[i] = wd_p;
+                    vd_o[i] = base + 2.0 * w_p.cross(&(a * qd[i])) + a * qdd[i];
+                }
+                _ => {
+                    w[i] = w_p + a * qd[i];
+                    wd[i] = wd_p + a * qdd[i] + w_p.cross(&(a * qd[i]));
+                    vd_o[i] = base;
+                }
+            }
+            let c = f.com[i] - o;
+            let vd_c = vd_o[i] + wd[i].cross(&c) + w[i].cross(&w[i].cross(&c));
+            force[i] = f.mass[i] * vd_c;
+            torque[i] = f.inertia[i] * wd[i] + w[i].cross(&(f.inertia[i] * w[i]));
+            (w_p, wd_p, vd_p, o_p) = (w[i], wd[i], vd_o[i], o);
+        }
+        let mut tau = JointVector::zeros();
+        let (mut f_next, mut n_next, mut o_next) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        for i in (0..n).rev() {
+            let o = f.body[i].translation.vector;
+            let fi = force[i] + f_next;
+            let ni = torque[i] + (f.com[i] - o).cross(&force[i]) + n_next + (o_next - o).cross(&f_next);
+            tau[i] = match f.kind[i] {
+                JointKind::Prismatic => f.axis[i].dot(&fi),
+                _ => f.axis[i].dot(&ni),
+            };
+            (f_next, n_next, o_next) = (fi, ni, o);
+        }
+        tau
+    }
+
+    /// Composite-rigid-body algorithm: the joint-space mass matrix (rigid bodies only).
+    pub fn crba(&self, f: &Frames) -> JointMatrix {
+        let n = f.n;
+        let mut m = JointMatrix::zeros();
+        // Composite body of the subtree from joint i outwards: mass, com, inertia about com.
+        let (mut mc, mut cc, mut ic) = (0.0, Vector3::zeros(), Matrix3::zeros());
+        for i in (0..n).rev() {
+            let (m2, c2, i2) = (f.mass[i], f.com[i], f.inertia[i]);
+            let mt = mc + m2;
+            if mt > 0.0 {
+                let ct = (cc * mc + c2 * m2) / mt;
+                ic = shift_inertia(ic, mc, cc - ct) + shift_inertia(i2, m2, c2 - ct);
+                cc = ct;
+            }
+            mc = mt;
+            // Unit acceleration of joint i moves the composite body: force and moment.
+            let a = f.axis[i];
+            let oi = f.body[i].translation.vector;
+            let (fc, nc) = match f.kind[i] {
+                JointKind::Prismatic => (mc * a, Vector3::zeros()),
+                _ => (mc * a.cross(&(cc - oi)), ic * a),
+            };
+            for j in 0..=i {
+                let oj = f.body[j].translation.vector;
+                let v = match f.kind[j] {
+                    JointKind::Prismatic => f.axis[j].dot(&fc),
+                    _ => f.axis[j].dot(&(nc + (cc - oj).cross(&fc))),
+                };
+                m[(j, i)] = v;
+                m[(i, j)] = v;
+            }
+        }
+        for k in n..MAX_DOF {
+            m[(k, k)] = 1.0; // unused slots: identity keeps the matrix invertible
+        }
+        m
+    }
+
+    /// Geometric Jacobian at a point `tool` fixed to the last body (relative to the tip
+    /// link), world-aligned; also returns that point's pose.
+    pub fn jacobian_fixed(&self, f: &Frames, tool: &Isometry3<f64>) -> (Jacobian, Isometry3<f64>) {
+        let n = f.n;
+        let end = f.body[n - 1] * self.tip_offset * tool;
+        let p = end.translation.vector;
+        let mut jac = Jacobian::zeros();
+        for i in 0..n {
+            let a = f.axis[i];
+            let (lin, ang) = match f.kind[i] {
+                JointKind::Prismatic => (a, Vector3::zeros()),
+                _ => (a.cross(&(p - f.body[i].translation.vector)), a),
+            };
+            jac.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
+            jac.fixed_view_mut::<3, 1>(3, i).copy_from(&ang);
+        }
+        (jac, end)
+    }
+
+    /// `J̇ q̇` at the point `p` (world) on the last body: its acceleration when `q̈ = 0`.
+    pub fn bias_acceleration(&self, f: &Frames, qd: &[f64], p: &Vector3<f64>) -> Vector6<f64> {
+        let (mut w, mut wd, mut vd, mut o_p) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        for i in 0..f.n {
+            let a = f.axis[i];
+            let o = f.body[i].translation.vector;
+            let r = o - o_p;
+            let base = vd + wd.cross(&r) + w.cross(&w.cross(&r));
+            match f.kind[i] {
+                JointKind::Prismatic => vd = base + 2.0 * w.cross(&(a * qd[i])),
+                _ => {
+                    vd = base;
+                    wd += w.cross(&(a * qd[i]));
+                    w += a * qd[i];
+                }
+            }
+            o_p = o;
+        }
+        let r = p - o_p;
+        let lin = vd + wd.cross(&r) + w.cross(&w.cross(&r));
+        Vector6::new(lin.x, lin.y, lin.z, wd.x, wd.y, wd.z)
+    }
+}
+
+/// Parallel-axis theorem: inertia about a point displaced by `d` from the centre of mass.
+fn shift_inertia(i: Matrix3<f64>, m: f64, d: Vector3<f64>) -> Matrix3<f64> {
+    i + m * (d.norm_squared() * Matrix3::identity() - d * d.transpose())
+}
+
+/// Task-space (operational-space) inertia `Λ = (J M⁻¹ Jᵀ)⁻¹` (seed eq. 8).
+///
+/// Near a singularity `J M⁻¹ Jᵀ` loses rank and its inverse blows up. We regularise with
+/// a Tikhonov term: `Λ = (J M⁻¹ Jᵀ + ε I)⁻¹`, `ε = 1e-6 · tr(J M⁻¹ Jᵀ)/6`; far from
+/// singularities this changes `Λ` by about 1e-6 relative, and in a singular direction the
+/// task inertia stays bounded instead of infinite. Returns `(Λ, J M⁻¹ Jᵀ)`.
+pub fn task_inertia(jac: &Jacobian, m_inv: &JointMatrix) -> Option<(Matrix6<f64>, Matrix6<f64>)> {
+    let a: Matrix6<f64> = jac * m_inv * jac.transpose();
+    let eps = 1e-6 * a.trace() / 6.0;
+    let reg = a + Matrix6::identity() * eps;
+    let lambda = reg.cholesky()?.inverse();
+    Some((lambda, a))
+}
+
+/// Manipulability `√det(J Jᵀ)` and the condition number of `J` (largest over smallest
+/// singular value; infinite at a singularity).
+pub fn manipulability(jac: &Jacobian, n: usize) -> (f64, f64) {
+    let j = jac.columns(0, n).into_owned();
+    let sv = j.singular_values();
+    let max = sv.iter().copied().fold(0.0, f64::max);
+    let min = sv.iter().copied().fold(f64::INFINITY, f64::min);
+    let prod: f64 = sv.iter().product();
+    (prod.abs(), if min > 0.0 { max / min } else { f64::INFINITY })
+}
