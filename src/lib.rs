@@ -10,6 +10,7 @@
 #![cfg_attr(not(test), deny(clippy::unwrap_used))]
 
 pub mod cli;
+pub mod control;
 pub mod diag;
 pub mod plan;
 pub mod robot;

@@ -5,7 +5,7 @@ use clap::Subcommand;
 use std::path::Path;
 use std::time::Instant;
 
-#[derive(Subcommand, Clone, Copy)]
+#[derive(Subcommand, Clone)]
 pub enum Bench {
     /// Parse + check + compile a generated script; prints lines/s and MB/s.
     Parse {
@@ -16,6 +16,21 @@ pub enum Bench {
         #[arg(long, default_value_t = 30)]
         runs: usize,
     },
+    /// IK (eq. 6) on random reachable poses, TRAC-IK protocol: success at 1e-5, mean and p99 time.
+    Ik {
+        /// Robot description (default: the bundled rpy6).
+        #[arg(long)]
+        urdf: Option<std::path::PathBuf>,
+        #[arg(long)]
+        tip: Option<String>,
+        #[arg(long, default_value_t = 10_000)]
+        poses: usize,
+    },
+    /// One control tick (FK + Jacobian + Λ + IK step + policy) and its parts: median and p99 in µs.
+    Tick {
+        #[arg(long, default_value_t = 20_000)]
+        ticks: usize,
+    },
 }
 
 pub fn run(b: Bench) -> u8 {
@@ -25,7 +40,151 @@ pub fn run(b: Bench) -> u8 {
             println!("{r}");
             0
         }
+        Bench::Ik { urdf, tip, poses } => {
+            let path = urdf.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("programs/robots/rpy6.urdf"));
+            match crate::robot::RobotModel::from_urdf_file(&path, tip.as_deref()) {
+                Ok(m) => {
+                    ik_bench(&m, poses.max(1));
+                    0
+                }
+                Err(e) => {
+                    eprintln!("error: {}: {e}", path.display());
+                    1
+                }
+            }
+        }
+        Bench::Tick { ticks } => {
+            tick_bench(ticks.max(100));
+            0
+        }
     }
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+/// TRAC-IK protocol: uniform random joint angles within the limits, their FK pose as the
+/// target, solved from the mid-range seed.
+pub fn ik_bench(m: &crate::robot::RobotModel, poses: usize) {
+    use crate::robot::ik::IkOptions;
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+    let tool = nalgebra::Isometry3::identity();
+    let seed = m.neutral_q();
+    let opts = IkOptions::default();
+    let (mut ok, mut times, mut iters) = (0usize, Vec::with_capacity(poses), 0usize);
+    for _ in 0..poses {
+        let q: Vec<f64> = m
+            .joints
+            .iter()
+            .map(|j| {
+                let (lo, hi) = if j.lower.is_finite() {
+                    (j.lower, j.upper)
+                } else {
+                    (-std::f64::consts::PI, std::f64::consts::PI)
+                };
+                rng.random_range(lo..=hi)
+            })
+            .collect();
+        let target = m.tip_pose(&q);
+        let t = Instant::now();
+        let r = m.inverse_kinematics(&target, &tool, seed.as_slice(), &opts);
+        times.push(t.elapsed().as_secs_f64() * 1e6);
+        if let Ok(s) = r {
+            ok += 1;
+            iters += s.iterations;
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let mean = times.iter().sum::<f64>() / times.len() as f64;
+    println!(
+        "IK on `{}` ({} joints): {poses} random reachable poses, tolerance {:e}",
+        m.name,
+        m.dof(),
+        opts.tolerance
+    );
+    println!(
+        "  success {:.2}% ({ok}/{poses}), mean {:.1} iterations",
+        100.0 * ok as f64 / poses as f64,
+        iters as f64 / ok.max(1) as f64
+    );
+    println!(
+        "  time mean {mean:.1} µs   median {:.1} µs   p99 {:.1} µs",
+        percentile(&times, 0.5),
+        percentile(&times, 0.99)
+    );
+}
+
+fn time_us(n: usize, mut f: impl FnMut()) -> (f64, f64) {
+    let mut t = Vec::with_capacity(n);
+    for _ in 0..n {
+        let s = Instant::now();
+        f();
+        t.push(s.elapsed().as_secs_f64() * 1e6);
+    }
+    t.sort_by(f64::total_cmp);
+    (percentile(&t, 0.5), percentile(&t, 0.99))
+}
+
+/// The controller of `programs/wipe_whiteboard.tact` holding the eraser on the board.
+pub fn tick_bench(ticks: usize) {
+    use crate::control::{ArmState, Controller, Target};
+    use crate::plan::Switching;
+    use crate::robot::dynamics::{JointVector, GRAVITY};
+    use nalgebra::{Isometry3, UnitQuaternion, Vector6};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("programs/robots/rpy6.urdf");
+    let Ok(model) = crate::robot::RobotModel::from_urdf_file(&path, None) else {
+        eprintln!("error: cannot load {}", path.display());
+        return;
+    };
+    let arm: Vec<f64> = model.joints.iter().map(|j| j.armature).collect();
+    let damp: Vec<f64> = model.joints.iter().map(|j| j.damping).collect();
+    let mut c = Controller::new(model.clone(), Isometry3::translation(0.0, 0.0, 0.045), &arm, &damp);
+    let q = JointVector::from_column_slice(&[0.2, 0.7, 1.48, 0.1, -0.61, 0.3, 0.0]);
+    let st = ArmState {
+        q,
+        qd: JointVector::from_column_slice(&[0.1, -0.2, 0.1, 0.3, -0.1, 0.2, 0.0]),
+    };
+    let pose = model.tip_pose(q.as_slice()) * c.tool;
+    let target = Target {
+        task_frame: UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+        pose,
+        velocity: Vector6::new(0.0, 0.5, 0.0, 0.0, 0.0, 0.0),
+        acceleration: Vector6::zeros(),
+        switching: Switching::from_selected([false, false, true], [true, true, false]),
+        wrench: Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0),
+        friction: Vector6::zeros(),
+    };
+    let measured = Vector6::new(0.1, -0.2, 9.8, 0.01, -0.02, 0.0);
+    println!("rpy6, 6 DOF, {ticks} calls each (median / p99, µs):");
+    for policy in crate::plan::Policy::ALL {
+        c.set_policy(policy);
+        let (med, p99) = time_us(ticks, || {
+            let r = c.tick(&st, &measured, &target, 1e-3);
+            std::hint::black_box(&r);
+        });
+        println!("  tick {:<13} {med:>6.2} / {p99:>6.2}", policy.name());
+    }
+    let qs = q.as_slice();
+    let (med, p99) = time_us(ticks, || {
+        std::hint::black_box(model.frames(std::hint::black_box(qs)));
+    });
+    println!("  forward kinematics  {med:>6.2} / {p99:>6.2}");
+    let f = model.frames(qs);
+    let (med, p99) = time_us(ticks, || {
+        std::hint::black_box(model.jacobian_fixed(&f, &c.tool));
+    });
+    println!("  Jacobian            {med:>6.2} / {p99:>6.2}");
+    let (med, p99) = time_us(ticks, || {
+        std::hint::black_box(model.crba(std::hint::black_box(&f)));
+    });
+    println!("  CRBA (mass matrix)  {med:>6.2} / {p99:>6.2}");
+    let qd = st.qd.as_slice();
+    let (med, p99) = time_us(ticks, || {
+        std::hint::black_box(model.rnea(&f, qd, qd, &GRAVITY));
+    });
+    println!("  RNEA                {med:>6.2} / {p99:>6.2}");
 }
 
 /// A realistic script of about `lines` lines: the usual declarations, then blocks of

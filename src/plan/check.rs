@@ -1,6 +1,9 @@
 //! AST → Plan: resolve names and frames, check units and contradictions, derive the
 //! switching matrices, expand paths. Every problem is collected; none stops the check.
 
+// Joint-indexed loops over parallel arrays mirror the equations (τ_i, a_i, o_i …).
+#![allow(clippy::needless_range_loop)]
+
 use super::step::*;
 use crate::diag::{did_you_mean, Code, Diagnostic, SourceFile, Span};
 use crate::robot::RobotModel;

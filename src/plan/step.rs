@@ -1,6 +1,9 @@
 //! The checked plan: plain serde data, all values in SI units and world frame where a frame
 //! matters. It is what `tactus compile` prints and what the runtime executes.
 
+// Joint-indexed loops over parallel arrays mirror the equations (τ_i, a_i, o_i …).
+#![allow(clippy::needless_range_loop)]
+
 use serde::{Deserialize, Serialize};
 
 /// Where a step came from in the script, so run-time reports can point at the text.

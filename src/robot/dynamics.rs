@@ -2,6 +2,9 @@
 //! (mass matrix), the bias acceleration `J̇q̇`, and the task-space quantities of seed
 //! eq. (8): `Λ = (J M⁻¹ Jᵀ)⁻¹` and `H`. Fixed sizes (≤ `MAX_DOF` joints), no allocation.
 
+// Joint-indexed loops over parallel arrays mirror the equations (τ_i, a_i, o_i …).
+#![allow(clippy::needless_range_loop)]
+
 use super::kinematics::joint_motion;
 use super::model::{JointKind, RobotModel};
 use nalgebra::{Isometry3, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
@@ -197,12 +200,12 @@ fn shift_inertia(i: Matrix3<f64>, m: f64, d: Vector3<f64>) -> Matrix3<f64> {
 /// Task-space (operational-space) inertia `Λ = (J M⁻¹ Jᵀ)⁻¹` (seed eq. 8).
 ///
 /// Near a singularity `J M⁻¹ Jᵀ` loses rank and its inverse blows up. We regularise with
-/// a Tikhonov term: `Λ = (J M⁻¹ Jᵀ + ε I)⁻¹`, `ε = 1e-6 · tr(J M⁻¹ Jᵀ)/6`; far from
-/// singularities this changes `Λ` by about 1e-6 relative, and in a singular direction the
+/// a Tikhonov term: `Λ = (J M⁻¹ Jᵀ + ε I)⁻¹`, `ε = 1e-9 · tr(J M⁻¹ Jᵀ)/6`; far from
+/// singularities the change is ε over the smallest eigenvalue of `J M⁻¹ Jᵀ`, and in a singular direction the
 /// task inertia stays bounded instead of infinite. Returns `(Λ, J M⁻¹ Jᵀ)`.
 pub fn task_inertia(jac: &Jacobian, m_inv: &JointMatrix) -> Option<(Matrix6<f64>, Matrix6<f64>)> {
     let a: Matrix6<f64> = jac * m_inv * jac.transpose();
-    let eps = 1e-6 * a.trace() / 6.0;
+    let eps = 1e-9 * a.trace() / 6.0;
     let reg = a + Matrix6::identity() * eps;
     let lambda = reg.cholesky()?.inverse();
     Some((lambda, a))

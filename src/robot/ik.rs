@@ -5,6 +5,9 @@
 //! singularities; joint limits enforced by clamping every step; and, for a cold start,
 //! restarts from seeded random configurations.
 
+// Joint-indexed loops over parallel arrays mirror the equations (τ_i, a_i, o_i …).
+#![allow(clippy::needless_range_loop)]
+
 use super::dynamics::{Jacobian, JointMatrix, JointVector, MAX_DOF};
 use super::RobotModel;
 use nalgebra::{Isometry3, Vector3, Vector6};

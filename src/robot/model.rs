@@ -413,6 +413,15 @@ impl RobotModel {
         })
     }
 
+    /// Rigidly attach a payload (the tool) of `mass` with its centre of mass `com` and
+    /// inertia about it, both in the tip-link frame, to the last body.
+    pub fn attach_payload(&mut self, mass: f64, com: Vector3<f64>, inertia: Matrix3<f64>) {
+        let offset = self.tip_offset;
+        if let Some(last) = self.joints.last_mut() {
+            last.body.lump(&Body { mass, com, inertia }, &offset);
+        }
+    }
+
     pub fn dof(&self) -> usize {
         self.joints.len()
     }

@@ -1,0 +1,8 @@
+//! `cargo bench --bench control`: the figures of `tactus bench ik` and `tactus bench tick`.
+fn main() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("programs/robots/rpy6.urdf");
+    if let Ok(m) = tactus::robot::RobotModel::from_urdf_file(&path, None) {
+        tactus::cli::bench::ik_bench(&m, 10_000);
+    }
+    tactus::cli::bench::tick_bench(20_000);
+}

@@ -1,0 +1,256 @@
+//! Stage: the seed's controller, pure math — no I/O, no clock, no allocation per tick.
+//!
+//! One [`Controller::tick`] is the control cycle of Fig. 7: S703 switching matrices and
+//! virtual targets (eqs. 4, 5), S704 one warm-started IK step (eq. 6), S705 the hybrid
+//! force/moment law of the chosen policy (eqs. 9, 10), output `τ = Jᵀ F`.
+
+// Joint-indexed loops over parallel arrays mirror the equations (τ_i, a_i, o_i …).
+#![allow(clippy::needless_range_loop)]
+
+pub mod force;
+pub mod orientation;
+pub mod policy;
+pub mod switching;
+pub mod virtual_target;
+
+use crate::plan::{Gains, Policy, Switching};
+use crate::robot::dynamics::{task_inertia, Jacobian, JointVector, GRAVITY, MAX_DOF};
+use crate::robot::ik::{dls_step, pose_error};
+use crate::robot::RobotModel;
+use nalgebra::{Isometry3, Matrix6, UnitQuaternion, Vector3, Vector6};
+use thiserror::Error;
+
+/// What the arm reports each tick.
+#[derive(Clone, Copy, Debug)]
+pub struct ArmState {
+    pub q: JointVector,
+    pub qd: JointVector,
+}
+
+/// One tick's reference (S701–S703).
+#[derive(Clone, Copy, Debug)]
+pub struct Target {
+    /// Axes of the constrained (task) frame in the world; its origin is the TCP.
+    pub task_frame: UnitQuaternion<f64>,
+    /// TCP reference pose, world.
+    pub pose: Isometry3<f64>,
+    /// Reference twist and its derivative, world ([linear; angular]).
+    pub velocity: Vector6<f64>,
+    pub acceleration: Vector6<f64>,
+    pub switching: Switching,
+    /// Force and moment targets in the task frame (applied by the tool).
+    pub wrench: Vector6<f64>,
+    /// Friction force to compensate, `F̂_d`, task frame.
+    pub friction: Vector6<f64>,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Command {
+    pub tau: JointVector,
+    /// Joints whose torque was clipped to the effort limit (reported, never silent).
+    pub saturated: [bool; MAX_DOF],
+    /// The control wrench `F`, task frame.
+    pub wrench: Vector6<f64>,
+    /// Virtual target of eqs. (4)–(5), world.
+    pub virtual_pose: Isometry3<f64>,
+    /// Joint angles of the virtual target from the IK step (eq. 6) and its residual.
+    pub virtual_q: JointVector,
+    pub ik_residual: f64,
+    /// Condition number of the Jacobian.
+    pub condition: f64,
+    /// The TCP pose at this tick, world.
+    pub pose: Isometry3<f64>,
+}
+
+impl Command {
+    pub fn any_saturated(&self) -> bool {
+        self.saturated.iter().any(|s| *s)
+    }
+}
+
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum ControlError {
+    #[error("{what} is not a finite number")]
+    NonFinite { what: &'static str },
+    #[error("the arm is at a singular configuration (Jacobian condition number {condition:.3e})")]
+    Singular { condition: f64 },
+    #[error("the joint-space mass matrix is not positive definite")]
+    BadMassMatrix,
+}
+
+/// Jacobian condition number above which the controller stops the arm.
+pub const SINGULAR_CONDITION: f64 = 1e5;
+
+pub struct Controller {
+    pub model: RobotModel,
+    /// TCP relative to the tip link.
+    pub tool: Isometry3<f64>,
+    /// Reflected rotor inertia per joint, added to the mass matrix's diagonal.
+    pub armature: JointVector,
+    pub joint_damping: JointVector,
+    pub effort: JointVector,
+    pub policy: Policy,
+    pub gains: Gains,
+    pub force_loop: force::ForceLoop,
+    virtual_q: Option<JointVector>,
+}
+
+impl Controller {
+    /// `armature` and `damping` per joint must be those the arm (or simulator) really has.
+    pub fn new(model: RobotModel, tool: Isometry3<f64>, armature: &[f64], damping: &[f64]) -> Self {
+        let n = model.dof();
+        let mut a = JointVector::zeros();
+        let mut d = JointVector::zeros();
+        let mut e = JointVector::zeros();
+        for i in 0..n {
+            a[i] = armature.get(i).copied().unwrap_or(0.0);
+            d[i] = damping.get(i).copied().unwrap_or(0.0);
+            e[i] = model.joints[i].effort;
+        }
+        Controller {
+            model,
+            tool,
+            armature: a,
+            joint_damping: d,
+            effort: e,
+            policy: Policy::Case1,
+            gains: Gains::default(),
+            force_loop: force::ForceLoop::default(),
+            virtual_q: None,
+        }
+    }
+
+    /// Switch the control law at run time (a script's `set policy`, the REPL).
+    pub fn set_policy(&mut self, p: Policy) {
+        self.policy = p;
+    }
+
+    /// Forget the force integral and the IK warm start (between steps).
+    pub fn reset(&mut self) {
+        self.force_loop.reset();
+        self.virtual_q = None;
+    }
+
+    /// One control tick. `measured` is the wrench the tool applies, in the task frame.
+    pub fn tick(
+        &mut self,
+        state: &ArmState,
+        measured: &Vector6<f64>,
+        target: &Target,
+        dt: f64,
+    ) -> Result<Command, ControlError> {
+        let _ = dt; // the force integral counts steps (eq. 10); dt is kept for drivers
+        let n = self.model.dof();
+        if state.q.iter().chain(state.qd.iter()).any(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "the joint state",
+            });
+        }
+        if measured.iter().any(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "the force/torque sensor reading",
+            });
+        }
+        let q = state.q.as_slice();
+        let qd = state.qd.as_slice();
+        let frames = self.model.frames(q);
+        let (jac, pose) = self.model.jacobian_fixed(&frames, &self.tool);
+
+        // Joint-space dynamics with the armature and damping the arm really has.
+        let mut m = self.model.crba(&frames);
+        let mut h = self.model.rnea(&frames, qd, &[0.0; MAX_DOF][..n], &GRAVITY);
+        for i in 0..n {
+            m[(i, i)] += self.armature[i];
+            h[i] += self.joint_damping[i] * qd[i];
+        }
+        let m_inv = m.cholesky().ok_or(ControlError::BadMassMatrix)?.inverse();
+
+        // Task frame: axes of the constrained space, origin at the TCP.
+        let rc = target.task_frame.to_rotation_matrix();
+        let rct = rc.transpose();
+        let mut rt = Matrix6::zeros();
+        rt.fixed_view_mut::<3, 3>(0, 0).copy_from(rct.matrix());
+        rt.fixed_view_mut::<3, 3>(3, 3).copy_from(rct.matrix());
+        let jc: Jacobian = rt * jac;
+        let (_, condition) = crate::robot::dynamics::manipulability(&jc, n);
+        if condition > SINGULAR_CONDITION {
+            return Err(ControlError::Singular { condition });
+        }
+        let (lambda, _) = task_inertia(&jc, &m_inv).ok_or(ControlError::Singular { condition })?;
+        // eq. (8): H = Λ (J M⁻¹ h − J̇q̇), gravity included.
+        let bias = rt * self.model.bias_acceleration(&frames, qd, &pose.translation.vector);
+        let hc = lambda * (jc * (m_inv * h) - bias);
+
+        // eqs. (4), (5): virtual target in task coordinates.
+        let s = switching::s_vector(&target.switching);
+        let p_c = rct * pose.translation.vector;
+        let p_ref_c = rct * target.pose.translation.vector;
+        let p_hat_c = virtual_target::position(&target.switching, &p_ref_c, &p_c);
+        let r_c = rct * pose.rotation.to_rotation_matrix();
+        let r_ref_c = rct * target.pose.rotation.to_rotation_matrix();
+        let r_hat_c = virtual_target::orientation(&target.switching, &r_ref_c, &r_c);
+        let virtual_pose = Isometry3::from_parts(
+            (rc * p_hat_c).into(),
+            UnitQuaternion::from_rotation_matrix(&(rc * r_hat_c)),
+        );
+
+        // eq. (6): one warm-started Newton–Raphson step towards the virtual target.
+        let mut vq = self.virtual_q.unwrap_or(state.q);
+        let vf = self.model.frames(vq.as_slice());
+        let (vj, vpose) = self.model.jacobian_fixed(&vf, &self.tool);
+        let ve = pose_error(&virtual_pose, &vpose);
+        let dq = dls_step(&vj, &ve, 0.5 * ve.norm_squared() + 1e-9);
+        for i in 0..n {
+            vq[i] = (vq[i] + dq[i]).clamp(self.model.joints[i].lower, self.model.joints[i].upper);
+        }
+        self.virtual_q = Some(vq);
+
+        // eq. (10), line 5: impedance acceleration of the motion loop.
+        let xd = jc * state.qd;
+        let e_rot: Vector3<f64> = (r_hat_c * r_c.transpose()).scaled_axis();
+        let err = Vector6::new(
+            p_hat_c.x - p_c.x,
+            p_hat_c.y - p_c.y,
+            p_hat_c.z - p_c.z,
+            e_rot.x,
+            e_rot.y,
+            e_rot.z,
+        );
+        let free = Vector6::repeat(1.0) - s;
+        // Along selected axes the virtual target moves with the tool (eqs. 4, 5).
+        let xd_por = free.component_mul(&(rt * target.velocity)) + s.component_mul(&xd);
+        let xdd_por = free.component_mul(&(rt * target.acceleration));
+        let g = &self.gains;
+        let mut xdd_po = Vector6::zeros();
+        for i in 0..6 {
+            xdd_po[i] = xdd_por[i] + (g.damping[i] * (xd_por[i] - xd[i]) + g.stiffness[i] * err[i]) / g.inertia[i];
+        }
+
+        // eq. (10), line 6: force/moment loop.
+        let f_fm = self.force_loop.update(&target.wrench, measured, &s, &xd, g);
+        // Γ = H + F̂_d; friction compensated once, in force units (see policy.rs).
+        let gamma = hc + target.friction;
+        let wrench = policy::control_wrench(self.policy, &lambda, &s, &f_fm, &xdd_po, &gamma);
+
+        // τ = Jᵀ F, clipped to the effort limits.
+        let mut tau = jc.transpose() * wrench;
+        let mut saturated = [false; MAX_DOF];
+        for i in 0..n {
+            let lim = self.effort[i];
+            if lim > 0.0 && tau[i].abs() > lim {
+                tau[i] = tau[i].clamp(-lim, lim);
+                saturated[i] = true;
+            }
+        }
+        Ok(Command {
+            tau,
+            saturated,
+            wrench,
+            virtual_pose,
+            virtual_q: vq,
+            ik_residual: ve.amax(),
+            condition,
+            pose,
+        })
+    }
+}

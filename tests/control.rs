@@ -1,0 +1,275 @@
+//! The seed's method, tested against properties derived from its equations.
+
+mod common;
+
+use nalgebra::{Isometry3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+use tactus::control::orientation::{decompose, order, recompose, separate};
+use tactus::control::policy::{control_wrench, lambda_bar};
+use tactus::control::{virtual_target, ArmState, ControlError, Controller, Target};
+use tactus::plan::{Policy, Switching};
+use tactus::robot::dynamics::{JointVector, GRAVITY};
+use tactus::robot::RobotModel;
+
+fn rot(r: f64, p: f64, y: f64) -> Rotation3<f64> {
+    Rotation3::from_euler_angles(r, p, y)
+}
+
+const PATTERNS: [[bool; 3]; 6] = [
+    [true, false, false],
+    [false, true, false],
+    [false, false, true],
+    [false, true, true],
+    [true, false, true],
+    [true, true, false],
+];
+
+#[test]
+fn fig3_orders_follow_the_table() {
+    // Table of method.md: 100 → Rx Rz Ry, 010 → Ry Rx Rz, 001 → Rz Ry Rx,
+    // 011 → Rx Rz Ry, 101 → Ry Rx Rz, 110 → Rz Ry Rx.
+    let expected = [[0, 2, 1], [1, 0, 2], [2, 1, 0], [0, 2, 1], [1, 0, 2], [2, 1, 0]];
+    for (p, e) in PATTERNS.iter().zip(expected) {
+        assert_eq!(order(*p), e, "pattern {p:?}");
+    }
+}
+
+#[test]
+fn decomposition_round_trips_for_every_order() {
+    for p in PATTERNS {
+        let ord = order(p);
+        for angles in [[0.3, -0.2, 0.5], [-1.0, 0.7, 2.0], [0.01, 0.0, -0.02]] {
+            let r = recompose(angles, ord);
+            let back = decompose(&r, ord);
+            for k in 0..3 {
+                assert!((back[k] - angles[k]).abs() < 1e-12, "{ord:?}: {back:?} vs {angles:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn fig3_patterns_replace_exactly_the_selected_angles() {
+    let r_ref = rot(0.2, -0.1, 0.4);
+    let r = rot(-0.3, 0.25, 0.1);
+    assert!(
+        (separate(&r_ref, &r, [false; 3], [0.0; 3]).matrix() - r_ref.matrix()).amax() < 1e-15,
+        "000 gives R_ref"
+    );
+    assert!(
+        (separate(&r_ref, &r, [true; 3], [0.0; 3]).matrix() - r.matrix()).amax() < 1e-15,
+        "111 gives R"
+    );
+    for p in PATTERNS {
+        let ord = order(p);
+        let delta = [0.01, -0.02, 0.03];
+        let out = decompose(&separate(&r_ref, &r, p, delta), ord);
+        let (t, c) = (decompose(&r_ref, ord), decompose(&r, ord));
+        for k in 0..3 {
+            let axis = ord[k];
+            let want = if p[axis] { c[k] + delta[axis] } else { t[k] };
+            assert!((out[k] - want).abs() < 1e-12, "pattern {p:?}, factor {k}");
+        }
+    }
+}
+
+#[test]
+fn eq4_takes_current_position_on_force_axes() {
+    let s = Switching::from_selected([false, false, true], [true, true, false]);
+    let p = virtual_target::position(&s, &Vector3::new(1.0, 2.0, 3.0), &Vector3::new(-1.0, -2.0, -3.0));
+    assert_eq!(p, Vector3::new(1.0, 2.0, -3.0));
+}
+
+fn spd() -> Matrix6<f64> {
+    let a = Matrix6::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 * 0.1 + if i == j { 2.0 } else { 0.0 });
+    a * a.transpose()
+}
+
+#[test]
+fn policies_reduce_to_motion_control_without_selection() {
+    let lambda = spd();
+    let s = Vector6::zeros();
+    let (ffm, xdd, gamma) = (
+        Vector6::repeat(3.0),
+        Vector6::new(1.0, -2.0, 0.5, 0.1, 0.2, -0.3),
+        Vector6::repeat(0.7),
+    );
+    let pure = lambda * xdd + gamma;
+    for p in Policy::ALL {
+        assert!(
+            (control_wrench(p, &lambda, &s, &ffm, &xdd, &gamma) - pure).amax() < 1e-12,
+            "{p:?}"
+        );
+    }
+}
+
+#[test]
+fn lambda_lambda_bar_is_a_projector_onto_the_constrained_subspace() {
+    let lambda = spd();
+    let s = Vector6::new(0.0, 0.0, 1.0, 1.0, 1.0, 0.0);
+    let lb = lambda_bar(&lambda, &s);
+    let p = lambda * lb;
+    assert!((p * p - p).amax() < 1e-12, "idempotent");
+    assert!((lb * lambda * lb - lb).amax() < 1e-12);
+    // Λ̄ (I − ΛΛ̄) = 0: the decoupled motion term does not reach the constrained subspace.
+    assert!((lb * (Matrix6::identity() - p)).amax() < 1e-12);
+    // Its range is spanned by Λ's constrained columns: P Λ S = Λ S.
+    let sm = Matrix6::from_diagonal(&s);
+    assert!((p * lambda * sm - lambda * sm).amax() < 1e-12);
+}
+
+#[test]
+fn case1_motion_term_has_no_selected_component_and_conventional_has() {
+    let lambda = spd();
+    let s = Vector6::new(0.0, 0.0, 1.0, 1.0, 1.0, 0.0);
+    let xdd_selected = Vector6::new(0.0, 0.0, 1.0, 0.5, -0.5, 0.0);
+    let z = Vector6::zeros();
+    for p in [Policy::Case1, Policy::Case2, Policy::Case3, Policy::Case4] {
+        assert!(
+            control_wrench(p, &lambda, &s, &z, &xdd_selected, &z).amax() < 1e-12,
+            "{p:?}"
+        );
+    }
+    assert!(control_wrench(Policy::Conventional, &lambda, &s, &z, &xdd_selected, &z).amax() > 0.1);
+    // Cases 1 and 3 pass S F_fm through unchanged; 2 and 4 shape it by ΛΛ̄.
+    let ffm = Vector6::new(5.0, 5.0, 10.0, 1.0, 1.0, 5.0);
+    let sf = s.component_mul(&ffm);
+    assert!((control_wrench(Policy::Case1, &lambda, &s, &ffm, &z, &z) - sf).amax() < 1e-12);
+    assert!((control_wrench(Policy::Case3, &lambda, &s, &ffm, &z, &z) - sf).amax() < 1e-12);
+    let shaped = lambda * lambda_bar(&lambda, &s) * sf;
+    assert!((control_wrench(Policy::Case4, &lambda, &s, &ffm, &z, &z) - shaped).amax() < 1e-12);
+}
+
+fn controller() -> Controller {
+    let model = RobotModel::from_urdf_file(&common::root().join("programs/robots/rpy6.urdf"), None).expect("urdf");
+    let arm: Vec<f64> = model.joints.iter().map(|j| j.armature).collect();
+    let damp: Vec<f64> = model.joints.iter().map(|j| j.damping).collect();
+    Controller::new(model, Isometry3::translation(0.0, 0.0, 0.045), &arm, &damp)
+}
+
+fn state(q: [f64; 6]) -> ArmState {
+    ArmState {
+        q: JointVector::from_column_slice(&[q[0], q[1], q[2], q[3], q[4], q[5], 0.0]),
+        qd: JointVector::zeros(),
+    }
+}
+
+fn hold_target(c: &Controller, st: &ArmState, s: Switching) -> Target {
+    let pose = c.model.tip_pose(st.q.as_slice()) * c.tool;
+    Target {
+        task_frame: UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+        pose,
+        velocity: Vector6::zeros(),
+        acceleration: Vector6::zeros(),
+        switching: s,
+        wrench: Vector6::zeros(),
+        friction: Vector6::zeros(),
+    }
+}
+
+#[test]
+fn holding_still_commands_exactly_gravity_compensation() {
+    let mut c = controller();
+    let st = state([0.2, 0.7, 1.48, 0.1, -0.61, 0.3]);
+    let t = hold_target(&c, &st, Switching::motion_only());
+    let cmd = c.tick(&st, &Vector6::zeros(), &t, 1e-3).expect("tick");
+    let f = c.model.frames(st.q.as_slice());
+    let g = c.model.rnea(&f, &[0.0; 6], &[0.0; 6], &GRAVITY);
+    for i in 0..6 {
+        assert!(
+            (cmd.tau[i] - g[i]).abs() < 1e-4 * (1.0 + g[i].abs()),
+            "joint {i}: {} vs {}",
+            cmd.tau[i],
+            g[i]
+        );
+    }
+    assert!(!cmd.any_saturated());
+}
+
+#[test]
+fn bad_input_and_singularities_stop_with_a_reason() {
+    let mut c = controller();
+    let st = state([0.2, 0.7, 1.48, 0.1, -0.61, 0.3]);
+    let t = hold_target(&c, &st, Switching::motion_only());
+    let nan = Vector6::new(f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0);
+    assert!(matches!(
+        c.tick(&st, &nan, &t, 1e-3),
+        Err(ControlError::NonFinite { .. })
+    ));
+    let straight = state([0.0; 6]); // arm straight up: J4 and J6 aligned
+    let t0 = hold_target(&c, &straight, Switching::motion_only());
+    assert!(matches!(
+        c.tick(&straight, &Vector6::zeros(), &t0, 1e-3),
+        Err(ControlError::Singular { .. })
+    ));
+}
+
+#[test]
+fn effort_saturation_is_reported() {
+    let mut c = controller();
+    let st = state([0.2, 0.7, 1.48, 0.1, -0.61, 0.3]);
+    let mut t = hold_target(&c, &st, Switching::from_selected([false, false, true], [false; 3]));
+    t.wrench[2] = 5000.0;
+    let cmd = c.tick(&st, &Vector6::zeros(), &t, 1e-3).expect("tick");
+    assert!(cmd.any_saturated());
+    for i in 0..6 {
+        assert!(cmd.tau[i].abs() <= c.effort[i] + 1e-12);
+    }
+}
+
+#[test]
+fn force_loop_integral_raises_the_command_on_a_shortfall_and_only_on_selected_axes() {
+    use tactus::control::force::ForceLoop;
+    use tactus::plan::{ForceLoop as Kind, Gains};
+    let gains = Gains {
+        force_loop: Kind::Literal,
+        ..Gains::default()
+    };
+    let s = Vector6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
+    let f_ref = Vector6::new(3.0, 0.0, 10.0, 0.0, 0.0, 0.0);
+    let mut fl = ForceLoop::default();
+    let mut last = 0.0;
+    for k in 1..=100 {
+        let out = fl.update(
+            &f_ref,
+            &Vector6::new(0.0, 0.0, 8.0, 0.0, 0.0, 0.0),
+            &s,
+            &Vector6::zeros(),
+            &gains,
+        );
+        // F_fm = F_ref + K_fm Σ (F_ref − F): grows by K_fm · 2 N each step.
+        assert!((out[2] - (10.0 + gains.force_integral * 2.0 * k as f64)).abs() < 1e-12);
+        assert_eq!(out[0], 0.0, "unselected axes carry no force command");
+        last = out[2];
+    }
+    assert!(last > 10.0);
+    // The damped loop subtracts D_f Ẋ on the force axes.
+    let mut fl = ForceLoop::default();
+    let out = fl.update(
+        &f_ref,
+        &f_ref,
+        &s,
+        &Vector6::new(0.0, 0.0, 0.1, 0.0, 0.0, 0.0),
+        &Gains::default(),
+    );
+    assert!((out[2] - (10.0 - Gains::default().force_damping[2] * 0.1)).abs() < 1e-12);
+}
+
+#[test]
+fn impedance_loop_pulls_towards_the_target_on_motion_axes_only() {
+    let mut c = controller();
+    let st = state([0.2, 0.7, 1.48, 0.1, -0.61, 0.3]);
+    let s = Switching::from_selected([false, false, true], [true, true, false]);
+    let hold = hold_target(&c, &st, s);
+    let base = c.tick(&st, &Vector6::zeros(), &hold, 1e-3).expect("tick").wrench;
+    // Target 1 cm away along the task frame's y (motion axis) and z (force axis).
+    let mut t = hold;
+    let offset = t.task_frame * Vector3::new(0.0, 0.01, 0.01);
+    t.pose.translation.vector += offset;
+    c.reset();
+    let cmd = c.tick(&st, &Vector6::zeros(), &t, 1e-3).expect("tick");
+    let dw = cmd.wrench - base;
+    assert!(dw[1] > 1.0, "pulls along y: {dw}");
+    // eq. (4): the virtual target keeps the current position along the force axis z.
+    let vt = hold.task_frame.inverse() * (cmd.virtual_pose.translation.vector - cmd.pose.translation.vector);
+    assert!(vt.z.abs() < 1e-12 && (vt.y - 0.01).abs() < 1e-12, "{vt}");
+}
