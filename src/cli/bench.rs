@@ -68,25 +68,14 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 /// target, solved from the mid-range seed.
 pub fn ik_bench(m: &crate::robot::RobotModel, poses: usize) {
     use crate::robot::ik::IkOptions;
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
     let tool = nalgebra::Isometry3::identity();
     let seed = m.neutral_q();
     let opts = IkOptions::default();
     let (mut ok, mut times, mut iters) = (0usize, Vec::with_capacity(poses), 0usize);
     for _ in 0..poses {
-        let q: Vec<f64> = m
-            .joints
-            .iter()
-            .map(|j| {
-                let (lo, hi) = if j.lower.is_finite() {
-                    (j.lower, j.upper)
-                } else {
-                    (-std::f64::consts::PI, std::f64::consts::PI)
-                };
-                rng.random_range(lo..=hi)
-            })
-            .collect();
+        let q = m.random_q(&mut rng);
         let target = m.tip_pose(&q);
         let t = Instant::now();
         let r = m.inverse_kinematics(&target, &tool, seed.as_slice(), &opts);

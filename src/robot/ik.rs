@@ -11,7 +11,7 @@
 use super::dynamics::{Jacobian, JointMatrix, JointVector, MAX_DOF};
 use super::RobotModel;
 use nalgebra::{Isometry3, Vector3, Vector6};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use thiserror::Error;
 
 #[derive(Clone, Copy, Debug)]
@@ -82,17 +82,7 @@ impl RobotModel {
             let start: Vec<f64> = if attempt == 0 {
                 warm.to_vec()
             } else {
-                self.joints
-                    .iter()
-                    .map(|j| {
-                        let (lo, hi) = if j.lower.is_finite() {
-                            (j.lower, j.upper)
-                        } else {
-                            (-std::f64::consts::PI, std::f64::consts::PI)
-                        };
-                        rng.random_range(lo..=hi)
-                    })
-                    .collect()
+                self.random_q(&mut rng)
             };
             let (q, res, it) = self.newton_raphson(target, tool, &start, opts);
             total += it;

@@ -46,6 +46,21 @@ impl RobotModel {
         end
     }
 
+    /// Uniform random joint angles within the limits (±π for unlimited joints).
+    pub fn random_q(&self, rng: &mut impl rand::Rng) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|j| {
+                let (lo, hi) = if j.lower.is_finite() {
+                    (j.lower, j.upper)
+                } else {
+                    (-std::f64::consts::PI, std::f64::consts::PI)
+                };
+                rng.random_range(lo..=hi)
+            })
+            .collect()
+    }
+
     /// Midpoint of the joint ranges (zero for unlimited joints): a neutral IK seed.
     pub fn neutral_q(&self) -> DVector<f64> {
         DVector::from_iterator(
