@@ -550,8 +550,26 @@ impl Checker<'_> {
                 tip = Some(t.node.clone());
             }
         }
+        // Read the file here so that messages name the path as the script wrote it, not
+        // where this checkout happens to live.
         let path = self.base_dir.join(&r.urdf.node);
-        let model = match RobotModel::from_urdf_file(&path, tip.as_deref()) {
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) => {
+                self.error(
+                    Diagnostic::error(
+                        Code::E040,
+                        r.urdf.span,
+                        format!("cannot read the URDF `{}`: {e}", r.urdf.node),
+                    )
+                    .label("this file")
+                    .help("the path is relative to the script's folder"),
+                );
+                self.missing_decl_reported = true;
+                return;
+            }
+        };
+        let model = match RobotModel::from_urdf_str(&text, tip.as_deref()) {
             Ok(m) => m,
             Err(e) => {
                 self.error(
