@@ -14,4 +14,6 @@ pub mod control;
 pub mod diag;
 pub mod plan;
 pub mod robot;
+pub mod runtime;
+pub mod sim;
 pub mod syntax;

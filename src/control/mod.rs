@@ -27,6 +27,26 @@ pub struct ArmState {
     pub qd: JointVector,
 }
 
+/// What an arm driver reports each tick: joints, and the wrist sensor's wrench (the load
+/// it carries, tool frame, moment about the TCP).
+#[derive(Clone, Copy, Debug)]
+pub struct ArmReading {
+    pub q: JointVector,
+    pub qd: JointVector,
+    pub wrench: Vector6<f64>,
+    pub time: f64,
+}
+
+/// The controller's view of an arm — the simulator implements it, a real arm driver could
+/// take its place: state and wrench in, joint torques out.
+pub trait ArmInterface {
+    type Error: std::error::Error;
+    fn reading(&self) -> ArmReading;
+    fn command(&mut self, tau: &JointVector);
+    /// Advance one control period with the last command.
+    fn step(&mut self) -> Result<(), Self::Error>;
+}
+
 /// One tick's reference (S701–S703).
 #[derive(Clone, Copy, Debug)]
 pub struct Target {

@@ -535,3 +535,47 @@ pub struct ExpectationSpec {
     pub value: f64,
     pub span: SourceRef,
 }
+
+impl ShapeSpec {
+    /// Extent along the shape's own z axis (the tool's pressing direction).
+    pub fn depth(&self) -> f64 {
+        match self {
+            ShapeSpec::Box { size } => size[2],
+            ShapeSpec::Cylinder { length, .. } => *length,
+            ShapeSpec::Sphere { radius } => 2.0 * radius,
+        }
+    }
+
+    /// Volume, m³.
+    pub fn volume(&self) -> f64 {
+        match self {
+            ShapeSpec::Box { size } => size[0] * size[1] * size[2],
+            ShapeSpec::Cylinder { radius, length } => std::f64::consts::PI * radius * radius * length,
+            ShapeSpec::Sphere { radius } => 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
+        }
+    }
+
+    /// Inertia tensor of a solid of `mass` about its centre, axes of the shape (cylinder along z).
+    pub fn inertia(&self, mass: f64) -> [f64; 3] {
+        match self {
+            ShapeSpec::Box { size: [a, b, c] } => [
+                mass * (b * b + c * c) / 12.0,
+                mass * (a * a + c * c) / 12.0,
+                mass * (a * a + b * b) / 12.0,
+            ],
+            ShapeSpec::Cylinder { radius: r, length: l } => {
+                let across = mass * (3.0 * r * r + l * l) / 12.0;
+                [across, across, mass * r * r / 2.0]
+            }
+            ShapeSpec::Sphere { radius } => [0.4 * mass * radius * radius; 3],
+        }
+    }
+}
+
+impl ToolSpec {
+    /// Pose of the tool's shape centre in the flange frame: the shape's +z face is centred on
+    /// the TCP, so the centre lies half a depth behind it.
+    pub fn shape_pose(&self) -> nalgebra::Isometry3<f64> {
+        super::check::from_pose(&self.tcp) * nalgebra::Isometry3::translation(0.0, 0.0, -0.5 * self.shape.depth())
+    }
+}
