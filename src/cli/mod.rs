@@ -52,6 +52,21 @@ enum Command {
         #[arg(short, long, value_name = "OUT.json")]
         output: Option<PathBuf>,
     },
+    /// Run a script on the simulated arm (rapier, 1 kHz) and print the run summary.
+    #[command(
+        after_help = "Exit status: 0 when the task completed and every `expect` holds, 1 on a protective stop, \
+a failed expectation or errors in the script, 2 when a file cannot be read."
+    )]
+    Run {
+        /// The task script.
+        file: PathBuf,
+        /// Control law for every hybrid step, overriding the script.
+        #[arg(long, value_parser = parse_policy)]
+        policy: Option<plan::Policy>,
+        /// Cruise speed of every hybrid step in m/s, overriding the script.
+        #[arg(long)]
+        speed: Option<f64>,
+    },
     /// Inspect a robot description (URDF): joints, kinematics, dynamics, inverse kinematics.
     Robot {
         #[command(subcommand)]
@@ -69,6 +84,7 @@ pub fn main() -> ExitCode {
     let code = match cli.command {
         Command::Check { files } => check(&files),
         Command::Compile { file, output } => compile(&file, output.as_deref()),
+        Command::Run { file, policy, speed } => run(&file, policy, speed),
         Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };
@@ -201,6 +217,42 @@ fn compile(file: &Path, output: Option<&Path>) -> u8 {
         None => {
             print!("{json}");
             EXIT_OK
+        }
+    }
+}
+
+fn parse_policy(s: &str) -> Result<plan::Policy, String> {
+    plan::Policy::from_name(s).ok_or_else(|| format!("`{s}` is not a policy: case1, case2, case3, case4, conventional"))
+}
+
+fn run(file: &Path, policy: Option<plan::Policy>, speed: Option<f64>) -> u8 {
+    if let Some(v) = speed {
+        if !(v.is_finite() && v > 0.0) {
+            eprintln!("error: --speed must be a positive number of m/s");
+            return EXIT_USAGE;
+        }
+    }
+    let plan = match load_plan(file) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    let options = crate::runtime::RunOptions {
+        policy,
+        speed,
+        ..Default::default()
+    };
+    match crate::runtime::run(&plan, &base_dir(file), options) {
+        Ok(summary) => {
+            println!("{summary}");
+            if summary.ok() {
+                EXIT_OK
+            } else {
+                EXIT_FAILED
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            EXIT_FAILED
         }
     }
 }

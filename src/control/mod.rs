@@ -151,6 +151,58 @@ impl Controller {
         self.virtual_q = None;
     }
 
+    /// Joint-space motion (`move`): computed torque `τ = M (q̈_r + K_p e + K_d ė) + h`, with
+    /// the armature and damping the arm has. Not the seed's method: plain motion control.
+    pub fn joint_tick(
+        &mut self,
+        state: &ArmState,
+        q_ref: &JointVector,
+        qd_ref: &JointVector,
+        qdd_ref: &JointVector,
+        kp: f64,
+        kd: f64,
+    ) -> Result<Command, ControlError> {
+        let n = self.model.dof();
+        if state.q.iter().chain(state.qd.iter()).any(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "the joint state",
+            });
+        }
+        let frames = self.model.frames(state.q.as_slice());
+        let mut m = self.model.crba(&frames);
+        let mut h = self
+            .model
+            .rnea(&frames, state.qd.as_slice(), &[0.0; MAX_DOF][..n], &GRAVITY);
+        for i in 0..n {
+            m[(i, i)] += self.armature[i];
+            h[i] += self.joint_damping[i] * state.qd[i];
+        }
+        let acc = qdd_ref + (q_ref - state.q) * kp + (qd_ref - state.qd) * kd;
+        let mut tau = m * acc + h;
+        let mut saturated = [false; MAX_DOF];
+        for i in 0..n {
+            let lim = self.effort[i];
+            if lim > 0.0 && tau[i].abs() > lim {
+                tau[i] = tau[i].clamp(-lim, lim);
+                saturated[i] = true;
+            }
+        }
+        for i in n..MAX_DOF {
+            tau[i] = 0.0;
+        }
+        let (_, pose) = self.model.jacobian_fixed(&frames, &self.tool);
+        Ok(Command {
+            tau,
+            saturated,
+            wrench: Vector6::zeros(),
+            virtual_pose: pose,
+            virtual_q: *q_ref,
+            ik_residual: 0.0,
+            condition: 0.0,
+            pose,
+        })
+    }
+
     /// One control tick. `measured` is the wrench the tool applies, in the task frame.
     pub fn tick(
         &mut self,
@@ -205,10 +257,21 @@ impl Controller {
         let s = switching::s_vector(&target.switching);
         let p_c = rct * pose.translation.vector;
         let p_ref_c = rct * target.pose.translation.vector;
-        let p_hat_c = virtual_target::position(&target.switching, &p_ref_c, &p_c);
+        // The conventional baseline is hybrid control *without* the method's separation: its
+        // motion loop works on the raw reference on every axis, so along an unknown slope
+        // the position spring and orientation PD fight the force loop (method.md, last
+        // section). With the virtual targets, eq. (9) and case 1 coincide (S Ẍ_po = 0).
+        let separate = self.policy != Policy::Conventional;
         let r_c = rct * pose.rotation.to_rotation_matrix();
         let r_ref_c = rct * target.pose.rotation.to_rotation_matrix();
-        let r_hat_c = virtual_target::orientation(&target.switching, &r_ref_c, &r_c);
+        let (p_hat_c, r_hat_c) = if separate {
+            (
+                virtual_target::position(&target.switching, &p_ref_c, &p_c),
+                virtual_target::orientation(&target.switching, &r_ref_c, &r_c),
+            )
+        } else {
+            (p_ref_c, r_ref_c)
+        };
         let virtual_pose = Isometry3::from_parts(
             (rc * p_hat_c).into(),
             UnitQuaternion::from_rotation_matrix(&(rc * r_hat_c)),
@@ -227,7 +290,9 @@ impl Controller {
 
         // eq. (10), line 5: impedance acceleration of the motion loop.
         let xd = jc * state.qd;
-        let e_rot: Vector3<f64> = (r_hat_c * r_c.transpose()).scaled_axis();
+        // Through a quaternion: Rotation3's own axis-angle takes acos of a trace that rounding
+        // can push past 3 (NaN).
+        let e_rot: Vector3<f64> = UnitQuaternion::from_rotation_matrix(&(r_hat_c * r_c.transpose())).scaled_axis();
         let err = Vector6::new(
             p_hat_c.x - p_c.x,
             p_hat_c.y - p_c.y,
@@ -236,9 +301,13 @@ impl Controller {
             e_rot.y,
             e_rot.z,
         );
-        let free = Vector6::repeat(1.0) - s;
         // Along selected axes the virtual target moves with the tool (eqs. 4, 5).
-        let xd_por = free.component_mul(&(rt * target.velocity)) + s.component_mul(&xd);
+        let (sel, free) = if separate {
+            (s, Vector6::repeat(1.0) - s)
+        } else {
+            (Vector6::zeros(), Vector6::repeat(1.0))
+        };
+        let xd_por = free.component_mul(&(rt * target.velocity)) + sel.component_mul(&xd);
         let xdd_por = free.component_mul(&(rt * target.acceleration));
         let g = &self.gains;
         let mut xdd_po = Vector6::zeros();

@@ -15,6 +15,7 @@ use crate::robot::dynamics::{JointVector, MAX_DOF};
 use crate::robot::{JointKind, RobotModel};
 use convert::*;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use rapier3d_f64::glamx::DVec3;
 use rapier3d_f64::prelude::*;
 pub use sensor::{ContactReading, SensorConfig};
 use thiserror::Error;
@@ -27,6 +28,8 @@ pub struct SimConfig {
     /// Solver iterations (simulation.md: 1 is as accurate for this scene and 3× faster).
     pub solver_iterations: usize,
     pub stabilization_iterations: usize,
+    /// Solve friction in the penetration-correcting pass too (rapier's default: no).
+    pub friction_in_bias_pass: bool,
     pub sensor: SensorConfig,
 }
 
@@ -36,6 +39,7 @@ impl Default for SimConfig {
             dt: 1e-3,
             solver_iterations: 1,
             stabilization_iterations: 2,
+            friction_in_bias_pass: false,
             sensor: SensorConfig::default(),
         }
     }
@@ -60,12 +64,13 @@ pub struct World {
     /// Offset into the multibody's generalized coordinates of each joint.
     dof_index: Vec<usize>,
     tool: ColliderHandle,
+    tool_body: RigidBodyHandle,
     workpieces: Vec<(ColliderHandle, Isometry3<f64>)>,
     /// TCP relative to the tip link.
     tcp: Isometry3<f64>,
     tool_mass: f64,
-    /// Tool centre of mass relative to the tip link.
-    tool_com: Vector3<f64>,
+    /// Tool centre of mass in the tool body's frame.
+    tool_com_in_tool: Vector3<f64>,
     tau: JointVector,
     time: f64,
     sensor: sensor::Sensor,
@@ -93,10 +98,11 @@ impl World {
         physics.integration_parameters.dt = config.dt;
         physics.integration_parameters.num_solver_iterations = config.solver_iterations.max(1);
         physics.integration_parameters.num_internal_stabilization_iterations = config.stabilization_iterations;
-        let (k_hz, zeta) = sensor::contact_softness(plan, model, q0);
-        let soft = SpringCoefficients::new(k_hz, zeta);
-        physics.integration_parameters.contact_softness = soft;
-        physics.integration_parameters.static_contact_softness = soft;
+        // One Coulomb cone per contact point, solved in both passes: otherwise the normal
+        // impulse of the penetration-correcting pass carries no friction and the sliding
+        // friction falls below μ·N.
+        physics.integration_parameters.friction_model = FrictionModel::Coulomb;
+        physics.integration_parameters.friction_in_bias_pass = config.friction_in_bias_pass;
 
         let base = physics.insert_body(RigidBodyBuilder::fixed());
         let mut links = Vec::with_capacity(n);
@@ -143,9 +149,73 @@ impl World {
             return Err(SimError::TooManyJoints { dof: 0 });
         };
 
-        // The tool: a collider on the last link, at its shape pose, with the tool's mass.
+        // The tool: its own body on a compliant joint at the TCP (the felt or pad): free to
+        // move along the tool's z and to tilt about x and y against implicit springs, so a
+        // face meets a slightly skewed surface flat, and a touchdown is absorbed by the
+        // felt instead of stopping the whole arm in one step.
         let tcp = crate::plan::check::from_pose(&plan.tool.tcp);
-        let shape_pose = model.tip_offset * plan.tool.shape_pose();
+        let tcp_in_link = model.tip_offset * tcp;
+        let mut rest = poses.clone();
+        model.body_poses(&zero, &mut rest);
+        // rapier has no multibody joint with exactly two free rotations, so the felt is a
+        // chain of three 1-DOF joints through two very light bodies, all pivoting at the TCP:
+        // translation along z, then tilt about x, then tilt about y. Each joint turns or
+        // slides along its frames' local x, so the frames map x onto the felt's axis.
+        let (k, c) = (plan.tool.compliance.stiffness, plan.tool.compliance.damping);
+        let (kx, ky) = face_tilt_stiffness(&plan.tool.shape);
+        let rest_pose = rest[n - 1] * tcp_in_link;
+        let x_to_z = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2);
+        let x_to_y = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        let felt = [
+            (
+                JointAxesMask::LOCKED_PRISMATIC_AXES,
+                JointAxis::LinX,
+                x_to_z,
+                k,
+                c,
+                tcp_in_link,
+            ),
+            (
+                JointAxesMask::LOCKED_REVOLUTE_AXES,
+                JointAxis::AngX,
+                UnitQuaternion::identity(),
+                k * kx,
+                c * kx,
+                Isometry3::identity(),
+            ),
+            (
+                JointAxesMask::LOCKED_REVOLUTE_AXES,
+                JointAxis::AngX,
+                x_to_y,
+                k * ky,
+                c * ky,
+                Isometry3::identity(),
+            ),
+        ];
+        let mut parent_body = links[n - 1];
+        let mut tool_body = parent_body;
+        for (i, (mask, axis, turn, stiffness, damping, anchor)) in felt.into_iter().enumerate() {
+            let last = i == 2;
+            let mut b = RigidBodyBuilder::dynamic()
+                .pose(pose_to_glam(&rest_pose))
+                .can_sleep(false);
+            if !last {
+                b = b.additional_mass_properties(MassProperties::new(DVec3::ZERO, 1e-3, DVec3::splat(1e-7)));
+            }
+            let body = physics.insert_body(b);
+            let turn = Isometry3::from_parts(nalgebra::Translation3::identity(), turn);
+            let joint = GenericJointBuilder::new(mask)
+                .local_frame1(pose_to_glam(&(anchor * turn)))
+                .local_frame2(pose_to_glam(&turn))
+                .contacts_enabled(false)
+                .motor_model(axis, MotorModel::ForceBased)
+                .motor_position(axis, 0.0, stiffness, damping)
+                .build();
+            physics.insert_multibody_joint(parent_body, body, joint);
+            parent_body = body;
+            tool_body = body;
+        }
+        let shape_in_tool = Isometry3::translation(0.0, 0.0, -0.5 * plan.tool.shape.depth());
         let density = plan.tool.mass / plan.tool.shape.volume();
         let builder = match plan.tool.shape {
             ShapeSpec::Box { size } => ColliderBuilder::cuboid(0.5 * size[0], 0.5 * size[1], 0.5 * size[2]),
@@ -154,8 +224,10 @@ impl World {
             ShapeSpec::Sphere { radius } => ColliderBuilder::ball(radius),
         };
         let local = match plan.tool.shape {
-            ShapeSpec::Cylinder { .. } => shape_pose * Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2),
-            _ => shape_pose,
+            ShapeSpec::Cylinder { .. } => {
+                shape_in_tool * Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2)
+            }
+            _ => shape_in_tool,
         };
         let tool_collider = builder
             .position(pose_to_glam(&local))
@@ -163,7 +235,7 @@ impl World {
             .friction(1e3)
             .friction_combine_rule(CoefficientCombineRule::Min)
             .build();
-        let tool = physics.insert_collider(tool_collider, Some(links[n - 1]));
+        let tool = physics.insert_collider(tool_collider, Some(tool_body));
 
         let mut workpieces = Vec::new();
         for w in &plan.workpieces {
@@ -199,10 +271,11 @@ impl World {
             joint,
             dof_index,
             tool,
+            tool_body,
             workpieces,
             tcp,
             tool_mass: plan.tool.mass,
-            tool_com: shape_pose.translation.vector,
+            tool_com_in_tool: shape_in_tool.translation.vector,
             tau: JointVector::zeros(),
             time: 0.0,
             sensor: sensor::Sensor::new(config.sensor),
@@ -255,8 +328,7 @@ impl World {
         let Some((_, surface)) = self.workpieces.first() else {
             return 0.0;
         };
-        let r = self.reading();
-        let tool_z = (self.model.tip_pose(&r.q.as_slice()[..self.model.dof()]) * self.tcp).rotation * Vector3::z();
+        let tool_z = self.tool_face_pose().rotation * Vector3::z();
         let normal = surface.rotation * Vector3::z();
         tool_z.angle(&normal)
     }
@@ -276,7 +348,19 @@ impl World {
         (q, qd)
     }
 
-    /// The TCP pose computed from rapier's own link poses (not from our kinematics).
+    /// The real normal (into the part) of the first workpiece's surface, world.
+    pub fn surface_normal(&self) -> Vector3<f64> {
+        self.workpieces
+            .first()
+            .map_or(Vector3::z(), |(_, pose)| pose.rotation * Vector3::z())
+    }
+
+    /// The tool face (TCP of the compliant tool body) as it really is, world.
+    pub fn tool_face_pose(&self) -> Isometry3<f64> {
+        pose_from_glam(self.physics.bodies[self.tool_body].position())
+    }
+
+    /// The nominal TCP (rigidly on the flange) from rapier's own link poses.
     pub fn tcp_pose_from_rapier(&self) -> Isometry3<f64> {
         let last = self.links[self.links.len() - 1];
         pose_from_glam(self.physics.bodies[last].position()) * self.model.tip_offset * self.tcp
@@ -288,6 +372,7 @@ impl World {
         let dt = self.physics.integration_parameters.dt;
         let tcp = self.tcp_pose_from_rapier().translation.vector;
         let mut out = ContactReading::default();
+        // Moments about the nominal TCP on the flange, where the sensor's frame is.
         for (wp, _) in &self.workpieces {
             let Some(pair) = self.physics.narrow_phase.contact_pair(self.tool, *wp) else {
                 continue;
@@ -336,6 +421,17 @@ fn joint_positions(mb: &Multibody, model: &RobotModel, dof_index: &[usize]) -> J
     q
 }
 
+/// Tilt stiffness of a uniformly compliant face per unit normal stiffness, about the tool's
+/// x and y: ∫ y² dA / A and ∫ x² dA / A (b²/12 and a²/12 for an a × b box face, r²/4 for a disc).
+fn face_tilt_stiffness(shape: &ShapeSpec) -> (f64, f64) {
+    match shape {
+        ShapeSpec::Box { size } => (size[1] * size[1] / 12.0, size[0] * size[0] / 12.0),
+        ShapeSpec::Cylinder { radius, .. } | ShapeSpec::Sphere { radius } => {
+            (radius * radius / 4.0, radius * radius / 4.0)
+        }
+    }
+}
+
 fn workpiece_collider(w: &WorkpieceSpec) -> (Collider, Isometry3<f64>) {
     let actual = crate::plan::check::from_pose(&w.actual);
     // The frame's origin is on the surface and z points into the part.
@@ -379,7 +475,7 @@ impl ArmInterface for World {
     /// parent, which is exactly joint torque τ (simulation.md); forces persist in rapier,
     /// so every link's forces and torques are reset first.
     fn step(&mut self) -> Result<(), SimError> {
-        for h in self.links.iter().chain([&self.base]) {
+        for h in self.links.iter().chain([&self.base, &self.tool_body]) {
             let b = &mut self.physics.bodies[*h];
             b.reset_forces(false);
             b.reset_torques(false);
@@ -407,11 +503,10 @@ impl ArmInterface for World {
             return Err(SimError::Diverged { time: self.time });
         }
         self.contact = self.contact_wrench();
-        let tool_pose = self.tcp_pose_from_rapier();
-        let flange = tool_pose * self.tcp.inverse();
-        let com_world = flange * nalgebra::Point3::from(self.tool_com);
+        let tcp_pose = self.tcp_pose_from_rapier();
+        let com_world = self.tool_face_pose() * nalgebra::Point3::from(self.tool_com_in_tool);
         self.sensor
-            .measure(&self.contact, &tool_pose, self.tool_mass, &com_world.coords);
+            .measure(&self.contact, &tcp_pose, self.tool_mass, &com_world.coords);
         Ok(())
     }
 }

@@ -1,0 +1,103 @@
+//! Trapezoidal speed profiles and arc-length parametrised polylines.
+
+use nalgebra::Vector3;
+
+/// Distance `length` covered with speed ≤ `v`, acceleration ≤ `a`, starting and ending at
+/// rest (a triangle when the path is too short to reach `v`).
+#[derive(Clone, Copy, Debug)]
+pub struct Profile {
+    length: f64,
+    v: f64,
+    a: f64,
+    t_acc: f64,
+    t_total: f64,
+}
+
+impl Profile {
+    pub fn new(length: f64, v: f64, a: f64) -> Self {
+        let (v, a) = (v.max(1e-9), a.max(1e-9));
+        let mut t_acc = v / a;
+        let mut v_peak = v;
+        if a * t_acc * t_acc > length {
+            t_acc = (length / a).sqrt();
+            v_peak = a * t_acc;
+        }
+        let cruise = if v_peak > 0.0 {
+            (length - a * t_acc * t_acc) / v_peak
+        } else {
+            0.0
+        };
+        Profile {
+            length,
+            v: v_peak,
+            a,
+            t_acc,
+            t_total: 2.0 * t_acc + cruise.max(0.0),
+        }
+    }
+
+    pub fn duration(&self) -> f64 {
+        self.t_total
+    }
+
+    /// (distance, speed, acceleration) at time `t`.
+    pub fn at(&self, t: f64) -> (f64, f64, f64) {
+        let (a, v, ta, tt) = (self.a, self.v, self.t_acc, self.t_total);
+        if t <= 0.0 {
+            (0.0, 0.0, 0.0)
+        } else if t < ta {
+            (0.5 * a * t * t, a * t, a)
+        } else if t < tt - ta {
+            (0.5 * a * ta * ta + v * (t - ta), v, 0.0)
+        } else if t < tt {
+            let r = tt - t;
+            (self.length - 0.5 * a * r * r, a * r, -a)
+        } else {
+            (self.length, 0.0, 0.0)
+        }
+    }
+}
+
+/// A polyline walked by arc length.
+pub struct Polyline {
+    points: Vec<Vector3<f64>>,
+    cumulative: Vec<f64>,
+}
+
+impl Polyline {
+    pub fn new(points: &[Vector3<f64>]) -> Self {
+        let mut cumulative = vec![0.0];
+        for w in points.windows(2) {
+            let last = cumulative.last().copied().unwrap_or(0.0);
+            cumulative.push(last + (w[1] - w[0]).norm());
+        }
+        Polyline {
+            points: points.to_vec(),
+            cumulative,
+        }
+    }
+
+    pub fn length(&self) -> f64 {
+        self.cumulative.last().copied().unwrap_or(0.0)
+    }
+
+    /// Point and unit tangent at arc length `s`.
+    pub fn at(&self, s: f64) -> (Vector3<f64>, Vector3<f64>) {
+        if self.points.len() < 2 {
+            return (
+                self.points.first().copied().unwrap_or_else(Vector3::zeros),
+                Vector3::zeros(),
+            );
+        }
+        let s = s.clamp(0.0, self.length());
+        let i = self
+            .cumulative
+            .partition_point(|c| *c <= s)
+            .clamp(1, self.points.len() - 1);
+        let (a, b) = (self.points[i - 1], self.points[i]);
+        let seg = self.cumulative[i] - self.cumulative[i - 1];
+        let d = b - a;
+        let tangent = if seg > 0.0 { d / seg } else { Vector3::zeros() };
+        (a + tangent * (s - self.cumulative[i - 1]), tangent)
+    }
+}

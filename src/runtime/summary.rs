@@ -1,0 +1,277 @@
+//! What a run reports: per step outcome, wipe metrics, expectations. Deterministic text.
+
+use crate::plan::{ExpectationSpec, Metric, Plan, Policy, Statistic, Switching};
+use nalgebra::Vector6;
+use std::fmt;
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepOutcome {
+    Done,
+    GuardFired(String),
+    Skipped(String),
+    Stopped(String),
+}
+
+/// Force error, tilt and contact of one hybrid step, over its moving phase (the landing
+/// and settling are kept out).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HybridMetrics {
+    pub policy: Policy,
+    pub speed: f64,
+    pub force_ref: [f64; 3],
+    pub switching: Switching,
+    pub samples: usize,
+    pub sum_error: f64,
+    pub sum_sq_error: f64,
+    pub max_error: f64,
+    pub sum_force: f64,
+    pub max_force: f64,
+    pub peak_tilt: f64,
+    pub contact_loss: f64,
+    pub max_deviation: f64,
+    /// Σ tangential and Σ normal contact force while cruising at constant speed.
+    pub friction_tangential: f64,
+    pub friction_normal: f64,
+}
+
+impl HybridMetrics {
+    pub fn new(policy: Policy, speed: f64, force_ref: [f64; 3], switching: Switching) -> Self {
+        HybridMetrics {
+            policy,
+            speed,
+            force_ref,
+            switching,
+            samples: 0,
+            sum_error: 0.0,
+            sum_sq_error: 0.0,
+            max_error: 0.0,
+            sum_force: 0.0,
+            max_force: 0.0,
+            peak_tilt: 0.0,
+            contact_loss: 0.0,
+            max_deviation: 0.0,
+            friction_tangential: 0.0,
+            friction_normal: 0.0,
+        }
+    }
+
+    /// One tick: `applied` is the wrench the tool applies, task frame.
+    pub fn record(&mut self, applied: &Vector6<f64>, tilt: f64, touching: bool, deviation: f64, dt: f64) {
+        let mut err2 = 0.0;
+        let mut force2 = 0.0;
+        for i in 0..3 {
+            if self.switching.s_f[i] == 1 {
+                err2 += (applied[i] - self.force_ref[i]).powi(2);
+                force2 += applied[i].powi(2);
+            }
+        }
+        let (e, f) = (err2.sqrt(), force2.sqrt());
+        self.samples += 1;
+        self.sum_error += e;
+        self.sum_sq_error += e * e;
+        self.max_error = self.max_error.max(e);
+        self.sum_force += f;
+        self.max_force = self.max_force.max(f);
+        self.peak_tilt = self.peak_tilt.max(tilt);
+        self.max_deviation = self.max_deviation.max(deviation);
+        if !touching {
+            self.contact_loss += dt;
+        }
+    }
+
+    pub fn record_friction(&mut self, tangential: f64, normal: f64) {
+        self.friction_tangential += tangential;
+        self.friction_normal += normal;
+    }
+
+    /// Sensed friction coefficient while cruising (`None` before any cruise sample).
+    pub fn friction_ratio(&self) -> Option<f64> {
+        (self.friction_normal > 0.0).then(|| self.friction_tangential / self.friction_normal)
+    }
+
+    pub fn mean_error(&self) -> f64 {
+        self.sum_error / self.samples.max(1) as f64
+    }
+    pub fn rms_error(&self) -> f64 {
+        (self.sum_sq_error / self.samples.max(1) as f64).sqrt()
+    }
+    pub fn mean_force(&self) -> f64 {
+        self.sum_force / self.samples.max(1) as f64
+    }
+    pub fn target(&self) -> f64 {
+        (0..3)
+            .filter(|i| self.switching.s_f[*i] == 1)
+            .map(|i| self.force_ref[i].powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepReport {
+    pub command: String,
+    pub line: usize,
+    pub outcome: StepOutcome,
+    pub duration: f64,
+    pub metrics: Option<HybridMetrics>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExpectationResult {
+    pub spec: ExpectationSpec,
+    pub measured: Option<f64>,
+    pub holds: bool,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSummary {
+    pub task: String,
+    pub steps: Vec<StepReport>,
+    pub stop: Option<super::Stop>,
+    pub duration: f64,
+    pub saturated_ticks: usize,
+    pub expectations: Vec<ExpectationResult>,
+}
+
+impl RunSummary {
+    pub fn new(
+        plan: &Plan,
+        steps: Vec<StepReport>,
+        stop: Option<super::Stop>,
+        duration: f64,
+        saturated_ticks: usize,
+    ) -> Self {
+        let hybrid: Vec<&HybridMetrics> = steps.iter().filter_map(|s| s.metrics.as_ref()).collect();
+        let expectations = plan
+            .expectations
+            .iter()
+            .map(|e| {
+                let measured = measure(e, &hybrid, duration);
+                let holds = stop.is_none() && measured.is_some_and(|m| e.cmp.holds(m, e.value));
+                ExpectationResult {
+                    spec: *e,
+                    measured,
+                    holds,
+                }
+            })
+            .collect();
+        RunSummary {
+            task: plan.task.clone(),
+            steps,
+            stop,
+            duration,
+            saturated_ticks,
+            expectations,
+        }
+    }
+
+    /// The run completed and every expectation holds.
+    pub fn ok(&self) -> bool {
+        self.stop.is_none() && self.expectations.iter().all(|e| e.holds)
+    }
+}
+
+fn measure(e: &ExpectationSpec, hybrid: &[&HybridMetrics], duration: f64) -> Option<f64> {
+    if e.metric == Metric::Duration {
+        return Some(duration);
+    }
+    if hybrid.is_empty() {
+        return None;
+    }
+    let n: usize = hybrid.iter().map(|h| h.samples).sum();
+    let nf = n.max(1) as f64;
+    Some(match (e.metric, e.statistic) {
+        (Metric::Tilt, _) => hybrid.iter().map(|h| h.peak_tilt).fold(0.0, f64::max),
+        (Metric::ForceError, Statistic::Rms) => (hybrid.iter().map(|h| h.sum_sq_error).sum::<f64>() / nf).sqrt(),
+        (Metric::ForceError, Statistic::Mean) => hybrid.iter().map(|h| h.sum_error).sum::<f64>() / nf,
+        (Metric::ForceError, _) => hybrid.iter().map(|h| h.max_error).fold(0.0, f64::max),
+        (Metric::Force, Statistic::Mean) => hybrid.iter().map(|h| h.sum_force).sum::<f64>() / nf,
+        (Metric::Force, _) => hybrid.iter().map(|h| h.max_force).fold(0.0, f64::max),
+        (Metric::ContactLoss, _) => hybrid.iter().map(|h| h.contact_loss).sum(),
+        (Metric::PathError, _) => hybrid.iter().map(|h| h.max_deviation).fold(0.0, f64::max),
+        (Metric::Moment, _) | (Metric::Duration, _) => return None,
+    })
+}
+
+fn unit(m: Metric) -> (&'static str, f64) {
+    match m {
+        Metric::Tilt => ("°", 1f64.to_degrees()),
+        Metric::ForceError | Metric::Force => ("N", 1.0),
+        Metric::Moment => ("Nm", 1.0),
+        Metric::ContactLoss | Metric::Duration => ("s", 1.0),
+        Metric::PathError => ("mm", 1e3),
+    }
+}
+
+impl fmt::Display for RunSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "task \"{}\": {:.3} s simulated", self.task, self.duration)?;
+        for (i, s) in self.steps.iter().enumerate() {
+            let outcome = match &s.outcome {
+                StepOutcome::Done => "done".to_string(),
+                StepOutcome::GuardFired(g) => format!("done, guard fired: {g}"),
+                StepOutcome::Skipped(r) => format!("skipped: {r}"),
+                StepOutcome::Stopped(r) => format!("STOPPED: {r}"),
+            };
+            writeln!(
+                f,
+                "  {:>2}. line {:>3} {:<12} {:>7.3} s  {outcome}",
+                i + 1,
+                s.line,
+                s.command,
+                s.duration
+            )?;
+            if let Some(m) = &s.metrics {
+                writeln!(
+                    f,
+                    "      policy {} at {:.2} m/s: normal force mean {:.3} N (target {:.1} N), error mean {:.3} N, RMS {:.3} N ({:.1} %), max {:.3} N",
+                    m.policy.name(),
+                    m.speed,
+                    m.mean_force(),
+                    m.target(),
+                    m.mean_error(),
+                    m.rms_error(),
+                    100.0 * m.rms_error() / m.target().max(1e-9),
+                    m.max_error
+                )?;
+                writeln!(
+                    f,
+                    "      peak tilt {:.3}°, contact lost {:.3} s, max path deviation {:.2} mm{}",
+                    m.peak_tilt.to_degrees(),
+                    m.contact_loss,
+                    m.max_deviation * 1e3,
+                    m.friction_ratio()
+                        .map_or(String::new(), |mu| format!(", sensed friction μ {mu:.3}"))
+                )?;
+            }
+        }
+        if self.saturated_ticks > 0 {
+            writeln!(
+                f,
+                "  effort limits clipped the torque on {} ticks",
+                self.saturated_ticks
+            )?;
+        }
+        for e in &self.expectations {
+            let (u, k) = unit(e.spec.metric);
+            let stat = format!("{:?}", e.spec.statistic).to_lowercase();
+            let metric = format!("{:?}", e.spec.metric);
+            let measured = e
+                .measured
+                .map_or("not measured".to_string(), |m| format!("{:.3} {u}", m * k));
+            writeln!(
+                f,
+                "  expect line {:>3}: {stat} {metric} {} {:.3} {u}: {measured} — {}",
+                e.spec.span.line,
+                e.spec.cmp.symbol(),
+                e.spec.value * k,
+                if e.holds { "ok" } else { "FAILED" }
+            )?;
+        }
+        match &self.stop {
+            Some(s) => write!(f, "protective stop at t = {:.3} s: {}", s.time, s.reason),
+            None if self.ok() => write!(f, "completed"),
+            None => write!(f, "completed, but an expectation failed"),
+        }
+    }
+}
