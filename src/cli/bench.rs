@@ -26,6 +26,12 @@ pub enum Bench {
         #[arg(long, default_value_t = 10_000)]
         poses: usize,
     },
+    /// Physics step time and closed-loop real-time factor of `programs/wipe_whiteboard.tact`.
+    Sim {
+        /// Closed-loop repetitions of the whole task (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+    },
     /// One control tick (FK + Jacobian + Λ + IK step + policy) and its parts: median and p99 in µs.
     Tick {
         #[arg(long, default_value_t = 20_000)]
@@ -52,6 +58,10 @@ pub fn run(b: Bench) -> u8 {
                     1
                 }
             }
+        }
+        Bench::Sim { runs } => {
+            sim_bench(runs.max(1));
+            0
         }
         Bench::Tick { ticks } => {
             tick_bench(ticks.max(100));
@@ -253,4 +263,65 @@ pub fn parse_bench(lines: usize, runs: usize) -> ParseReport {
         min_s: times[0],
         steps,
     }
+}
+
+/// Physics alone (the arm holding still under zero torque for 2,000 steps, after a settle)
+/// and the whole wipe task closed loop, wall time against simulated time.
+pub fn sim_bench(runs: usize) {
+    use crate::control::ArmInterface;
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("programs");
+    let file = dir.join("wipe_whiteboard.tact");
+    let Ok(text) = std::fs::read_to_string(&file) else {
+        eprintln!("error: cannot read {}", file.display());
+        return;
+    };
+    let src = SourceFile::new("programs/wipe_whiteboard.tact", text);
+    let Some(plan) = crate::plan::compile(&src, &dir).0 else {
+        eprintln!("error: the bundled program does not compile");
+        return;
+    };
+    let Ok(model) = crate::runtime::model_for(&plan, &dir) else { return };
+    let q0 = plan.steps.iter().find_map(|s| match &s.kind {
+        crate::plan::StepKind::MoveJoint { target, .. } => Some(target.clone()),
+        _ => None,
+    });
+    let q0 = q0.unwrap_or_else(|| vec![0.0; model.dof()]);
+    let config = crate::sim::SimConfig::default();
+    if let Ok(mut world) = crate::sim::World::new(&plan, &model, &q0, config) {
+        let zero = crate::robot::dynamics::JointVector::zeros();
+        let (med, p99) = time_us(2000, || {
+            world.command(&zero);
+            let _ = world.step();
+        });
+        println!(
+            "physics step (rapier, {} links + compliant tool, tilt compliance {}, {} solver iteration(s)): median {med:.1} µs, p99 {p99:.1} µs",
+            model.dof(),
+            if config.tilt_compliance { "on" } else { "off" },
+            config.solver_iterations
+        );
+    }
+    let mut rtf = Vec::new();
+    let mut simulated = 0.0;
+    for _ in 0..runs {
+        let t = Instant::now();
+        match crate::runtime::run(&plan, &dir, crate::runtime::RunOptions::default()) {
+            Ok(summary) => {
+                let wall = t.elapsed().as_secs_f64();
+                simulated = summary.duration;
+                rtf.push(summary.duration / wall);
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return;
+            }
+        }
+    }
+    rtf.sort_by(f64::total_cmp);
+    let ticks = (simulated / config.dt).round();
+    println!(
+        "closed loop, wipe_whiteboard.tact: {simulated:.2} s simulated ({ticks} ticks), real-time factor median {:.1}× (best {:.1}×), {:.1} µs per tick",
+        percentile(&rtf, 0.5),
+        rtf[rtf.len() - 1],
+        1e6 / (percentile(&rtf, 0.5) * 1e3)
+    );
 }

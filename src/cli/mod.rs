@@ -66,6 +66,9 @@ a failed expectation or errors in the script, 2 when a file cannot be read."
         /// Cruise speed of every hybrid step in m/s, overriding the script.
         #[arg(long)]
         speed: Option<f64>,
+        /// Also model the felt's tilt compliance (more faithful, about 35 % slower).
+        #[arg(long)]
+        tilt_compliance: bool,
     },
     /// Inspect a robot description (URDF): joints, kinematics, dynamics, inverse kinematics.
     Robot {
@@ -84,7 +87,7 @@ pub fn main() -> ExitCode {
     let code = match cli.command {
         Command::Check { files } => check(&files),
         Command::Compile { file, output } => compile(&file, output.as_deref()),
-        Command::Run { file, policy, speed } => run(&file, policy, speed),
+        Command::Run { file, policy, speed, tilt_compliance } => run(&file, policy, speed, tilt_compliance),
         Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };
@@ -225,7 +228,7 @@ fn parse_policy(s: &str) -> Result<plan::Policy, String> {
     plan::Policy::from_name(s).ok_or_else(|| format!("`{s}` is not a policy: case1, case2, case3, case4, conventional"))
 }
 
-fn run(file: &Path, policy: Option<plan::Policy>, speed: Option<f64>) -> u8 {
+fn run(file: &Path, policy: Option<plan::Policy>, speed: Option<f64>, tilt_compliance: bool) -> u8 {
     if let Some(v) = speed {
         if !(v.is_finite() && v > 0.0) {
             eprintln!("error: --speed must be a positive number of m/s");
@@ -236,7 +239,8 @@ fn run(file: &Path, policy: Option<plan::Policy>, speed: Option<f64>) -> u8 {
         Ok(p) => p,
         Err(code) => return code,
     };
-    let options = crate::runtime::RunOptions {
+    let mut options = crate::runtime::RunOptions { policy, speed, ..Default::default() };
+    options.sim.tilt_compliance = tilt_compliance;
         policy,
         speed,
         ..Default::default()

@@ -80,6 +80,8 @@ pub struct Session<'a> {
     hold: Isometry3<f64>,
     saturated_ticks: usize,
     reports: Vec<StepReport>,
+    /// Tool mass and centre of mass (tip-link frame), for the sensor's weight compensation.
+    payload: (f64, Vector3<f64>),
 }
 
 /// Run a plan from its first joint move's start. `base_dir` resolves the URDF.
@@ -132,6 +134,7 @@ impl<'a> Session<'a> {
             hold,
             saturated_ticks: 0,
             reports: Vec::new(),
+            payload: (m, c),
         })
     }
 
@@ -317,7 +320,7 @@ impl Session<'_> {
     fn contact_wrench_tool_frame(&self) -> Vector6<f64> {
         let reading = self.world.reading().wrench;
         let pose = self.current_pose();
-        let (mass, com, _) = tool_payload(self.plan);
+        let (mass, com) = self.payload;
         let flange = pose * self.tcp.inverse();
         let com_w = (flange * nalgebra::Point3::from(com)).coords;
         let weight = GRAVITY * mass;

@@ -28,6 +28,9 @@ pub struct SimConfig {
     /// Solver iterations (simulation.md: 1 is as accurate for this scene and 3× faster).
     pub solver_iterations: usize,
     pub stabilization_iterations: usize,
+    /// Model the felt's tilt compliance (two more joints, about 35 % slower) besides its
+    /// normal compliance.
+    pub tilt_compliance: bool,
     /// Solve friction in the penetration-correcting pass too (rapier's default: no).
     pub friction_in_bias_pass: bool,
     pub sensor: SensorConfig,
@@ -38,8 +41,9 @@ impl Default for SimConfig {
         SimConfig {
             dt: 1e-3,
             solver_iterations: 1,
-            stabilization_iterations: 2,
+            stabilization_iterations: 1,
             friction_in_bias_pass: false,
+            tilt_compliance: false,
             sensor: SensorConfig::default(),
         }
     }
@@ -150,9 +154,9 @@ impl World {
         };
 
         // The tool: its own body on a compliant joint at the TCP (the felt or pad): free to
-        // move along the tool's z and to tilt about x and y against implicit springs, so a
-        // face meets a slightly skewed surface flat, and a touchdown is absorbed by the
-        // felt instead of stopping the whole arm in one step.
+        // move along the tool's z against an implicit spring-damper, so a touchdown is
+        // absorbed by the felt instead of stopping the whole arm in one step; optionally
+        // also to tilt about x and y, so a face meets a skewed surface flat.
         let tcp = crate::plan::check::from_pose(&plan.tool.tcp);
         let tcp_in_link = model.tip_offset * tcp;
         let mut rest = poses.clone();
@@ -194,8 +198,10 @@ impl World {
         ];
         let mut parent_body = links[n - 1];
         let mut tool_body = parent_body;
-        for (i, (mask, axis, turn, stiffness, damping, anchor)) in felt.into_iter().enumerate() {
-            let last = i == 2;
+        // Tilt compliance costs two more multibody links: 23 µs instead of 17 µs per step.
+        let joints = if config.tilt_compliance { 3 } else { 1 };
+        for (i, (mask, axis, turn, stiffness, damping, anchor)) in felt.into_iter().take(joints).enumerate() {
+            let last = i + 1 == joints;
             let mut b = RigidBodyBuilder::dynamic()
                 .pose(pose_to_glam(&rest_pose))
                 .can_sleep(false);
