@@ -280,7 +280,9 @@ pub fn sim_bench(runs: usize) {
         eprintln!("error: the bundled program does not compile");
         return;
     };
-    let Ok(model) = crate::runtime::model_for(&plan, &dir) else { return };
+    let Ok(model) = crate::runtime::model_for(&plan, &dir) else {
+        return;
+    };
     let q0 = plan.steps.iter().find_map(|s| match &s.kind {
         crate::plan::StepKind::MoveJoint { target, .. } => Some(target.clone()),
         _ => None,

@@ -87,7 +87,12 @@ pub fn main() -> ExitCode {
     let code = match cli.command {
         Command::Check { files } => check(&files),
         Command::Compile { file, output } => compile(&file, output.as_deref()),
-        Command::Run { file, policy, speed, tilt_compliance } => run(&file, policy, speed, tilt_compliance),
+        Command::Run {
+            file,
+            policy,
+            speed,
+            tilt_compliance,
+        } => run(&file, policy, speed, tilt_compliance),
         Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };
@@ -239,12 +244,12 @@ fn run(file: &Path, policy: Option<plan::Policy>, speed: Option<f64>, tilt_compl
         Ok(p) => p,
         Err(code) => return code,
     };
-    let mut options = crate::runtime::RunOptions { policy, speed, ..Default::default() };
-    options.sim.tilt_compliance = tilt_compliance;
+    let mut options = crate::runtime::RunOptions {
         policy,
         speed,
         ..Default::default()
     };
+    options.sim.tilt_compliance = tilt_compliance;
     match crate::runtime::run(&plan, &base_dir(file), options) {
         Ok(summary) => {
             println!("{summary}");
