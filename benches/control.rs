@@ -5,4 +5,5 @@ fn main() {
         tactus::cli::bench::ik_bench(&m, 10_000);
     }
     tactus::cli::bench::tick_bench(20_000);
+    tactus::cli::bench::sim_bench(5);
 }

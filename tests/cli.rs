@@ -75,3 +75,18 @@ fn non_utf8_and_oversized_files_are_clear_errors() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("error[E009]"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn run_exit_status_says_whether_the_task_completed() {
+    let ok = tactus(&["run", "programs/wipe_whiteboard.tact"]);
+    assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stdout));
+    let text = String::from_utf8_lossy(&ok.stdout);
+    assert!(text.contains("policy case1") && text.ends_with("completed\n"), "{text}");
+    // Case 2 gives the motion term no force on the selected axes: the eraser tips over
+    // under the path's acceleration and the supervision stops the arm.
+    let stopped = tactus(&["run", "programs/wipe_whiteboard.tact", "--policy", "case2"]);
+    assert_eq!(stopped.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&stopped.stdout).contains("protective stop"));
+    let bad = tactus(&["run", "programs/wipe_whiteboard.tact", "--policy", "case9"]);
+    assert_eq!(bad.status.code(), Some(2));
+}

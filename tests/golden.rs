@@ -96,3 +96,20 @@ fn every_error_code_is_documented() {
         );
     }
 }
+
+/// Every program runs on the simulated arm to its golden summary (the simulation is
+/// deterministic: the same binary gives bit-identical runs).
+#[test]
+fn programs_run_to_their_golden_summaries() {
+    for p in files(&root().join("programs"), "tact") {
+        let name = p.file_stem().and_then(|s| s.to_str()).expect("file name").to_string();
+        let src = source(&format!("programs/{name}.tact"));
+        let plan = tactus::plan::compile(&src, &root().join("programs")).0.expect("plan");
+        let summary = tactus::runtime::run(&plan, &root().join("programs"), Default::default()).expect("run");
+        assert!(summary.ok(), "{name} did not complete:\n{summary}");
+        assert_golden(
+            &root().join(format!("tests/golden/runs/{name}.summary")),
+            &format!("{summary}\n"),
+        );
+    }
+}

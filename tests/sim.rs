@@ -27,8 +27,8 @@ fn rapier_arm_matches_our_kinematics() {
     let model = tactus::runtime::model_for(&p, &common::root().join("programs")).expect("model");
     let world = World::new(&p, &model, &Q, SimConfig::default()).expect("world");
     let r = world.reading();
-    for i in 0..6 {
-        assert!((r.q[i] - Q[i]).abs() < 1e-12, "joint {i}: {} vs {}", r.q[i], Q[i]);
+    for (i, q) in Q.iter().enumerate() {
+        assert!((r.q[i] - q).abs() < 1e-12, "joint {i}: {} vs {q}", r.q[i]);
     }
     let ours = model.tip_pose(&Q) * tactus::plan::check::from_pose(&p.tool.tcp);
     let theirs = world.tcp_pose_from_rapier();
@@ -73,4 +73,146 @@ fn free_motion_under_gravity_matches_the_controllers_forward_dynamics() {
         "rapier and our dynamics differ by {err} rad after 0.1 s (moved {moved})"
     );
     let _ = Vector3::<f64>::zeros();
+}
+
+/// A board the controller knows exactly (no deviation), μ = 0.35.
+const EXACT_BOARD: &str = r#"task "validation"
+robot rpy6 from "robots/rpy6.urdf"
+tool eraser { mass 0.15 kg; tcp (0, 0, 0.045) m; shape box (0.12, 0.05, 0.03) m; compliance stiffness 20000 N/m damping 200 Ns/m }
+frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg
+workpiece whiteboard box (0.9, 1.2, 0.02) m at board { friction 0.35 }
+friction 0.35
+home = joints (0, 40, 85, 0, -35, 0) deg
+start = pose in board (0, -0.10, -0.02) m
+move to home speed 30 deg/s
+move linear to start speed 0.1 m/s
+zero sensor
+contact in board { approach +z speed 0.02 m/s; until force z >= 5 N within 5 s }
+"#;
+
+fn exact_plan(extra: &str) -> tactus::plan::Plan {
+    let src = SourceFile::new("validation.tact", format!("{EXACT_BOARD}{extra}"));
+    let (plan, diags) = tactus::plan::compile(&src, &common::root().join("programs"));
+    assert!(diags.is_empty(), "{}", tactus::diag::render_all(&diags, &src));
+    plan.expect("plan")
+}
+
+fn board_rotation(p: &tactus::plan::Plan) -> nalgebra::UnitQuaternion<f64> {
+    tactus::plan::check::from_pose(&p.frames[0].pose).rotation
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+#[test]
+fn pressing_10_n_at_rest_reads_10_n_and_the_contact_forces_balance_the_command() {
+    use nalgebra::Vector6;
+    use tactus::plan::Switching;
+    let p = exact_plan("");
+    let mut s =
+        tactus::runtime::Session::new(&p, &common::root().join("programs"), Default::default()).expect("session");
+    s.steps(&p.steps).expect("approach");
+    let frame = board_rotation(&p);
+    let sw = Switching::from_selected([false, false, true], [true, true, false]);
+    let samples = s
+        .press(&frame, &frame, sw, &Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0), 2.0)
+        .expect("press");
+    let last = &samples[samples.len() - 500..];
+    let sensed = mean(&last.iter().map(|x| x.applied[2]).collect::<Vec<_>>());
+    assert!((sensed - 10.0).abs() < 0.2, "sensor reads {sensed} N, not 10 N ± 2 %");
+    // The solver's contact force on the tool balances the commanded normal force.
+    let n = frame * Vector3::z();
+    let contact = mean(&last.iter().map(|x| -x.contact.force.dot(&n)).collect::<Vec<_>>());
+    let command = mean(&last.iter().map(|x| x.command[2]).collect::<Vec<_>>());
+    assert!((contact - 10.0).abs() < 0.2, "contact normal force {contact} N");
+    assert!(
+        (contact - command).abs() < 0.02 * command.abs(),
+        "contact {contact} N vs command {command} N"
+    );
+}
+
+#[test]
+fn sliding_at_constant_speed_gives_the_friction_coefficient() {
+    let p = exact_plan(
+        "wipe in board { force z 10 N; moment x 0 Nm, y 0 Nm; path line to (0, 0.10, 0) m; speed 0.1 m/s; accel 1 m/s^2 }\n",
+    );
+    let summary = tactus::runtime::run(&p, &common::root().join("programs"), Default::default()).expect("run");
+    assert!(summary.stop.is_none(), "{summary}");
+    let m = summary
+        .steps
+        .iter()
+        .find_map(|s| s.metrics.as_ref())
+        .expect("wipe metrics");
+    let mu = m.friction_ratio().expect("cruise samples");
+    assert!((mu - 0.35).abs() < 0.05 * 0.35, "tangential/normal = {mu}, μ = 0.35");
+}
+
+#[test]
+fn one_edge_contact_gives_force_times_half_width() {
+    use nalgebra::{UnitQuaternion, Vector6};
+    use tactus::plan::Switching;
+    let p = exact_plan("");
+    let mut s =
+        tactus::runtime::Session::new(&p, &common::root().join("programs"), Default::default()).expect("session");
+    s.steps(&p.steps).expect("approach");
+    let frame = board_rotation(&p);
+    // Tilt the eraser 8° about its long (x) axis: only one long edge, at y = ±25 mm, touches.
+    let tilted = frame * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 8f64.to_radians());
+    let sw = Switching::from_selected([false, false, true], [false; 3]);
+    let samples = s
+        .press(&frame, &tilted, sw, &Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0), 2.0)
+        .expect("press");
+    let last = &samples[samples.len() - 300..];
+    let inv = frame.inverse();
+    let normal = mean(&last.iter().map(|x| (inv * x.contact.force).z.abs()).collect::<Vec<_>>());
+    let mx = mean(
+        &last
+            .iter()
+            .map(|x| (inv * x.contact.moment).x.abs())
+            .collect::<Vec<_>>(),
+    );
+    let expected = normal * 0.025 * 8f64.to_radians().cos();
+    assert!(normal > 5.0, "pressing: {normal} N");
+    assert!(
+        (mx - expected).abs() < 0.05 * expected,
+        "edge moment {mx} N·m, expected {expected} N·m (F · half-width)"
+    );
+}
+
+#[test]
+fn two_runs_are_bit_identical() {
+    let p = plan("wipe_whiteboard");
+    let a = tactus::runtime::run(&p, &common::root().join("programs"), Default::default()).expect("run");
+    let b = tactus::runtime::run(&p, &common::root().join("programs"), Default::default()).expect("run");
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    assert_eq!(a.to_string(), b.to_string());
+}
+
+#[test]
+fn the_whiteboard_task_completes_with_the_eraser_on_the_board() {
+    let p = plan("wipe_whiteboard");
+    let summary = tactus::runtime::run(&p, &common::root().join("programs"), Default::default()).expect("run");
+    assert!(summary.ok(), "{summary}");
+    let m = summary
+        .steps
+        .iter()
+        .find_map(|s| s.metrics.as_ref())
+        .expect("wipe metrics");
+    assert_eq!(m.policy, tactus::plan::Policy::Case1);
+    assert!(m.rms_error() < 0.1 * m.target(), "RMS force error {} N", m.rms_error());
+    assert_eq!(m.contact_loss, 0.0);
+    assert!(m.samples > 300, "the wipe must actually move ({} samples)", m.samples);
+}
+
+#[test]
+fn nan_in_the_sensor_stops_the_arm_with_a_reason() {
+    // A sensor offset of NaN poisons every reading: the controller refuses to act on it.
+    let p = plan("wipe_whiteboard");
+    let mut options = tactus::runtime::RunOptions::default();
+    options.sim.sensor.offset[2] = f64::NAN;
+    let summary = tactus::runtime::run(&p, &common::root().join("programs"), options).expect("run");
+    let stop = summary.stop.as_ref().expect("a protective stop");
+    assert!(stop.reason.contains("sensor"), "{}", stop.reason);
+    assert!(!summary.ok());
 }

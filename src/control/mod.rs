@@ -71,6 +71,9 @@ pub struct Command {
     pub saturated: [bool; MAX_DOF],
     /// The control wrench `F`, task frame.
     pub wrench: Vector6<f64>,
+    /// The force/moment loop's command `S F_fm` (eq. 10), task frame: what the contact
+    /// should carry.
+    pub force_command: Vector6<f64>,
     /// Virtual target of eqs. (4)–(5), world.
     pub virtual_pose: Isometry3<f64>,
     /// Joint angles of the virtual target from the IK step (eq. 6) and its residual.
@@ -195,6 +198,7 @@ impl Controller {
             tau,
             saturated,
             wrench: Vector6::zeros(),
+            force_command: Vector6::zeros(),
             virtual_pose: pose,
             virtual_q: *q_ref,
             ik_residual: 0.0,
@@ -335,6 +339,7 @@ impl Controller {
             tau,
             saturated,
             wrench,
+            force_command: s.component_mul(&f_fm),
             virtual_pose,
             virtual_q: vq,
             ik_residual: ve.amax(),

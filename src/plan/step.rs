@@ -527,6 +527,33 @@ pub enum Metric {
     Duration,
 }
 
+impl Metric {
+    /// The name a script uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::Tilt => "tilt",
+            Metric::ForceError => "force_error",
+            Metric::Force => "force",
+            Metric::Moment => "moment",
+            Metric::ContactLoss => "contact_loss",
+            Metric::PathError => "path_error",
+            Metric::Duration => "duration",
+        }
+    }
+}
+
+impl Statistic {
+    pub fn name(self) -> &'static str {
+        match self {
+            Statistic::Max => "max",
+            Statistic::Min => "min",
+            Statistic::Mean => "mean",
+            Statistic::Rms => "rms",
+            Statistic::Final => "final",
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ExpectationSpec {
     pub statistic: Statistic,

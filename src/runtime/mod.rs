@@ -105,7 +105,7 @@ pub struct PressSample {
     pub applied: Vector6<f64>,
     /// The solver's contact force and moment on the tool (world, about the TCP).
     pub contact: crate::sim::ContactReading,
-    /// The controller's wrench command `F`, task frame.
+    /// The force loop's command `S F_fm`, task frame.
     pub command: Vector6<f64>,
 }
 
@@ -184,7 +184,7 @@ impl<'a> Session<'a> {
             out.push(PressSample {
                 applied: self.applied_wrench(frame),
                 contact: *self.world.contact(),
-                command: cmd.wrench,
+                command: cmd.force_command,
             });
         }
         self.hold = self.current_pose();
@@ -294,6 +294,14 @@ impl Session<'_> {
                 Ok((StepOutcome::Done, None))
             }
             StepKind::Repeat { .. } => Ok((StepOutcome::Done, None)),
+        }
+    }
+
+    /// A nominal frame moved with the deviation of the workpiece it lies on (the first one).
+    fn actual_frame(&self, nominal: &Isometry3<f64>) -> Isometry3<f64> {
+        match self.plan.workpieces.first() {
+            Some(w) => from_pose(&w.actual) * from_pose(&w.nominal).inverse() * nominal,
+            None => *nominal,
         }
     }
 
@@ -496,6 +504,9 @@ impl Session<'_> {
         self.ctrl.gains = h.gains;
         let speed = self.options.speed.unwrap_or(h.speed);
         let frame = from_pose(&h.frame_pose);
+        // The step's frame carried onto the real part (its deviation), for tilt and the
+        // friction decomposition: the controller never sees this.
+        let surface = self.actual_frame(&frame);
         let orientation = frame.rotation
             * UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
                 h.orientation[3],
@@ -569,7 +580,7 @@ impl Session<'_> {
             // Supervision and metrics on the state after the step.
             let applied = self.applied_wrench(&frame.rotation);
             let contact = *self.world.contact();
-            let tilt = self.world.tilt();
+            let tilt = (self.world.tool_face_pose().rotation * Vector3::z()).angle(&(surface.rotation * Vector3::z()));
             let force = contact.force.norm();
             let moment = contact.moment.norm();
             if force > h.limits.force {
@@ -610,7 +621,7 @@ impl Session<'_> {
                 // Sensed friction: tangential over normal contact force while cruising.
                 // Decomposed against the real surface, not the nominal frame.
                 if a == 0.0 && v > 0.0 && contact.touching() {
-                    let n = self.world.surface_normal();
+                    let n = surface.rotation * Vector3::z();
                     let normal = contact.force.dot(&n);
                     let tangential = (contact.force - n * normal).norm();
                     metrics.record_friction(tangential, normal.abs());

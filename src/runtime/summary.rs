@@ -254,8 +254,7 @@ impl fmt::Display for RunSummary {
         }
         for e in &self.expectations {
             let (u, k) = unit(e.spec.metric);
-            let stat = format!("{:?}", e.spec.statistic).to_lowercase();
-            let metric = format!("{:?}", e.spec.metric);
+            let (stat, metric) = (e.spec.statistic.name(), e.spec.metric.name());
             let measured = e
                 .measured
                 .map_or("not measured".to_string(), |m| format!("{:.3} {u}", m * k));

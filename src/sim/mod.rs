@@ -329,16 +329,6 @@ impl World {
         &self.contact
     }
 
-    /// The tool's tilt against the actual surface it touches (or the first workpiece), rad.
-    pub fn tilt(&self) -> f64 {
-        let Some((_, surface)) = self.workpieces.first() else {
-            return 0.0;
-        };
-        let tool_z = self.tool_face_pose().rotation * Vector3::z();
-        let normal = surface.rotation * Vector3::z();
-        tool_z.angle(&normal)
-    }
-
     /// Joint state read from the multibody.
     fn joint_state(&self) -> (JointVector, JointVector) {
         let mut q = JointVector::zeros();
@@ -352,13 +342,6 @@ impl World {
             }
         }
         (q, qd)
-    }
-
-    /// The real normal (into the part) of the first workpiece's surface, world.
-    pub fn surface_normal(&self) -> Vector3<f64> {
-        self.workpieces
-            .first()
-            .map_or(Vector3::z(), |(_, pose)| pose.rotation * Vector3::z())
     }
 
     /// The tool face (TCP of the compliant tool body) as it really is, world.
