@@ -618,6 +618,9 @@ impl Session<'_> {
             }
             if moving && t <= settle + prof.duration() {
                 metrics.record(&applied, tilt, contact.touching(), deviation, dt);
+                if contact.touching() {
+                    metrics.record_corners(contact.corner_count());
+                }
                 // Sensed friction: tangential over normal contact force while cruising.
                 // Decomposed against the real surface, not the nominal frame.
                 if a == 0.0 && v > 0.0 && contact.touching() {

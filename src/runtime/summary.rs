@@ -29,6 +29,8 @@ pub struct HybridMetrics {
     pub peak_tilt: f64,
     pub contact_loss: f64,
     pub max_deviation: f64,
+    /// Fewest face corners that carried load at one tick while moving (4: flat face).
+    pub min_corners: u32,
     /// Σ tangential and Σ normal contact force while cruising at constant speed.
     pub friction_tangential: f64,
     pub friction_normal: f64,
@@ -50,6 +52,7 @@ impl HybridMetrics {
             peak_tilt: 0.0,
             contact_loss: 0.0,
             max_deviation: 0.0,
+            min_corners: 4,
             friction_tangential: 0.0,
             friction_normal: 0.0,
         }
@@ -77,6 +80,10 @@ impl HybridMetrics {
         if !touching {
             self.contact_loss += dt;
         }
+    }
+
+    pub fn record_corners(&mut self, corners: u32) {
+        self.min_corners = self.min_corners.min(corners);
     }
 
     pub fn record_friction(&mut self, tangential: f64, normal: f64) {
@@ -236,8 +243,12 @@ impl fmt::Display for RunSummary {
                 )?;
                 writeln!(
                     f,
-                    "      peak tilt {:.3}°, contact lost {:.3} s, max path deviation {:.2} mm{}",
+                    "      peak tilt {:.3}°, {}, contact lost {:.3} s, max path deviation {:.2} mm{}",
                     m.peak_tilt.to_degrees(),
+                    match m.min_corners {
+                        4 => "face contact throughout (4 corners)".to_string(),
+                        c => format!("down to {c} corner(s) in contact"),
+                    },
                     m.contact_loss,
                     m.max_deviation * 1e3,
                     m.friction_ratio()

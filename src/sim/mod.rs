@@ -28,6 +28,11 @@ pub struct SimConfig {
     /// Solver iterations (simulation.md: 1 is as accurate for this scene and 3× faster).
     pub solver_iterations: usize,
     pub stabilization_iterations: usize,
+    /// Contact softness (rapier scales it by each contact's effective mass): natural
+    /// frequency, Hz, and damping ratio. Default 30 Hz (rapier's own frequency) with ζ = 1
+    /// (rapier's ζ = 10 is heavily overdamped and lets a rigid face ride on one edge).
+    pub contact_hz: f64,
+    pub contact_damping_ratio: f64,
     /// Model the felt's tilt compliance (two more joints, about 35 % slower) besides its
     /// normal compliance.
     pub tilt_compliance: bool,
@@ -43,6 +48,8 @@ impl Default for SimConfig {
             solver_iterations: 1,
             stabilization_iterations: 1,
             friction_in_bias_pass: false,
+            contact_hz: 30.0,
+            contact_damping_ratio: 1.0,
             tilt_compliance: false,
             sensor: SensorConfig::default(),
         }
@@ -106,6 +113,11 @@ impl World {
         // impulse of the penetration-correcting pass carries no friction and the sliding
         // friction falls below μ·N.
         physics.integration_parameters.friction_model = FrictionModel::Coulomb;
+        // The felt's local compliance: soft enough that a face meeting a slightly skewed
+        // surface carries load on all four corners instead of rocking between edges.
+        let soft = SpringCoefficients::new(config.contact_hz, config.contact_damping_ratio);
+        physics.integration_parameters.contact_softness = soft;
+        physics.integration_parameters.static_contact_softness = soft;
         physics.integration_parameters.friction_in_bias_pass = config.friction_in_bias_pass;
 
         let base = physics.insert_body(RigidBodyBuilder::fixed());
@@ -360,6 +372,7 @@ impl World {
     fn contact_wrench(&self) -> ContactReading {
         let dt = self.physics.integration_parameters.dt;
         let tcp = self.tcp_pose_from_rapier().translation.vector;
+        let face = self.tool_face_pose();
         let mut out = ContactReading::default();
         // Moments about the nominal TCP on the flange, where the sensor's frame is.
         for (wp, _) in &self.workpieces {
@@ -385,6 +398,8 @@ impl World {
                     out.force += f;
                     out.moment += (at - tcp).cross(&f);
                     out.points += 1;
+                    out.corners |=
+                        ContactReading::quadrant(&face.inverse_transform_point(&nalgebra::Point3::from(at)).coords);
                 }
             }
         }

@@ -1,8 +1,6 @@
 //! The wrist force/torque sensor, and the mapping of the script's tool compliance onto
 //! rapier's contact softness.
 
-use crate::plan::Plan;
-use crate::robot::RobotModel;
 use nalgebra::{Isometry3, Vector3, Vector6};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -16,11 +14,25 @@ pub struct ContactReading {
     pub moment: Vector3<f64>,
     /// Contact points carrying load.
     pub points: usize,
+    /// Which quadrants of the tool's working face carry load: bit 0 (−x, −y), 1 (+x, −y),
+    /// 2 (−x, +y), 3 (+x, +y) in the tool frame. A flat face touches with all four corners,
+    /// an edge with two, a corner with one.
+    pub corners: u8,
 }
 
 impl ContactReading {
     pub fn touching(&self) -> bool {
         self.points > 0
+    }
+
+    /// Number of face corners carrying load.
+    pub fn corner_count(&self) -> u32 {
+        self.corners.count_ones()
+    }
+
+    /// Quadrant bit of a contact point given in the tool (TCP) frame.
+    pub fn quadrant(p: &Vector3<f64>) -> u8 {
+        1 << (usize::from(p.x > 0.0) + 2 * usize::from(p.y > 0.0))
     }
 }
 
@@ -110,35 +122,4 @@ pub fn rapier_tangents(d: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let b = d.x * d.y * a;
     let t1 = Vector3::new(b, sign + d.y * d.y * a, -d.y);
     (t1, d.cross(&t1))
-}
-
-/// Contact softness `(frequency Hz, damping ratio)` that gives the script's tool
-/// compliance (N/m, N·s/m) for the arm's effective mass along the tool axis at `q0`.
-/// rapier scales its softness by each constraint's effective mass, so this is the
-/// equivalent single spring-damper; with several contact points it is approximate.
-pub fn contact_softness(plan: &Plan, model: &RobotModel, q0: &[f64]) -> (f64, f64) {
-    let tcp = crate::plan::check::from_pose(&plan.tool.tcp);
-    let f = model.frames(q0);
-    let (jac, pose) = model.jacobian_fixed(&f, &tcp);
-    let mut m = model.crba(&f);
-    for (i, j) in model.joints.iter().enumerate() {
-        m[(i, i)] += j.armature;
-    }
-    let m_eff = m
-        .cholesky()
-        .map(|c| {
-            let n = pose.rotation * Vector3::z();
-            let jl = jac.fixed_rows::<3>(0);
-            let a = jl * c.inverse() * jl.transpose();
-            1.0 / (n.transpose() * a * n)[0]
-        })
-        .unwrap_or(1.0)
-        .clamp(0.1, 1e3)
-        + plan.tool.mass;
-    let k = plan.tool.compliance.stiffness;
-    let c = plan.tool.compliance.damping;
-    (
-        (k / m_eff).sqrt() / (2.0 * std::f64::consts::PI),
-        c / (2.0 * (k * m_eff).sqrt()),
-    )
 }
