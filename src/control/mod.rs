@@ -14,7 +14,7 @@ pub mod switching;
 pub mod virtual_target;
 
 use crate::plan::{Gains, Policy, Switching};
-use crate::robot::dynamics::{task_inertia, Jacobian, JointVector, GRAVITY, MAX_DOF};
+use crate::robot::dynamics::{task_inertia, Jacobian, JointMatrix, JointVector, GRAVITY, MAX_DOF};
 use crate::robot::ik::{dls_step, pose_error};
 use crate::robot::RobotModel;
 use nalgebra::{Isometry3, Matrix6, UnitQuaternion, Vector3, Vector6};
@@ -154,6 +154,32 @@ impl Controller {
         self.virtual_q = None;
     }
 
+    /// Joint-space dynamics with the armature and damping the arm really has:
+    /// `M + diag(armature)` and `h = C q̇ + g + D q̇`.
+    fn joint_dynamics(&self, frames: &crate::robot::dynamics::Frames, qd: &[f64]) -> (JointMatrix, JointVector) {
+        let n = self.model.dof();
+        let mut m = self.model.crba(frames);
+        let mut h = self.model.rnea(frames, qd, &[0.0; MAX_DOF][..n], &GRAVITY);
+        for i in 0..n {
+            m[(i, i)] += self.armature[i];
+            h[i] += self.joint_damping[i] * qd[i];
+        }
+        (m, h)
+    }
+
+    /// Clip torques to the effort limits; which joints were clipped is reported.
+    fn saturate(&self, tau: &mut JointVector) -> [bool; MAX_DOF] {
+        let mut saturated = [false; MAX_DOF];
+        for i in 0..self.model.dof() {
+            let lim = self.effort[i];
+            if lim > 0.0 && tau[i].abs() > lim {
+                tau[i] = tau[i].clamp(-lim, lim);
+                saturated[i] = true;
+            }
+        }
+        saturated
+    }
+
     /// Joint-space motion (`move`): computed torque `τ = M (q̈_r + K_p e + K_d ė) + h`, with
     /// the armature and damping the arm has. Not the seed's method: plain motion control.
     pub fn joint_tick(
@@ -172,27 +198,13 @@ impl Controller {
             });
         }
         let frames = self.model.frames(state.q.as_slice());
-        let mut m = self.model.crba(&frames);
-        let mut h = self
-            .model
-            .rnea(&frames, state.qd.as_slice(), &[0.0; MAX_DOF][..n], &GRAVITY);
-        for i in 0..n {
-            m[(i, i)] += self.armature[i];
-            h[i] += self.joint_damping[i] * state.qd[i];
-        }
+        let (m, h) = self.joint_dynamics(&frames, state.qd.as_slice());
         let acc = qdd_ref + (q_ref - state.q) * kp + (qd_ref - state.qd) * kd;
         let mut tau = m * acc + h;
-        let mut saturated = [false; MAX_DOF];
-        for i in 0..n {
-            let lim = self.effort[i];
-            if lim > 0.0 && tau[i].abs() > lim {
-                tau[i] = tau[i].clamp(-lim, lim);
-                saturated[i] = true;
-            }
-        }
         for i in n..MAX_DOF {
             tau[i] = 0.0;
         }
+        let saturated = self.saturate(&mut tau);
         let (_, pose) = self.model.jacobian_fixed(&frames, &self.tool);
         Ok(Command {
             tau,
@@ -232,13 +244,7 @@ impl Controller {
         let frames = self.model.frames(q);
         let (jac, pose) = self.model.jacobian_fixed(&frames, &self.tool);
 
-        // Joint-space dynamics with the armature and damping the arm really has.
-        let mut m = self.model.crba(&frames);
-        let mut h = self.model.rnea(&frames, qd, &[0.0; MAX_DOF][..n], &GRAVITY);
-        for i in 0..n {
-            m[(i, i)] += self.armature[i];
-            h[i] += self.joint_damping[i] * qd[i];
-        }
+        let (m, h) = self.joint_dynamics(&frames, qd);
         let m_inv = m.cholesky().ok_or(ControlError::BadMassMatrix)?.inverse();
 
         // Task frame: axes of the constrained space, origin at the TCP.
@@ -327,14 +333,7 @@ impl Controller {
 
         // τ = Jᵀ F, clipped to the effort limits.
         let mut tau = jc.transpose() * wrench;
-        let mut saturated = [false; MAX_DOF];
-        for i in 0..n {
-            let lim = self.effort[i];
-            if lim > 0.0 && tau[i].abs() > lim {
-                tau[i] = tau[i].clamp(-lim, lim);
-                saturated[i] = true;
-            }
-        }
+        let saturated = self.saturate(&mut tau);
         Ok(Command {
             tau,
             saturated,
