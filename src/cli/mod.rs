@@ -26,7 +26,7 @@ pub const EXIT_USAGE: u8 = 2;
     long_about = "Tactus checks and compiles task scripts (`*.tact`) with `move`, `contact` and `wipe` \
 commands into a step plan, and runs them with a decoupled hybrid force/position controller.\n\n\
 Exit status: 0 success, 1 errors in the script or a failed run, 2 bad usage or unreadable file.",
-    after_help = "Examples:\n  tactus check programs/*.tact\n  tactus compile programs/wipe_whiteboard.tact -o plan.json\n  tactus bench parse"
+    after_help = "Examples:\n  tactus run programs/wipe_whiteboard.tact\n  tactus run programs/wipe_whiteboard.tact --policy conventional --speed 0.2\n  tactus check programs/*.tact\n  tactus compile programs/wipe_whiteboard.tact -o plan.json\n  tactus robot info programs/robots/rpy6.urdf --json\n  tactus bench sim"
 )]
 struct Cli {
     #[command(subcommand)]
