@@ -283,11 +283,7 @@ pub fn sim_bench(runs: usize) {
     let Ok(model) = crate::runtime::model_for(&plan, &dir) else {
         return;
     };
-    let q0 = plan.steps.iter().find_map(|s| match &s.kind {
-        crate::plan::StepKind::MoveJoint { target, .. } => Some(target.clone()),
-        _ => None,
-    });
-    let q0 = q0.unwrap_or_else(|| vec![0.0; model.dof()]);
+    let q0 = crate::runtime::initial_q(&plan, &model);
     let config = crate::sim::SimConfig::default();
     if let Ok(mut world) = crate::sim::World::new(&plan, &model, &q0, config) {
         let zero = crate::robot::dynamics::JointVector::zeros();

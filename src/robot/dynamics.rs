@@ -62,39 +62,51 @@ impl RobotModel {
         f
     }
 
-    /// Recursive Newton–Euler: `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)` with gravity `gravity`
-    /// (pass zero to drop it). Rigid bodies only: armature and damping are not included.
-    pub fn rnea(&self, f: &Frames, qd: &[f64], qdd: &[f64], gravity: &Vector3<f64>) -> JointVector {
-        let n = f.n;
-        let mut w = [Vector3::zeros(); MAX_DOF];
-        let mut wd = [Vector3::zeros(); MAX_DOF];
-        let mut vd_o = [Vector3::zeros(); MAX_DOF]; // acceleration of the body origin
-        let mut force = [Vector3::zeros(); MAX_DOF];
-        let mut torque = [Vector3::zeros(); MAX_DOF]; // about the centre of mass
-                                                      // The base accelerates upwards at g: gravity acts on every body.
-        let (mut w_p, mut wd_p, mut vd_p, mut o_p) = (Vector3::zeros(), Vector3::zeros(), -gravity, Vector3::zeros());
-        for i in 0..n {
+    /// The forward recursion of Newton–Euler: angular velocity, angular acceleration and
+    /// the acceleration of each body's origin, for joint rates `qd`, `qdd` and a base that
+    /// accelerates at `base_acceleration` (`−g` puts gravity on every body).
+    fn forward_pass(&self, f: &Frames, qd: &[f64], qdd: &[f64], base_acceleration: Vector3<f64>) -> BodyMotion {
+        let mut m = BodyMotion {
+            w: [Vector3::zeros(); MAX_DOF],
+            wd: [Vector3::zeros(); MAX_DOF],
+            vd_o: [Vector3::zeros(); MAX_DOF],
+        };
+        let (mut w_p, mut wd_p, mut vd_p, mut o_p) =
+            (Vector3::zeros(), Vector3::zeros(), base_acceleration, Vector3::zeros());
+        for i in 0..f.n {
             let a = f.axis[i];
             let o = f.body[i].translation.vector;
             let r = o - o_p;
             let base = vd_p + wd_p.cross(&r) + w_p.cross(&w_p.cross(&r));
             match f.kind[i] {
                 JointKind::Prismatic => {
-                    w[i] = w_p;
-                    wd[i] = wd_p;
-                    vd_o[i] = base + 2.0 * w_p.cross(&(a * qd[i])) + a * qdd[i];
+                    m.w[i] = w_p;
+                    m.wd[i] = wd_p;
+                    m.vd_o[i] = base + 2.0 * w_p.cross(&(a * qd[i])) + a * qdd[i];
                 }
                 _ => {
-                    w[i] = w_p + a * qd[i];
-                    wd[i] = wd_p + a * qdd[i] + w_p.cross(&(a * qd[i]));
-                    vd_o[i] = base;
+                    m.w[i] = w_p + a * qd[i];
+                    m.wd[i] = wd_p + a * qdd[i] + w_p.cross(&(a * qd[i]));
+                    m.vd_o[i] = base;
                 }
             }
-            let c = f.com[i] - o;
+            (w_p, wd_p, vd_p, o_p) = (m.w[i], m.wd[i], m.vd_o[i], o);
+        }
+        m
+    }
+
+    /// Recursive Newton–Euler: `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)` with gravity `gravity`
+    /// (pass zero to drop it). Rigid bodies only: armature and damping are not included.
+    pub fn rnea(&self, f: &Frames, qd: &[f64], qdd: &[f64], gravity: &Vector3<f64>) -> JointVector {
+        let n = f.n;
+        let BodyMotion { w, wd, vd_o } = self.forward_pass(f, qd, qdd, -gravity);
+        let mut force = [Vector3::zeros(); MAX_DOF];
+        let mut torque = [Vector3::zeros(); MAX_DOF]; // about the centre of mass
+        for i in 0..n {
+            let c = f.com[i] - f.body[i].translation.vector;
             let vd_c = vd_o[i] + wd[i].cross(&c) + w[i].cross(&w[i].cross(&c));
             force[i] = f.mass[i] * vd_c;
             torque[i] = f.inertia[i] * wd[i] + w[i].cross(&(f.inertia[i] * w[i]));
-            (w_p, wd_p, vd_p, o_p) = (w[i], wd[i], vd_o[i], o);
         }
         let mut tau = JointVector::zeros();
         let (mut f_next, mut n_next, mut o_next) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
@@ -168,28 +180,24 @@ impl RobotModel {
         (jac, end)
     }
 
-    /// `J̇ q̇` at the point `p` (world) on the last body: its acceleration when `q̈ = 0`.
+    /// `J̇ q̇` at the point `p` (world) on the last body: its acceleration when `q̈ = 0`
+    /// (and no gravity).
     pub fn bias_acceleration(&self, f: &Frames, qd: &[f64], p: &Vector3<f64>) -> Vector6<f64> {
-        let (mut w, mut wd, mut vd, mut o_p) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
-        for i in 0..f.n {
-            let a = f.axis[i];
-            let o = f.body[i].translation.vector;
-            let r = o - o_p;
-            let base = vd + wd.cross(&r) + w.cross(&w.cross(&r));
-            match f.kind[i] {
-                JointKind::Prismatic => vd = base + 2.0 * w.cross(&(a * qd[i])),
-                _ => {
-                    vd = base;
-                    wd += w.cross(&(a * qd[i]));
-                    w += a * qd[i];
-                }
-            }
-            o_p = o;
-        }
-        let r = p - o_p;
-        let lin = vd + wd.cross(&r) + w.cross(&w.cross(&r));
+        let last = f.n - 1;
+        let m = self.forward_pass(f, qd, &[0.0; MAX_DOF][..f.n], Vector3::zeros());
+        let (w, wd) = (m.w[last], m.wd[last]);
+        let r = p - f.body[last].translation.vector;
+        let lin = m.vd_o[last] + wd.cross(&r) + w.cross(&w.cross(&r));
         Vector6::new(lin.x, lin.y, lin.z, wd.x, wd.y, wd.z)
     }
+}
+
+/// Velocities and accelerations of every body from [`RobotModel::forward_pass`].
+struct BodyMotion {
+    w: [Vector3<f64>; MAX_DOF],
+    wd: [Vector3<f64>; MAX_DOF],
+    /// Acceleration of the body origin.
+    vd_o: [Vector3<f64>; MAX_DOF],
 }
 
 /// Parallel-axis theorem: inertia about a point displaced by `d` from the centre of mass.

@@ -146,11 +146,6 @@ impl<'a> Session<'a> {
         &self.reports
     }
 
-    /// Execute steps in order, recording a report for each.
-    pub fn steps(&mut self, steps: &[Step]) -> Result<(), Stop> {
-        self.run_steps(steps)
-    }
-
     /// Hold the TCP where it is (orientation `orientation` in the world) and control the
     /// selected axes of `frame` to `wrench_ref` (ramped over 0.2 s) for `duration` seconds.
     pub fn press(
@@ -193,7 +188,7 @@ impl<'a> Session<'a> {
 }
 
 /// The arm starts at the first joint target of the script (or mid-range).
-fn initial_q(plan: &Plan, model: &RobotModel) -> Vec<f64> {
+pub fn initial_q(plan: &Plan, model: &RobotModel) -> Vec<f64> {
     fn first(steps: &[Step]) -> Option<Vec<f64>> {
         steps.iter().find_map(|s| match &s.kind {
             StepKind::MoveJoint { target, .. } => Some(target.clone()),
@@ -213,11 +208,12 @@ fn jv(q: &[f64]) -> JointVector {
 }
 
 impl Session<'_> {
-    fn run_steps(&mut self, steps: &[Step]) -> Result<(), Stop> {
+    /// Execute steps in order, recording a report for each.
+    pub fn steps(&mut self, steps: &[Step]) -> Result<(), Stop> {
         for step in steps {
             if let StepKind::Repeat { count, steps } = &step.kind {
                 for _ in 0..*count {
-                    self.run_steps(steps)?;
+                    self.steps(steps)?;
                 }
                 continue;
             }

@@ -60,6 +60,8 @@ impl Default for SimConfig {
 pub enum SimError {
     #[error("the simulation diverged (non-finite joint state at t = {time:.3} s)")]
     Diverged { time: f64 },
+    #[error("the arm has no movable joint")]
+    NoJoints,
     #[error("the arm has {dof} joints; the simulator handles at most {MAX_DOF}")]
     TooManyJoints { dof: usize },
 }
@@ -162,7 +164,7 @@ impl World {
             parent = handle;
         }
         let Some(joint) = joint else {
-            return Err(SimError::TooManyJoints { dof: 0 });
+            return Err(SimError::NoJoints);
         };
 
         // The tool: its own body on a compliant joint at the TCP (the felt or pad): free to
@@ -171,15 +173,13 @@ impl World {
         // also to tilt about x and y, so a face meets a skewed surface flat.
         let tcp = crate::plan::check::from_pose(&plan.tool.tcp);
         let tcp_in_link = model.tip_offset * tcp;
-        let mut rest = poses.clone();
-        model.body_poses(&zero, &mut rest);
         // rapier has no multibody joint with exactly two free rotations, so the felt is a
         // chain of three 1-DOF joints through two very light bodies, all pivoting at the TCP:
         // translation along z, then tilt about x, then tilt about y. Each joint turns or
         // slides along its frames' local x, so the frames map x onto the felt's axis.
         let (k, c) = (plan.tool.compliance.stiffness, plan.tool.compliance.damping);
         let (kx, ky) = face_tilt_stiffness(&plan.tool.shape);
-        let rest_pose = rest[n - 1] * tcp_in_link;
+        let rest_pose = poses[n - 1] * tcp_in_link;
         let x_to_z = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2);
         let x_to_y = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
         let felt = [
