@@ -100,6 +100,8 @@ macro_rules! codes {
 }
 
 codes! {
+    // internal
+    E000 => "internal error: the parser and the grammar disagree (a bug in Tactus)",
     // syntax
     E001 => "syntax error: the text does not fit the grammar here",
     E002 => "unknown command",
@@ -140,6 +142,63 @@ codes! {
     E043 => "clause not allowed in this command",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
+    E061 => "expectation not met",
+}
+
+/// Proof that an error was reported: only [`Diagnostics::error`] makes one, so a
+/// `Result<T, Reported>` cannot fail without a diagnostic having been emitted (rustc's
+/// `ErrorGuaranteed`, typst's `SourceResult`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reported(());
+
+/// The result of a stage that reports its errors as it goes.
+pub type Checked<T> = Result<T, Reported>;
+
+/// Where a stage emits its diagnostics.
+#[derive(Clone, Debug, Default)]
+pub struct Diagnostics {
+    list: Vec<Diagnostic>,
+}
+
+impl Diagnostics {
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Emit an error and get the proof that it was reported.
+    pub fn error(&mut self, d: Diagnostic) -> Reported {
+        debug_assert!(d.is_error(), "Diagnostics::error given a warning");
+        self.list.push(Diagnostic {
+            severity: Severity::Error,
+            ..d
+        });
+        Reported(())
+    }
+    /// Emit a warning (no proof: a warning does not stop anything).
+    pub fn warn(&mut self, d: Diagnostic) {
+        self.list.push(Diagnostic {
+            severity: Severity::Warning,
+            ..d
+        });
+    }
+    /// Take over diagnostics reported elsewhere; the proof if any of them is an error.
+    pub fn extend(&mut self, diags: impl IntoIterator<Item = Diagnostic>) -> Option<Reported> {
+        let before = self.has_errors();
+        self.list.extend(diags);
+        (!before && self.has_errors()).then_some(Reported(()))
+    }
+    pub fn has_errors(&self) -> bool {
+        self.list.iter().any(Diagnostic::is_error)
+    }
+    /// The proof, when at least one error has been reported.
+    pub fn reported(&self) -> Option<Reported> {
+        self.has_errors().then_some(Reported(()))
+    }
+    pub fn as_slice(&self) -> &[Diagnostic] {
+        &self.list
+    }
+    pub fn into_vec(self) -> Vec<Diagnostic> {
+        self.list
+    }
 }
 
 /// A secondary label pointing at related text.

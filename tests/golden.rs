@@ -17,7 +17,7 @@ fn programs_compile_to_their_golden_plans() {
     for p in programs {
         let name = p.file_stem().and_then(|s| s.to_str()).expect("file name").to_string();
         let src = source(&format!("programs/{name}.tact"));
-        let (plan, diags) = tactus::plan::compile(&src, &root().join("programs"));
+        let (plan, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(root().join("programs")));
         assert!(
             diags.is_empty(),
             "{name} has diagnostics:\n{}",
@@ -43,7 +43,7 @@ fn malformed_scripts_give_their_golden_diagnostics() {
     for c in cases {
         let name = c.file_stem().and_then(|s| s.to_str()).expect("file name").to_string();
         let src = source(&format!("tests/golden/diag/{name}.tact"));
-        let (plan, diags) = tactus::plan::compile(&src, &root().join("tests/golden/diag"));
+        let (plan, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(root().join("tests/golden/diag")));
         assert!(
             diags.iter().any(|d| d.is_error()),
             "{name} should be rejected but is clean"
@@ -67,7 +67,7 @@ fn malformed_scripts_give_their_golden_diagnostics() {
 #[test]
 fn four_mistakes_give_four_diagnostics_at_the_right_text() {
     let src = source("tests/golden/diag/four_mistakes.tact");
-    let (_, diags) = tactus::plan::compile(&src, &root().join("tests/golden/diag"));
+    let (_, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(root().join("tests/golden/diag")));
     let got: Vec<(Code, &str)> = diags.iter().map(|d| (d.code, src.slice(d.span))).collect();
     assert_eq!(
         got,
@@ -104,8 +104,10 @@ fn programs_run_to_their_golden_summaries() {
     for p in files(&root().join("programs"), "tact") {
         let name = p.file_stem().and_then(|s| s.to_str()).expect("file name").to_string();
         let src = source(&format!("programs/{name}.tact"));
-        let plan = tactus::plan::compile(&src, &root().join("programs")).0.expect("plan");
-        let summary = tactus::runtime::run(&plan, &root().join("programs"), Default::default()).expect("run");
+        let plan = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(root().join("programs")))
+            .0
+            .expect("plan");
+        let summary = tactus::runtime::run(&plan, Default::default()).expect("run");
         assert!(summary.ok(), "{name} did not complete:\n{summary}");
         assert_golden(
             &root().join(format!("tests/golden/runs/{name}.summary")),

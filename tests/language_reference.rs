@@ -83,7 +83,7 @@ fn every_reference_example_compiles_cleanly() {
         text.push_str(APPROACH);
         text.push_str(ex);
         let src = SourceFile::new(format!("README example {}", i + 1), text);
-        let (plan, diags) = tactus::plan::compile(&src, &common::root().join("programs"));
+        let (plan, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")));
         assert!(
             diags.is_empty(),
             "README example {}:\n{ex}\n{}",

@@ -7,7 +7,7 @@ use tactus::diag::{Code, SourceFile};
 
 fn check_text(text: String) -> Vec<tactus::diag::Diagnostic> {
     let src = SourceFile::new("fuzz.tact", text);
-    let (_, diags) = tactus::plan::compile(&src, &common::root().join("programs"));
+    let (_, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")));
     for d in &diags {
         assert!(
             d.span.start <= d.span.end && d.span.end <= src.text.len(),

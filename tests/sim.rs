@@ -14,7 +14,7 @@ fn plan(name: &str) -> tactus::plan::Plan {
         rel.clone(),
         std::fs::read_to_string(common::root().join(&rel)).expect("program"),
     );
-    tactus::plan::compile(&src, &common::root().join("programs"))
+    tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")))
         .0
         .expect("plan")
 }
@@ -24,13 +24,13 @@ const Q: [f64; 6] = [0.2, 0.7, 1.48, 0.1, -0.61, 0.3];
 #[test]
 fn rapier_arm_matches_our_kinematics() {
     let p = plan("wipe_whiteboard");
-    let model = tactus::runtime::model_for(&p, &common::root().join("programs")).expect("model");
+    let model = p.robot.model.clone();
     let world = World::new(&p, &model, &Q, SimConfig::default()).expect("world");
     let r = world.reading();
     for (i, q) in Q.iter().enumerate() {
         assert!((r.q[i] - q).abs() < 1e-12, "joint {i}: {} vs {q}", r.q[i]);
     }
-    let ours = model.tip_pose(&Q) * tactus::plan::check::from_pose(&p.tool.tcp);
+    let ours = model.tip_pose(&Q) * tactus::plan::from_pose(&p.tool.tcp);
     let theirs = world.tcp_pose_from_rapier();
     assert!((ours.translation.vector - theirs.translation.vector).amax() < 1e-9);
     assert!(ours.rotation.angle_to(&theirs.rotation) < 1e-9);
@@ -39,7 +39,7 @@ fn rapier_arm_matches_our_kinematics() {
 #[test]
 fn free_motion_under_gravity_matches_the_controllers_forward_dynamics() {
     let p = plan("wipe_whiteboard");
-    let mut model = tactus::runtime::model_for(&p, &common::root().join("programs")).expect("model");
+    let mut model = p.robot.model.clone();
     let world_model = model.clone();
     let mut world = World::new(&p, &world_model, &Q, SimConfig::default()).expect("world");
     let (mass, com, inertia) = tactus::runtime::tool_payload(&p);
@@ -92,13 +92,13 @@ contact in board { approach +z speed 0.02 m/s; until force z >= 5 N within 5 s }
 
 fn exact_plan(extra: &str) -> tactus::plan::Plan {
     let src = SourceFile::new("validation.tact", format!("{EXACT_BOARD}{extra}"));
-    let (plan, diags) = tactus::plan::compile(&src, &common::root().join("programs"));
+    let (plan, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")));
     assert!(diags.is_empty(), "{}", tactus::diag::render_all(&diags, &src));
     plan.expect("plan")
 }
 
 fn board_rotation(p: &tactus::plan::Plan) -> nalgebra::UnitQuaternion<f64> {
-    tactus::plan::check::from_pose(&p.frames[0].pose).rotation
+    tactus::plan::from_pose(&p.frames[0].pose).rotation
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -110,8 +110,7 @@ fn pressing_10_n_at_rest_reads_10_n_and_the_contact_forces_balance_the_command()
     use nalgebra::Vector6;
     use tactus::plan::Switching;
     let p = exact_plan("");
-    let mut s =
-        tactus::runtime::Session::new(&p, &common::root().join("programs"), Default::default()).expect("session");
+    let mut s = tactus::runtime::Session::new(&p, Default::default()).expect("session");
     s.steps(&p.steps).expect("approach");
     let frame = board_rotation(&p);
     let sw = Switching::from_selected([false, false, true], [true, true, false]);
@@ -137,7 +136,7 @@ fn sliding_at_constant_speed_gives_the_friction_coefficient() {
     let p = exact_plan(
         "wipe in board { force z 10 N; moment x 0 Nm, y 0 Nm; path line to (0, 0.10, 0) m; speed 0.1 m/s; accel 1 m/s^2 }\n",
     );
-    let summary = tactus::runtime::run(&p, &common::root().join("programs"), Default::default()).expect("run");
+    let summary = tactus::runtime::run(&p, Default::default()).expect("run");
     assert!(summary.stop.is_none(), "{summary}");
     let m = summary
         .steps
@@ -153,8 +152,7 @@ fn one_edge_contact_gives_force_times_half_width() {
     use nalgebra::{UnitQuaternion, Vector6};
     use tactus::plan::Switching;
     let p = exact_plan("");
-    let mut s =
-        tactus::runtime::Session::new(&p, &common::root().join("programs"), Default::default()).expect("session");
+    let mut s = tactus::runtime::Session::new(&p, Default::default()).expect("session");
     s.steps(&p.steps).expect("approach");
     let frame = board_rotation(&p);
     // Tilt the eraser 8° about its long (x) axis: only one long edge, at y = ±25 mm, touches.
@@ -183,8 +181,8 @@ fn one_edge_contact_gives_force_times_half_width() {
 #[test]
 fn two_runs_are_bit_identical() {
     let p = plan("wipe_whiteboard");
-    let a = tactus::runtime::run(&p, &common::root().join("programs"), Default::default()).expect("run");
-    let b = tactus::runtime::run(&p, &common::root().join("programs"), Default::default()).expect("run");
+    let a = tactus::runtime::run(&p, Default::default()).expect("run");
+    let b = tactus::runtime::run(&p, Default::default()).expect("run");
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
     assert_eq!(a.to_string(), b.to_string());
 }
@@ -192,7 +190,7 @@ fn two_runs_are_bit_identical() {
 #[test]
 fn the_whiteboard_task_completes_with_the_eraser_on_the_board() {
     let p = plan("wipe_whiteboard");
-    let summary = tactus::runtime::run(&p, &common::root().join("programs"), Default::default()).expect("run");
+    let summary = tactus::runtime::run(&p, Default::default()).expect("run");
     assert!(summary.ok(), "{summary}");
     let m = summary
         .steps
@@ -211,7 +209,7 @@ fn nan_in_the_sensor_stops_the_arm_with_a_reason() {
     let p = plan("wipe_whiteboard");
     let mut options = tactus::runtime::RunOptions::default();
     options.sim.sensor.offset[2] = f64::NAN;
-    let summary = tactus::runtime::run(&p, &common::root().join("programs"), options).expect("run");
+    let summary = tactus::runtime::run(&p, options).expect("run");
     let stop = summary.stop.as_ref().expect("a protective stop");
     assert!(stop.reason.contains("sensor"), "{}", stop.reason);
     assert!(!summary.ok());

@@ -2,7 +2,6 @@
 
 use crate::diag::SourceFile;
 use clap::Subcommand;
-use std::path::Path;
 use std::time::Instant;
 
 #[derive(Subcommand, Clone)]
@@ -47,14 +46,19 @@ pub fn run(b: Bench) -> u8 {
             0
         }
         Bench::Ik { urdf, tip, poses } => {
-            let path = urdf.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("programs/robots/rpy6.urdf"));
-            match crate::robot::RobotModel::from_urdf_file(&path, tip.as_deref()) {
+            let model = match &urdf {
+                Some(path) => crate::robot::RobotModel::from_urdf_file(path, tip.as_deref())
+                    .map_err(|e| format!("{}: {e}", path.display())),
+                None => crate::robot::RobotModel::from_urdf_str(crate::bundled::RPY6_URDF, tip.as_deref())
+                    .map_err(|e| format!("the bundled rpy6 URDF: {e}")),
+            };
+            match model {
                 Ok(m) => {
                     ik_bench(&m, poses.max(1));
                     0
                 }
                 Err(e) => {
-                    eprintln!("error: {}: {e}", path.display());
+                    eprintln!("error: {e}");
                     1
                 }
             }
@@ -132,9 +136,8 @@ pub fn tick_bench(ticks: usize) {
     use crate::plan::Switching;
     use crate::robot::dynamics::{JointVector, GRAVITY};
     use nalgebra::{Isometry3, UnitQuaternion, Vector6};
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("programs/robots/rpy6.urdf");
-    let Ok(model) = crate::robot::RobotModel::from_urdf_file(&path, None) else {
-        eprintln!("error: cannot load {}", path.display());
+    let Ok(model) = crate::robot::RobotModel::from_urdf_str(crate::bundled::RPY6_URDF, None) else {
+        eprintln!("error: the bundled rpy6 URDF does not load");
         return;
     };
     let arm: Vec<f64> = model.joints.iter().map(|j| j.armature).collect();
@@ -245,12 +248,12 @@ impl std::fmt::Display for ParseReport {
 pub fn parse_bench(lines: usize, runs: usize) -> ParseReport {
     let text = generate_script(lines);
     let source = SourceFile::new("generated.tact", text);
-    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("programs");
+    let loader = crate::bundled::loader();
     let mut times = Vec::with_capacity(runs);
     let mut steps = 0;
     for _ in 0..runs {
         let t = Instant::now();
-        let (plan, diags) = crate::plan::compile(&source, &base);
+        let (plan, diags) = crate::plan::compile(&source, &loader);
         times.push(t.elapsed().as_secs_f64());
         steps = plan.map_or(0, |p| p.steps.len());
         assert!(diags.is_empty(), "the generated script must be clean");
@@ -269,20 +272,12 @@ pub fn parse_bench(lines: usize, runs: usize) -> ParseReport {
 /// and the whole wipe task closed loop, wall time against simulated time.
 pub fn sim_bench(runs: usize) {
     use crate::control::ArmInterface;
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("programs");
-    let file = dir.join("wipe_whiteboard.tact");
-    let Ok(text) = std::fs::read_to_string(&file) else {
-        eprintln!("error: cannot read {}", file.display());
-        return;
-    };
-    let src = SourceFile::new("programs/wipe_whiteboard.tact", text);
-    let Some(plan) = crate::plan::compile(&src, &dir).0 else {
+    let src = SourceFile::new(crate::bundled::WIPE_WHITEBOARD_NAME, crate::bundled::WIPE_WHITEBOARD);
+    let Some(plan) = crate::plan::compile(&src, &crate::bundled::loader()).0 else {
         eprintln!("error: the bundled program does not compile");
         return;
     };
-    let Ok(model) = crate::runtime::model_for(&plan, &dir) else {
-        return;
-    };
+    let model = plan.robot.model.clone();
     let q0 = crate::runtime::initial_q(&plan, &model);
     let config = crate::sim::SimConfig::default();
     if let Ok(mut world) = crate::sim::World::new(&plan, &model, &q0, config) {
@@ -302,7 +297,7 @@ pub fn sim_bench(runs: usize) {
     let mut simulated = 0.0;
     for _ in 0..runs {
         let t = Instant::now();
-        match crate::runtime::run(&plan, &dir, crate::runtime::RunOptions::default()) {
+        match crate::runtime::run(&plan, crate::runtime::RunOptions::default()) {
             Ok(summary) => {
                 let wall = t.elapsed().as_secs_f64();
                 simulated = summary.duration;

@@ -165,13 +165,6 @@ pub enum LoadError {
     Invalid(Box<(SourceFile, Diagnostic)>),
 }
 
-fn base_dir(path: &Path) -> PathBuf {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
 /// Load and compile; diagnostics are printed. `Err(exit code)` when there is no plan.
 fn load_plan(file: &Path) -> Result<plan::Plan, u8> {
     let source = match load_source(file) {
@@ -186,7 +179,7 @@ fn load_plan(file: &Path) -> Result<plan::Plan, u8> {
             return Err(EXIT_FAILED);
         }
     };
-    let (plan, diags) = plan::compile(&source, &base_dir(file));
+    let (plan, diags) = plan::compile(&source, &plan::FsLoader::for_script(file));
     print_diags(&diags, &source);
     plan.ok_or(EXIT_FAILED)
 }
@@ -250,7 +243,7 @@ fn run(file: &Path, policy: Option<plan::Policy>, speed: Option<f64>, tilt_compl
         ..Default::default()
     };
     options.sim.tilt_compliance = tilt_compliance;
-    match crate::runtime::run(&plan, &base_dir(file), options) {
+    match crate::runtime::run(&plan, options) {
         Ok(summary) => {
             println!("{summary}");
             if summary.ok() {

@@ -4,6 +4,7 @@
 // Joint-indexed loops over parallel arrays mirror the equations (τ_i, a_i, o_i …).
 #![allow(clippy::needless_range_loop)]
 
+use super::load::Loader;
 use super::step::*;
 use crate::diag::{did_you_mean, Code, Diagnostic, SourceFile, Span};
 use crate::robot::RobotModel;
@@ -11,22 +12,7 @@ use crate::syntax::ast::*;
 use crate::syntax::units::Dimension;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
-use std::path::Path;
 
-/// Defaults a step gets when the script does not say (all stated in the README).
-pub const DEFAULT_JOINT_SPEED: f64 = 0.5; // rad/s
-pub const DEFAULT_JOINT_ACCEL: f64 = 2.0; // rad/s²
-pub const DEFAULT_LINEAR_SPEED: f64 = 0.1; // m/s
-pub const DEFAULT_LINEAR_ACCEL: f64 = 1.0; // m/s²
-pub const DEFAULT_PATH_ACCEL: f64 = 2.0; // m/s²
-pub const DEFAULT_RAMP: f64 = 0.2; // s
-pub const DEFAULT_SETTLE: f64 = 0.5; // s
-pub const DEFAULT_RETREAT_SPEED: f64 = 0.05; // m/s
-pub const DEFAULT_COMPLIANCE: Compliance = Compliance {
-    stiffness: 2.0e4,
-    damping: 200.0,
-};
-pub const DEFAULT_FRICTION: f64 = 0.3;
 /// Longest chord of a discretised spiral, m.
 const SPIRAL_CHORD: f64 = 0.005;
 /// Most waypoints one path may expand to.
@@ -50,7 +36,7 @@ struct Robot {
 
 pub struct Checker<'a> {
     source: &'a SourceFile,
-    base_dir: &'a Path,
+    loader: &'a dyn Loader,
     diags: Vec<Diagnostic>,
     task: Option<String>,
     robot: Option<Robot>,
@@ -70,10 +56,10 @@ pub struct Checker<'a> {
 }
 
 /// Check a parsed program. Returns the plan when there is no error, and all diagnostics.
-pub fn check(source: &SourceFile, program: &Program, base_dir: &Path) -> (Option<Plan>, Vec<Diagnostic>) {
+pub fn check(source: &SourceFile, program: &Program, loader: &dyn Loader) -> (Option<Plan>, Vec<Diagnostic>) {
     let mut c = Checker {
         source,
-        base_dir,
+        loader,
         diags: Vec::new(),
         task: None,
         robot: None,
@@ -135,35 +121,6 @@ pub fn check(source: &SourceFile, program: &Program, base_dir: &Path) -> (Option
         expectations: c.expectations,
     };
     (Some(plan), diags)
-}
-
-pub fn to_pose(p: &Isometry3<f64>) -> Pose {
-    let t = p.translation.vector;
-    let q = p.rotation.coords; // [x, y, z, w]
-                               // Canonical sign (w ≥ 0) so that equal rotations print equally.
-    let s = if q[3] < 0.0 { -1.0 } else { 1.0 };
-    Pose {
-        position: [clean(t.x), clean(t.y), clean(t.z)],
-        quaternion: [q[0], q[1], q[2], q[3]].map(|v| clean(s * v)),
-    }
-}
-
-pub fn from_pose(p: &Pose) -> Isometry3<f64> {
-    let [x, y, z, w] = p.quaternion;
-    Isometry3::from_parts(
-        Translation3::new(p.position[0], p.position[1], p.position[2]),
-        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)),
-    )
-}
-
-/// Round away floating-point dust (1e-17 → 0) so plans print stably.
-fn clean(v: f64) -> f64 {
-    let r = (v * 1e12).round() / 1e12;
-    if r == 0.0 {
-        0.0
-    } else {
-        r
-    }
 }
 
 fn rpy_rotation(v: &[f64]) -> UnitQuaternion<f64> {
@@ -552,8 +509,7 @@ impl Checker<'_> {
         }
         // Read the file here so that messages name the path as the script wrote it, not
         // where this checkout happens to live.
-        let path = self.base_dir.join(&r.urdf.node);
-        let text = match std::fs::read_to_string(&path) {
+        let text = match self.loader.read(&r.urdf.node) {
             Ok(t) => t,
             Err(e) => {
                 self.error(
@@ -605,6 +561,13 @@ impl Checker<'_> {
                 RobotClause::Tip(_) => {}
             }
         }
+        // The model as executed: the script's armature and damping replace the defaults, so
+        // the simulator and the controller integrate the same values.
+        let mut executed = model.clone();
+        for (i, j) in executed.joints.iter_mut().enumerate() {
+            j.armature = armature.get(i).copied().unwrap_or(j.armature);
+            j.damping = damping.get(i).copied().unwrap_or(j.damping);
+        }
         let spec = RobotSpec {
             name: r.name.node.clone(),
             urdf: r.urdf.node.clone(),
@@ -612,6 +575,7 @@ impl Checker<'_> {
             joints: model.joints.iter().map(|j| j.name.clone()).collect(),
             armature,
             damping,
+            model: executed,
         };
         self.robot = Some(Robot { spec, model });
     }

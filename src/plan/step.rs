@@ -4,6 +4,7 @@
 // Joint-indexed loops over parallel arrays mirror the equations (τ_i, a_i, o_i …).
 #![allow(clippy::needless_range_loop)]
 
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
 /// Where a step came from in the script, so run-time reports can point at the text.
@@ -21,6 +22,52 @@ pub struct Pose {
     pub position: [f64; 3],
     pub quaternion: [f64; 4],
 }
+
+/// The plan's form of a pose (canonical quaternion sign, floating-point dust removed).
+pub fn to_pose(p: &Isometry3<f64>) -> Pose {
+    let t = p.translation.vector;
+    let q = p.rotation.coords; // [x, y, z, w]
+                               // Canonical sign (w ≥ 0) so that equal rotations print equally.
+    let s = if q[3] < 0.0 { -1.0 } else { 1.0 };
+    Pose {
+        position: [clean(t.x), clean(t.y), clean(t.z)],
+        quaternion: [q[0], q[1], q[2], q[3]].map(|v| clean(s * v)),
+    }
+}
+
+/// A plan pose as a rigid transform.
+pub fn from_pose(p: &Pose) -> Isometry3<f64> {
+    let [x, y, z, w] = p.quaternion;
+    Isometry3::from_parts(
+        Translation3::new(p.position[0], p.position[1], p.position[2]),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)),
+    )
+}
+
+/// Round away floating-point dust (1e-17 → 0) so plans print stably.
+pub(crate) fn clean(v: f64) -> f64 {
+    let r = (v * 1e12).round() / 1e12;
+    if r == 0.0 {
+        0.0
+    } else {
+        r
+    }
+}
+
+/// Defaults a step gets when the script does not say (all stated in the README).
+pub const DEFAULT_JOINT_SPEED: f64 = 0.5; // rad/s
+pub const DEFAULT_JOINT_ACCEL: f64 = 2.0; // rad/s²
+pub const DEFAULT_LINEAR_SPEED: f64 = 0.1; // m/s
+pub const DEFAULT_LINEAR_ACCEL: f64 = 1.0; // m/s²
+pub const DEFAULT_PATH_ACCEL: f64 = 2.0; // m/s²
+pub const DEFAULT_RAMP: f64 = 0.2; // s
+pub const DEFAULT_SETTLE: f64 = 0.5; // s
+pub const DEFAULT_RETREAT_SPEED: f64 = 0.05; // m/s
+pub const DEFAULT_COMPLIANCE: Compliance = Compliance {
+    stiffness: 2.0e4,
+    damping: 200.0,
+};
+pub const DEFAULT_FRICTION: f64 = 0.3;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
@@ -48,6 +95,9 @@ pub struct RobotSpec {
     pub armature: Vec<f64>,
     /// Viscous joint damping per joint, N·m·s/rad.
     pub damping: Vec<f64>,
+    /// The kinematic and dynamic model as checked, with `armature` and `damping` applied:
+    /// what the runtime executes, so nothing after `check` reads the URDF again.
+    pub model: crate::robot::RobotModel,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -603,6 +653,6 @@ impl ToolSpec {
     /// Pose of the tool's shape centre in the flange frame: the shape's +z face is centred on
     /// the TCP, so the centre lies half a depth behind it.
     pub fn shape_pose(&self) -> nalgebra::Isometry3<f64> {
-        super::check::from_pose(&self.tcp) * nalgebra::Isometry3::translation(0.0, 0.0, -0.5 * self.shape.depth())
+        from_pose(&self.tcp) * nalgebra::Isometry3::translation(0.0, 0.0, -0.5 * self.shape.depth())
     }
 }

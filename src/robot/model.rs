@@ -8,10 +8,12 @@
 //! non-positive-definite inertia) is an error naming the link or joint.
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use thiserror::Error;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum JointKind {
     Revolute,
     Continuous,
@@ -34,7 +36,7 @@ impl JointKind {
 pub const DEFAULT_ARMATURE: [f64; 6] = [0.5, 0.5, 0.3, 0.05, 0.05, 0.02];
 
 /// One movable joint of the chain with the rigid body it carries.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Joint {
     pub name: String,
     pub kind: JointKind,
@@ -56,7 +58,7 @@ pub struct Joint {
 }
 
 /// Mass properties in the body (joint) frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Body {
     pub mass: f64,
     pub com: Vector3<f64>,
@@ -92,7 +94,9 @@ impl Body {
     }
 }
 
-#[derive(Clone, Debug)]
+/// The arm as checked: plain data (serde), so a plan carries it and nothing downstream
+/// reads the URDF again.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobotModel {
     pub name: String,
     pub root: String,

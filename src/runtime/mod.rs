@@ -7,27 +7,14 @@ pub mod summary;
 
 use crate::control::{ArmInterface, ArmState, Command, Controller, Target};
 use crate::plan::{
-    check::from_pose, FrictionModel, GuardSpec, HybridStep, OnContactLost, Plan, Policy, Step, StepKind, Switching,
+    from_pose, FrictionModel, GuardSpec, HybridStep, OnContactLost, Plan, Policy, Step, StepKind, Switching,
 };
 use crate::robot::dynamics::{JointVector, GRAVITY};
 use crate::robot::RobotModel;
 use crate::sim::{SimConfig, World};
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6};
 use profile::Profile;
-use std::path::Path;
 pub use summary::{HybridMetrics, RunSummary, StepOutcome, StepReport};
-
-/// The robot model of a plan with the plan's armature and damping (the simulator and the
-/// controller must integrate the same values).
-pub fn model_for(plan: &Plan, base_dir: &Path) -> Result<RobotModel, String> {
-    let path = base_dir.join(&plan.robot.urdf);
-    let mut model = RobotModel::from_urdf_file(&path, Some(&plan.robot.tip)).map_err(|e| e.to_string())?;
-    for (i, j) in model.joints.iter_mut().enumerate() {
-        j.armature = plan.robot.armature.get(i).copied().unwrap_or(j.armature);
-        j.damping = plan.robot.damping.get(i).copied().unwrap_or(j.damping);
-    }
-    Ok(model)
-}
 
 /// The tool as a payload of the tip link: mass, centre of mass and inertia about it.
 pub fn tool_payload(plan: &Plan) -> (f64, Vector3<f64>, Matrix3<f64>) {
@@ -84,9 +71,9 @@ pub struct Session<'a> {
     payload: (f64, Vector3<f64>),
 }
 
-/// Run a plan from its first joint move's start. `base_dir` resolves the URDF.
-pub fn run(plan: &Plan, base_dir: &Path, options: RunOptions) -> Result<RunSummary, String> {
-    let mut session = Session::new(plan, base_dir, options)?;
+/// Run a plan from its first joint move's start.
+pub fn run(plan: &Plan, options: RunOptions) -> Result<RunSummary, String> {
+    let mut session = Session::new(plan, options)?;
     let stop = session.steps(&plan.steps).err();
     let duration = session.world.time();
     Ok(RunSummary::new(
@@ -110,8 +97,8 @@ pub struct PressSample {
 }
 
 impl<'a> Session<'a> {
-    pub fn new(plan: &'a Plan, base_dir: &Path, options: RunOptions) -> Result<Self, String> {
-        let model = model_for(plan, base_dir)?;
+    pub fn new(plan: &'a Plan, options: RunOptions) -> Result<Self, String> {
+        let model = plan.robot.model.clone();
         let q0 = initial_q(plan, &model);
         let world = World::new(plan, &model, &q0, options.sim).map_err(|e| e.to_string())?;
         let mut ctrl_model = model.clone();
@@ -273,7 +260,7 @@ impl Session<'_> {
                     Translation3::from(self.current_pose().translation.vector + Vector3::from(*direction) * *distance),
                     self.current_pose().rotation,
                 );
-                self.move_linear(&goal, *speed, crate::plan::check::DEFAULT_LINEAR_ACCEL)
+                self.move_linear(&goal, *speed, crate::plan::DEFAULT_LINEAR_ACCEL)
                     .map(|o| (o, None))
             }
             StepKind::Wait { duration } => self.hold_for(*duration).map(|_| (StepOutcome::Done, None)),

@@ -171,7 +171,7 @@ impl World {
         // move along the tool's z against an implicit spring-damper, so a touchdown is
         // absorbed by the felt instead of stopping the whole arm in one step; optionally
         // also to tilt about x and y, so a face meets a skewed surface flat.
-        let tcp = crate::plan::check::from_pose(&plan.tool.tcp);
+        let tcp = crate::plan::from_pose(&plan.tool.tcp);
         let tcp_in_link = model.tip_offset * tcp;
         // rapier has no multibody joint with exactly two free rotations, so the felt is a
         // chain of three 1-DOF joints through two very light bodies, all pivoting at the TCP:
@@ -437,7 +437,7 @@ fn face_tilt_stiffness(shape: &ShapeSpec) -> (f64, f64) {
 }
 
 fn workpiece_collider(w: &WorkpieceSpec) -> (Collider, Isometry3<f64>) {
-    let actual = crate::plan::check::from_pose(&w.actual);
+    let actual = crate::plan::from_pose(&w.actual);
     // The frame's origin is on the surface and z points into the part.
     let depth = w.shape.depth();
     let centre = actual * Isometry3::translation(0.0, 0.0, 0.5 * depth);

@@ -1,0 +1,67 @@
+//! File access for the checker: the one place a script's references (the URDF) are read.
+//!
+//! The checker is given a [`Loader`] (as gleam's compiler is given its file-system reader),
+//! so tests check scripts held in memory and nothing after `check` touches the disk.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Why a referenced file could not be read, in words for a diagnostic.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct LoadError(pub String);
+
+/// Reads the files a script refers to, by the path the script wrote.
+pub trait Loader {
+    fn read(&self, path: &str) -> Result<String, LoadError>;
+}
+
+/// Files on disk, relative to the script's folder.
+#[derive(Clone, Debug)]
+pub struct FsLoader {
+    base_dir: PathBuf,
+}
+
+impl FsLoader {
+    pub fn new(base_dir: impl Into<PathBuf>) -> Self {
+        FsLoader {
+            base_dir: base_dir.into(),
+        }
+    }
+    /// The loader for a script at `script`: paths resolve from its folder.
+    pub fn for_script(script: &Path) -> Self {
+        let dir = script.parent().filter(|p| !p.as_os_str().is_empty());
+        FsLoader::new(dir.map_or_else(|| PathBuf::from("."), Path::to_path_buf))
+    }
+}
+
+impl Loader for FsLoader {
+    fn read(&self, path: &str) -> Result<String, LoadError> {
+        std::fs::read_to_string(self.base_dir.join(path)).map_err(|e| LoadError(e.to_string()))
+    }
+}
+
+/// Files held in memory, by the exact path a script uses.
+#[derive(Clone, Debug, Default)]
+pub struct MemoryLoader {
+    files: HashMap<String, String>,
+}
+
+impl MemoryLoader {
+    pub fn new() -> Self {
+        Self::default()
+    }
+    pub fn with(mut self, path: impl Into<String>, text: impl Into<String>) -> Self {
+        self.files.insert(path.into(), text.into());
+        self
+    }
+}
+
+impl Loader for MemoryLoader {
+    fn read(&self, path: &str) -> Result<String, LoadError> {
+        self.files
+            .get(path)
+            .cloned()
+            .ok_or_else(|| LoadError("no such file (in memory)".into()))
+    }
+}
