@@ -14,6 +14,7 @@ pub mod cli;
 pub mod control;
 pub mod diag;
 pub mod plan;
+pub mod plant;
 pub mod robot;
 pub mod runtime;
 pub mod sim;

@@ -85,10 +85,73 @@ fn run_exit_status_says_whether_the_task_completed() {
     // Case 2 gives the motion term no force on the selected axes: the eraser tips over
     // under the path's acceleration and the supervision stops the arm.
     let stopped = tactus(&["run", "programs/wipe_whiteboard.tact", "--policy", "case2"]);
-    assert_eq!(stopped.status.code(), Some(1));
+    assert_eq!(stopped.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&stopped.stdout).contains("protective stop"));
+    let stderr = String::from_utf8_lossy(&stopped.stderr);
+    assert!(
+        stderr.contains("error[E060]: tilt limit 5.0° exceeded")
+            && stderr.contains("--> programs/wipe_whiteboard.tact:56:1"),
+        "{stderr}"
+    );
     let bad = tactus(&["run", "programs/wipe_whiteboard.tact", "--policy", "case9"]);
     assert_eq!(bad.status.code(), Some(2));
+    // `--help` names every policy and every exit code.
+    let help = String::from_utf8_lossy(&tactus(&["run", "--help"]).stdout).into_owned();
+    for word in [
+        "case1",
+        "case4",
+        "conventional",
+        "3  protective stop",
+        "4  the run completed but an `expect` failed",
+    ] {
+        assert!(help.contains(word), "`{word}` missing from run --help:\n{help}");
+    }
+}
+
+/// A copy of the bundled whiteboard program with some lines replaced, in a temporary
+/// folder next to the robot it uses.
+fn whiteboard_variant(name: &str, edit: impl Fn(&str) -> String) -> std::path::PathBuf {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("tactus-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(dir.join("robots")).expect("temp dir");
+    std::fs::copy(root.join("programs/robots/rpy6.urdf"), dir.join("robots/rpy6.urdf")).expect("copy urdf");
+    let text = std::fs::read_to_string(root.join("programs/wipe_whiteboard.tact")).expect("program");
+    let path = dir.join("x.tact");
+    std::fs::write(&path, edit(&text)).expect("write script");
+    path
+}
+
+#[test]
+fn a_tripped_force_limit_exits_3_with_an_e060_naming_the_line() {
+    // A 9 N limit under a 10 N target: the supervision must stop the arm during the wipe.
+    let path = whiteboard_variant("force", |t| {
+        t.replace("limit force 40 N, tilt 5 deg", "limit force 9 N, tilt 5 deg")
+    });
+    let out = tactus(&["run", path.to_str().expect("path")]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("error[E060]: force limit 9 N exceeded ("), "{stderr}");
+    assert!(stderr.contains("x.tact:56:1"), "{stderr}");
+    assert!(stderr.contains("protective stop during this `wipe`"), "{stderr}");
+    let _ = std::fs::remove_dir_all(path.parent().expect("dir"));
+}
+
+#[test]
+fn a_failed_expect_exits_4_with_an_e061_at_the_expect() {
+    // The run completes, but a millinewton of force error is more than any real wipe achieves.
+    let path = whiteboard_variant("expect", |t| {
+        t.replace("rms force_error < 1 N", "rms force_error < 0.001 N")
+    });
+    let out = tactus(&["run", path.to_str().expect("path")]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{stderr}");
+    assert!(
+        stderr.contains("error[E061]: expectation not met: rms force_error < 0.001 N"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("x.tact:74:"), "{stderr}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("FAILED"));
+    let _ = std::fs::remove_dir_all(path.parent().expect("dir"));
 }
 
 #[test]

@@ -29,7 +29,7 @@ fn agrees_with_pinocchio() {
         let m = model(c["urdf"].as_str().expect("urdf"), c["tip"].as_str());
         let q: Vec<f64> = c["q"].as_array().expect("q").iter().map(num).collect();
         let f = m.frames(&q);
-        let (jac, pose) = m.jacobian_fixed(&f, &Isometry3::identity());
+        let (jac, pose) = m.jacobian(&f, &Isometry3::identity());
         let mm = m.crba(&f);
         let g = m.rnea(&f, &[0.0; 6], &[0.0; 6], &GRAVITY);
         for k in 0..3 {
@@ -67,7 +67,7 @@ fn jacobian_matches_finite_differences_of_forward_kinematics() {
     let m = rpy6();
     let tool = Isometry3::translation(0.0, 0.0, 0.045);
     for q in configs() {
-        let (jac, _) = m.jacobian_fixed(&m.frames(&q), &tool);
+        let (jac, _) = m.jacobian(&m.frames(&q), &tool);
         let h = 1e-7;
         for i in 0..6 {
             let (mut qp, mut qm) = (q, q);
@@ -140,14 +140,14 @@ fn bias_acceleration_is_jdot_qdot() {
     let q = configs()[1];
     let qd = [0.4, -0.3, 0.8, 1.0, -0.5, 0.9];
     let f = m.frames(&q);
-    let (j0, pose) = m.jacobian_fixed(&f, &tool);
+    let (j0, pose) = m.jacobian(&f, &tool);
     let bias = m.bias_acceleration(&f, &qd, &pose.translation.vector);
     let h = 1e-7;
     let mut q1 = q;
     for i in 0..6 {
         q1[i] += h * qd[i];
     }
-    let (j1, _) = m.jacobian_fixed(&m.frames(&q1), &tool);
+    let (j1, _) = m.jacobian(&m.frames(&q1), &tool);
     let qdv = nalgebra::SVector::<f64, 7>::from_column_slice(&[qd[0], qd[1], qd[2], qd[3], qd[4], qd[5], 0.0]);
     let jdot_qd = (j1 - j0) * qdv / h;
     assert!((bias - jdot_qd).amax() < 1e-5, "{bias} vs {jdot_qd}");

@@ -3,8 +3,8 @@
 mod common;
 
 use nalgebra::Vector3;
-use tactus::control::ArmInterface;
 use tactus::diag::SourceFile;
+use tactus::plant::Plant;
 use tactus::robot::dynamics::{JointVector, GRAVITY};
 use tactus::sim::{SimConfig, World};
 
@@ -25,7 +25,7 @@ const Q: [f64; 6] = [0.2, 0.7, 1.48, 0.1, -0.61, 0.3];
 fn rapier_arm_matches_our_kinematics() {
     let p = plan("wipe_whiteboard");
     let model = p.robot.model.clone();
-    let world = World::new(&p, &model, &Q, SimConfig::default()).expect("world");
+    let world = World::new(&p, &Q, SimConfig::default()).expect("world");
     let r = world.reading();
     for (i, q) in Q.iter().enumerate() {
         assert!((r.q[i] - q).abs() < 1e-12, "joint {i}: {} vs {q}", r.q[i]);
@@ -40,8 +40,7 @@ fn rapier_arm_matches_our_kinematics() {
 fn free_motion_under_gravity_matches_the_controllers_forward_dynamics() {
     let p = plan("wipe_whiteboard");
     let mut model = p.robot.model.clone();
-    let world_model = model.clone();
-    let mut world = World::new(&p, &world_model, &Q, SimConfig::default()).expect("world");
+    let mut world = World::new(&p, &Q, SimConfig::default()).expect("world");
     let (mass, com, inertia) = tactus::runtime::tool_payload(&p);
     model.attach_payload(mass, com, inertia);
     // Our forward dynamics, integrated like rapier: armature and damping implicit,
@@ -51,7 +50,7 @@ fn free_motion_under_gravity_matches_the_controllers_forward_dynamics() {
     let mut qd = JointVector::zeros();
     for _ in 0..100 {
         world.command(&JointVector::zeros());
-        world.step().expect("step");
+        world.next_tick().expect("step");
         let f = model.frames(q.as_slice());
         let mut m = model.crba(&f);
         let h = model.rnea(&f, qd.as_slice(), &[0.0; 6], &GRAVITY);
@@ -110,7 +109,7 @@ fn pressing_10_n_at_rest_reads_10_n_and_the_contact_forces_balance_the_command()
     use nalgebra::Vector6;
     use tactus::plan::Switching;
     let p = exact_plan("");
-    let mut s = tactus::runtime::Session::new(&p, Default::default()).expect("session");
+    let mut s = tactus::runtime::Session::simulated(&p, Default::default()).expect("session");
     s.steps(&p.steps).expect("approach");
     let frame = board_rotation(&p);
     let sw = Switching::from_selected([false, false, true], [true, true, false]);
@@ -152,7 +151,7 @@ fn one_edge_contact_gives_force_times_half_width() {
     use nalgebra::{UnitQuaternion, Vector6};
     use tactus::plan::Switching;
     let p = exact_plan("");
-    let mut s = tactus::runtime::Session::new(&p, Default::default()).expect("session");
+    let mut s = tactus::runtime::Session::simulated(&p, Default::default()).expect("session");
     s.steps(&p.steps).expect("approach");
     let frame = board_rotation(&p);
     // Tilt the eraser 8° about its long (x) axis: only one long edge, at y = ±25 mm, touches.
@@ -211,6 +210,13 @@ fn nan_in_the_sensor_stops_the_arm_with_a_reason() {
     options.sim.sensor.offset[2] = f64::NAN;
     let summary = tactus::runtime::run(&p, options).expect("run");
     let stop = summary.stop.as_ref().expect("a protective stop");
-    assert!(stop.reason.contains("sensor"), "{}", stop.reason);
+    assert!(
+        matches!(
+            stop.reason,
+            tactus::runtime::StopReason::Control(tactus::control::ControlError::NonFinite { what }) if what.contains("sensor")
+        ),
+        "{}",
+        stop.reason
+    );
     assert!(!summary.ok());
 }

@@ -175,7 +175,7 @@ pub fn tick_bench(ticks: usize) {
     println!("  forward kinematics  {med:>6.2} / {p99:>6.2}");
     let f = model.frames(qs);
     let (med, p99) = time_us(ticks, || {
-        std::hint::black_box(model.jacobian_fixed(&f, &c.tool));
+        std::hint::black_box(model.jacobian(&f, &c.tool));
     });
     println!("  Jacobian            {med:>6.2} / {p99:>6.2}");
     let (med, p99) = time_us(ticks, || {
@@ -271,7 +271,7 @@ pub fn parse_bench(lines: usize, runs: usize) -> ParseReport {
 /// Physics alone (the arm holding still under zero torque for 2,000 steps, after a settle)
 /// and the whole wipe task closed loop, wall time against simulated time.
 pub fn sim_bench(runs: usize) {
-    use crate::control::ArmInterface;
+    use crate::plant::Plant;
     let src = SourceFile::new(crate::bundled::WIPE_WHITEBOARD_NAME, crate::bundled::WIPE_WHITEBOARD);
     let Some(plan) = crate::plan::compile(&src, &crate::bundled::loader()).0 else {
         eprintln!("error: the bundled program does not compile");
@@ -280,11 +280,11 @@ pub fn sim_bench(runs: usize) {
     let model = plan.robot.model.clone();
     let q0 = crate::runtime::initial_q(&plan, &model);
     let config = crate::sim::SimConfig::default();
-    if let Ok(mut world) = crate::sim::World::new(&plan, &model, &q0, config) {
+    if let Ok(mut world) = crate::sim::World::new(&plan, &q0, config) {
         let zero = crate::robot::dynamics::JointVector::zeros();
         let (med, p99) = time_us(2000, || {
             world.command(&zero);
-            let _ = world.step();
+            let _ = world.next_tick();
         });
         println!(
             "physics step (rapier, {} links + compliant tool, tilt compliance {}, {} solver iteration(s)): median {med:.1} µs, p99 {p99:.1} µs",

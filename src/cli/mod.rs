@@ -11,12 +11,22 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// Exit status: the task ran or the script is clean.
+/// Exit status: the task ran to the end and every `expect` holds, or the script is clean.
 pub const EXIT_OK: u8 = 0;
-/// The script has errors, or the run stopped (protective stop, failed expectation).
+/// The script has errors (nothing was run).
 pub const EXIT_FAILED: u8 = 1;
-/// Bad command line or a file that cannot be read.
+/// Bad command line, a file that cannot be read or written, or a broken output stream.
 pub const EXIT_USAGE: u8 = 2;
+/// The run ended in a protective stop (`E060`): a limit was violated or the arm could not go on.
+pub const EXIT_STOPPED: u8 = 3;
+/// The run completed but an `expect` did not hold (`E061`).
+pub const EXIT_EXPECT_FAILED: u8 = 4;
+
+/// The exit codes as `--help` and the README state them.
+const EXIT_CODES: &str =
+    "Exit status:\n  0  done: the script is clean, or the run completed and every `expect` holds\n  \
+1  errors in the script\n  2  bad usage, or a file that cannot be read or written\n  \
+3  protective stop during the run (error E060)\n  4  the run completed but an `expect` failed (error E061)";
 
 #[derive(Parser)]
 #[command(
@@ -24,8 +34,10 @@ pub const EXIT_USAGE: u8 = 2;
     version,
     about = "Program robot contact work — wiping, grinding, deburring — in a small task language",
     long_about = "Tactus checks and compiles task scripts (`*.tact`) with `move`, `contact` and `wipe` \
-commands into a step plan, and runs them with a decoupled hybrid force/position controller.\n\n\
-Exit status: 0 success, 1 errors in the script or a failed run, 2 bad usage or unreadable file.",
+commands into a step plan, and runs them with a decoupled hybrid force/position controller \
+on a simulated arm.\n\n\
+Exit status: 0 done, 1 errors in the script, 2 bad usage or an unreadable file, 3 protective stop, \
+4 a failed `expect`.",
     after_help = "Examples:\n  tactus run programs/wipe_whiteboard.tact\n  tactus run programs/wipe_whiteboard.tact --policy conventional --speed 0.2\n  tactus check programs/*.tact\n  tactus compile programs/wipe_whiteboard.tact -o plan.json\n  tactus robot info programs/robots/rpy6.urdf --json\n  tactus bench sim"
 )]
 struct Cli {
@@ -53,15 +65,12 @@ enum Command {
         output: Option<PathBuf>,
     },
     /// Run a script on the simulated arm (rapier, 1 kHz) and print the run summary.
-    #[command(
-        after_help = "Exit status: 0 when the task completed and every `expect` holds, 1 on a protective stop, \
-a failed expectation or errors in the script, 2 when a file cannot be read."
-    )]
+    #[command(after_help = EXIT_CODES)]
     Run {
         /// The task script.
         file: PathBuf,
         /// Control law for every hybrid step, overriding the script.
-        #[arg(long, value_parser = parse_policy)]
+        #[arg(long, value_enum)]
         policy: Option<plan::Policy>,
         /// Cruise speed of every hybrid step in m/s, overriding the script.
         #[arg(long)]
@@ -167,6 +176,11 @@ pub enum LoadError {
 
 /// Load and compile; diagnostics are printed. `Err(exit code)` when there is no plan.
 fn load_plan(file: &Path) -> Result<plan::Plan, u8> {
+    load(file).map(|(_, plan)| plan)
+}
+
+/// Load and compile, keeping the source for run-time diagnostics.
+fn load(file: &Path) -> Result<(SourceFile, plan::Plan), u8> {
     let source = match load_source(file) {
         Ok(s) => s,
         Err(LoadError::Io(msg)) => {
@@ -181,7 +195,7 @@ fn load_plan(file: &Path) -> Result<plan::Plan, u8> {
     };
     let (plan, diags) = plan::compile(&source, &plan::FsLoader::for_script(file));
     print_diags(&diags, &source);
-    plan.ok_or(EXIT_FAILED)
+    plan.map(|p| (source, p)).ok_or(EXIT_FAILED)
 }
 
 fn check(files: &[PathBuf]) -> u8 {
@@ -222,8 +236,21 @@ fn compile(file: &Path, output: Option<&Path>) -> u8 {
     }
 }
 
-fn parse_policy(s: &str) -> Result<plan::Policy, String> {
-    plan::Policy::from_name(s).ok_or_else(|| format!("`{s}` is not a policy: case1, case2, case3, case4, conventional"))
+/// `--policy` lists the control laws in `--help` and refuses anything else.
+impl clap::ValueEnum for plan::Policy {
+    fn value_variants<'a>() -> &'a [Self] {
+        &plan::Policy::ALL
+    }
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        let help = match self {
+            plan::Policy::Case1 => "eq. (10) case 1: Khatib's operational-space hybrid law (default)",
+            plan::Policy::Case2 => "eq. (10) case 2",
+            plan::Policy::Case3 => "eq. (10) case 3",
+            plan::Policy::Case4 => "eq. (10) case 4",
+            plan::Policy::Conventional => "eq. (9) on the raw reference: the virtual targets off",
+        };
+        Some(clap::builder::PossibleValue::new(self.name()).help(help))
+    }
 }
 
 fn run(file: &Path, policy: Option<plan::Policy>, speed: Option<f64>, tilt_compliance: bool) -> u8 {
@@ -233,7 +260,7 @@ fn run(file: &Path, policy: Option<plan::Policy>, speed: Option<f64>, tilt_compl
             return EXIT_USAGE;
         }
     }
-    let plan = match load_plan(file) {
+    let (source, plan) = match load(file) {
         Ok(p) => p,
         Err(code) => return code,
     };
@@ -243,18 +270,30 @@ fn run(file: &Path, policy: Option<plan::Policy>, speed: Option<f64>, tilt_compl
         ..Default::default()
     };
     options.sim.tilt_compliance = tilt_compliance;
-    match crate::runtime::run(&plan, options) {
-        Ok(summary) => {
-            println!("{summary}");
-            if summary.ok() {
-                EXIT_OK
-            } else {
-                EXIT_FAILED
-            }
-        }
+    let summary = match crate::runtime::run(&plan, options) {
+        Ok(summary) => summary,
         Err(e) => {
-            eprintln!("error: {e}");
-            EXIT_FAILED
+            // The scene could not be built: the plan is fine, the simulator refused it.
+            eprintln!("error: the simulated arm cannot be built: {e}");
+            return EXIT_STOPPED;
         }
+    };
+    println!("{summary}");
+    run_outcome(&summary, &source)
+}
+
+/// A run's exit status, with the stop or each failed expectation as a diagnostic pointing
+/// into the script.
+fn run_outcome(summary: &crate::runtime::RunSummary, source: &SourceFile) -> u8 {
+    if let Some(stop) = &summary.stop {
+        print_diags(&[stop.diagnostic()], source);
+        return EXIT_STOPPED;
+    }
+    let failed: Vec<Diagnostic> = summary.failed_expectations().collect();
+    if failed.is_empty() {
+        EXIT_OK
+    } else {
+        print_diags(&failed, source);
+        EXIT_EXPECT_FAILED
     }
 }

@@ -80,7 +80,7 @@ fn load(urdf: &std::path::Path, tip: Option<&str>) -> Result<RobotModel, u8> {
 fn info(model: &RobotModel, q: &[f64]) -> Info {
     let n = model.dof();
     let f = model.frames(q);
-    let (jac, pose) = model.jacobian_fixed(&f, &Isometry3::identity());
+    let (jac, pose) = model.jacobian(&f, &Isometry3::identity());
     let m = model.crba(&f);
     let g = model.rnea(&f, &vec![0.0; n], &vec![0.0; n], &crate::robot::dynamics::GRAVITY);
     let quat = pose.rotation.coords;

@@ -27,26 +27,6 @@ pub struct ArmState {
     pub qd: JointVector,
 }
 
-/// What an arm driver reports each tick: joints, and the wrist sensor's wrench (the load
-/// it carries, tool frame, moment about the TCP).
-#[derive(Clone, Copy, Debug)]
-pub struct ArmReading {
-    pub q: JointVector,
-    pub qd: JointVector,
-    pub wrench: Vector6<f64>,
-    pub time: f64,
-}
-
-/// The controller's view of an arm — the simulator implements it, a real arm driver could
-/// take its place: state and wrench in, joint torques out.
-pub trait ArmInterface {
-    type Error: std::error::Error;
-    fn reading(&self) -> ArmReading;
-    fn command(&mut self, tau: &JointVector);
-    /// Advance one control period with the last command.
-    fn step(&mut self) -> Result<(), Self::Error>;
-}
-
 /// One tick's reference (S701–S703).
 #[derive(Clone, Copy, Debug)]
 pub struct Target {
@@ -205,7 +185,7 @@ impl Controller {
             tau[i] = 0.0;
         }
         let saturated = self.saturate(&mut tau);
-        let (_, pose) = self.model.jacobian_fixed(&frames, &self.tool);
+        let (_, pose) = self.model.jacobian(&frames, &self.tool);
         Ok(Command {
             tau,
             saturated,
@@ -242,7 +222,7 @@ impl Controller {
         let q = state.q.as_slice();
         let qd = state.qd.as_slice();
         let frames = self.model.frames(q);
-        let (jac, pose) = self.model.jacobian_fixed(&frames, &self.tool);
+        let (jac, pose) = self.model.jacobian(&frames, &self.tool);
 
         let (m, h) = self.joint_dynamics(&frames, qd);
         let m_inv = m.cholesky().ok_or(ControlError::BadMassMatrix)?.inverse();
@@ -290,7 +270,7 @@ impl Controller {
         // eq. (6): one warm-started Newton–Raphson step towards the virtual target.
         let mut vq = self.virtual_q.unwrap_or(state.q);
         let vf = self.model.frames(vq.as_slice());
-        let (vj, vpose) = self.model.jacobian_fixed(&vf, &self.tool);
+        let (vj, vpose) = self.model.jacobian(&vf, &self.tool);
         let ve = pose_error(&virtual_pose, &vpose);
         let dq = dls_step(&vj, &ve, 0.5 * ve.norm_squared() + 1e-9);
         for i in 0..n {

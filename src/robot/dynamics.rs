@@ -5,7 +5,6 @@
 // Joint-indexed loops over parallel arrays mirror the equations (τ_i, a_i, o_i …).
 #![allow(clippy::needless_range_loop)]
 
-use super::kinematics::joint_motion;
 use super::model::{JointKind, RobotModel};
 use nalgebra::{Isometry3, Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
@@ -46,19 +45,16 @@ impl RobotModel {
             kind: [JointKind::Revolute; MAX_DOF],
             mass: [0.0; MAX_DOF],
         };
-        let mut t = Isometry3::identity();
-        for i in 0..n {
+        self.walk_chain(&q[..n.min(q.len())], |i, before, body| {
             let j = &self.joints[i];
-            t *= j.origin;
-            f.axis[i] = t.rotation * j.axis.into_inner();
-            t *= joint_motion(j.kind, &j.axis, q[i]);
-            f.body[i] = t;
-            let r = t.rotation.to_rotation_matrix().into_inner();
-            f.com[i] = (t * nalgebra::Point3::from(j.body.com)).coords;
+            f.axis[i] = before.rotation * j.axis.into_inner();
+            f.body[i] = *body;
+            let r = body.rotation.to_rotation_matrix().into_inner();
+            f.com[i] = (body * nalgebra::Point3::from(j.body.com)).coords;
             f.inertia[i] = r * j.body.inertia * r.transpose();
             f.kind[i] = j.kind;
             f.mass[i] = j.body.mass;
-        }
+        });
         f
     }
 
@@ -162,8 +158,10 @@ impl RobotModel {
     }
 
     /// Geometric Jacobian at a point `tool` fixed to the last body (relative to the tip
-    /// link), world-aligned; also returns that point's pose.
-    pub fn jacobian_fixed(&self, f: &Frames, tool: &Isometry3<f64>) -> (Jacobian, Isometry3<f64>) {
+    /// link), world-aligned, rows linear x, y, z then angular x, y, z: column i is
+    /// `[aᵢ × (p − oᵢ); aᵢ]` for a revolute and `[aᵢ; 0]` for a prismatic joint. Also
+    /// returns that point's pose.
+    pub fn jacobian(&self, f: &Frames, tool: &Isometry3<f64>) -> (Jacobian, Isometry3<f64>) {
         let n = f.n;
         let end = f.body[n - 1] * self.tip_offset * tool;
         let p = end.translation.vector;

@@ -120,7 +120,7 @@ impl RobotModel {
         let mut res = f64::INFINITY;
         for it in 0..opts.max_iterations {
             let f = self.frames(q.as_slice());
-            let (jac, pose) = self.jacobian_fixed(&f, tool);
+            let (jac, pose) = self.jacobian(&f, tool);
             let e = pose_error(target, &pose);
             res = e.amax();
             if res <= opts.tolerance {
@@ -132,7 +132,7 @@ impl RobotModel {
             }
         }
         let f = self.frames(q.as_slice());
-        let (_, pose) = self.jacobian_fixed(&f, tool);
+        let (_, pose) = self.jacobian(&f, tool);
         res = res.min(pose_error(target, &pose).amax());
         (q.as_slice()[..n].to_vec(), res, opts.max_iterations)
     }

@@ -1,49 +1,37 @@
 //! Forward kinematics and the geometric Jacobian of a serial chain.
 
 use super::model::{JointKind, RobotModel};
-use nalgebra::{DVector, Isometry3, Matrix6xX, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 
 impl RobotModel {
+    /// The one forward-kinematics pass: walk the chain at `q`, handing each joint's frame
+    /// before its motion (where its axis lives) and its body frame after it, both in the
+    /// root frame, to `visit`. Every pose, Jacobian and dynamics routine starts here.
+    pub(crate) fn walk_chain(&self, q: &[f64], mut visit: impl FnMut(usize, &Isometry3<f64>, &Isometry3<f64>)) {
+        let mut t = Isometry3::identity();
+        for (i, (j, qi)) in self.joints.iter().zip(q).enumerate() {
+            t *= j.origin;
+            let before = t;
+            t *= joint_motion(j.kind, &j.axis, *qi);
+            visit(i, &before, &t);
+        }
+    }
+
     /// Pose of each joint frame *after* its motion (the body frame), in the root frame.
     /// `out` must hold `dof()` elements; no allocation.
     pub fn body_poses(&self, q: &[f64], out: &mut [Isometry3<f64>]) {
-        let mut t = Isometry3::identity();
-        for ((j, qi), o) in self.joints.iter().zip(q).zip(out.iter_mut()) {
-            t *= j.origin * joint_motion(j.kind, &j.axis, *qi);
-            *o = t;
-        }
+        self.walk_chain(q, |i, _, body| {
+            if let Some(o) = out.get_mut(i) {
+                *o = *body;
+            }
+        });
     }
 
     /// Pose of the tip link in the root frame.
     pub fn tip_pose(&self, q: &[f64]) -> Isometry3<f64> {
-        let mut t = Isometry3::identity();
-        for (j, qi) in self.joints.iter().zip(q) {
-            t *= j.origin * joint_motion(j.kind, &j.axis, *qi);
-        }
-        t * self.tip_offset
-    }
-
-    /// Geometric Jacobian of a point fixed to the last body, `tool` giving its frame relative
-    /// to the tip link. Rows: linear x, y, z then angular x, y, z, world-aligned.
-    /// Returns the point's pose as well.
-    pub fn jacobian(&self, q: &[f64], tool: &Isometry3<f64>, jac: &mut Matrix6xX<f64>) -> Isometry3<f64> {
-        // Pass 1: the end point. Pass 2: each joint's axis and origin in world give its
-        // column, `[a × (p − o); a]` for revolute and `[a; 0]` for prismatic joints.
-        let end = self.tip_pose(q) * tool;
-        let p = end.translation.vector;
-        let mut t = Isometry3::identity();
-        for (i, (j, qi)) in self.joints.iter().zip(q).enumerate() {
-            t *= j.origin;
-            let a = t.rotation * j.axis.into_inner();
-            let (lin, ang) = match j.kind {
-                JointKind::Prismatic => (a, Vector3::zeros()),
-                _ => (a.cross(&(p - t.translation.vector)), a),
-            };
-            jac.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
-            jac.fixed_view_mut::<3, 1>(3, i).copy_from(&ang);
-            t *= joint_motion(j.kind, &j.axis, *qi);
-        }
-        end
+        let mut last = Isometry3::identity();
+        self.walk_chain(q, |_, _, body| last = *body);
+        last * self.tip_offset
     }
 
     /// Uniform random joint angles within the limits (±π for unlimited joints).

@@ -433,12 +433,21 @@ impl RobotModel {
     /// Straight-line distance from the first joint to the farthest the tip could be: a
     /// coarse reach bound (sum of link offsets).
     pub fn reach_bound(&self) -> f64 {
+        // A prismatic joint adds its longest travel to the links' lengths.
+        let travel: f64 = self
+            .joints
+            .iter()
+            .filter(|j| j.kind == JointKind::Prismatic)
+            .map(|j| j.lower.abs().max(j.upper.abs()))
+            .filter(|t| t.is_finite())
+            .sum();
         self.joints
             .iter()
             .skip(1)
             .map(|j| j.origin.translation.vector.norm())
             .sum::<f64>()
             + self.tip_offset.translation.vector.norm()
+            + travel
     }
 }
 

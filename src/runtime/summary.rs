@@ -9,7 +9,7 @@ pub enum StepOutcome {
     Done,
     GuardFired(String),
     Skipped(String),
-    Stopped(String),
+    Stopped(super::StopReason),
 }
 
 /// Force error, tilt and contact of one hybrid step, over its moving phase (the landing
@@ -29,8 +29,9 @@ pub struct HybridMetrics {
     pub peak_tilt: f64,
     pub contact_loss: f64,
     pub max_deviation: f64,
-    /// Fewest face corners that carried load at one tick while moving (4: flat face).
-    pub min_corners: u32,
+    /// Fewest face corners that carried load at one tick while moving (4: flat face);
+    /// `None` when the plant cannot tell (a real arm has no observer).
+    pub min_corners: Option<u32>,
     /// Σ tangential and Σ normal contact force while cruising at constant speed.
     pub friction_tangential: f64,
     pub friction_normal: f64,
@@ -52,7 +53,7 @@ impl HybridMetrics {
             peak_tilt: 0.0,
             contact_loss: 0.0,
             max_deviation: 0.0,
-            min_corners: 4,
+            min_corners: None,
             friction_tangential: 0.0,
             friction_normal: 0.0,
         }
@@ -83,7 +84,7 @@ impl HybridMetrics {
     }
 
     pub fn record_corners(&mut self, corners: u32) {
-        self.min_corners = self.min_corners.min(corners);
+        self.min_corners = Some(self.min_corners.map_or(corners, |c| c.min(corners)));
     }
 
     pub fn record_friction(&mut self, tangential: f64, normal: f64) {
@@ -172,6 +173,33 @@ impl RunSummary {
         }
     }
 
+    /// Each expectation that did not hold after a completed run, as an `E061` diagnostic at
+    /// its `expect` statement. After a protective stop nothing is evaluated.
+    pub fn failed_expectations(&self) -> impl Iterator<Item = crate::diag::Diagnostic> + '_ {
+        let completed = self.stop.is_none();
+        self.expectations
+            .iter()
+            .filter(move |e| completed && !e.holds)
+            .map(|e| {
+                let (u, k) = unit(e.spec.metric);
+                let measured = e.measured.map_or("it was not measured".to_string(), |m| {
+                    format!("measured {:.3} {u}", m * k)
+                });
+                crate::diag::Diagnostic::error(
+                    crate::diag::Code::E061,
+                    crate::diag::Span::new(e.spec.span.start, e.spec.span.end),
+                    format!(
+                        "expectation not met: {} {} {} {:.3} {u}, {measured}",
+                        e.spec.statistic.name(),
+                        e.spec.metric.name(),
+                        e.spec.cmp.symbol(),
+                        e.spec.value * k
+                    ),
+                )
+                .label("this expectation")
+            })
+    }
+
     /// The run completed and every expectation holds.
     pub fn ok(&self) -> bool {
         self.stop.is_none() && self.expectations.iter().all(|e| e.holds)
@@ -246,8 +274,9 @@ impl fmt::Display for RunSummary {
                     "      peak tilt {:.3}°, {}, contact lost {:.3} s, max path deviation {:.2} mm{}",
                     m.peak_tilt.to_degrees(),
                     match m.min_corners {
-                        4 => "face contact throughout (4 corners)".to_string(),
-                        c => format!("down to {c} corner(s) in contact"),
+                        Some(4) => "face contact throughout (4 corners)".to_string(),
+                        Some(c) => format!("down to {c} corner(s) in contact"),
+                        None => "corners not observed".to_string(),
                     },
                     m.contact_loss,
                     m.max_deviation * 1e3,

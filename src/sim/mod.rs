@@ -6,18 +6,18 @@
 //! colliders at their *actual* pose (the plan's deviation), which the controller never sees.
 //! Joint torques are the only command. The F/T sensor sums the solver's contact impulses.
 
+mod build;
 mod convert;
 pub mod sensor;
 
-use crate::control::{ArmInterface, ArmReading};
-use crate::plan::{Plan, ShapeSpec, WorkpieceSpec};
+pub use crate::plant::ContactReading;
+use crate::plant::{ArmReading, Observer, Plant};
 use crate::robot::dynamics::{JointVector, MAX_DOF};
 use crate::robot::{JointKind, RobotModel};
 use convert::*;
-use nalgebra::{Isometry3, UnitQuaternion, Vector3};
-use rapier3d_f64::glamx::DVec3;
+use nalgebra::{Isometry3, Vector3};
 use rapier3d_f64::prelude::*;
-pub use sensor::{ContactReading, SensorConfig};
+pub use sensor::SensorConfig;
 use thiserror::Error;
 
 /// Simulation settings; the defaults are what the benchmarks and tests use.
@@ -78,7 +78,8 @@ pub struct World {
     dof_index: Vec<usize>,
     tool: ColliderHandle,
     tool_body: RigidBodyHandle,
-    workpieces: Vec<(ColliderHandle, Isometry3<f64>)>,
+    /// Each workpiece's collider with its nominal and actual surface frame.
+    workpieces: Vec<(ColliderHandle, Isometry3<f64>, Isometry3<f64>)>,
     /// TCP relative to the tip link.
     tcp: Isometry3<f64>,
     tool_mass: f64,
@@ -90,220 +91,7 @@ pub struct World {
     contact: ContactReading,
 }
 
-/// Rotation taking +x to `axis` (rapier's joints turn about their frames' local x).
-fn x_to(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
-    UnitQuaternion::rotation_between(&Vector3::x(), axis).unwrap_or_else(|| {
-        // axis = −x: half a turn about z.
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
-    })
-}
-
 impl World {
-    /// Build the scene of a plan with the arm at joint angles `q0`. `model` must carry the
-    /// plan's armature and damping (see [`crate::runtime::model_for`]).
-    pub fn new(plan: &Plan, model: &RobotModel, q0: &[f64], config: SimConfig) -> Result<World, SimError> {
-        let n = model.dof();
-        if n > MAX_DOF {
-            return Err(SimError::TooManyJoints { dof: n });
-        }
-        let mut physics = PhysicsWorld::new();
-        physics.gravity = vec_to_glam(&crate::robot::dynamics::GRAVITY);
-        physics.integration_parameters.dt = config.dt;
-        physics.integration_parameters.num_solver_iterations = config.solver_iterations.max(1);
-        physics.integration_parameters.num_internal_stabilization_iterations = config.stabilization_iterations;
-        // One Coulomb cone per contact point, solved in both passes: otherwise the normal
-        // impulse of the penetration-correcting pass carries no friction and the sliding
-        // friction falls below μ·N.
-        physics.integration_parameters.friction_model = FrictionModel::Coulomb;
-        // The felt's local compliance: soft enough that a face meeting a slightly skewed
-        // surface carries load on all four corners instead of rocking between edges.
-        let soft = SpringCoefficients::new(config.contact_hz, config.contact_damping_ratio);
-        physics.integration_parameters.contact_softness = soft;
-        physics.integration_parameters.static_contact_softness = soft;
-        physics.integration_parameters.friction_in_bias_pass = config.friction_in_bias_pass;
-
-        let base = physics.insert_body(RigidBodyBuilder::fixed());
-        let mut links = Vec::with_capacity(n);
-        let zero = vec![0.0; n];
-        let mut poses = vec![Isometry3::identity(); n];
-        model.body_poses(&zero, &mut poses);
-        let mut parent = base;
-        let mut joint = None;
-        for (i, j) in model.joints.iter().enumerate() {
-            let b = &j.body;
-            let mass = b.mass.max(1e-4);
-            let inertia = if b.mass > 0.0 {
-                b.inertia
-            } else {
-                nalgebra::Matrix3::identity() * 1e-8
-            };
-            let body = RigidBodyBuilder::dynamic()
-                .pose(pose_to_glam(&poses[i]))
-                .additional_mass_properties(MassProperties::with_inertia_matrix(
-                    vec_to_glam(&b.com),
-                    mass,
-                    mat_to_glam(&inertia),
-                ))
-                .can_sleep(false);
-            let handle = physics.insert_body(body);
-            // child = parent · origin · R(axis, q) = parent · (origin·A) · Rx(q) · A⁻¹
-            let a = x_to(&j.axis.into_inner());
-            let frame1 = j.origin * Isometry3::from_parts(nalgebra::Translation3::identity(), a);
-            let frame2 = Isometry3::from_parts(nalgebra::Translation3::identity(), a);
-            let mask = match j.kind {
-                JointKind::Prismatic => JointAxesMask::LOCKED_PRISMATIC_AXES,
-                _ => JointAxesMask::LOCKED_REVOLUTE_AXES,
-            };
-            let data = GenericJointBuilder::new(mask)
-                .local_frame1(pose_to_glam(&frame1))
-                .local_frame2(pose_to_glam(&frame2))
-                .contacts_enabled(false)
-                .build();
-            joint = physics.insert_multibody_joint(parent, handle, data).or(joint);
-            links.push(handle);
-            parent = handle;
-        }
-        let Some(joint) = joint else {
-            return Err(SimError::NoJoints);
-        };
-
-        // The tool: its own body on a compliant joint at the TCP (the felt or pad): free to
-        // move along the tool's z against an implicit spring-damper, so a touchdown is
-        // absorbed by the felt instead of stopping the whole arm in one step; optionally
-        // also to tilt about x and y, so a face meets a skewed surface flat.
-        let tcp = crate::plan::from_pose(&plan.tool.tcp);
-        let tcp_in_link = model.tip_offset * tcp;
-        // rapier has no multibody joint with exactly two free rotations, so the felt is a
-        // chain of three 1-DOF joints through two very light bodies, all pivoting at the TCP:
-        // translation along z, then tilt about x, then tilt about y. Each joint turns or
-        // slides along its frames' local x, so the frames map x onto the felt's axis.
-        let (k, c) = (plan.tool.compliance.stiffness, plan.tool.compliance.damping);
-        let (kx, ky) = face_tilt_stiffness(&plan.tool.shape);
-        let rest_pose = poses[n - 1] * tcp_in_link;
-        let x_to_z = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2);
-        let x_to_y = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
-        let felt = [
-            (
-                JointAxesMask::LOCKED_PRISMATIC_AXES,
-                JointAxis::LinX,
-                x_to_z,
-                k,
-                c,
-                tcp_in_link,
-            ),
-            (
-                JointAxesMask::LOCKED_REVOLUTE_AXES,
-                JointAxis::AngX,
-                UnitQuaternion::identity(),
-                k * kx,
-                c * kx,
-                Isometry3::identity(),
-            ),
-            (
-                JointAxesMask::LOCKED_REVOLUTE_AXES,
-                JointAxis::AngX,
-                x_to_y,
-                k * ky,
-                c * ky,
-                Isometry3::identity(),
-            ),
-        ];
-        let mut parent_body = links[n - 1];
-        let mut tool_body = parent_body;
-        // Tilt compliance costs two more multibody links: 23 µs instead of 17 µs per step.
-        let joints = if config.tilt_compliance { 3 } else { 1 };
-        for (i, (mask, axis, turn, stiffness, damping, anchor)) in felt.into_iter().take(joints).enumerate() {
-            let last = i + 1 == joints;
-            let mut b = RigidBodyBuilder::dynamic()
-                .pose(pose_to_glam(&rest_pose))
-                .can_sleep(false);
-            if !last {
-                b = b.additional_mass_properties(MassProperties::new(DVec3::ZERO, 1e-3, DVec3::splat(1e-7)));
-            }
-            let body = physics.insert_body(b);
-            let turn = Isometry3::from_parts(nalgebra::Translation3::identity(), turn);
-            let joint = GenericJointBuilder::new(mask)
-                .local_frame1(pose_to_glam(&(anchor * turn)))
-                .local_frame2(pose_to_glam(&turn))
-                .contacts_enabled(false)
-                .motor_model(axis, MotorModel::ForceBased)
-                .motor_position(axis, 0.0, stiffness, damping)
-                .build();
-            physics.insert_multibody_joint(parent_body, body, joint);
-            parent_body = body;
-            tool_body = body;
-        }
-        let shape_in_tool = Isometry3::translation(0.0, 0.0, -0.5 * plan.tool.shape.depth());
-        let density = plan.tool.mass / plan.tool.shape.volume();
-        let builder = match plan.tool.shape {
-            ShapeSpec::Box { size } => ColliderBuilder::cuboid(0.5 * size[0], 0.5 * size[1], 0.5 * size[2]),
-            // rapier's cylinders stand along y; ours along z.
-            ShapeSpec::Cylinder { radius, length } => ColliderBuilder::cylinder(0.5 * length, radius),
-            ShapeSpec::Sphere { radius } => ColliderBuilder::ball(radius),
-        };
-        let local = match plan.tool.shape {
-            ShapeSpec::Cylinder { .. } => {
-                shape_in_tool * Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2)
-            }
-            _ => shape_in_tool,
-        };
-        let tool_collider = builder
-            .position(pose_to_glam(&local))
-            .density(density)
-            .friction(1e3)
-            .friction_combine_rule(CoefficientCombineRule::Min)
-            .build();
-        let tool = physics.insert_collider(tool_collider, Some(tool_body));
-
-        let mut workpieces = Vec::new();
-        for w in &plan.workpieces {
-            let (c, pose) = workpiece_collider(w);
-            let h = physics.insert_collider(c, None);
-            workpieces.push((h, pose));
-        }
-
-        // Until forward kinematics runs, the root counts as a free joint (simulation.md)
-        // and the degree-of-freedom offsets are wrong.
-        if let Some((mb, _)) = physics.multibody_joints.get_mut(joint) {
-            mb.forward_kinematics(&physics.bodies, true);
-        }
-        let dof_index = {
-            let (mb, _) = physics
-                .multibody_joints
-                .get(joint)
-                .ok_or(SimError::TooManyJoints { dof: n })?;
-            links
-                .iter()
-                .map(|h| {
-                    mb.links()
-                        .find(|l| l.rigid_body_handle() == *h)
-                        .map_or(0, |l| l.assembly_id())
-                })
-                .collect::<Vec<_>>()
-        };
-        let mut world = World {
-            physics,
-            model: model.clone(),
-            links,
-            base,
-            joint,
-            dof_index,
-            tool,
-            tool_body,
-            workpieces,
-            tcp,
-            tool_mass: plan.tool.mass,
-            tool_com_in_tool: shape_in_tool.translation.vector,
-            tau: JointVector::zeros(),
-            time: 0.0,
-            sensor: sensor::Sensor::new(config.sensor),
-            contact: ContactReading::default(),
-        };
-        world.set_armature_and_damping();
-        world.teleport(q0);
-        Ok(world)
-    }
-
     fn set_armature_and_damping(&mut self) {
         let Some((mb, _)) = self.physics.multibody_joints.get_mut(self.joint) else {
             return;
@@ -332,15 +120,6 @@ impl World {
         mb.update_rigid_bodies(&mut self.physics.bodies, true);
     }
 
-    pub fn time(&self) -> f64 {
-        self.time
-    }
-
-    /// The contact state after the last step.
-    pub fn contact(&self) -> &ContactReading {
-        &self.contact
-    }
-
     /// Joint state read from the multibody.
     fn joint_state(&self) -> (JointVector, JointVector) {
         let mut q = JointVector::zeros();
@@ -357,7 +136,7 @@ impl World {
     }
 
     /// The tool face (TCP of the compliant tool body) as it really is, world.
-    pub fn tool_face_pose(&self) -> Isometry3<f64> {
+    fn face_pose(&self) -> Isometry3<f64> {
         pose_from_glam(self.physics.bodies[self.tool_body].position())
     }
 
@@ -372,10 +151,10 @@ impl World {
     fn contact_wrench(&self) -> ContactReading {
         let dt = self.physics.integration_parameters.dt;
         let tcp = self.tcp_pose_from_rapier().translation.vector;
-        let face = self.tool_face_pose();
+        let face = self.face_pose();
         let mut out = ContactReading::default();
         // Moments about the nominal TCP on the flange, where the sensor's frame is.
-        for (wp, _) in &self.workpieces {
+        for (wp, _, _) in &self.workpieces {
             let Some(pair) = self.physics.narrow_phase.contact_pair(self.tool, *wp) else {
                 continue;
             };
@@ -425,41 +204,20 @@ fn joint_positions(mb: &Multibody, model: &RobotModel, dof_index: &[usize]) -> J
     q
 }
 
-/// Tilt stiffness of a uniformly compliant face per unit normal stiffness, about the tool's
-/// x and y: ∫ y² dA / A and ∫ x² dA / A (b²/12 and a²/12 for an a × b box face, r²/4 for a disc).
-fn face_tilt_stiffness(shape: &ShapeSpec) -> (f64, f64) {
-    match shape {
-        ShapeSpec::Box { size } => (size[1] * size[1] / 12.0, size[0] * size[0] / 12.0),
-        ShapeSpec::Cylinder { radius, .. } | ShapeSpec::Sphere { radius } => {
-            (radius * radius / 4.0, radius * radius / 4.0)
-        }
-    }
-}
-
-fn workpiece_collider(w: &WorkpieceSpec) -> (Collider, Isometry3<f64>) {
-    let actual = crate::plan::from_pose(&w.actual);
-    // The frame's origin is on the surface and z points into the part.
-    let depth = w.shape.depth();
-    let centre = actual * Isometry3::translation(0.0, 0.0, 0.5 * depth);
-    let builder = match w.shape {
-        ShapeSpec::Box { size } => ColliderBuilder::cuboid(0.5 * size[0], 0.5 * size[1], 0.5 * size[2]),
-        ShapeSpec::Cylinder { radius, length } => ColliderBuilder::cylinder(0.5 * length, radius),
-        ShapeSpec::Sphere { radius } => ColliderBuilder::ball(radius),
-    };
-    let pose = match w.shape {
-        ShapeSpec::Cylinder { .. } => centre * Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2),
-        _ => centre,
-    };
-    let c = builder
-        .position(pose_to_glam(&pose))
-        .friction(w.friction)
-        .friction_combine_rule(CoefficientCombineRule::Min)
-        .build();
-    (c, actual)
-}
-
-impl ArmInterface for World {
+impl Plant for World {
     type Error = SimError;
+
+    fn time(&self) -> f64 {
+        self.time
+    }
+
+    fn period(&self) -> f64 {
+        self.physics.integration_parameters.dt
+    }
+
+    fn observer(&self) -> Option<&dyn Observer> {
+        Some(self)
+    }
 
     fn reading(&self) -> ArmReading {
         let (q, qd) = self.joint_state();
@@ -478,7 +236,7 @@ impl ArmInterface for World {
     /// Apply the torques for one step: `+τ·axis` on the child link and `−τ·axis` on the
     /// parent, which is exactly joint torque τ (simulation.md); forces persist in rapier,
     /// so every link's forces and torques are reset first.
-    fn step(&mut self) -> Result<(), SimError> {
+    fn next_tick(&mut self) -> Result<(), SimError> {
         for h in self.links.iter().chain([&self.base, &self.tool_body]) {
             let b = &mut self.physics.bodies[*h];
             b.reset_forces(false);
@@ -508,9 +266,29 @@ impl ArmInterface for World {
         }
         self.contact = self.contact_wrench();
         let tcp_pose = self.tcp_pose_from_rapier();
-        let com_world = self.tool_face_pose() * nalgebra::Point3::from(self.tool_com_in_tool);
+        let com_world = self.face_pose() * nalgebra::Point3::from(self.tool_com_in_tool);
         self.sensor
             .measure(&self.contact, &tcp_pose, self.tool_mass, &com_world.coords);
         Ok(())
+    }
+}
+
+impl Observer for World {
+    fn contact(&self) -> ContactReading {
+        self.contact
+    }
+
+    fn tool_face_pose(&self) -> Isometry3<f64> {
+        self.face_pose()
+    }
+
+    /// The real part is the workpiece whose nominal surface frame is nearest the given
+    /// frame's origin; the frame moves with that part's deviation.
+    fn actual_surface(&self, nominal: &Isometry3<f64>) -> Isometry3<f64> {
+        let distance = |p: &Isometry3<f64>| (p.translation.vector - nominal.translation.vector).norm();
+        self.workpieces
+            .iter()
+            .min_by(|a, b| distance(&a.1).total_cmp(&distance(&b.1)))
+            .map_or(*nominal, |(_, n, a)| a * n.inverse() * nominal)
     }
 }

@@ -1,40 +1,10 @@
 //! The wrist force/torque sensor, and the mapping of the script's tool compliance onto
 //! rapier's contact softness.
 
+pub use crate::plant::ContactReading;
 use nalgebra::{Isometry3, Vector3, Vector6};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
-
-/// Contact with the workpieces during the last step, as the solver resolved it.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ContactReading {
-    /// Force the workpieces exert on the tool, world axes, N.
-    pub force: Vector3<f64>,
-    /// Its moment about the TCP, world axes, N·m.
-    pub moment: Vector3<f64>,
-    /// Contact points carrying load.
-    pub points: usize,
-    /// Which quadrants of the tool's working face carry load: bit 0 (−x, −y), 1 (+x, −y),
-    /// 2 (−x, +y), 3 (+x, +y) in the tool frame. A flat face touches with all four corners,
-    /// an edge with two, a corner with one.
-    pub corners: u8,
-}
-
-impl ContactReading {
-    pub fn touching(&self) -> bool {
-        self.points > 0
-    }
-
-    /// Number of face corners carrying load.
-    pub fn corner_count(&self) -> u32 {
-        self.corners.count_ones()
-    }
-
-    /// Quadrant bit of a contact point given in the tool (TCP) frame.
-    pub fn quadrant(p: &Vector3<f64>) -> u8 {
-        1 << (usize::from(p.x > 0.0) + 2 * usize::from(p.y > 0.0))
-    }
-}
 
 /// Sensor imperfections, all off by default; the noise is seeded, so runs repeat exactly.
 #[derive(Clone, Copy, Debug)]

@@ -1,0 +1,291 @@
+//! A hybrid force/position step (`wipe`, `follow edge`): the control cycle of Fig. 7
+//! (docs/method.md) over a path — settle and ramp the force, follow the path, supervise
+//! every tick, and measure the step.
+
+use super::profile::{Polyline, Profile};
+use super::{HybridMetrics, Session, StepOutcome, StopReason, LOSS_DEBOUNCE, MOVE_SETTLE};
+use crate::control::{Command, Target};
+use crate::plan::{from_pose, FrictionModel, HybridStep, OnContactLost, Switching};
+use crate::plant::Plant;
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
+
+/// Without a simulator's observer, the contact counts as lost when the normal force falls
+/// below this fraction of its target.
+const CONTACT_FRACTION: f64 = 0.1;
+
+/// A hybrid step laid out before its first tick.
+struct Layout {
+    /// The step's work frame (nominal), world: the task frame's axes.
+    frame: Isometry3<f64>,
+    /// The same frame on the real part when a simulator can tell (tilt, friction), else
+    /// the nominal one.
+    surface: Isometry3<f64>,
+    /// TCP orientation target, world.
+    orientation: UnitQuaternion<f64>,
+    s: Vector6<f64>,
+    wrench_ref: Vector6<f64>,
+    /// Force the approach left, task frame: the ramp starts here (seed: no step inputs).
+    f0: Vector6<f64>,
+    path: Polyline,
+    profile: Profile,
+    /// Time before the path starts, s.
+    settle: f64,
+}
+
+/// What one tick of the step measured, after the plant moved.
+struct Measured {
+    applied: Vector6<f64>,
+    tilt: f64,
+    touching: bool,
+    corners: Option<u32>,
+    /// The tool's force on the part split against the (real, if known) surface normal:
+    /// tangential and normal magnitude.
+    tangential: f64,
+    normal: f64,
+}
+
+impl<P: Plant> Session<'_, P> {
+    /// A hybrid force/position step: settle and ramp the force, then follow the path.
+    /// Returns how it ended with the metrics gathered up to then.
+    pub(super) fn hybrid(&mut self, h: &HybridStep) -> (StepOutcome, Option<HybridMetrics>) {
+        let mut metrics = None;
+        let outcome = self.run_hybrid(h, &mut metrics).unwrap_or_else(StepOutcome::Stopped);
+        (outcome, metrics)
+    }
+
+    fn run_hybrid(&mut self, h: &HybridStep, out: &mut Option<HybridMetrics>) -> Result<StepOutcome, StopReason> {
+        let policy = self.options.policy.unwrap_or(h.policy);
+        self.ctrl.set_policy(policy);
+        self.ctrl.gains = h.gains;
+        let speed = self.options.speed.unwrap_or(h.speed);
+        let layout = self.layout(h, speed);
+        let dt = self.plant.period();
+        let metrics = out.insert(HybridMetrics::new(policy, speed, h.force_ref, h.switching));
+        metrics.min_corners = self.plant.observer().map(|_| 4);
+        let total = layout.settle + layout.profile.duration() + MOVE_SETTLE;
+        let ticks = (total / dt).ceil() as usize;
+        let mut lost_for = 0.0;
+        let mut losses = 0u64;
+        for k in 1..=ticks {
+            let t = k as f64 * dt;
+            let moving = t > layout.settle;
+            let (target, p, v, a) = self.reference(h, &layout, t);
+            let cmd = self.task_tick(&target)?;
+            let m = self.measure(h, &layout);
+            let deviation = path_deviation(&layout.frame, &h.switching, &cmd, &p);
+            supervise(h, &m, moving.then_some(deviation))?;
+            if !(moving && t <= layout.settle + layout.profile.duration()) {
+                continue;
+            }
+            metrics.record(&m.applied, m.tilt, m.touching, deviation, dt);
+            if let (true, Some(c)) = (m.touching, m.corners) {
+                metrics.record_corners(c);
+            }
+            // Sensed friction: tangential over normal contact force while cruising.
+            if a == 0.0 && v > 0.0 && m.touching {
+                metrics.record_friction(m.tangential, m.normal);
+            }
+            if m.touching {
+                lost_for = 0.0;
+                continue;
+            }
+            lost_for += dt;
+            if (lost_for - LOSS_DEBOUNCE).abs() >= dt / 2.0 {
+                continue;
+            }
+            losses += 1;
+            match h.on_contact_lost {
+                OnContactLost::Abort => return Err(StopReason::ContactLost),
+                OnContactLost::Skip => {
+                    self.hold = self.current_pose();
+                    return Ok(StepOutcome::Skipped("contact lost".into()));
+                }
+                OnContactLost::Retry { times } if losses > times => {
+                    return Err(StopReason::ContactLostTooOften { losses, retries: times });
+                }
+                OnContactLost::Retry { .. } => {}
+            }
+        }
+        self.hold = self.current_pose();
+        Ok(StepOutcome::Done)
+    }
+
+    /// The step's frames, targets and path, starting where the tool really is.
+    fn layout(&self, h: &HybridStep, speed: f64) -> Layout {
+        let frame = from_pose(&h.frame_pose);
+        // The step's frame carried onto the real part (its deviation), for tilt and the
+        // friction decomposition: the controller never sees this.
+        let surface = self.plant.observer().map_or(frame, |o| o.actual_surface(&frame));
+        let [x, y, z, w] = h.orientation;
+        let orientation = frame.rotation * UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        let s = crate::control::switching::s_vector(&h.switching);
+        let [fx, fy, fz] = h.force_ref;
+        let [mx, my, mz] = h.moment_ref;
+        let wrench_ref = Vector6::new(fx, fy, fz, mx, my, mz);
+        // The path in world, its first point replaced on the position axes by where the
+        // tool is.
+        let here = frame
+            .inverse_transform_point(&Point3::from(self.current_pose().translation.vector))
+            .coords;
+        let mut points: Vec<Vector3<f64>> = h.path.waypoints.iter().map(|p| Vector3::from(*p)).collect();
+        if let Some(first) = points.first_mut() {
+            for i in 0..3 {
+                if h.switching.s_p[i] == 1 {
+                    first[i] = here[i];
+                }
+            }
+        }
+        let world_pts: Vec<Vector3<f64>> = points.iter().map(|p| (frame * Point3::from(*p)).coords).collect();
+        let path = Polyline::new(&world_pts);
+        let profile = Profile::new(path.length(), speed, h.accel);
+        Layout {
+            frame,
+            surface,
+            orientation,
+            s,
+            wrench_ref,
+            f0: self.applied_wrench(&frame.rotation),
+            path,
+            profile,
+            settle: h.settle.max(h.ramp),
+        }
+    }
+
+    /// S701–S703: the reference at time `t` into the step, with the path point and the
+    /// profile's speed and acceleration there.
+    fn reference(&self, h: &HybridStep, l: &Layout, t: f64) -> (Target, Vector3<f64>, f64, f64) {
+        let moving = t > l.settle;
+        let (sp, v, a) = if moving {
+            l.profile.at(t - l.settle)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        let (p, tangent) = l.path.at(sp);
+        // Force ramps from what the approach left to the target (seed: no step inputs).
+        let ramp = if h.ramp > 0.0 { (t / h.ramp).min(1.0) } else { 1.0 };
+        let wrench = l.s.component_mul(&(l.f0 + (l.wrench_ref - l.f0) * ramp));
+        let (vel, acc) = (tangent * v, tangent * a);
+        let tangent_task = l.frame.rotation.inverse() * tangent;
+        let friction = self.friction_compensation(&l.frame.rotation, &h.switching, &l.wrench_ref, &tangent_task, v);
+        let target = Target {
+            task_frame: l.frame.rotation,
+            pose: Isometry3::from_parts(Translation3::from(p), l.orientation),
+            velocity: Vector6::new(vel.x, vel.y, vel.z, 0.0, 0.0, 0.0),
+            acceleration: Vector6::new(acc.x, acc.y, acc.z, 0.0, 0.0, 0.0),
+            switching: h.switching,
+            wrench,
+            friction,
+        };
+        (target, p, v, a)
+    }
+
+    /// S706: what the tick did — from the simulator's ground truth when there is one,
+    /// else from the sensor and the kinematics alone.
+    fn measure(&self, h: &HybridStep, l: &Layout) -> Measured {
+        let applied = self.applied_wrench(&l.frame.rotation);
+        let n = l.surface.rotation * Vector3::z();
+        let split = |force_on_part: Vector3<f64>| {
+            let normal = force_on_part.dot(&n);
+            ((force_on_part - n * normal).norm(), normal.abs())
+        };
+        match self.plant.observer() {
+            Some(o) => {
+                let contact = o.contact();
+                let tilt = (o.tool_face_pose().rotation * Vector3::z()).angle(&n);
+                let (tangential, normal) = split(contact.force);
+                Measured {
+                    applied,
+                    tilt,
+                    touching: contact.touching(),
+                    corners: Some(contact.corner_count()),
+                    tangential,
+                    normal,
+                }
+            }
+            None => {
+                let tilt = (self.current_pose().rotation * Vector3::z()).angle(&n);
+                let force_world = l.frame.rotation * Vector3::new(applied[0], applied[1], applied[2]);
+                let (tangential, normal) = split(force_world);
+                let target: f64 = (0..3)
+                    .map(|i| f64::from(h.switching.s_f[i]) * h.force_ref[i].abs())
+                    .sum();
+                Measured {
+                    applied,
+                    tilt,
+                    touching: normal > CONTACT_FRACTION * target,
+                    corners: None,
+                    tangential,
+                    normal,
+                }
+            }
+        }
+    }
+
+    /// `F̂_d` of eq. (10) (docs/method.md): the friction force the motion must overcome,
+    /// along the path direction in the task frame — fixed μ times the normal force target,
+    /// or the sensed tangential force (`friction sensor`).
+    fn friction_compensation(
+        &self,
+        frame: &UnitQuaternion<f64>,
+        s: &Switching,
+        wrench_ref: &Vector6<f64>,
+        tangent_task: &Vector3<f64>,
+        v: f64,
+    ) -> Vector6<f64> {
+        if v <= 0.0 {
+            return Vector6::zeros();
+        }
+        let normal: f64 = (0..3).map(|i| f64::from(s.s_f[i]) * wrench_ref[i].abs()).sum();
+        let f = match self.friction {
+            FrictionModel::Fixed { mu } => tangent_task * (mu * normal),
+            FrictionModel::Sensor => {
+                let w = self.applied_wrench(frame);
+                let mut t = Vector3::new(w[0], w[1], w[2]);
+                for i in 0..3 {
+                    t[i] *= f64::from(s.s_p[i]);
+                }
+                tangent_task * t.dot(tangent_task).abs()
+            }
+        };
+        Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0)
+    }
+}
+
+/// How far the TCP is from the path point on the position-controlled axes, m.
+fn path_deviation(frame: &Isometry3<f64>, s: &Switching, cmd: &Command, p: &Vector3<f64>) -> f64 {
+    (frame.rotation.inverse() * (cmd.pose.translation.vector - p))
+        .component_mul(&Vector3::from(s.s_p.map(f64::from)))
+        .norm()
+}
+
+/// The step's protective limits on the measured wrench, the tilt and (while the path
+/// runs) the path deviation.
+fn supervise(h: &HybridStep, m: &Measured, deviation: Option<f64>) -> Result<(), StopReason> {
+    let force = m.applied.fixed_rows::<3>(0).norm();
+    let moment = m.applied.fixed_rows::<3>(3).norm();
+    if force > h.limits.force {
+        return Err(StopReason::ForceLimit {
+            limit: h.limits.force,
+            measured: force,
+        });
+    }
+    if moment > h.limits.moment {
+        return Err(StopReason::MomentLimit {
+            limit: h.limits.moment,
+            measured: moment,
+        });
+    }
+    if m.tilt > h.limits.tilt {
+        return Err(StopReason::TiltLimit {
+            limit: h.limits.tilt,
+            measured: m.tilt,
+        });
+    }
+    match deviation {
+        Some(d) if d > h.limits.deviation => Err(StopReason::PathDeviation {
+            limit: h.limits.deviation,
+            measured: d,
+        }),
+        _ => Ok(()),
+    }
+}

@@ -1,0 +1,214 @@
+//! Motion without force control: holding, joint and linear moves, the guarded approach,
+//! and the `press` experiment the validation tests use.
+
+use super::profile::Profile;
+use super::{jv, Session, StepOutcome, StopReason, JOINT_KD, JOINT_KP, MOVE_SETTLE};
+use crate::control::Target;
+use crate::plan::{GuardSpec, Switching};
+use crate::plant::{ContactReading, Plant};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
+
+/// One tick of a [`Session::press`] experiment.
+#[derive(Clone, Copy, Debug)]
+pub struct PressSample {
+    /// Wrench the tool applies, task frame (from the sensor, weight and tare removed).
+    pub applied: Vector6<f64>,
+    /// The simulator's contact force and moment on the tool (world, about the TCP); empty
+    /// on a plant without an observer.
+    pub contact: ContactReading,
+    /// The force loop's command `S F_fm`, task frame.
+    pub command: Vector6<f64>,
+}
+
+impl<P: Plant> Session<'_, P> {
+    /// Hold the TCP where it is (orientation `orientation` in the world) and control the
+    /// selected axes of `frame` to `wrench_ref` (ramped over 0.2 s) for `duration` seconds.
+    pub fn press(
+        &mut self,
+        frame: &UnitQuaternion<f64>,
+        orientation: &UnitQuaternion<f64>,
+        switching: Switching,
+        wrench_ref: &Vector6<f64>,
+        duration: f64,
+    ) -> Result<Vec<PressSample>, StopReason> {
+        self.ctrl.reset();
+        self.ctrl.set_policy(self.policy);
+        let s = crate::control::switching::s_vector(&switching);
+        let start = self.current_pose().translation.vector;
+        let f0 = self.applied_wrench(frame);
+        let dt = self.plant.period();
+        let ticks = self.ticks(duration);
+        let mut out = Vec::with_capacity(ticks);
+        for k in 1..=ticks {
+            let ramp = (k as f64 * dt / 0.2).min(1.0);
+            let target = Target {
+                task_frame: *frame,
+                pose: Isometry3::from_parts(Translation3::from(start), *orientation),
+                velocity: Vector6::zeros(),
+                acceleration: Vector6::zeros(),
+                switching,
+                wrench: s.component_mul(&(f0 + (wrench_ref - f0) * ramp)),
+                friction: Vector6::zeros(),
+            };
+            let cmd = self.task_tick(&target)?;
+            out.push(PressSample {
+                applied: self.applied_wrench(frame),
+                contact: self.plant.observer().map(|o| o.contact()).unwrap_or_default(),
+                command: cmd.force_command,
+            });
+        }
+        self.hold = self.current_pose();
+        Ok(out)
+    }
+
+    /// Hold the TCP at the pose the last step left it.
+    pub(super) fn hold_for(&mut self, duration: f64) -> Result<(), StopReason> {
+        let ticks = self.ticks(duration);
+        let target = self.motion_target(self.hold, Vector6::zeros(), Vector6::zeros());
+        for _ in 0..ticks {
+            self.task_tick(&target)?;
+        }
+        Ok(())
+    }
+
+    /// Joint-space move with a trapezoidal profile and computed-torque control.
+    pub(super) fn move_joint(&mut self, target: &[f64], speed: f64, accel: f64) -> Result<StepOutcome, StopReason> {
+        let n = self.ctrl.model.dof();
+        let q0 = self.state().q;
+        let goal = jv(target);
+        let delta = goal - q0;
+        let span = (0..n).map(|i| delta[i].abs()).fold(0.0, f64::max);
+        let profile = Profile::new(span, speed, accel);
+        let dt = self.plant.period();
+        let ticks = ((profile.duration() + MOVE_SETTLE) / dt).ceil() as usize;
+        for k in 1..=ticks {
+            let (s, v, a) = profile.at(k as f64 * dt);
+            let scale = if span > 0.0 { 1.0 / span } else { 0.0 };
+            let (q_ref, qd_ref, qdd_ref) = (q0 + delta * (s * scale), delta * (v * scale), delta * (a * scale));
+            let state = self.state();
+            let tau = self
+                .ctrl
+                .joint_tick(&state, &q_ref, &qd_ref, &qdd_ref, JOINT_KP, JOINT_KD)?;
+            self.apply(&tau)?;
+        }
+        self.hold = self.current_pose();
+        Ok(StepOutcome::Done)
+    }
+
+    /// Straight-line TCP move (position interpolated, orientation slerped).
+    pub(super) fn move_linear(
+        &mut self,
+        goal: &Isometry3<f64>,
+        speed: f64,
+        accel: f64,
+    ) -> Result<StepOutcome, StopReason> {
+        let start = self.hold;
+        let d = goal.translation.vector - start.translation.vector;
+        let rot = goal.rotation * start.rotation.inverse();
+        // Rotation counts as distance at 0.1 m per rad so pure re-orientations take time too.
+        let length = d.norm().max(rot.angle() * 0.1);
+        let profile = Profile::new(length, speed, accel);
+        let dt = self.plant.period();
+        let ticks = ((profile.duration() + MOVE_SETTLE) / dt).ceil() as usize;
+        for k in 1..=ticks {
+            let (s, v, a) = profile.at(k as f64 * dt);
+            let f = if length > 0.0 { s / length } else { 1.0 };
+            let pose = Isometry3::from_parts(
+                Translation3::from(start.translation.vector + d * f),
+                start.rotation.slerp(&goal.rotation, f),
+            );
+            let (lin, ang) = if length > 0.0 {
+                (d / length, rot.scaled_axis() / length)
+            } else {
+                (Vector3::zeros(), Vector3::zeros())
+            };
+            let vel = Vector6::new(lin.x * v, lin.y * v, lin.z * v, ang.x * v, ang.y * v, ang.z * v);
+            let acc = Vector6::new(lin.x * a, lin.y * a, lin.z * a, ang.x * a, ang.y * a, ang.z * a);
+            let target = self.motion_target(pose, vel, acc);
+            self.task_tick(&target)?;
+        }
+        self.hold = *goal;
+        Ok(StepOutcome::Done)
+    }
+
+    /// Guarded approach: move along `dir` until the guard holds; fail after the timeout.
+    pub(super) fn contact(
+        &mut self,
+        frame: &Isometry3<f64>,
+        dir: &Vector3<f64>,
+        speed: f64,
+        guard: &GuardSpec,
+        timeout: Option<f64>,
+        force_limit: f64,
+    ) -> Result<StepOutcome, StopReason> {
+        let start = self.hold;
+        let dt = self.plant.period();
+        let limit = timeout.unwrap_or(30.0);
+        let mut t = 0.0;
+        while t < limit {
+            t += dt;
+            // Accelerate over 0.1 s to the approach speed.
+            let v = speed * (t / 0.1).min(1.0);
+            let travelled = if t < 0.1 {
+                0.5 * speed * t * t / 0.1
+            } else {
+                speed * (t - 0.05)
+            };
+            let pose = Isometry3::from_parts(
+                Translation3::from(start.translation.vector + dir * travelled),
+                start.rotation,
+            );
+            let vel = Vector6::new(dir.x * v, dir.y * v, dir.z * v, 0.0, 0.0, 0.0);
+            let target = Target {
+                task_frame: frame.rotation,
+                ..self.motion_target(pose, vel, Vector6::zeros())
+            };
+            self.task_tick(&target)?;
+            let w = self.applied_wrench(&frame.rotation);
+            if w.fixed_rows::<3>(0).norm() > force_limit {
+                return Err(StopReason::ForceLimit {
+                    limit: force_limit,
+                    measured: w.fixed_rows::<3>(0).norm(),
+                });
+            }
+            if let Some(which) = guard_fired(guard, &w, travelled, t) {
+                self.hold = self.current_pose();
+                return Ok(StepOutcome::GuardFired(which));
+            }
+        }
+        Err(StopReason::NoContact { within: limit })
+    }
+}
+
+/// Which guard fired, if any. Forces are those applied by the tool, in the frame.
+fn guard_fired(g: &GuardSpec, w: &Vector6<f64>, distance: f64, time: f64) -> Option<String> {
+    match g {
+        GuardSpec::Any { of } => of.iter().find_map(|x| guard_fired(x, w, distance, time)),
+        GuardSpec::All { of } => {
+            let fired: Option<Vec<String>> = of.iter().map(|x| guard_fired(x, w, distance, time)).collect();
+            fired.map(|v| v.join(" and "))
+        }
+        GuardSpec::Force { axis, cmp, value } => {
+            let f = axis.map_or_else(|| w.fixed_rows::<3>(0).norm(), |a| w[a]);
+            cmp.holds(f, *value).then(|| {
+                format!(
+                    "force {}{} {:.1} N ({f:.2} N)",
+                    axis.map_or(String::new(), |a| ["x ", "y ", "z "][a].to_string()),
+                    cmp.symbol(),
+                    value
+                )
+            })
+        }
+        GuardSpec::Moment { axis, cmp, value } => {
+            let m = axis.map_or_else(|| w.fixed_rows::<3>(3).norm(), |a| w[3 + a]);
+            cmp.holds(m, *value)
+                .then(|| format!("moment {} {:.2} Nm", cmp.symbol(), value))
+        }
+        GuardSpec::Distance { cmp, value } => cmp
+            .holds(distance, *value)
+            .then(|| format!("distance {} {:.1} mm", cmp.symbol(), value * 1e3)),
+        GuardSpec::Time { cmp, value } => cmp
+            .holds(time, *value)
+            .then(|| format!("time {} {:.2} s", cmp.symbol(), value)),
+    }
+}

@@ -1,0 +1,91 @@
+//! Why a run stopped early, as data: a protective stop is a typed reason with the time and
+//! the step's place in the script, rendered as an `E060` diagnostic like any other error.
+
+use crate::control::ControlError;
+use crate::diag::{Code, Diagnostic, Span};
+use crate::plan::SourceRef;
+use thiserror::Error;
+
+/// What made the runtime stop the arm.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum StopReason {
+    /// The contact force exceeded the step's `limit force` (or the always-on default).
+    #[error("force limit {limit:.0} N exceeded ({measured:.1} N)")]
+    ForceLimit { limit: f64, measured: f64 },
+    #[error("moment limit {limit:.1} Nm exceeded ({measured:.2} Nm)")]
+    MomentLimit { limit: f64, measured: f64 },
+    /// Angles in rad; shown in degrees.
+    #[error("tilt limit {:.1}° exceeded ({:.2}°)", .limit.to_degrees(), .measured.to_degrees())]
+    TiltLimit { limit: f64, measured: f64 },
+    /// Distances in m; shown in mm.
+    #[error("path deviation {:.1} mm exceeds {:.1} mm", .measured * 1e3, .limit * 1e3)]
+    PathDeviation { limit: f64, measured: f64 },
+    /// `on contact_lost abort` (the default).
+    #[error("contact lost")]
+    ContactLost,
+    /// `on contact_lost retry N` ran out of retries.
+    #[error("contact lost {losses} times (retry {retries})")]
+    ContactLostTooOften { losses: u64, retries: u64 },
+    /// A guarded approach whose `until` never held within its time.
+    #[error("no contact within {within:.1} s (the guard never held)")]
+    NoContact { within: f64 },
+    /// The controller refused to act (non-finite input, singular configuration, …).
+    #[error("{0}")]
+    Control(#[from] ControlError),
+    /// The plant (simulator or arm driver) reported a failure.
+    #[error("the arm reported: {message}")]
+    Plant { message: String },
+}
+
+/// A protective stop: the reason, when, and in which step of the script.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stop {
+    pub reason: StopReason,
+    /// Time since the start of the run, s.
+    pub time: f64,
+    /// The command that was executing.
+    pub command: &'static str,
+    pub source: SourceRef,
+}
+
+impl Stop {
+    /// The stop as a diagnostic pointing at the step's command in the script:
+    /// `error[E060]: force limit 40 N exceeded (41.3 N) at t = 2.314 s`.
+    pub fn diagnostic(&self) -> Diagnostic {
+        Diagnostic::error(
+            Code::E060,
+            Span::new(self.source.start, self.source.end),
+            format!("{} at t = {:.3} s", self.reason, self.time),
+        )
+        .label(format!("protective stop during this `{}`", self.command))
+        .help(self.help())
+    }
+
+    fn help(&self) -> String {
+        match &self.reason {
+            StopReason::ForceLimit { .. } | StopReason::MomentLimit { .. } => {
+                "the arm was stopped at rest; lower the speed or the force target, or raise the step's `limit`".into()
+            }
+            StopReason::TiltLimit { .. } => {
+                "the tool tipped off its face; try `policy case1`, a lower `accel`, or check the surface deviation"
+                    .into()
+            }
+            StopReason::PathDeviation { .. } => {
+                "the tool fell behind its path; lower the speed or stiffen the motion gains".into()
+            }
+            StopReason::ContactLost | StopReason::ContactLostTooOften { .. } => {
+                "`on contact_lost skip` or `retry N` decide what a lost contact does".into()
+            }
+            StopReason::NoContact { .. } => {
+                "the surface is further than the approach went; check the frame or lengthen `within`".into()
+            }
+            StopReason::Control(_) | StopReason::Plant { .. } => "the arm was stopped where it was".into(),
+        }
+    }
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} at t = {:.3} s", self.reason, self.time)
+    }
+}
