@@ -17,7 +17,7 @@ use crate::plan::{Gains, Policy, Switching};
 use crate::robot::dynamics::{task_inertia, Jacobian, JointMatrix, JointVector, GRAVITY, MAX_DOF};
 use crate::robot::ik::{dls_step, pose_error};
 use crate::robot::RobotModel;
-use nalgebra::{Isometry3, Matrix6, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use thiserror::Error;
 
 /// What the arm reports each tick.
@@ -199,7 +199,8 @@ impl Controller {
         })
     }
 
-    /// One control tick. `measured` is the wrench the tool applies, in the task frame.
+    /// One control tick (Fig. 7, S703–S705; docs/method.md §12). `measured` is the wrench
+    /// the tool applies, in the task frame.
     pub fn tick(
         &mut self,
         state: &ArmState,
@@ -208,78 +209,115 @@ impl Controller {
         dt: f64,
     ) -> Result<Command, ControlError> {
         let _ = dt; // the force integral counts steps (eq. 10); dt is kept for drivers
-        let n = self.model.dof();
-        if state.q.iter().chain(state.qd.iter()).any(|v| !v.is_finite()) {
-            return Err(ControlError::NonFinite {
-                what: "the joint state",
-            });
-        }
-        if measured.iter().any(|v| !v.is_finite()) {
-            return Err(ControlError::NonFinite {
-                what: "the force/torque sensor reading",
-            });
-        }
-        let q = state.q.as_slice();
+        check_finite(state, measured)?;
         let qd = state.qd.as_slice();
-        let frames = self.model.frames(q);
-        let (jac, pose) = self.model.jacobian(&frames, &self.tool);
+        let frames = self.model.frames(state.q.as_slice());
+        let task = self.task_dynamics(&frames, qd, &target.task_frame)?;
 
-        let (m, h) = self.joint_dynamics(&frames, qd);
-        let m_inv = m.cholesky().ok_or(ControlError::BadMassMatrix)?.inverse();
-
-        // Task frame: axes of the constrained space, origin at the TCP.
-        let rc = target.task_frame.to_rotation_matrix();
-        let rct = rc.transpose();
-        let mut rt = Matrix6::zeros();
-        rt.fixed_view_mut::<3, 3>(0, 0).copy_from(rct.matrix());
-        rt.fixed_view_mut::<3, 3>(3, 3).copy_from(rct.matrix());
-        let jc: Jacobian = rt * jac;
-        let (_, condition) = crate::robot::dynamics::manipulability(&jc, n);
-        if condition > SINGULAR_CONDITION {
-            return Err(ControlError::Singular { condition });
-        }
-        let (lambda, _) = task_inertia(&jc, &m_inv).ok_or(ControlError::Singular { condition })?;
-        // eq. (8): H = Λ (J M⁻¹ h − J̇q̇), gravity included.
-        let bias = rt * self.model.bias_acceleration(&frames, qd, &pose.translation.vector);
-        let hc = lambda * (jc * (m_inv * h) - bias);
-
-        // eqs. (4), (5): virtual target in task coordinates.
-        let s = switching::s_vector(&target.switching);
-        let p_c = rct * pose.translation.vector;
-        let p_ref_c = rct * target.pose.translation.vector;
         // The conventional baseline is hybrid control *without* the method's separation: its
         // motion loop works on the raw reference on every axis, so along an unknown slope
-        // the position spring and orientation PD fight the force loop (method.md, last
-        // section). With the virtual targets, eq. (9) and case 1 coincide (S Ẍ_po = 0).
+        // the position spring and orientation PD fight the force loop (docs/method.md
+        // §11.5). With the virtual targets, eq. (9) and case 1 coincide (S Ẍ_po = 0).
         let separate = self.policy != Policy::Conventional;
-        let r_c = rct * pose.rotation.to_rotation_matrix();
-        let r_ref_c = rct * target.pose.rotation.to_rotation_matrix();
-        let (p_hat_c, r_hat_c) = if separate {
-            (
-                virtual_target::position(&target.switching, &p_ref_c, &p_c),
-                virtual_target::orientation(&target.switching, &r_ref_c, &r_c),
-            )
-        } else {
-            (p_ref_c, r_ref_c)
-        };
+        let (p_hat_c, r_hat_c) = virtual_targets(&task, target, separate);
+        let rc = target.task_frame.to_rotation_matrix();
         let virtual_pose = Isometry3::from_parts(
             (rc * p_hat_c).into(),
             UnitQuaternion::from_rotation_matrix(&(rc * r_hat_c)),
         );
+        let (virtual_q, ik_residual) = self.ik_step(&state.q, &virtual_pose);
 
-        // eq. (6): one warm-started Newton–Raphson step towards the virtual target.
-        let mut vq = self.virtual_q.unwrap_or(state.q);
+        let s = switching::s_vector(&target.switching);
+        let xd = task.jc * state.qd;
+        let xdd_po = self.impedance_acceleration(&task, target, &p_hat_c, &r_hat_c, &xd, &s, separate);
+
+        // eq. (10), line 6: force/moment loop (docs/method.md §10).
+        let f_fm = self.force_loop.update(&target.wrench, measured, &s, &xd, &self.gains);
+        // Γ = H + F̂_d; friction compensated once, in force units (docs/method.md §11.1).
+        let gamma = task.h + target.friction;
+        let wrench = policy::control_wrench(self.policy, &task.lambda, &s, &f_fm, &xdd_po, &gamma);
+
+        // τ = Jᵀ F, clipped to the effort limits.
+        let mut tau = task.jc.transpose() * wrench;
+        let saturated = self.saturate(&mut tau);
+        Ok(Command {
+            tau,
+            saturated,
+            wrench,
+            force_command: s.component_mul(&f_fm),
+            virtual_pose,
+            virtual_q,
+            ik_residual,
+            condition: task.condition,
+            pose: task.pose,
+        })
+    }
+
+    /// The arm seen in the task frame (axes of the constrained space, origin at the TCP):
+    /// `J_c`, `Λ` and `H` of eq. (8) (docs/method.md §7).
+    fn task_dynamics(
+        &self,
+        frames: &crate::robot::dynamics::Frames,
+        qd: &[f64],
+        task_frame: &UnitQuaternion<f64>,
+    ) -> Result<TaskDynamics, ControlError> {
+        let (jac, pose) = self.model.jacobian(frames, &self.tool);
+        let (m, h) = self.joint_dynamics(frames, qd);
+        let m_inv = m.cholesky().ok_or(ControlError::BadMassMatrix)?.inverse();
+        let rct = task_frame.to_rotation_matrix().transpose();
+        let mut rt = Matrix6::zeros();
+        rt.fixed_view_mut::<3, 3>(0, 0).copy_from(rct.matrix());
+        rt.fixed_view_mut::<3, 3>(3, 3).copy_from(rct.matrix());
+        let jc: Jacobian = rt * jac;
+        let (_, condition) = crate::robot::dynamics::manipulability(&jc, self.model.dof());
+        if condition > SINGULAR_CONDITION {
+            return Err(ControlError::Singular { condition });
+        }
+        let (lambda, _) = task_inertia(&jc, &m_inv).ok_or(ControlError::Singular { condition })?;
+        // eq. (8): H = Λ (J M⁻¹ h − J̇q̇), gravity and joint damping included.
+        let bias = rt * self.model.bias_acceleration(frames, qd, &pose.translation.vector);
+        let hc = lambda * (jc * (m_inv * h) - bias);
+        Ok(TaskDynamics {
+            jc,
+            rt,
+            rct,
+            lambda,
+            h: hc,
+            pose,
+            condition,
+        })
+    }
+
+    /// eq. (6): one warm-started damped Newton–Raphson step towards the virtual target
+    /// (docs/method.md §11.11). Returns the joint angles and the pose residual.
+    fn ik_step(&mut self, q: &JointVector, virtual_pose: &Isometry3<f64>) -> (JointVector, f64) {
+        let mut vq = self.virtual_q.unwrap_or(*q);
         let vf = self.model.frames(vq.as_slice());
         let (vj, vpose) = self.model.jacobian(&vf, &self.tool);
-        let ve = pose_error(&virtual_pose, &vpose);
+        let ve = pose_error(virtual_pose, &vpose);
         let dq = dls_step(&vj, &ve, 0.5 * ve.norm_squared() + 1e-9);
-        for i in 0..n {
+        for i in 0..self.model.dof() {
             vq[i] = (vq[i] + dq[i]).clamp(self.model.joints[i].lower, self.model.joints[i].upper);
         }
         self.virtual_q = Some(vq);
+        (vq, ve.amax())
+    }
 
-        // eq. (10), line 5: impedance acceleration of the motion loop.
-        let xd = jc * state.qd;
+    /// eq. (10), line 5, with the derivative orders fixed and `F̂_d` moved to Γ
+    /// (docs/method.md §9): `Ẍ_po = Ẍ_por + M⁻¹ (C (Ẋ_por − Ẋ) + K (X̂_ref − X))`, task frame.
+    #[allow(clippy::too_many_arguments)]
+    fn impedance_acceleration(
+        &self,
+        task: &TaskDynamics,
+        target: &Target,
+        p_hat_c: &Vector3<f64>,
+        r_hat_c: &Rotation3<f64>,
+        xd: &Vector6<f64>,
+        s: &Vector6<f64>,
+        separate: bool,
+    ) -> Vector6<f64> {
+        let p_c = task.rct * task.pose.translation.vector;
+        let r_c = task.rct * task.pose.rotation.to_rotation_matrix();
         // Through a quaternion: Rotation3's own axis-angle takes acos of a trace that rounding
         // can push past 3 (NaN).
         let e_rot: Vector3<f64> = UnitQuaternion::from_rotation_matrix(&(r_hat_c * r_c.transpose())).scaled_axis();
@@ -293,37 +331,64 @@ impl Controller {
         );
         // Along selected axes the virtual target moves with the tool (eqs. 4, 5).
         let (sel, free) = if separate {
-            (s, Vector6::repeat(1.0) - s)
+            (*s, Vector6::repeat(1.0) - s)
         } else {
             (Vector6::zeros(), Vector6::repeat(1.0))
         };
-        let xd_por = free.component_mul(&(rt * target.velocity)) + sel.component_mul(&xd);
-        let xdd_por = free.component_mul(&(rt * target.acceleration));
+        let xd_por = free.component_mul(&(task.rt * target.velocity)) + sel.component_mul(xd);
+        let xdd_por = free.component_mul(&(task.rt * target.acceleration));
         let g = &self.gains;
         let mut xdd_po = Vector6::zeros();
         for i in 0..6 {
             xdd_po[i] = xdd_por[i] + (g.damping[i] * (xd_por[i] - xd[i]) + g.stiffness[i] * err[i]) / g.inertia[i];
         }
+        xdd_po
+    }
+}
 
-        // eq. (10), line 6: force/moment loop.
-        let f_fm = self.force_loop.update(&target.wrench, measured, &s, &xd, g);
-        // Γ = H + F̂_d; friction compensated once, in force units (see policy.rs).
-        let gamma = hc + target.friction;
-        let wrench = policy::control_wrench(self.policy, &lambda, &s, &f_fm, &xdd_po, &gamma);
+/// The arm in the task frame at one tick.
+struct TaskDynamics {
+    /// Jacobian with task-frame rows.
+    jc: Jacobian,
+    /// World → task frame, for 6-vectors, and for 3-vectors.
+    rt: Matrix6<f64>,
+    rct: Rotation3<f64>,
+    /// Task-space inertia Λ and bias force H (eq. 8).
+    lambda: Matrix6<f64>,
+    h: Vector6<f64>,
+    /// The TCP pose, world.
+    pose: Isometry3<f64>,
+    condition: f64,
+}
 
-        // τ = Jᵀ F, clipped to the effort limits.
-        let mut tau = jc.transpose() * wrench;
-        let saturated = self.saturate(&mut tau);
-        Ok(Command {
-            tau,
-            saturated,
-            wrench,
-            force_command: s.component_mul(&f_fm),
-            virtual_pose,
-            virtual_q: vq,
-            ik_residual: ve.amax(),
-            condition,
-            pose,
-        })
+/// The controller acts on nothing that is not a finite number.
+fn check_finite(state: &ArmState, measured: &Vector6<f64>) -> Result<(), ControlError> {
+    if state.q.iter().chain(state.qd.iter()).any(|v| !v.is_finite()) {
+        return Err(ControlError::NonFinite {
+            what: "the joint state",
+        });
+    }
+    if measured.iter().any(|v| !v.is_finite()) {
+        return Err(ControlError::NonFinite {
+            what: "the force/torque sensor reading",
+        });
+    }
+    Ok(())
+}
+
+/// eqs. (4), (5) (docs/method.md §5, §6): the virtual target in task coordinates — or the
+/// raw reference when the separation is off (the no-separation ablation).
+fn virtual_targets(task: &TaskDynamics, target: &Target, separate: bool) -> (Vector3<f64>, Rotation3<f64>) {
+    let p_c = task.rct * task.pose.translation.vector;
+    let p_ref_c = task.rct * target.pose.translation.vector;
+    let r_c = task.rct * task.pose.rotation.to_rotation_matrix();
+    let r_ref_c = task.rct * target.pose.rotation.to_rotation_matrix();
+    if separate {
+        (
+            virtual_target::position(&target.switching, &p_ref_c, &p_c),
+            virtual_target::orientation(&target.switching, &r_ref_c, &r_c),
+        )
+    } else {
+        (p_ref_c, r_ref_c)
     }
 }

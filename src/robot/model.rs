@@ -180,200 +180,25 @@ impl RobotModel {
         Self::from_urdf_str(&text, tip)
     }
 
+    /// The chain from the URDF's root to `tip`: the link tree, the chain's movable joints
+    /// with fixed joints folded in, then every link's mass lumped into its body.
     pub fn from_urdf(urdf: &urdf_rs::Robot, tip: Option<&str>) -> Result<Self, ModelError> {
-        let link_index: HashMap<&str, usize> = urdf
-            .links
-            .iter()
-            .enumerate()
-            .map(|(i, l)| (l.name.as_str(), i))
-            .collect();
-        let mut bodies = Vec::with_capacity(urdf.links.len());
-        for l in &urdf.links {
-            bodies.push(link_body(l)?);
-        }
-        // parent joint of each link
-        let mut parent_joint: Vec<Option<usize>> = vec![None; urdf.links.len()];
-        let mut children: Vec<Vec<usize>> = vec![Vec::new(); urdf.links.len()];
-        for (ji, j) in urdf.joints.iter().enumerate() {
-            let p = *link_index
-                .get(j.parent.link.as_str())
-                .ok_or_else(|| ModelError::MissingParent {
-                    joint: j.name.clone(),
-                    link: j.parent.link.clone(),
-                })?;
-            let c = *link_index
-                .get(j.child.link.as_str())
-                .ok_or_else(|| ModelError::MissingChild {
-                    joint: j.name.clone(),
-                    link: j.child.link.clone(),
-                })?;
-            if let Some(prev) = parent_joint[c] {
-                return Err(ModelError::TwoParents {
-                    link: j.child.link.clone(),
-                    first: urdf.joints[prev].name.clone(),
-                    second: j.name.clone(),
-                });
-            }
-            finite3(j.origin.xyz.0, "origin xyz", &j.name)?;
-            finite3(j.origin.rpy.0, "origin rpy", &j.name)?;
-            finite3(j.axis.xyz.0, "axis", &j.name)?;
-            parent_joint[c] = Some(ji);
-            children[p].push(ji);
-        }
-        let roots: Vec<usize> = (0..urdf.links.len()).filter(|&i| parent_joint[i].is_none()).collect();
-        let root = match roots.as_slice() {
-            [] => {
-                return Err(match urdf.links.first() {
-                    Some(l) => ModelError::Cycle { link: l.name.clone() },
-                    None => ModelError::NoRoot,
-                })
-            }
-            [r] => *r,
-            many => {
-                return Err(ModelError::SeveralRoots {
-                    roots: many
-                        .iter()
-                        .map(|&i| format!("`{}`", urdf.links[i].name))
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                })
-            }
-        };
-        // Every link must be reachable from the root (otherwise it sits on a cycle).
-        let mut depth = vec![usize::MAX; urdf.links.len()];
-        let mut order = vec![root];
-        depth[root] = 0;
-        let mut k = 0;
-        while k < order.len() {
-            let l = order[k];
-            for &ji in &children[l] {
-                let c = link_index[urdf.joints[ji].child.link.as_str()];
-                let movable = usize::from(!matches!(urdf.joints[ji].joint_type, urdf_rs::JointType::Fixed));
-                depth[c] = depth[l] + movable;
-                order.push(c);
-            }
-            k += 1;
-        }
-        if let Some(i) = (0..urdf.links.len()).find(|&i| depth[i] == usize::MAX) {
-            return Err(ModelError::Cycle {
-                link: urdf.links[i].name.clone(),
-            });
-        }
+        let tree = LinkTree::new(urdf)?;
+        let (root, order, depth) = tree.root_and_order()?;
         let tip_link = match tip {
-            Some(t) => *link_index
+            Some(t) => *tree
+                .index
                 .get(t)
                 .ok_or_else(|| ModelError::NoSuchTip { tip: t.to_string() })?,
-            None => {
-                let leaves = order.iter().copied().filter(|&l| children[l].is_empty());
-                let mut best = root;
-                for l in leaves {
-                    if depth[l] > depth[best] {
-                        best = l;
-                    }
-                }
-                best
-            }
+            // The leaf with the most movable joints above it, first in file order on a tie.
+            None => order
+                .iter()
+                .copied()
+                .filter(|&l| tree.children[l].is_empty())
+                .fold(root, |best, l| if depth[l] > depth[best] { l } else { best }),
         };
-        // chain of joints from root to tip
-        let mut chain = Vec::new();
-        let mut l = tip_link;
-        while let Some(ji) = parent_joint[l] {
-            chain.push(ji);
-            l = link_index[urdf.joints[ji].parent.link.as_str()];
-        }
-        chain.reverse();
-        let on_chain: Vec<bool> = {
-            let mut v = vec![false; urdf.links.len()];
-            v[root] = true;
-            for &ji in &chain {
-                v[link_index[urdf.joints[ji].child.link.as_str()]] = true;
-            }
-            v
-        };
-
-        let mut joints: Vec<Joint> = Vec::new();
-        let mut pending = Isometry3::identity(); // fixed transforms since the last movable joint
-                                                 // chain-link index → (movable joint index owning it or None for ground, pose in that body)
-        let mut owner: HashMap<usize, (Option<usize>, Isometry3<f64>)> = HashMap::new();
-        owner.insert(root, (None, Isometry3::identity()));
-        for &ji in &chain {
-            let j = &urdf.joints[ji];
-            let child = link_index[j.child.link.as_str()];
-            let origin = isometry(j.origin.xyz.0, j.origin.rpy.0);
-            let kind = match j.joint_type {
-                urdf_rs::JointType::Fixed => {
-                    pending *= origin;
-                    let (o, pose) = owner
-                        .get(&link_index[j.parent.link.as_str()])
-                        .copied()
-                        .unwrap_or((None, Isometry3::identity()));
-                    owner.insert(child, (o, pose * origin));
-                    continue;
-                }
-                urdf_rs::JointType::Revolute => JointKind::Revolute,
-                urdf_rs::JointType::Continuous => JointKind::Continuous,
-                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-                ref other => {
-                    return Err(ModelError::UnsupportedJoint {
-                        joint: j.name.clone(),
-                        kind: format!("{other:?}").to_lowercase(),
-                    })
-                }
-            };
-            let a = Vector3::from(j.axis.xyz.0);
-            if a.norm() < 1e-12 {
-                return Err(ModelError::ZeroAxis { joint: j.name.clone() });
-            }
-            let (mut lower, mut upper) = (j.limit.lower, j.limit.upper);
-            for (what, v) in [
-                ("lower limit", lower),
-                ("upper limit", upper),
-                ("effort limit", j.limit.effort),
-                ("velocity limit", j.limit.velocity),
-            ] {
-                if !v.is_finite() {
-                    return Err(ModelError::NotFinite {
-                        what,
-                        name: j.name.clone(),
-                    });
-                }
-            }
-            if kind == JointKind::Continuous || (lower == 0.0 && upper == 0.0 && kind == JointKind::Revolute) {
-                lower = f64::NEG_INFINITY;
-                upper = f64::INFINITY;
-            }
-            if lower > upper {
-                return Err(ModelError::BadLimits {
-                    joint: j.name.clone(),
-                    lower,
-                    upper,
-                });
-            }
-            let (damping, friction) = j.dynamics.as_ref().map_or((0.0, 0.0), |d| (d.damping, d.friction));
-            if !damping.is_finite() || !friction.is_finite() {
-                return Err(ModelError::NotFinite {
-                    what: "dynamics",
-                    name: j.name.clone(),
-                });
-            }
-            let n = joints.len();
-            joints.push(Joint {
-                name: j.name.clone(),
-                kind,
-                origin: pending * origin,
-                axis: Unit::new_normalize(a),
-                lower,
-                upper,
-                velocity: j.limit.velocity,
-                effort: j.limit.effort,
-                damping,
-                friction,
-                armature: DEFAULT_ARMATURE.get(n).copied().unwrap_or(0.01),
-                body: Body::zero(),
-            });
-            pending = Isometry3::identity();
-            owner.insert(child, (Some(n), Isometry3::identity()));
-        }
+        let chain = tree.chain_to(tip_link);
+        let (mut joints, mut owner) = tree.movable_joints(root, &chain)?;
         let (tip_owner, tip_offset) = owner.get(&tip_link).copied().unwrap_or((None, Isometry3::identity()));
         if joints.is_empty() || tip_owner.is_none() {
             return Err(ModelError::NoJoints {
@@ -381,26 +206,7 @@ impl RobotModel {
                 tip: urdf.links[tip_link].name.clone(),
             });
         }
-
-        // Lump every link into the body that carries it: chain links into their own joint's
-        // body, others (side branches at zero position, links past the tip) into their
-        // nearest chain ancestor.
-        for &l in &order {
-            let (o, pose) = if on_chain[l] {
-                owner[&l]
-            } else {
-                let ji = parent_joint[l].unwrap_or(0);
-                let j = &urdf.joints[ji];
-                let p = link_index[j.parent.link.as_str()];
-                let (o, pp) = owner.get(&p).copied().unwrap_or((None, Isometry3::identity()));
-                let e = pp * isometry(j.origin.xyz.0, j.origin.rpy.0);
-                owner.insert(l, (o, e));
-                (o, e)
-            };
-            if let Some(o) = o {
-                joints[o].body.lump(&bodies[l], &pose);
-            }
-        }
+        tree.lump_bodies(&order, &chain, root, &mut owner, &mut joints);
         if joints.len() > super::dynamics::MAX_DOF {
             return Err(ModelError::TooManyJoints {
                 tip: urdf.links[tip_link].name.clone(),
@@ -491,5 +297,251 @@ fn link_body(l: &urdf_rs::Link) -> Result<Body, ModelError> {
         mass: m,
         com: frame.translation.vector,
         inertia: r * tensor * r.transpose(),
+    })
+}
+
+/// Which movable joint's body a chain link belongs to (`None`: the ground) and its pose in
+/// that body, by link index.
+type Owners = HashMap<usize, (Option<usize>, Isometry3<f64>)>;
+
+/// The URDF's links and joints as a tree, checked: every joint's parent and child exist,
+/// no link has two parents, numbers are finite.
+struct LinkTree<'u> {
+    urdf: &'u urdf_rs::Robot,
+    index: HashMap<&'u str, usize>,
+    bodies: Vec<Body>,
+    /// The joint above each link, and the joints below it.
+    parent_joint: Vec<Option<usize>>,
+    children: Vec<Vec<usize>>,
+}
+
+impl<'u> LinkTree<'u> {
+    fn new(urdf: &'u urdf_rs::Robot) -> Result<Self, ModelError> {
+        let index: HashMap<&str, usize> = urdf
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.name.as_str(), i))
+            .collect();
+        let bodies = urdf.links.iter().map(link_body).collect::<Result<Vec<_>, _>>()?;
+        let mut parent_joint: Vec<Option<usize>> = vec![None; urdf.links.len()];
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); urdf.links.len()];
+        for (ji, j) in urdf.joints.iter().enumerate() {
+            let p = *index
+                .get(j.parent.link.as_str())
+                .ok_or_else(|| ModelError::MissingParent {
+                    joint: j.name.clone(),
+                    link: j.parent.link.clone(),
+                })?;
+            let c = *index
+                .get(j.child.link.as_str())
+                .ok_or_else(|| ModelError::MissingChild {
+                    joint: j.name.clone(),
+                    link: j.child.link.clone(),
+                })?;
+            if let Some(prev) = parent_joint[c] {
+                return Err(ModelError::TwoParents {
+                    link: j.child.link.clone(),
+                    first: urdf.joints[prev].name.clone(),
+                    second: j.name.clone(),
+                });
+            }
+            finite3(j.origin.xyz.0, "origin xyz", &j.name)?;
+            finite3(j.origin.rpy.0, "origin rpy", &j.name)?;
+            finite3(j.axis.xyz.0, "axis", &j.name)?;
+            parent_joint[c] = Some(ji);
+            children[p].push(ji);
+        }
+        Ok(LinkTree {
+            urdf,
+            index,
+            bodies,
+            parent_joint,
+            children,
+        })
+    }
+
+    fn link_of(&self, name: &str) -> usize {
+        self.index.get(name).copied().unwrap_or(0)
+    }
+
+    /// The one root, the links in breadth-first order from it, and each link's depth in
+    /// movable joints. Every link must be reachable from the root (else it is on a cycle).
+    fn root_and_order(&self) -> Result<(usize, Vec<usize>, Vec<usize>), ModelError> {
+        let links = &self.urdf.links;
+        let roots: Vec<usize> = (0..links.len()).filter(|&i| self.parent_joint[i].is_none()).collect();
+        let root = match roots.as_slice() {
+            [] => {
+                return Err(match links.first() {
+                    Some(l) => ModelError::Cycle { link: l.name.clone() },
+                    None => ModelError::NoRoot,
+                })
+            }
+            [r] => *r,
+            many => {
+                return Err(ModelError::SeveralRoots {
+                    roots: many
+                        .iter()
+                        .map(|&i| format!("`{}`", links[i].name))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })
+            }
+        };
+        let mut depth = vec![usize::MAX; links.len()];
+        let mut order = vec![root];
+        depth[root] = 0;
+        let mut k = 0;
+        while k < order.len() {
+            let l = order[k];
+            for &ji in &self.children[l] {
+                let j = &self.urdf.joints[ji];
+                let c = self.link_of(&j.child.link);
+                let movable = usize::from(!matches!(j.joint_type, urdf_rs::JointType::Fixed));
+                depth[c] = depth[l] + movable;
+                order.push(c);
+            }
+            k += 1;
+        }
+        if let Some(i) = (0..links.len()).find(|&i| depth[i] == usize::MAX) {
+            return Err(ModelError::Cycle {
+                link: links[i].name.clone(),
+            });
+        }
+        Ok((root, order, depth))
+    }
+
+    /// The joints from the root down to `tip`, in order.
+    fn chain_to(&self, tip: usize) -> Vec<usize> {
+        let mut chain = Vec::new();
+        let mut l = tip;
+        while let Some(ji) = self.parent_joint[l] {
+            chain.push(ji);
+            l = self.link_of(&self.urdf.joints[ji].parent.link);
+        }
+        chain.reverse();
+        chain
+    }
+
+    /// The chain's movable joints, each fixed joint before one folded into its origin, and
+    /// which body every chain link belongs to.
+    fn movable_joints(&self, root: usize, chain: &[usize]) -> Result<(Vec<Joint>, Owners), ModelError> {
+        let mut joints: Vec<Joint> = Vec::new();
+        // Fixed transforms since the last movable joint.
+        let mut pending = Isometry3::identity();
+        let mut owner: Owners = HashMap::new();
+        owner.insert(root, (None, Isometry3::identity()));
+        for &ji in chain {
+            let j = &self.urdf.joints[ji];
+            let child = self.link_of(&j.child.link);
+            let origin = isometry(j.origin.xyz.0, j.origin.rpy.0);
+            if matches!(j.joint_type, urdf_rs::JointType::Fixed) {
+                pending *= origin;
+                let (o, pose) = owner
+                    .get(&self.link_of(&j.parent.link))
+                    .copied()
+                    .unwrap_or((None, Isometry3::identity()));
+                owner.insert(child, (o, pose * origin));
+                continue;
+            }
+            let n = joints.len();
+            joints.push(movable_joint(j, n, pending * origin)?);
+            pending = Isometry3::identity();
+            owner.insert(child, (Some(n), Isometry3::identity()));
+        }
+        Ok((joints, owner))
+    }
+
+    /// Lump every link into the body that carries it: chain links into their own joint's
+    /// body, others (side branches at zero position, links past the tip) into their
+    /// nearest chain ancestor.
+    fn lump_bodies(&self, order: &[usize], chain: &[usize], root: usize, owner: &mut Owners, joints: &mut [Joint]) {
+        let mut on_chain = vec![false; self.urdf.links.len()];
+        on_chain[root] = true;
+        for &ji in chain {
+            on_chain[self.link_of(&self.urdf.joints[ji].child.link)] = true;
+        }
+        for &l in order {
+            let (o, pose) = if on_chain[l] {
+                owner.get(&l).copied().unwrap_or((None, Isometry3::identity()))
+            } else {
+                let ji = self.parent_joint[l].unwrap_or(0);
+                let j = &self.urdf.joints[ji];
+                let p = self.link_of(&j.parent.link);
+                let (o, pp) = owner.get(&p).copied().unwrap_or((None, Isometry3::identity()));
+                let e = pp * isometry(j.origin.xyz.0, j.origin.rpy.0);
+                owner.insert(l, (o, e));
+                (o, e)
+            };
+            if let Some(o) = o {
+                joints[o].body.lump(&self.bodies[l], &pose);
+            }
+        }
+    }
+}
+
+/// One movable URDF joint as a chain joint (the `n`-th), with `origin` already including
+/// the fixed joints before it; limits and dynamics checked.
+fn movable_joint(j: &urdf_rs::Joint, n: usize, origin: Isometry3<f64>) -> Result<Joint, ModelError> {
+    let kind = match j.joint_type {
+        urdf_rs::JointType::Revolute => JointKind::Revolute,
+        urdf_rs::JointType::Continuous => JointKind::Continuous,
+        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+        ref other => {
+            return Err(ModelError::UnsupportedJoint {
+                joint: j.name.clone(),
+                kind: format!("{other:?}").to_lowercase(),
+            })
+        }
+    };
+    let a = Vector3::from(j.axis.xyz.0);
+    if a.norm() < 1e-12 {
+        return Err(ModelError::ZeroAxis { joint: j.name.clone() });
+    }
+    let (mut lower, mut upper) = (j.limit.lower, j.limit.upper);
+    for (what, v) in [
+        ("lower limit", lower),
+        ("upper limit", upper),
+        ("effort limit", j.limit.effort),
+        ("velocity limit", j.limit.velocity),
+    ] {
+        if !v.is_finite() {
+            return Err(ModelError::NotFinite {
+                what,
+                name: j.name.clone(),
+            });
+        }
+    }
+    if kind == JointKind::Continuous || (lower == 0.0 && upper == 0.0 && kind == JointKind::Revolute) {
+        lower = f64::NEG_INFINITY;
+        upper = f64::INFINITY;
+    }
+    if lower > upper {
+        return Err(ModelError::BadLimits {
+            joint: j.name.clone(),
+            lower,
+            upper,
+        });
+    }
+    let (damping, friction) = j.dynamics.as_ref().map_or((0.0, 0.0), |d| (d.damping, d.friction));
+    if !damping.is_finite() || !friction.is_finite() {
+        return Err(ModelError::NotFinite {
+            what: "dynamics",
+            name: j.name.clone(),
+        });
+    }
+    Ok(Joint {
+        name: j.name.clone(),
+        kind,
+        origin,
+        axis: Unit::new_normalize(a),
+        lower,
+        upper,
+        velocity: j.limit.velocity,
+        effort: j.limit.effort,
+        damping,
+        friction,
+        armature: DEFAULT_ARMATURE.get(n).copied().unwrap_or(0.01),
+        body: Body::zero(),
     })
 }
