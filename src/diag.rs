@@ -5,7 +5,7 @@
 //! `--> file:line:col`, the source line with a caret) by `annotate-snippets`, the renderer
 //! rustc itself uses.
 
-use annotate_snippets::{Level, Renderer, Snippet};
+use annotate_snippets::{AnnotationKind, Group, Level, Padding, Renderer, Snippet};
 use serde::{Deserialize, Serialize};
 
 /// A byte range in one source file.
@@ -262,33 +262,88 @@ impl Diagnostic {
         self.render_with(source, &Renderer::plain())
     }
 
+    /// Render with the given renderer (the CLI picks a styled one for terminals only).
+    ///
+    /// The output is kept as annotate-snippets 0.11 drew it (the golden files pin it):
+    /// secondary labels read `info: …`, short gaps between labelled lines are shown rather
+    /// than folded, and the snippet always ends with a `|` line.
     pub fn render_with(&self, source: &SourceFile, renderer: &Renderer) -> String {
         let level = match self.severity {
-            Severity::Error => Level::Error,
-            Severity::Warning => Level::Warning,
+            Severity::Error => Level::ERROR,
+            Severity::Warning => Level::WARNING,
         };
         let primary = visible_range(&source.text, self.span);
-        let mut snippet = Snippet::source(&source.text)
-            .origin(&source.name)
+        let secondary: Vec<_> = self
+            .secondary
+            .iter()
+            .map(|l| (visible_range(&source.text, l.span), format!("info: {}", l.text)))
+            .collect();
+        let labelled: Vec<_> = std::iter::once(primary.clone())
+            .chain(secondary.iter().map(|(range, _)| range.clone()))
+            .collect();
+        let mut snippet = Snippet::source(source.text.as_str())
+            .path(source.name.as_str())
             .fold(true)
-            .annotation(level.span(primary).label(&self.label));
-        for l in &self.secondary {
-            snippet = snippet.annotation(Level::Info.span(visible_range(&source.text, l.span)).label(&l.text));
+            .annotation(AnnotationKind::Primary.span(primary).label(self.label.as_str()));
+        for (range, text) in secondary {
+            snippet = snippet.annotation(AnnotationKind::Context.span(range).label(text));
         }
-        let mut message = level.title(&self.message).id(self.code.as_str()).snippet(snippet);
-        if let Some(help) = &self.help {
-            message = message.footer(Level::Help.title(help));
+        for line in unfolded_lines(source, &labelled) {
+            snippet = snippet.annotation(AnnotationKind::Visible.span(line));
         }
-        renderer.render(message).to_string()
+        let group = level
+            .primary_title(self.message.as_str())
+            .id(self.code.as_str())
+            .element(snippet);
+        let group: Group = match &self.help {
+            Some(help) => group.element(Level::HELP.message(help.as_str())),
+            None => group.element(Padding),
+        };
+        renderer.render(&[group])
     }
 }
 
-/// A span made safe to draw: inside the text, on character boundaries, and one character
-/// wide when it is empty (so the caret shows where something is missing).
+/// The unlabelled lines to show between labelled ones, as annotate-snippets 0.11 did: a
+/// gap of up to three lines in full, a longer one by its first and last line around `...`.
+/// (0.12 folds every unlabelled line.) Each is returned as its text without the newline.
+fn unfolded_lines(source: &SourceFile, labelled: &[std::ops::Range<usize>]) -> Vec<std::ops::Range<usize>> {
+    let line_of = |offset: usize| source.line_col(offset).0 - 1;
+    let mut lines: Vec<usize> = labelled
+        .iter()
+        .flat_map(|r| line_of(r.start)..=line_of(r.end.saturating_sub(1).max(r.start)))
+        .collect();
+    lines.sort_unstable();
+    lines.dedup();
+    let text_of = |line: usize| {
+        let start = source.line_starts[line];
+        let end = source
+            .line_starts
+            .get(line + 1)
+            .map_or(source.text.len(), |next| next - 1);
+        start..end
+    };
+    let mut shown = Vec::new();
+    for pair in lines.windows(2) {
+        let (above, below) = (pair[0], pair[1]);
+        match below - above - 1 {
+            0 => {}
+            1..=3 => shown.extend((above + 1..below).map(text_of)),
+            _ => shown.extend([text_of(above + 1), text_of(below - 1)]),
+        }
+    }
+    shown
+}
+
+/// A span made safe to draw: inside the text, on character boundaries, not ending in the
+/// line's newline (annotate-snippets 0.12 would draw that as a span over two lines), and one
+/// character wide when it is empty (so the caret shows where something is missing).
 fn visible_range(text: &str, span: Span) -> std::ops::Range<usize> {
     let len = text.len();
     let start = floor_char_boundary(text, span.start.min(len));
     let mut end = floor_char_boundary(text, span.end.clamp(start, len));
+    if end > start && text[..end].ends_with('\n') {
+        end -= 1;
+    }
     if end == start {
         if let Some(c) = text[start..].chars().next() {
             if c != '\n' {

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{assert_golden, files, root};
+use common::{files, root, Golden};
 use tactus::diag::{render_all, Code, SourceFile};
 
 fn source(rel: &str) -> SourceFile {
@@ -14,6 +14,7 @@ fn source(rel: &str) -> SourceFile {
 fn programs_compile_to_their_golden_plans() {
     let programs = files(&root().join("programs"), "tact");
     assert!(programs.len() >= 3, "the bundled programs are missing");
+    let mut golden = Golden::new();
     for p in programs {
         let name = p.file_stem().and_then(|s| s.to_str()).expect("file name").to_string();
         let src = source(&format!("programs/{name}.tact"));
@@ -25,11 +26,12 @@ fn programs_compile_to_their_golden_plans() {
         );
         let plan = plan.expect("a clean script has a plan");
         let json = serde_json::to_string_pretty(&plan).expect("serialise") + "\n";
-        assert_golden(&root().join(format!("tests/golden/programs/{name}.steps.json")), &json);
+        golden.check(&root().join(format!("tests/golden/programs/{name}.steps.json")), &json);
         // The JSON is the plan: it reads back to the same value.
         let back: tactus::plan::Plan = serde_json::from_str(&json).expect("plan JSON reads back");
         assert_eq!(back, plan);
     }
+    golden.finish();
 }
 
 #[test]
@@ -40,6 +42,7 @@ fn malformed_scripts_give_their_golden_diagnostics() {
         "need at least 40 malformed scripts, have {}",
         cases.len()
     );
+    let mut golden = Golden::new();
     for c in cases {
         let name = c.file_stem().and_then(|s| s.to_str()).expect("file name").to_string();
         let src = source(&format!("tests/golden/diag/{name}.tact"));
@@ -54,12 +57,15 @@ fn malformed_scripts_give_their_golden_diagnostics() {
                 d.span.end <= src.text.len() && d.span.start <= d.span.end,
                 "{name}: span out of the file"
             );
+            // The parser and the grammar agree on every malformed script too.
+            assert_ne!(d.code, Code::E000, "{name}: {}", d.render(&src));
         }
-        assert_golden(
+        golden.check(
             &root().join(format!("tests/golden/diag/{name}.diag")),
             &render_all(&diags, &src),
         );
     }
+    golden.finish();
 }
 
 /// The acceptance case: a wrong unit, an unknown frame, a missing brace and a
@@ -101,6 +107,7 @@ fn every_error_code_is_documented() {
 /// deterministic: the same binary gives bit-identical runs).
 #[test]
 fn programs_run_to_their_golden_summaries() {
+    let mut golden = Golden::new();
     for p in files(&root().join("programs"), "tact") {
         let name = p.file_stem().and_then(|s| s.to_str()).expect("file name").to_string();
         let src = source(&format!("programs/{name}.tact"));
@@ -109,9 +116,45 @@ fn programs_run_to_their_golden_summaries() {
             .expect("plan");
         let summary = tactus::runtime::run(&plan, Default::default()).expect("run");
         assert!(summary.ok(), "{name} did not complete:\n{summary}");
-        assert_golden(
+        golden.check(
             &root().join(format!("tests/golden/runs/{name}.summary")),
             &format!("{summary}\n"),
         );
     }
+    golden.finish();
+}
+
+/// The harness reports every file that differs, each with a diff, not just the first.
+#[test]
+fn golden_harness_reports_every_mismatching_file() {
+    let dir = std::env::temp_dir().join(format!("tactus-golden-harness-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let [first, same, second] = ["first.diag", "same.diag", "second.diag"].map(|f| dir.join(f));
+    for f in [&first, &same, &second] {
+        std::fs::write(f, "error[E020]: wrong unit\n  |\n").expect("write golden file");
+    }
+    // Compare whatever UPDATE_GOLDEN says: this test is about reporting.
+    let mut golden = Golden::with_update(false);
+    golden.check(&first, "error[E021]: wrong unit\n  |\n");
+    golden.check(&same, "error[E020]: wrong unit\n  |\n");
+    golden.check(&second, "error[E020]: wrong unit\n");
+    let report = golden.report().expect("two files differ");
+    let finished = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| golden.finish()));
+    std::fs::remove_dir_all(&dir).expect("remove temp dir");
+
+    assert!(report.starts_with("2 golden files differ"), "{report}");
+    for f in [&first, &second] {
+        assert!(report.contains(&format!("{} differs", f.display())), "{report}");
+    }
+    assert!(!report.contains("same.diag"), "{report}");
+    // Each as a unified diff: the changed line, and the missing line of the second file.
+    assert!(
+        report.contains("-error[E020]: wrong unit\n+error[E021]: wrong unit\n   |"),
+        "{report}"
+    );
+    assert!(
+        report.contains("@@ -1,2 +1 @@\n error[E020]: wrong unit\n-  |"),
+        "{report}"
+    );
+    assert!(finished.is_err(), "finish() must fail the test");
 }

@@ -8,34 +8,91 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Compare `actual` with the golden file, or rewrite it when `UPDATE_GOLDEN` is set.
-pub fn assert_golden(path: &Path, actual: &str) {
-    if std::env::var_os("UPDATE_GOLDEN").is_some() {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).expect("create golden dir");
-        }
-        std::fs::write(path, actual).expect("write golden file");
-        return;
+/// Golden-file comparisons for one test. Every file is checked before the test fails, so
+/// one run shows every file that changed, each as a unified diff; with `UPDATE_GOLDEN` set
+/// the files are rewritten instead.
+pub struct Golden {
+    update: bool,
+    /// One entry per file that differs: its path and the diff.
+    mismatches: Vec<String>,
+}
+
+impl Golden {
+    /// Compare, or rewrite when the `UPDATE_GOLDEN` environment variable is set.
+    pub fn new() -> Self {
+        Self::with_update(std::env::var_os("UPDATE_GOLDEN").is_some())
     }
-    let expected = std::fs::read_to_string(path).unwrap_or_else(|_| {
-        panic!(
-            "missing golden file {}; run `UPDATE_GOLDEN=1 cargo test`",
-            path.display()
-        )
-    });
-    if expected != actual {
-        let line = expected
-            .lines()
-            .zip(actual.lines())
-            .position(|(a, b)| a != b)
-            .unwrap_or_else(|| expected.lines().count().min(actual.lines().count()));
-        panic!(
-            "{} differs from the golden file at line {}:\n  expected: {:?}\n  actual:   {:?}\nrun `UPDATE_GOLDEN=1 cargo test` if the change is intended",
-            path.display(),
-            line + 1,
-            expected.lines().nth(line),
-            actual.lines().nth(line)
-        );
+
+    /// Compare (`false`) or rewrite (`true`) whatever the environment says.
+    pub fn with_update(update: bool) -> Self {
+        Golden {
+            update,
+            mismatches: Vec::new(),
+        }
+    }
+
+    /// Compare `actual` with the golden file at `path` (or rewrite the file).
+    pub fn check(&mut self, path: &Path, actual: &str) {
+        if self.update {
+            if let Some(dir) = path.parent() {
+                std::fs::create_dir_all(dir).expect("create golden dir");
+            }
+            std::fs::write(path, actual).expect("write golden file");
+            return;
+        }
+        let shown = path.strip_prefix(root()).unwrap_or(path).display().to_string();
+        match std::fs::read_to_string(path) {
+            Err(_) => self.mismatches.push(format!("{shown}: no golden file\n")),
+            Ok(expected) if expected != actual => {
+                let diff = similar::TextDiff::from_lines(expected.as_str(), actual)
+                    .unified_diff()
+                    .context_radius(3)
+                    .header(&format!("{shown} (golden)"), &format!("{shown} (actual)"))
+                    .to_string();
+                self.mismatches.push(format!("{shown} differs:\n{diff}"));
+            }
+            Ok(_) => {}
+        }
+    }
+
+    /// Every mismatch so far, or `None` when all files matched.
+    pub fn report(&self) -> Option<String> {
+        if self.mismatches.is_empty() {
+            return None;
+        }
+        Some(format!(
+            "{} golden file{} differ{}:\n\n{}\nrun `UPDATE_GOLDEN=1 cargo test` if the change is intended, then review `git diff tests/golden`",
+            self.mismatches.len(),
+            if self.mismatches.len() == 1 { "" } else { "s" },
+            if self.mismatches.len() == 1 { "s" } else { "" },
+            self.mismatches.join("\n")
+        ))
+    }
+
+    /// Fail the test, listing every file that differed.
+    pub fn finish(mut self) {
+        let report = self.report();
+        self.mismatches.clear();
+        if let Some(report) = report {
+            panic!("{report}");
+        }
+    }
+}
+
+impl Default for Golden {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Drop for Golden {
+    /// A `Golden` dropped without [`Golden::finish`] must not hide its mismatches.
+    fn drop(&mut self) {
+        if let Some(report) = self.report() {
+            if !std::thread::panicking() {
+                panic!("Golden dropped without finish():\n{report}");
+            }
+        }
     }
 }
 

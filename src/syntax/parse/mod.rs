@@ -1,0 +1,256 @@
+//! Text → AST. pest `Pairs` never leave this module.
+//!
+//! Error recovery: the file is parsed one top-level statement at a time. Error rules in the
+//! grammar (`err_*`) turn common mistakes into precise diagnostics without stopping; a
+//! statement that fails outright is reported and skipped up to the next line that starts
+//! a statement at the same or a shallower indentation, so one run reports every mistake.
+//!
+//! This file holds the entry point, the checks made before pest sees the text (size,
+//! nesting) and the recovery loop. The AST is built by one function per grammar rule:
+//! `builder` has the machinery (spans, children, internal errors), `decl` the
+//! declarations, `command` the commands, `expr` the values (quantities, vectors,
+//! guards) and `recovery` turns pest errors and error rules into diagnostics.
+//! (Invalid UTF-8 never reaches here: a `SourceFile` holds a `String`; the CLI reports E011.)
+
+mod builder;
+mod command;
+mod decl;
+mod expr;
+mod recovery;
+#[cfg(test)]
+mod tests;
+
+use super::ast::Program;
+use crate::diag::{Code, Diagnostic, Diagnostics, SourceFile, Span};
+use builder::Builder;
+use pest::Parser;
+use pest_derive::Parser;
+use recovery::{found_token, parse_detailed, pest_error};
+use std::cell::RefCell;
+use std::num::NonZeroUsize;
+use std::sync::Once;
+
+#[derive(Parser)]
+#[grammar = "grammar/tactus.pest"]
+struct TactusParser;
+
+/// Scripts larger than this are refused before parsing (a task script is a few kB).
+pub const MAX_SOURCE_BYTES: usize = 1 << 20;
+/// Deepest nesting of `{ }` and `( )` accepted; deeper input is refused before parsing.
+pub const MAX_NESTING: usize = 32;
+
+/// Words that start a statement, for "did you mean" on misspelt commands.
+const COMMANDS: &[&str] = &[
+    "task",
+    "robot",
+    "tool",
+    "frame",
+    "workpiece",
+    "friction",
+    "move",
+    "contact",
+    "wipe",
+    "follow",
+    "retreat",
+    "wait",
+    "set",
+    "zero",
+    "repeat",
+    "expect",
+];
+
+fn configure_pest() {
+    static ONCE: Once = Once::new();
+    // Bound the work any hostile input can cause.
+    ONCE.call_once(|| pest::set_call_limit(NonZeroUsize::new(50_000_000)));
+}
+
+/// Parse a whole script. Always returns a program (possibly partial) and every diagnostic.
+pub fn parse(source: &SourceFile) -> (Program, Vec<Diagnostic>) {
+    configure_pest();
+    let text = source.text.as_str();
+    let mut diags = Diagnostics::new();
+    if let Some(refused) = too_large(text).or_else(|| check_nesting(text)) {
+        diags.error(refused);
+        return (Program { items: Vec::new() }, diags.into_vec());
+    }
+    let diags = RefCell::new(diags);
+    let items = statements(text, &diags);
+    (Program { items }, diags.into_inner().into_vec())
+}
+
+/// The recovery loop: parse and build one statement at a time, and after a statement that
+/// does not parse, report it and start again at the next statement.
+fn statements(text: &str, diags: &RefCell<Diagnostics>) -> Vec<super::ast::Item> {
+    let mut items = Vec::new();
+    let mut pos = skip_trivia(text, 0, diags);
+    while pos < text.len() {
+        match TactusParser::parse(Rule::item, &text[pos..]) {
+            Ok(mut pairs) => {
+                let builder = Builder::new(pos, text, diags);
+                let Some(item) = pairs.next() else {
+                    // pest returns the `item` it matched; anything else is a drift.
+                    builder.internal(Span::new(pos, pos), "expected an `item`, found nothing".into());
+                    break;
+                };
+                let end = pos + item.as_span().end();
+                if let Ok(item) = builder.item(item) {
+                    items.push(item);
+                }
+                pos = if end <= pos {
+                    // Cannot happen with this grammar (every statement consumes text), but
+                    // never loop forever on it.
+                    resync(text, pos, pos + 1)
+                } else {
+                    skip_trivia(text, end, diags)
+                };
+            }
+            Err(e) => {
+                let e = parse_detailed(Rule::item, &text[pos..]).err().unwrap_or(e);
+                let d = not_a_statement(pest_error(&e, text, pos), text, pos);
+                let at = d.span.start;
+                diags.borrow_mut().error(d);
+                pos = skip_trivia(text, resync(text, pos, at.max(pos + 1)), diags);
+            }
+        }
+    }
+    items
+}
+
+/// A statement that fails at its first word gets a message about statements, not tokens.
+fn not_a_statement(mut d: Diagnostic, text: &str, pos: usize) -> Diagnostic {
+    if d.span.start == pos {
+        d.message = format!("expected a statement, found `{}`", found_token(text, pos));
+        d.label = "a statement starts with a command or a declaration".into();
+        d.help = Some(format!(
+            "statements start with one of: {}, or `NAME =`",
+            COMMANDS.join(", ")
+        ));
+    }
+    d
+}
+
+/// Refuse a script larger than [`MAX_SOURCE_BYTES`] before parsing it.
+fn too_large(text: &str) -> Option<Diagnostic> {
+    (text.len() > MAX_SOURCE_BYTES).then(|| {
+        Diagnostic::error(
+            Code::E009,
+            Span::new(0, 0),
+            format!(
+                "script is {} bytes; the limit is {} bytes",
+                text.len(),
+                MAX_SOURCE_BYTES
+            ),
+        )
+        .label("file starts here")
+        .help("split the task into several scripts")
+    })
+}
+
+/// Skip white space and comments from `pos`.
+fn skip_trivia(text: &str, mut pos: usize, diags: &RefCell<Diagnostics>) -> usize {
+    let bytes = text.as_bytes();
+    loop {
+        while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        if text[pos..].starts_with("//") {
+            pos = text[pos..].find('\n').map_or(text.len(), |i| pos + i + 1);
+        } else if text[pos..].starts_with("/*") {
+            match text[pos + 2..].find("*/") {
+                Some(i) => pos = pos + 2 + i + 2,
+                None => {
+                    diags.borrow_mut().error(
+                        Diagnostic::error(Code::E012, Span::new(pos, pos + 2), "unterminated comment")
+                            .label("this comment is never closed")
+                            .help("close it with `*/`"),
+                    );
+                    return text.len();
+                }
+            }
+        } else {
+            return pos;
+        }
+    }
+}
+
+/// After a failed statement that started at `item_start`, find where to start again: the
+/// next line (at or after `from`) that begins with a statement keyword and is indented no
+/// deeper than the failed statement.
+fn resync(text: &str, item_start: usize, from: usize) -> usize {
+    let indent_of = |line_start: usize| {
+        text[line_start..]
+            .chars()
+            .take_while(|c| *c == ' ' || *c == '\t')
+            .count()
+    };
+    let item_line = text[..item_start].rfind('\n').map_or(0, |i| i + 1);
+    let item_indent = indent_of(item_line);
+    let mut from = from.min(text.len());
+    while !text.is_char_boundary(from) {
+        from += 1;
+    }
+    let mut line_start = match text[from..].find('\n') {
+        Some(i) => from + i + 1,
+        None => return text.len(),
+    };
+    while line_start < text.len() {
+        let indent = indent_of(line_start);
+        let rest = &text[line_start + indent..];
+        let word: String = rest
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect();
+        let is_pose_decl = !word.is_empty() && rest[word.len()..].trim_start().starts_with('=');
+        if indent <= item_indent && (COMMANDS.contains(&word.as_str()) || is_pose_decl) {
+            return line_start;
+        }
+        line_start = match text[line_start..].find('\n') {
+            Some(i) => line_start + i + 1,
+            None => return text.len(),
+        };
+    }
+    text.len()
+}
+
+/// Refuse input nested deeper than [`MAX_NESTING`] before the recursive parser sees it.
+fn check_nesting(text: &str) -> Option<Diagnostic> {
+    let mut depth = 0usize;
+    let mut in_string = false;
+    let mut chars = text.char_indices().peekable();
+    while let Some((i, c)) = chars.next() {
+        if in_string {
+            if c == '"' || c == '\n' {
+                in_string = false;
+            }
+            continue;
+        }
+        match c {
+            '"' => in_string = true,
+            '/' if chars.peek().map(|p| p.1) == Some('/') => {
+                for (_, c) in chars.by_ref() {
+                    if c == '\n' {
+                        break;
+                    }
+                }
+            }
+            '{' | '(' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(
+                        Diagnostic::error(
+                            Code::E010,
+                            Span::new(i, i + 1),
+                            format!("nesting deeper than {MAX_NESTING} levels"),
+                        )
+                        .label("too deep here")
+                        .help("flatten the blocks; no task needs this much nesting"),
+                    );
+                }
+            }
+            '}' | ')' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    None
+}

@@ -1,0 +1,174 @@
+//! The builder and the grammar must agree; when they drift apart the statement is reported
+//! as an internal error (E000), never dropped in silence.
+
+use super::builder::Builder;
+use super::{Rule, TactusParser};
+use crate::diag::{Checked, Code, Diagnostic, Diagnostics, SourceFile, Span};
+use pest::iterators::Pair;
+use pest::Parser;
+use std::cell::RefCell;
+
+/// Parse `text` with `rule`, as a grammar that drifted from the builder would hand it over.
+fn pair(rule: Rule, text: &str) -> Pair<'_, Rule> {
+    match TactusParser::parse(rule, text).map(|mut pairs| pairs.next()) {
+        Ok(Some(p)) => p,
+        other => panic!("`{text}` does not parse as {rule:?}: {other:?}"),
+    }
+}
+
+/// Run one builder function on `text`; it must fail, and what it reported is returned.
+fn drift<T: std::fmt::Debug>(text: &str, run: impl FnOnce(Builder<'_>) -> Checked<T>) -> Vec<Diagnostic> {
+    let diags = RefCell::new(Diagnostics::new());
+    let built = run(Builder::new(0, text, &diags));
+    assert!(built.is_err(), "a drift was built into {built:?}");
+    diags.into_inner().into_vec()
+}
+
+fn only_internal_error(diags: &[Diagnostic]) -> &Diagnostic {
+    assert_eq!(diags.len(), 1, "{diags:?}");
+    assert_eq!(diags[0].code, Code::E000, "{diags:?}");
+    &diags[0]
+}
+
+#[test]
+fn a_statement_of_an_unknown_rule_is_an_internal_error_at_its_span() {
+    let text = "10 N";
+    let diags = drift(text, |b| b.statement(pair(Rule::quantity, text)));
+    let d = only_internal_error(&diags);
+    assert_eq!(d.span, Span::new(0, 4));
+    assert_eq!(d.message, "internal error: expected a `statement`, found `quantity`");
+}
+
+#[test]
+fn a_child_of_another_rule_names_the_rule_expected_the_parent_and_the_rule_found() {
+    // A builder that reads `force_clause` like `speed_clause = { "speed" ~ quantity }`.
+    let text = "force z 10 N";
+    let diags = drift(text, |b| b.quantity_of(pair(Rule::force_clause, text)));
+    let d = only_internal_error(&diags);
+    assert_eq!(d.span, Span::new(0, text.len()));
+    assert_eq!(
+        d.message,
+        "internal error: expected a `quantity` inside `force_clause`, found `axis_value`"
+    );
+}
+
+#[test]
+fn a_child_left_over_is_an_internal_error() {
+    // `vector` handed to the `quantity` builder: the second number is not read.
+    let text = "(1, 2) m";
+    let diags = drift(text, |b| b.quantity(pair(Rule::vector, text)));
+    let d = only_internal_error(&diags);
+    assert_eq!(d.span, Span::new(0, text.len()));
+    assert_eq!(d.message, "internal error: unexpected `number` inside `vector`");
+}
+
+#[test]
+fn a_child_missing_is_an_internal_error() {
+    // `zero_cmd = { "zero" ~ "sensor" }` has no children; a `wait` needs a quantity.
+    let text = "zero sensor";
+    let diags = drift(text, |b| b.quantity_of(pair(Rule::zero_cmd, text)));
+    let d = only_internal_error(&diags);
+    assert_eq!(
+        d.message,
+        "internal error: expected a `quantity` inside `zero_cmd`, found nothing"
+    );
+}
+
+#[test]
+fn a_token_of_unknown_text_is_an_internal_error() {
+    // An axis letter the builder has no case for (as if the grammar added `w`).
+    let text = "w";
+    let diags = drift(text, |b| b.axis(pair(Rule::word, text)));
+    let d = only_internal_error(&diags);
+    assert_eq!(d.span, Span::new(0, 1));
+    assert_eq!(
+        d.message,
+        "internal error: expected `x`, `y` or `z` in `word`, found `w`"
+    );
+}
+
+/// Every script the project ships, good and bad, is built without an internal error: the
+/// builder covers every rule those scripts use.
+#[test]
+fn the_bundled_and_golden_scripts_build_without_internal_errors() {
+    let scripts = corpus();
+    assert!(scripts.len() >= 40, "only {} scripts found", scripts.len());
+    for text in scripts {
+        let (_, diags) = super::parse(&SourceFile::new("corpus.tact", text.as_str()));
+        let internal: Vec<_> = diags.iter().filter(|d| d.code == Code::E000).collect();
+        assert!(internal.is_empty(), "{text}\n{internal:?}");
+    }
+}
+
+/// The scripts the project ships, for the tests above and below.
+fn corpus() -> Vec<String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut scripts = Vec::new();
+    for dir in ["programs", "tests/golden/diag"] {
+        let entries = std::fs::read_dir(root.join(dir)).expect("read the script folder");
+        let mut paths: Vec<_> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        paths.sort();
+        for path in paths.into_iter().filter(|p| p.extension().is_some_and(|e| e == "tact")) {
+            scripts.push(std::fs::read_to_string(&path).expect("read the script"));
+        }
+    }
+    scripts
+}
+
+/// Words and signs that make the grammar take its rarer paths when spliced into a script.
+const SPLICE: &[&str] = &[
+    "}",
+    "{",
+    "(",
+    ")",
+    ",",
+    ";",
+    "\n",
+    "=",
+    "in",
+    "to",
+    "at",
+    "rpy (0, 0, 0) deg",
+    "x",
+    "+z",
+    ">=",
+    "1",
+    "2 mm",
+    "(0; 1) m",
+    "\"",
+    "linear",
+    "speed 1 m/s",
+    "force z 5 N",
+    "and",
+    "or",
+    "retry 2",
+    "frame",
+    "wipe",
+    "repeat 2 {",
+    "tilt 1 deg about x",
+    "offset 1 mm",
+    "sensor",
+    "nan",
+];
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 400, failure_persistence: None, ..Default::default() })]
+
+    /// Whatever a user types, the builder never meets a pair it does not know.
+    #[test]
+    fn spliced_scripts_never_meet_a_drift(
+        which in proptest::prelude::any::<proptest::sample::Index>(),
+        edits in proptest::collection::vec((proptest::prelude::any::<proptest::sample::Index>(), 0usize..8, 0..SPLICE.len()), 1..5),
+    ) {
+        let scripts = corpus();
+        let mut text = scripts[which.index(scripts.len())].clone();
+        for (at, len, word) in edits {
+            let start = (0..=at.index(text.len() + 1)).rev().find(|i| text.is_char_boundary(*i)).unwrap_or(0);
+            let end = ((start + len).min(text.len())..=text.len()).find(|i| text.is_char_boundary(*i)).unwrap_or(text.len());
+            text.replace_range(start..end, SPLICE[word]);
+        }
+        let (_, diags) = super::parse(&SourceFile::new("spliced.tact", text.as_str()));
+        let internal: Vec<_> = diags.iter().filter(|d| d.code == Code::E000).collect();
+        proptest::prop_assert!(internal.is_empty(), "{text}\n{internal:?}");
+    }
+}
