@@ -1,4 +1,4 @@
-//! The seed's method, tested against properties derived from its equations.
+//! The patent's method (docs/method.md), tested against properties derived from its equations.
 
 mod common;
 
@@ -25,7 +25,7 @@ const PATTERNS: [[bool; 3]; 6] = [
 
 #[test]
 fn fig3_orders_follow_the_table() {
-    // Table of method.md: 100 → Rx Rz Ry, 010 → Ry Rx Rz, 001 → Rz Ry Rx,
+    // Fig. 3 table (docs/method.md §6): 100 → Rx Rz Ry, 010 → Ry Rx Rz, 001 → Rz Ry Rx,
     // 011 → Rx Rz Ry, 101 → Ry Rx Rz, 110 → Rz Ry Rx.
     let expected = [[0, 2, 1], [1, 0, 2], [2, 1, 0], [0, 2, 1], [1, 0, 2], [2, 1, 0]];
     for (p, e) in PATTERNS.iter().zip(expected) {

@@ -27,7 +27,7 @@ with the tip link's origin as reference point. The mass matrix is that of the ri
         #[arg(long)]
         json: bool,
     },
-    /// Inverse kinematics (seed eq. 6): joint angles for a tip pose.
+    /// Inverse kinematics (eq. 6, docs/method.md §4): joint angles for a tip pose.
     Ik {
         urdf: PathBuf,
         #[arg(long)]

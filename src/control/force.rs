@@ -1,10 +1,11 @@
 //! The force/moment loop (eq. 10, 6th line) with our documented damping term:
-//! `F_fm = F_ref + K_fm Σ_steps (F_ref − F) − D_f Ẋ` (method.md, last section), or the
-//! seed's literal form without `D_f` (`ForceLoop::Literal`).
+//! `F_fm = F_ref + K_fm Σ_steps (F_ref − F) − D_f Ẋ` (docs/method.md §10, §11.3), or the
+//! patent's literal form without `D_f` (`ForceLoop::Literal`).
 //!
 //! Sign: `F` is the wrench the tool applies to the surface, the same sense as `F_ref`, so
-//! a shortfall (`F < F_ref`) must raise the command; the seed prints `F_ref − K_fm Σ(…)`
-//! with the sensor's reaction sign. Only force/moment-selected components are used.
+//! a shortfall (`F < F_ref`) must raise the command. The patent prints `F_ref − K_fm Σ(…)`,
+//! which is positive feedback under this convention (docs/method.md §11.2). Only
+//! force/moment-selected components are used.
 
 use crate::plan::{ForceLoop as LoopKind, Gains};
 use nalgebra::Vector6;

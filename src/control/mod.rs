@@ -1,4 +1,4 @@
-//! Stage: the seed's controller, pure math — no I/O, no clock, no allocation per tick.
+//! Stage: the patent's controller (docs/method.md), pure math — no I/O, no clock, no allocation per tick.
 //!
 //! One [`Controller::tick`] is the control cycle of Fig. 7: S703 switching matrices and
 //! virtual targets (eqs. 4, 5), S704 one warm-started IK step (eq. 6), S705 the hybrid
@@ -161,7 +161,7 @@ impl Controller {
     }
 
     /// Joint-space motion (`move`): computed torque `τ = M (q̈_r + K_p e + K_d ė) + h`, with
-    /// the armature and damping the arm has. Not the seed's method: plain motion control.
+    /// the armature and damping the arm has. Not the patent's method: plain motion control.
     pub fn joint_tick(
         &mut self,
         state: &ArmState,

@@ -1,8 +1,8 @@
-//! Orientation component separation (姿勢成分分離, seed Fig. 3) for eq. (5).
+//! Orientation component separation (姿勢成分分離, Fig. 3; docs/method.md §6) for eq. (5).
 //!
 //! A rotation is decomposed into three rotations about the task frame's axes, in an order
 //! chosen from the moment-selection pattern `(sx, sy, sz)`: the axis that differs from the
-//! other two comes first, then the cyclic order x→z→y, y→x→z, z→y→x (method.md; the seed's
+//! other two comes first, then the cyclic order x→z→y, y→x→z, z→y→x (docs/method.md §6; the patent's
 //! rows 100 and 011 print θz for θx, a typo). Selected angles are taken from the current
 //! orientation (plus the moment loop's change Δ), the others from the target, and the
 //! three are recomposed (姿勢統合).

@@ -25,7 +25,7 @@ pub fn lambda_bar(lambda: &Matrix6<f64>, s: &Vector6<f64>) -> Matrix6<f64> {
 /// - case 3: `F = S F_fm + (I−ΛΛ̄) Λ(I−S) Ẍ_po + Γ`
 /// - case 4: `F = ΛΛ̄ S F_fm + Λ(I−S) Ẍ_po + Γ`
 ///
-/// `Γ` is taken in the physically consistent form `H + F_d` (method.md: eq. 9 prints
+/// `Γ` is taken in the physically consistent form `H + F_d` (docs/method.md §11.1: eq. 9 prints
 /// `Λ(H + F_d)`, which is not a force).
 pub fn control_wrench(
     policy: Policy,

@@ -1,4 +1,4 @@
-//! Switching matrices (method.md): `S = diag(S_f, S_m)` of eq. (7) as a 6×6 diagonal.
+//! Switching matrices (docs/method.md §3): `S = diag(S_f, S_m)` of eq. (7) as a 6×6 diagonal.
 
 use crate::plan::Switching;
 use nalgebra::{Matrix6, Vector6};

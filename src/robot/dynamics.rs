@@ -1,6 +1,6 @@
 //! Rigid-body dynamics of the chain, in the world frame: RNEA (inverse dynamics), CRBA
-//! (mass matrix), the bias acceleration `J̇q̇`, and the task-space quantities of seed
-//! eq. (8): `Λ = (J M⁻¹ Jᵀ)⁻¹` and `H`. Fixed sizes (≤ `MAX_DOF` joints), no allocation.
+//! (mass matrix), the bias acceleration `J̇q̇`, and the task-space quantities of
+//! eq. (8) (docs/method.md §7): `Λ = (J M⁻¹ Jᵀ)⁻¹` and `H`. Fixed sizes (≤ `MAX_DOF` joints), no allocation.
 
 // Joint-indexed loops over parallel arrays mirror the equations (τ_i, a_i, o_i …).
 #![allow(clippy::needless_range_loop)]
@@ -203,7 +203,7 @@ fn shift_inertia(i: Matrix3<f64>, m: f64, d: Vector3<f64>) -> Matrix3<f64> {
     i + m * (d.norm_squared() * Matrix3::identity() - d * d.transpose())
 }
 
-/// Task-space (operational-space) inertia `Λ = (J M⁻¹ Jᵀ)⁻¹` (seed eq. 8).
+/// Task-space (operational-space) inertia `Λ = (J M⁻¹ Jᵀ)⁻¹` (eq. 8; docs/method.md §7, regularisation §11.8).
 ///
 /// Near a singularity `J M⁻¹ Jᵀ` loses rank and its inverse blows up. We regularise with
 /// a Tikhonov term: `Λ = (J M⁻¹ Jᵀ + ε I)⁻¹`, `ε = 1e-9 · tr(J M⁻¹ Jᵀ)/6`; far from

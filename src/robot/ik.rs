@@ -1,6 +1,6 @@
-//! Inverse kinematics by Newton–Raphson on the Jacobian (seed eq. 6), warm-started.
+//! Inverse kinematics by Newton–Raphson on the Jacobian (eq. 6, docs/method.md §4), warm-started.
 //!
-//! Our additions, as method.md asks us to say: damped least squares (Levenberg–Marquardt
+//! Our additions (docs/method.md §4): damped least squares (Levenberg–Marquardt
 //! with Sugihara's error-dependent damping `λ = ½‖e‖² + λ₀`), so steps stay bounded near
 //! singularities; joint limits enforced by clamping every step; and, for a cold start,
 //! restarts from seeded random configurations.

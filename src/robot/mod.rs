@@ -1,5 +1,5 @@
 //! The robot: URDF → kinematic and dynamic model, and the math on it (FK, Jacobian,
-//! dynamics, IK of seed eq. 6). Pure math, no I/O except reading the URDF file.
+//! dynamics, IK of eq. 6, docs/method.md §4). Pure math; the URDF text comes from the caller.
 
 pub mod dynamics;
 pub mod ik;

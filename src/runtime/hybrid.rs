@@ -1,5 +1,5 @@
 //! A hybrid force/position step (`wipe`, `follow edge`): the control cycle of Fig. 7
-//! (docs/method.md) over a path — settle and ramp the force, follow the path, supervise
+//! (docs/method.md §12) over a path — settle and ramp the force, follow the path, supervise
 //! every tick, and measure the step.
 
 use super::profile::{Polyline, Profile};
@@ -24,7 +24,8 @@ struct Layout {
     orientation: UnitQuaternion<f64>,
     s: Vector6<f64>,
     wrench_ref: Vector6<f64>,
-    /// Force the approach left, task frame: the ramp starts here (seed: no step inputs).
+    /// Force the approach left, task frame: the ramp starts here (no step input to the
+    /// force loop; docs/method.md §10).
     f0: Vector6<f64>,
     path: Polyline,
     profile: Profile,
@@ -161,7 +162,7 @@ impl<P: Plant> Session<'_, P> {
             (0.0, 0.0, 0.0)
         };
         let (p, tangent) = l.path.at(sp);
-        // Force ramps from what the approach left to the target (seed: no step inputs).
+        // Force ramps from what the approach left to the target (docs/method.md §10).
         let ramp = if h.ramp > 0.0 { (t / h.ramp).min(1.0) } else { 1.0 };
         let wrench = l.s.component_mul(&(l.f0 + (l.wrench_ref - l.f0) * ramp));
         let (vel, acc) = (tangent * v, tangent * a);
@@ -221,7 +222,7 @@ impl<P: Plant> Session<'_, P> {
         }
     }
 
-    /// `F̂_d` of eq. (10) (docs/method.md): the friction force the motion must overcome,
+    /// `F̂_d` of eq. (10) (docs/method.md §11.10): the friction force the motion must overcome,
     /// along the path direction in the task frame — fixed μ times the normal force target,
     /// or the sensed tangential force (`friction sensor`).
     fn friction_compensation(

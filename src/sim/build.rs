@@ -54,7 +54,7 @@ impl World {
             })
             .collect();
 
-        // Until forward kinematics runs, the root counts as a free joint (simulation.md)
+        // Until forward kinematics runs, rapier counts the root as a free joint (12 DOF)
         // and the degree-of-freedom offsets are wrong.
         let dof_index = dof_offsets(&mut physics, joint, &links)?;
         let mut world = World {

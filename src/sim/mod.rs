@@ -25,7 +25,7 @@ use thiserror::Error;
 pub struct SimConfig {
     /// Time step, s (1 kHz, the controller's tick).
     pub dt: f64,
-    /// Solver iterations (simulation.md: 1 is as accurate for this scene and 3× faster).
+    /// Solver iterations (1 gives the same closed-loop force signal as 4 on this scene, about 3× faster).
     pub solver_iterations: usize,
     pub stabilization_iterations: usize,
     /// Contact softness (rapier scales it by each contact's effective mass): natural
@@ -103,7 +103,7 @@ impl World {
         }
     }
 
-    /// Put the arm at `q` at rest (simulation.md: displacements, zero velocity, forward
+    /// Put the arm at `q` at rest (rapier: displacements, zero velocity, forward
     /// kinematics, then rigid-body poses).
     pub fn teleport(&mut self, q: &[f64]) {
         let Some((mb, _)) = self.physics.multibody_joints.get_mut(self.joint) else {
@@ -234,7 +234,7 @@ impl Plant for World {
     }
 
     /// Apply the torques for one step: `+τ·axis` on the child link and `−τ·axis` on the
-    /// parent, which is exactly joint torque τ (simulation.md); forces persist in rapier,
+    /// parent, which is exactly joint torque τ (docs/method.md §13); forces persist in rapier,
     /// so every link's forces and torques are reset first.
     fn next_tick(&mut self) -> Result<(), SimError> {
         for h in self.links.iter().chain([&self.base, &self.tool_body]) {

@@ -181,7 +181,7 @@ pub enum Deviation {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum FrictionSpec {
-    /// Pre-measured coefficient (seed §0081), a dimensionless quantity.
+    /// Pre-measured coefficient (patent [0081], docs/method.md §11.10), a dimensionless quantity.
     Fixed(Quantity),
     /// Measured on line by the sensor.
     Sensor,
