@@ -52,9 +52,12 @@ impl Stop {
     /// The stop as a diagnostic pointing at the step's command in the script:
     /// `error[E060]: force limit 40 N exceeded (41.3 N) at t = 2.314 s`.
     pub fn diagnostic(&self) -> Diagnostic {
+        // The command's first word: the whole block would bury the message.
+        let keyword = self.command.split(' ').next().map_or(0, str::len);
+        let end = (self.source.start + keyword).min(self.source.end);
         Diagnostic::error(
             Code::E060,
-            Span::new(self.source.start, self.source.end),
+            Span::new(self.source.start, end),
             format!("{} at t = {:.3} s", self.reason, self.time),
         )
         .label(format!("protective stop during this `{}`", self.command))
@@ -64,7 +67,7 @@ impl Stop {
     fn help(&self) -> String {
         match &self.reason {
             StopReason::ForceLimit { .. } | StopReason::MomentLimit { .. } => {
-                "the arm was stopped at rest; lower the speed or the force target, or raise the step's `limit`".into()
+                "lower the speed or the force target, or raise the step's `limit`".into()
             }
             StopReason::TiltLimit { .. } => {
                 "the tool tipped off its face; try `policy case1`, a lower `accel`, or check the surface deviation"
@@ -79,7 +82,7 @@ impl Stop {
             StopReason::NoContact { .. } => {
                 "the surface is further than the approach went; check the frame or lengthen `within`".into()
             }
-            StopReason::Control(_) | StopReason::Plant { .. } => "the arm was stopped where it was".into(),
+            StopReason::Control(_) | StopReason::Plant { .. } => "the controller cannot go on from this state".into(),
         }
     }
 }

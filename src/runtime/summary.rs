@@ -256,7 +256,7 @@ impl fmt::Display for RunSummary {
                 s.command,
                 s.duration
             )?;
-            if let Some(m) = &s.metrics {
+            if let Some(m) = s.metrics.as_ref().filter(|m| m.samples > 0) {
                 writeln!(
                     f,
                     "      policy {} at {:.2} m/s: normal force mean {:.3} N (target {:.1} N), error mean {:.3} N, RMS {:.3} N ({:.1} %), max {:.3} N",
@@ -298,13 +298,17 @@ impl fmt::Display for RunSummary {
             let measured = e
                 .measured
                 .map_or("not measured".to_string(), |m| format!("{:.3} {u}", m * k));
+            let verdict = match (&self.stop, e.holds) {
+                (Some(_), _) => "not evaluated (stopped)",
+                (None, true) => "ok",
+                (None, false) => "FAILED",
+            };
             writeln!(
                 f,
-                "  expect line {:>3}: {stat} {metric} {} {:.3} {u}: {measured} — {}",
+                "  expect line {:>3}: {stat} {metric} {} {:.3} {u}: {measured} — {verdict}",
                 e.spec.span.line,
                 e.spec.cmp.symbol(),
                 e.spec.value * k,
-                if e.holds { "ok" } else { "FAILED" }
             )?;
         }
         match &self.stop {
