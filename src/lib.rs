@@ -7,7 +7,6 @@
 //! ```
 //!
 //! Every arrow is plain data that can be printed, diffed and golden-tested.
-#![cfg_attr(not(test), deny(clippy::unwrap_used))]
 
 pub mod bundled;
 pub mod cli;

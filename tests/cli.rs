@@ -1,4 +1,5 @@
 //! The binary's contract: exit codes, help, JSON output.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
 use std::process::Command;
 

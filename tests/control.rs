@@ -1,4 +1,5 @@
 //! The patent's method (docs/method.md), tested against properties derived from its equations.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
 mod common;
 

@@ -1,4 +1,5 @@
 //! Golden files: every program → its plan JSON; every malformed script → its diagnostics.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
 mod common;
 

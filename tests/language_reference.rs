@@ -1,5 +1,6 @@
 //! Every `tactus` example in the README's language reference compiles without a diagnostic,
 //! so the reference cannot drift from what the parser and checker accept.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
 mod common;
 

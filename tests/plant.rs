@@ -2,6 +2,7 @@
 //! hand-written plant — a three-axis gantry of point masses pressing a spring surface — with
 //! no simulator and no file system involved. If the runtime reached past the `Plant` trait,
 //! this would not compile or not run.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
 use nalgebra::{Rotation3, Vector3, Vector6};
 use std::convert::Infallible;

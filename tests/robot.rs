@@ -1,5 +1,6 @@
 //! Robot model, kinematics, dynamics and IK: checked against Pinocchio (an independent
 //! rigid-body library, reference values in tests/fixtures) and against their definitions.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
 mod common;
 

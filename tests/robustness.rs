@@ -1,4 +1,5 @@
 //! No input makes `check` panic; every diagnostic points inside the input.
+#![allow(clippy::expect_used)] // in the proptest strategies, outside #[test]
 
 mod common;
 

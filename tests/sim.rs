@@ -1,4 +1,5 @@
 //! Physical validation of the simulated arm, tool and sensor (each could fail).
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
 mod common;
 

@@ -83,7 +83,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 pub fn ik_bench(m: &crate::robot::RobotModel, poses: usize) {
     use crate::robot::ik::IkOptions;
     use rand::SeedableRng;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+    let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(42);
     let tool = nalgebra::Isometry3::identity();
     let seed = m.neutral_q();
     let opts = IkOptions::default();

@@ -75,7 +75,7 @@ impl RobotModel {
         if n > MAX_DOF {
             return Err(IkError::TooManyJoints { dof: n });
         }
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(opts.seed);
         let mut best = (f64::INFINITY, warm.to_vec(), 0);
         let mut total = 0;
         for attempt in 0..=opts.restarts {

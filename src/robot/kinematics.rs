@@ -44,7 +44,7 @@ impl RobotModel {
                 } else {
                     (-std::f64::consts::PI, std::f64::consts::PI)
                 };
-                rng.random_range(lo..=hi)
+                rand::RngExt::random_range(rng, lo..=hi)
             })
             .collect()
     }

@@ -35,7 +35,7 @@ impl Default for SensorConfig {
 
 pub struct Sensor {
     config: SensorConfig,
-    rng: rand_chacha::ChaCha8Rng,
+    rng: rand::rngs::ChaCha8Rng,
     output: Vector6<f64>,
     primed: bool,
 }
@@ -44,7 +44,7 @@ impl Sensor {
     pub fn new(config: SensorConfig) -> Self {
         Sensor {
             config,
-            rng: rand_chacha::ChaCha8Rng::seed_from_u64(config.seed),
+            rng: rand::rngs::ChaCha8Rng::seed_from_u64(config.seed),
             output: Vector6::zeros(),
             primed: false,
         }
@@ -60,7 +60,7 @@ impl Sensor {
         let inv = tcp.rotation.inverse();
         let (f, m) = (inv * f_world, inv * m_world);
         let mut raw = Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z) + Vector6::from(self.config.offset);
-        let noise = |std: f64, rng: &mut rand_chacha::ChaCha8Rng| {
+        let noise = |std: f64, rng: &mut rand::rngs::ChaCha8Rng| {
             Normal::new(0.0, std).map_or(0.0, |n| if std > 0.0 { n.sample(rng) } else { 0.0 })
         };
         for i in 0..3 {

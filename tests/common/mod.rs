@@ -1,6 +1,7 @@
 //! The one golden-file helper. `UPDATE_GOLDEN=1 cargo test` rewrites the files; review the
 //! change with `git diff tests/golden`.
-#![allow(dead_code)]
+// Test helpers may panic: a failed read is a failed test.
+#![allow(dead_code, clippy::expect_used, clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
 
