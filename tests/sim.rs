@@ -221,3 +221,47 @@ fn nan_in_the_sensor_stops_the_arm_with_a_reason() {
     );
     assert!(!summary.ok());
 }
+
+/// Counts what a run shows a recorder.
+#[derive(Default)]
+struct Tally {
+    ticks: usize,
+    last_time: f64,
+    started: Vec<&'static str>,
+    ended: usize,
+    max_force_command: f64,
+}
+
+impl tactus::runtime::Recorder for Tally {
+    fn tick(&mut self, r: &tactus::runtime::TickRecord) {
+        assert!(r.time > self.last_time, "ticks arrive in time order");
+        self.last_time = r.time;
+        self.ticks += 1;
+        self.max_force_command = self.max_force_command.max(r.force_command[2]);
+    }
+    fn event(&mut self, e: &tactus::runtime::RunEvent) {
+        match e {
+            tactus::runtime::RunEvent::StepStarted { command, .. } => self.started.push(command),
+            tactus::runtime::RunEvent::StepEnded { .. } => self.ended += 1,
+            tactus::runtime::RunEvent::Stopped(_) => {}
+        }
+    }
+}
+
+#[test]
+fn a_recorder_sees_every_tick_and_step_and_changes_nothing() {
+    let p = plan("wipe_whiteboard");
+    let plain = tactus::runtime::run(&p, Default::default()).expect("run");
+    let mut tally = Tally::default();
+    let mut session = tactus::runtime::Session::simulated(&p, Default::default()).expect("session");
+    session.record_to(&mut tally);
+    let recorded = session.run();
+    assert_eq!(plain.to_string(), recorded.to_string(), "recording changed the run");
+    assert_eq!(tally.ticks, (recorded.duration / 1e-3).round() as usize);
+    assert_eq!(
+        tally.started,
+        ["move", "move linear", "zero sensor", "contact", "wipe", "retreat", "move"]
+    );
+    assert_eq!(tally.ended, tally.started.len());
+    assert!((tally.max_force_command - 10.0).abs() < 2.0, "{}", tally.max_force_command);
+}

@@ -61,6 +61,8 @@ pub struct Command {
     pub ik_residual: f64,
     /// Condition number of the Jacobian.
     pub condition: f64,
+    /// The motion loop's impedance acceleration `Ẍ_po` (eq. 10, line 5), task frame.
+    pub xdd_po: Vector6<f64>,
     /// The TCP pose at this tick, world.
     pub pose: Isometry3<f64>,
 }
@@ -195,6 +197,7 @@ impl Controller {
             virtual_q: *q_ref,
             ik_residual: 0.0,
             condition: 0.0,
+            xdd_po: Vector6::zeros(),
             pose,
         })
     }
@@ -249,6 +252,7 @@ impl Controller {
             virtual_q,
             ik_residual,
             condition: task.condition,
+            xdd_po,
             pose: task.pose,
         })
     }

@@ -6,6 +6,7 @@
 mod hybrid;
 mod motion;
 mod profile;
+pub mod record;
 pub mod stop;
 pub mod summary;
 
@@ -17,7 +18,9 @@ use crate::robot::RobotModel;
 use crate::sim::{SimConfig, SimError, World};
 pub use motion::PressSample;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6};
+pub use record::{Recorder, RunEvent, TickRecord};
 pub use stop::{Stop, StopReason};
+use std::sync::atomic::{AtomicBool, Ordering};
 pub use summary::{HybridMetrics, RunSummary, StepOutcome, StepReport};
 
 /// The tool as a payload of the tip link: mass, centre of mass and inertia about it.
@@ -72,6 +75,12 @@ pub struct Session<'a, P: Plant> {
     reports: Vec<StepReport>,
     /// Tool mass and centre of mass (tip-link frame), for the sensor's weight compensation.
     payload: (f64, Vector3<f64>),
+    /// Who watches the run (log, live view), if anyone.
+    recorder: Option<&'a mut dyn Recorder>,
+    /// Set by a signal handler: stop at the next tick.
+    interrupt: Option<&'a AtomicBool>,
+    /// Steps started so far (repeats unrolled).
+    step_index: usize,
 }
 
 impl<'a> Session<'a, World> {
@@ -111,7 +120,20 @@ impl<'a, P: Plant> Session<'a, P> {
             saturated_ticks: 0,
             reports: Vec::new(),
             payload: (m, c),
+            recorder: None,
+            interrupt: None,
+            step_index: 0,
         }
+    }
+
+    /// Show every tick and event to `recorder` (recording never changes the run).
+    pub fn record_to(&mut self, recorder: &'a mut dyn Recorder) {
+        self.recorder = Some(recorder);
+    }
+
+    /// Stop with [`StopReason::Interrupted`] at the first tick after `flag` is set.
+    pub fn interrupt_on(&mut self, flag: &'a AtomicBool) {
+        self.interrupt = Some(flag);
     }
 
     /// Execute every step of the plan and summarise.
@@ -140,7 +162,22 @@ impl<'a, P: Plant> Session<'a, P> {
             }
             let start = self.plant.time();
             let command = command_name(&step.kind);
+            let index = self.step_index;
+            self.step_index += 1;
+            self.event(RunEvent::StepStarted {
+                step: index,
+                command,
+                source: step.span,
+                time: start,
+            });
             let (outcome, metrics) = self.step(step);
+            self.event(RunEvent::StepEnded {
+                step: index,
+                command,
+                source: step.span,
+                outcome: outcome.clone(),
+                time: self.plant.time(),
+            });
             let stop = match &outcome {
                 StepOutcome::Stopped(reason) => Some(Stop {
                     reason: reason.clone(),
@@ -158,6 +195,7 @@ impl<'a, P: Plant> Session<'a, P> {
                 metrics,
             });
             if let Some(stop) = stop {
+                self.event(RunEvent::Stopped(stop.clone()));
                 return Err(stop);
             }
         }
@@ -263,15 +301,68 @@ impl<'a, P: Plant> Session<'a, P> {
         Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
     }
 
-    /// Send a command and wait for the next tick.
-    fn apply(&mut self, cmd: &Command) -> Result<(), StopReason> {
+    fn event(&mut self, e: RunEvent) {
+        if let Some(r) = self.recorder.as_mut() {
+            r.event(&e);
+        }
+    }
+
+    /// Send a command and wait for the next tick; show the tick to the recorder. `state`,
+    /// `measured` and `target` are what the command was computed from (no target: a
+    /// joint-space move).
+    fn apply(
+        &mut self,
+        cmd: &Command,
+        state: &ArmState,
+        measured: &Vector6<f64>,
+        target: Option<&Target>,
+    ) -> Result<(), StopReason> {
+        if self.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            return Err(StopReason::Interrupted);
+        }
         if cmd.any_saturated() {
             self.saturated_ticks += 1;
         }
         self.plant.command(&cmd.tau);
         self.plant
             .next_tick()
-            .map_err(|e| StopReason::Plant { message: e.to_string() })
+            .map_err(|e| StopReason::Plant { message: e.to_string() })?;
+        if self.recorder.is_some() {
+            let record = self.tick_record(cmd, state, measured, target);
+            if let Some(r) = self.recorder.as_mut() {
+                r.tick(&record);
+            }
+        }
+        Ok(())
+    }
+
+    fn tick_record(&self, cmd: &Command, state: &ArmState, measured: &Vector6<f64>, target: Option<&Target>) -> TickRecord {
+        let observer = self.plant.observer();
+        TickRecord {
+            time: self.plant.time(),
+            step: self.step_index.saturating_sub(1),
+            dof: self.ctrl.model.dof(),
+            q: state.q,
+            qd: state.qd,
+            tau: cmd.tau,
+            saturated: cmd.saturated,
+            policy: target.map(|_| self.ctrl.policy),
+            switching: target.map_or(Switching::motion_only(), |t| t.switching),
+            task_frame: target.map_or(UnitQuaternion::identity(), |t| t.task_frame),
+            measured: *measured,
+            force_command: cmd.force_command,
+            control_wrench: cmd.wrench,
+            wrench_ref: target.map_or(Vector6::zeros(), |t| t.wrench),
+            force_integral: self.ctrl.force_loop.integral,
+            xdd_po: cmd.xdd_po,
+            tcp: cmd.pose,
+            reference: target.map_or(cmd.virtual_pose, |t| t.pose),
+            virtual_target: cmd.virtual_pose,
+            condition: cmd.condition,
+            ik_residual: cmd.ik_residual,
+            contact: observer.map(|o| o.contact()),
+            tool_face: observer.map(|o| o.tool_face_pose()),
+        }
     }
 
     /// One task-space tick towards `target`.
@@ -279,7 +370,7 @@ impl<'a, P: Plant> Session<'a, P> {
         let state = self.state();
         let measured = self.applied_wrench(&target.task_frame);
         let cmd = self.ctrl.tick(&state, &measured, target, self.plant.period())?;
-        self.apply(&cmd)?;
+        self.apply(&cmd, &state, &measured, Some(target))?;
         Ok(cmd)
     }
 

@@ -89,7 +89,12 @@ impl<P: Plant> Session<'_, P> {
             let tau = self
                 .ctrl
                 .joint_tick(&state, &q_ref, &qd_ref, &qdd_ref, JOINT_KP, JOINT_KD)?;
-            self.apply(&tau)?;
+            // The wrench is only shown to a recorder: a joint move does not use it.
+            let measured = match self.recorder {
+                Some(_) => self.applied_wrench(&UnitQuaternion::identity()),
+                None => Vector6::zeros(),
+            };
+            self.apply(&tau, &state, &measured, None)?;
         }
         self.hold = self.current_pose();
         Ok(StepOutcome::Done)

@@ -32,6 +32,9 @@ pub enum StopReason {
     /// The controller refused to act (non-finite input, singular configuration, …).
     #[error("{0}")]
     Control(#[from] ControlError),
+    /// Ctrl-C or SIGTERM: the run was asked to stop.
+    #[error("interrupted")]
+    Interrupted,
     /// The plant (simulator or arm driver) reported a failure.
     #[error("the arm reported: {message}")]
     Plant { message: String },
@@ -83,6 +86,7 @@ impl Stop {
                 "the surface is further than the approach went; check the frame or lengthen `within`".into()
             }
             StopReason::Control(_) | StopReason::Plant { .. } => "the controller cannot go on from this state".into(),
+            StopReason::Interrupted => "the run was interrupted (Ctrl-C or SIGTERM)".into(),
         }
     }
 }

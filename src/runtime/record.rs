@@ -1,0 +1,73 @@
+//! What a run shows of itself, tick by tick and step by step, to whoever records it (the
+//! MCAP log, the live view, plots). Plain data handed to a [`Recorder`]; recording never
+//! changes what the run computes.
+
+use super::{Stop, StepOutcome};
+use crate::plan::{Policy, SourceRef, Switching};
+use crate::plant::ContactReading;
+use crate::robot::dynamics::{JointVector, MAX_DOF};
+use nalgebra::{Isometry3, UnitQuaternion, Vector6};
+
+/// One control tick: the state the command was computed from, the command, and the
+/// controller's internals. Frames: poses in the world; wrenches in the task frame.
+#[derive(Clone, Copy, Debug)]
+pub struct TickRecord {
+    /// Simulated (or arm) time after the tick, s.
+    pub time: f64,
+    /// Index of the executing step in execution order (repeats unrolled), from 0.
+    pub step: usize,
+    pub dof: usize,
+    pub q: JointVector,
+    pub qd: JointVector,
+    pub tau: JointVector,
+    pub saturated: [bool; MAX_DOF],
+    /// The control law in effect (`None` during joint-space moves).
+    pub policy: Option<Policy>,
+    pub switching: Switching,
+    /// Axes of the task frame in the world.
+    pub task_frame: UnitQuaternion<f64>,
+    /// The wrench the tool applies as the sensor measured it (input of this tick).
+    pub measured: Vector6<f64>,
+    /// The force loop's command `S F_fm` and the control wrench `F` of eq. (9)/(10).
+    pub force_command: Vector6<f64>,
+    pub control_wrench: Vector6<f64>,
+    /// The force/moment target of this tick (ramped), and the force loop's integral.
+    pub wrench_ref: Vector6<f64>,
+    pub force_integral: Vector6<f64>,
+    /// The motion loop's impedance acceleration `Ẍ_po` (eq. 10, line 5).
+    pub xdd_po: Vector6<f64>,
+    pub tcp: Isometry3<f64>,
+    pub reference: Isometry3<f64>,
+    pub virtual_target: Isometry3<f64>,
+    /// Jacobian condition number and the eq. (6) step's residual.
+    pub condition: f64,
+    pub ik_residual: f64,
+    /// Ground truth after the tick, when the plant is a simulator.
+    pub contact: Option<ContactReading>,
+    pub tool_face: Option<Isometry3<f64>>,
+}
+
+/// Something that happened between ticks.
+#[derive(Clone, Debug)]
+pub enum RunEvent {
+    StepStarted {
+        step: usize,
+        command: &'static str,
+        source: SourceRef,
+        time: f64,
+    },
+    StepEnded {
+        step: usize,
+        command: &'static str,
+        source: SourceRef,
+        outcome: StepOutcome,
+        time: f64,
+    },
+    Stopped(Stop),
+}
+
+/// Receives a run as it happens.
+pub trait Recorder {
+    fn tick(&mut self, record: &TickRecord);
+    fn event(&mut self, event: &RunEvent);
+}
