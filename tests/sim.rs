@@ -260,8 +260,20 @@ fn a_recorder_sees_every_tick_and_step_and_changes_nothing() {
     assert_eq!(tally.ticks, (recorded.duration / 1e-3).round() as usize);
     assert_eq!(
         tally.started,
-        ["move", "move linear", "zero sensor", "contact", "wipe", "retreat", "move"]
+        [
+            "move",
+            "move linear",
+            "zero sensor",
+            "contact",
+            "wipe",
+            "retreat",
+            "move"
+        ]
     );
     assert_eq!(tally.ended, tally.started.len());
-    assert!((tally.max_force_command - 10.0).abs() < 2.0, "{}", tally.max_force_command);
+    assert!(
+        (tally.max_force_command - 10.0).abs() < 2.0,
+        "{}",
+        tally.max_force_command
+    );
 }

@@ -19,8 +19,8 @@ use crate::sim::{SimConfig, SimError, World};
 pub use motion::PressSample;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6};
 pub use record::{Recorder, RunEvent, TickRecord};
-pub use stop::{Stop, StopReason};
 use std::sync::atomic::{AtomicBool, Ordering};
+pub use stop::{Stop, StopReason};
 pub use summary::{HybridMetrics, RunSummary, StepOutcome, StepReport};
 
 /// The tool as a payload of the tip link: mass, centre of mass and inertia about it.
@@ -336,7 +336,13 @@ impl<'a, P: Plant> Session<'a, P> {
         Ok(())
     }
 
-    fn tick_record(&self, cmd: &Command, state: &ArmState, measured: &Vector6<f64>, target: Option<&Target>) -> TickRecord {
+    fn tick_record(
+        &self,
+        cmd: &Command,
+        state: &ArmState,
+        measured: &Vector6<f64>,
+        target: Option<&Target>,
+    ) -> TickRecord {
         let observer = self.plant.observer();
         TickRecord {
             time: self.plant.time(),

@@ -2,7 +2,7 @@
 //! MCAP log, the live view, plots). Plain data handed to a [`Recorder`]; recording never
 //! changes what the run computes.
 
-use super::{Stop, StepOutcome};
+use super::{StepOutcome, Stop};
 use crate::plan::{Policy, SourceRef, Switching};
 use crate::plant::ContactReading;
 use crate::robot::dynamics::{JointVector, MAX_DOF};
