@@ -2,6 +2,7 @@
 
 pub mod bench;
 mod robot;
+mod run;
 
 use crate::diag::{summary_line, Code, Diagnostic, SourceFile, Span};
 use crate::plan;
@@ -66,19 +67,7 @@ enum Command {
     },
     /// Run a script on the simulated arm (rapier, 1 kHz) and print the run summary.
     #[command(after_help = EXIT_CODES)]
-    Run {
-        /// The task script.
-        file: PathBuf,
-        /// Control law for every hybrid step, overriding the script.
-        #[arg(long, value_enum)]
-        policy: Option<plan::Policy>,
-        /// Cruise speed of every hybrid step in m/s, overriding the script.
-        #[arg(long)]
-        speed: Option<f64>,
-        /// Also model the felt's tilt compliance (more faithful, about 35 % slower).
-        #[arg(long)]
-        tilt_compliance: bool,
-    },
+    Run(run::RunArgs),
     /// Inspect a robot description (URDF): joints, kinematics, dynamics, inverse kinematics.
     Robot {
         #[command(subcommand)]
@@ -96,12 +85,7 @@ pub fn main() -> ExitCode {
     let code = match cli.command {
         Command::Check { files } => check(&files),
         Command::Compile { file, output } => compile(&file, output.as_deref()),
-        Command::Run {
-            file,
-            policy,
-            speed,
-            tilt_compliance,
-        } => run(&file, policy, speed, tilt_compliance),
+        Command::Run(args) => run::run(&args),
         Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };
@@ -180,7 +164,7 @@ fn load_plan(file: &Path) -> Result<plan::Plan, u8> {
 }
 
 /// Load and compile, keeping the source for run-time diagnostics.
-fn load(file: &Path) -> Result<(SourceFile, plan::Plan), u8> {
+pub(crate) fn load(file: &Path) -> Result<(SourceFile, plan::Plan), u8> {
     let source = match load_source(file) {
         Ok(s) => s,
         Err(LoadError::Io(msg)) => {
@@ -253,38 +237,9 @@ impl clap::ValueEnum for plan::Policy {
     }
 }
 
-fn run(file: &Path, policy: Option<plan::Policy>, speed: Option<f64>, tilt_compliance: bool) -> u8 {
-    if let Some(v) = speed {
-        if !(v.is_finite() && v > 0.0) {
-            eprintln!("error: --speed must be a positive number of m/s");
-            return EXIT_USAGE;
-        }
-    }
-    let (source, plan) = match load(file) {
-        Ok(p) => p,
-        Err(code) => return code,
-    };
-    let mut options = crate::runtime::RunOptions {
-        policy,
-        speed,
-        ..Default::default()
-    };
-    options.sim.tilt_compliance = tilt_compliance;
-    let summary = match crate::runtime::run(&plan, options) {
-        Ok(summary) => summary,
-        Err(e) => {
-            // The scene could not be built: the plan is fine, the simulator refused it.
-            eprintln!("error: the simulated arm cannot be built: {e}");
-            return EXIT_STOPPED;
-        }
-    };
-    println!("{summary}");
-    run_outcome(&summary, &source)
-}
-
 /// A run's exit status, with the stop or each failed expectation as a diagnostic pointing
 /// into the script.
-fn run_outcome(summary: &crate::runtime::RunSummary, source: &SourceFile) -> u8 {
+pub(crate) fn run_outcome(summary: &crate::runtime::RunSummary, source: &SourceFile) -> u8 {
     if let Some(stop) = &summary.stop {
         print_diags(&[stop.diagnostic()], source);
         return EXIT_STOPPED;
