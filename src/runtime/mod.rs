@@ -18,7 +18,7 @@ use crate::robot::RobotModel;
 use crate::sim::{SimConfig, SimError, World};
 pub use motion::PressSample;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6};
-pub use record::{Recorder, RunEvent, TickRecord};
+pub use record::{Fanout, Recorder, RunEvent, TickRecord};
 use std::sync::atomic::{AtomicBool, Ordering};
 pub use stop::{Stop, StopReason};
 pub use summary::{HybridMetrics, RunSummary, StepOutcome, StepReport};

@@ -71,3 +71,20 @@ pub trait Recorder {
     fn tick(&mut self, record: &TickRecord);
     fn event(&mut self, event: &RunEvent);
 }
+
+/// Several recorders watching one run (a log, the live view, plots, a progress bar).
+#[derive(Default)]
+pub struct Fanout<'a>(pub Vec<&'a mut dyn Recorder>);
+
+impl Recorder for Fanout<'_> {
+    fn tick(&mut self, record: &TickRecord) {
+        for r in &mut self.0 {
+            r.tick(record);
+        }
+    }
+    fn event(&mut self, event: &RunEvent) {
+        for r in &mut self.0 {
+            r.event(event);
+        }
+    }
+}
