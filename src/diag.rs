@@ -395,31 +395,20 @@ pub fn summary_line(diags: &[Diagnostic], source: &SourceFile) -> Option<String>
     }
 }
 
-/// "did you mean `board`?" — the closest candidate within a small edit distance.
+/// "did you mean `board`?" — the closest candidate within a small edit distance: the
+/// Levenshtein distance over characters, ignoring case, at most a third of the longer word
+/// (at least 1). Of equally close candidates the first is taken.
 pub fn did_you_mean<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let lower = word.to_lowercase();
     let mut best: Option<(usize, &str)> = None;
     for c in candidates {
-        let d = edit_distance(&word.to_lowercase(), &c.to_lowercase());
+        let d = strsim::levenshtein(&lower, &c.to_lowercase());
         let limit = (c.chars().count().max(word.chars().count()) / 3).max(1);
         if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
             best = Some((d, c));
         }
     }
     best.map(|(_, c)| c)
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let cost = usize::from(ca != *cb);
-            cur[j + 1] = (prev[j] + cost).min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod load;
+pub mod path;
 pub mod step;
 
 pub use load::{FsLoader, LoadError, Loader, MemoryLoader};
@@ -12,18 +13,11 @@ use crate::diag::{Code, Diagnostic, SourceFile};
 /// Parse and check a script; `loader` reads the files it refers to (the URDF).
 /// Returns the plan when there are no errors, and every diagnostic either way.
 pub fn compile(source: &SourceFile, loader: &dyn Loader) -> (Option<Plan>, Vec<Diagnostic>) {
-    let (program, mut diags) = crate::syntax::parse(source);
+    let (program, diags) = crate::syntax::parse(source);
     // Input refused as a whole (too large, too deeply nested) has nothing to check.
     if diags.iter().any(|d| matches!(d.code, Code::E009 | Code::E010)) {
         return (None, diags);
     }
-    let (plan, more) = check::check(source, &program, loader);
-    diags.extend(more);
-    diags.sort_by_key(|d| (d.span.start, d.span.end));
-    let plan = if diags.iter().any(Diagnostic::is_error) {
-        None
-    } else {
-        plan
-    };
-    (plan, diags)
+    // The checker is told what the parser reported, so it does not report it again.
+    check::check_parsed(source, &program, diags, loader)
 }

@@ -1,0 +1,449 @@
+//! Commands: move, contact, retreat, wait, set, repeat and expect (wipe and follow edge are
+//! in `hybrid`). A command that fails its check is left out of the plan; the cursor it would
+//! have moved stays, so later commands are checked from the last good position.
+
+use super::{cmp, sorted, suggest, Checker, Cursor, PoseValue};
+use crate::diag::{Checked, Code, Diagnostic, Span};
+use crate::plan::step::*;
+use crate::syntax::ast::*;
+use crate::syntax::units::Dimension;
+use nalgebra::{Isometry3, Vector3};
+
+/// Approach speed of a `contact` whose `approach` gives none, m/s.
+const DEFAULT_APPROACH_SPEED: f64 = 0.01;
+
+/// A `contact … { }` block's clauses, each at most once.
+#[derive(Default)]
+struct ContactClauses<'a> {
+    approach: Option<Spanned<(Direction, Option<&'a Quantity>)>>,
+    until: Option<Spanned<&'a Spanned<Guard>>>,
+    /// The timeout, from `until … within` or a `within` clause of its own.
+    within: Option<Spanned<&'a Quantity>>,
+    limit: Option<Spanned<&'a [LimitItem]>>,
+}
+
+impl Checker<'_> {
+    pub(super) fn commands(&mut self, items: &[Item], top: bool) -> Vec<Step> {
+        let mut steps = Vec::new();
+        for item in items {
+            if let Ok(Some(kind)) = self.command(item, top) {
+                steps.push(Step {
+                    span: self.source_ref(item.span),
+                    kind,
+                });
+            }
+        }
+        steps
+    }
+
+    /// The step of one item; `None` for declarations and `expect`, which make none.
+    fn command(&mut self, item: &Item, top: bool) -> Checked<Option<StepKind>> {
+        let span = item.span;
+        let kind = match &item.kind {
+            ItemKind::Move(m) => {
+                self.require_arm(span)?;
+                self.move_cmd(m, span)?
+            }
+            ItemKind::Contact(c) => {
+                self.require_arm(span)?;
+                self.contact(c)?
+            }
+            ItemKind::Wipe(h) | ItemKind::FollowEdge(h) => {
+                self.require_arm(span)?;
+                let kind = if matches!(item.kind, ItemKind::Wipe(_)) {
+                    HybridKind::Wipe
+                } else {
+                    HybridKind::FollowEdge
+                };
+                StepKind::Hybrid(Box::new(self.hybrid(h, kind)?))
+            }
+            ItemKind::Retreat(r) => {
+                self.require_arm(span)?;
+                self.retreat(r, span)?
+            }
+            ItemKind::Wait(q) => StepKind::Wait {
+                duration: self.non_negative(q, Dimension::Time, "a wait")?,
+            },
+            ItemKind::ZeroSensor => StepKind::ZeroSensor,
+            ItemKind::Set(s) => self.set(s)?,
+            ItemKind::Repeat { count, body } => {
+                if count.node == 0 {
+                    self.error(
+                        Diagnostic::error(Code::E037, count.span, "`repeat 0` does nothing")
+                            .label("count of zero")
+                            .help("repeat at least once, or remove the block"),
+                    );
+                }
+                // The nominal cursor after the block is that of one pass.
+                let steps = self.commands(body, false);
+                StepKind::Repeat {
+                    count: count.node,
+                    steps,
+                }
+            }
+            ItemKind::Expect(list) => {
+                if !top {
+                    return Err(self.error(
+                        Diagnostic::error(Code::E027, span, "`expect` belongs at the top level")
+                            .label("inside a block"),
+                    ));
+                }
+                for e in list {
+                    if let Ok(x) = self.expectation(e) {
+                        self.expectations.push(x);
+                    }
+                }
+                return Ok(None);
+            }
+            _ => return Ok(None),
+        };
+        Ok(Some(kind))
+    }
+
+    /// `set policy`, `set gains`, `set friction`: they hold for the commands that follow.
+    fn set(&mut self, s: &SetCmd) -> Checked<StepKind> {
+        Ok(match s {
+            SetCmd::Policy(p) => {
+                let policy = self.policy_name(p)?;
+                self.policy = policy;
+                StepKind::SetPolicy { policy }
+            }
+            SetCmd::Gains(g) => {
+                let o = self.gains_override(g)?;
+                self.gains = o.apply(&self.gains);
+                StepKind::SetGains { gains: o }
+            }
+            SetCmd::Friction(f) => {
+                let m = self.friction_spec(f)?;
+                self.friction = m;
+                StepKind::SetFriction { friction: m }
+            }
+        })
+    }
+
+    fn expectation(&mut self, e: &Expectation) -> Checked<ExpectationSpec> {
+        const STATISTICS: [(&str, Statistic); 5] = [
+            ("max", Statistic::Max),
+            ("min", Statistic::Min),
+            ("mean", Statistic::Mean),
+            ("rms", Statistic::Rms),
+            ("final", Statistic::Final),
+        ];
+        const METRICS: [(&str, Metric, Dimension); 7] = [
+            ("tilt", Metric::Tilt, Dimension::Angle),
+            ("force_error", Metric::ForceError, Dimension::Force),
+            ("force", Metric::Force, Dimension::Force),
+            ("moment", Metric::Moment, Dimension::Moment),
+            ("contact_loss", Metric::ContactLoss, Dimension::Time),
+            ("path_error", Metric::PathError, Dimension::Length),
+            ("duration", Metric::Duration, Dimension::Time),
+        ];
+        let statistic = e.statistic.node.as_str();
+        let Some(&(_, statistic)) = STATISTICS.iter().find(|(n, _)| *n == statistic) else {
+            let d = Diagnostic::error(Code::E042, e.statistic.span, format!("unknown statistic `{statistic}`"))
+                .label("not a statistic");
+            let names = STATISTICS.map(|s| s.0);
+            let d = suggest(d, statistic, names, "use one of max, min, mean, rms, final".into());
+            return Err(self.error(d));
+        };
+        let Some(&(_, metric, dim)) = METRICS.iter().find(|(n, _, _)| *n == e.metric.node) else {
+            let d = Diagnostic::error(Code::E042, e.metric.span, format!("unknown metric `{}`", e.metric.node))
+                .label("not a run metric");
+            let names = METRICS.map(|m| m.0);
+            let d = suggest(d, &e.metric.node, names, format!("metrics: {}", names.join(", ")));
+            return Err(self.error(d));
+        };
+        Ok(ExpectationSpec {
+            statistic,
+            metric,
+            cmp: cmp(e.cmp),
+            value: self.quantity(&e.value, dim)?,
+            span: self.source_ref(e.span),
+        })
+    }
+
+    pub(super) fn policy_name(&mut self, p: &Name) -> Checked<Policy> {
+        if let Some(policy) = Policy::from_name(&p.node) {
+            return Ok(policy);
+        }
+        let names = Policy::ALL.map(|p| p.name());
+        let d =
+            Diagnostic::error(Code::E041, p.span, format!("unknown policy `{}`", p.node)).label("not a control policy");
+        let d = suggest(d, &p.node, names, format!("policies: {}", names.join(", ")));
+        Err(self.error(d))
+    }
+
+    // ------------------------------------------------------------ free motion
+    fn move_cmd(&mut self, m: &MoveCmd, span: Span) -> Checked<StepKind> {
+        let target = self.target(&m.target.node);
+        let (speed_dim, default_speed, accel_dim, default_accel) = if m.linear {
+            (
+                Dimension::LinearSpeed,
+                DEFAULT_LINEAR_SPEED,
+                Dimension::LinearAccel,
+                DEFAULT_LINEAR_ACCEL,
+            )
+        } else {
+            (
+                Dimension::AngularSpeed,
+                DEFAULT_JOINT_SPEED,
+                Dimension::AngularAccel,
+                DEFAULT_JOINT_ACCEL,
+            )
+        };
+        let speed = m
+            .speed
+            .as_ref()
+            .map_or(Ok(default_speed), |q| self.positive(q, speed_dim, "a speed"));
+        let accel = m
+            .accel
+            .as_ref()
+            .map_or(Ok(default_accel), |q| self.positive(q, accel_dim, "an acceleration"));
+        let (target, speed, accel) = (target?, speed?, accel?);
+        let (Some(robot), Some(tool)) = (&self.robot, &self.tool) else {
+            return Err(self.arm_missing(Some(span)));
+        };
+        let tcp = from_pose(&tool.tcp);
+        match (m.linear, target) {
+            (false, PoseValue::Joints(q)) => {
+                self.cursor = Some(Cursor {
+                    pose: robot.model.tip_pose(&q) * tcp,
+                });
+                Ok(StepKind::MoveJoint {
+                    target: q,
+                    speed,
+                    accel,
+                })
+            }
+            (true, PoseValue::Joints(q)) => {
+                let pose = robot.model.tip_pose(&q) * tcp;
+                self.cursor = Some(Cursor { pose });
+                Ok(StepKind::MoveLinear {
+                    target: to_pose(&pose),
+                    speed,
+                    accel,
+                })
+            }
+            (linear, PoseValue::World(pose)) => {
+                self.reach(&pose, m.target.span)?;
+                self.cursor = Some(Cursor { pose });
+                if !linear {
+                    return Err(self.error(
+                        Diagnostic::error(Code::E026, m.target.span, "a joint move needs a joint target")
+                            .label("this is a Cartesian pose")
+                            .help("write `move linear to …` for a Cartesian target"),
+                    ));
+                }
+                Ok(StepKind::MoveLinear {
+                    target: to_pose(&pose),
+                    speed,
+                    accel,
+                })
+            }
+        }
+    }
+
+    /// Where a `move` goes: joint angles, a pose in a frame, or a named pose.
+    fn target(&mut self, target: &Target) -> Checked<PoseValue> {
+        let n = match target {
+            Target::Joints(v) => return self.joint_target(v).map(PoseValue::Joints),
+            Target::Pose { frame, position, rpy } => {
+                return self.frame_pose(frame, position, rpy.as_ref()).map(PoseValue::World)
+            }
+            Target::Named(n) => n,
+        };
+        match self.poses.get(&n.node) {
+            Some((PoseValue::Joints(q), _)) => return Ok(PoseValue::Joints(q.clone())),
+            Some((PoseValue::World(p), _)) => return Ok(PoseValue::World(*p)),
+            None => {}
+        }
+        if self.frames.contains_key(&n.node) {
+            return Err(self.error(
+                Diagnostic::error(Code::E026, n.span, format!("`{}` is a frame, not a pose", n.node))
+                    .label("expected a pose")
+                    .help(format!(
+                        "move to a pose in it: `move linear to pose in {} (0, 0, -0.05) m`",
+                        n.node
+                    )),
+            ));
+        }
+        let names = sorted(self.poses.keys().map(String::as_str));
+        let d =
+            Diagnostic::error(Code::E022, n.span, format!("unknown pose `{}`", n.node)).label("no pose of this name");
+        let d = suggest(
+            d,
+            &n.node,
+            names,
+            "define it first: `NAME = joints (…) deg` or `NAME = pose in FRAME (…) m`".into(),
+        );
+        Err(self.error(d))
+    }
+
+    /// Coarse reach check: the TCP target must lie within the arm's reach from its first
+    /// joint. (The IK-based check refines this.)
+    pub(super) fn reach(&mut self, pose: &Isometry3<f64>, span: Span) -> Checked<()> {
+        let (Some(robot), Some(tool)) = (&self.robot, &self.tool) else {
+            return Err(self.arm_missing(Some(span)));
+        };
+        let tcp = from_pose(&tool.tcp);
+        let base = robot
+            .model
+            .joints
+            .first()
+            .map_or(Vector3::zeros(), |j| j.origin.translation.vector);
+        let wrist = (pose * tcp.inverse()).translation.vector;
+        let d = (wrist - base).norm();
+        let reach = robot.model.reach_bound();
+        if d > reach {
+            let name = robot.spec.name.clone();
+            return Err(self.error(
+                Diagnostic::error(Code::E039, span, format!("pose out of reach of `{name}`"))
+                    .label(format!(
+                        "the flange would be {d:.3} m from the base; `{name}` reaches {reach:.3} m"
+                    ))
+                    .help("move the work frame closer to the robot"),
+            ));
+        }
+        Ok(())
+    }
+
+    // ------------------------------------------------------------ guarded motion
+    fn contact_clauses<'c>(&mut self, cmd: &'c ContactCmd) -> ContactClauses<'c> {
+        let mut c = ContactClauses::default();
+        for cl in &cmd.clauses {
+            match &cl.node {
+                ContactClause::Approach { direction, speed } => {
+                    self.once(&mut c.approach, "approach", (direction.node, speed.as_ref()), cl.span)
+                }
+                ContactClause::Until { guard, within } => {
+                    let first = c.until.is_none();
+                    self.once(&mut c.until, "until", guard, cl.span);
+                    if let (true, Some(w)) = (first, within) {
+                        self.once(&mut c.within, "within", w, w.span);
+                    }
+                }
+                ContactClause::Within(w) => self.once(&mut c.within, "within", w, cl.span),
+                ContactClause::Limit(items) => self.once(&mut c.limit, "limit", items.as_slice(), cl.span),
+            }
+        }
+        c
+    }
+
+    fn contact(&mut self, cmd: &ContactCmd) -> Checked<StepKind> {
+        let frame = self.frame(&cmd.frame);
+        let c = self.contact_clauses(cmd);
+        let speed = match c.approach.as_ref().and_then(|a| a.node.1) {
+            Some(q) => self.positive(q, Dimension::LinearSpeed, "an approach speed"),
+            None => Ok(DEFAULT_APPROACH_SPEED),
+        };
+        let guard = c.until.as_ref().map(|g| self.guard(g.node));
+        let timeout = c
+            .within
+            .as_ref()
+            .map(|w| self.positive(w.node, Dimension::Time, "a timeout"))
+            .transpose();
+        let limits = c.limit.as_ref().map_or(Ok(Limits::default()), |l| self.limits(l.node));
+        let direction = self.required(c.approach.as_ref().map(|a| a.node.0), || {
+            Diagnostic::error(Code::E036, cmd.frame.span, "`contact` needs an `approach` clause")
+                .label("approach direction missing")
+                .help("add `approach +z speed 0.02 m/s` (the frame's z usually points into the surface)")
+        });
+        let guard = guard.unwrap_or_else(|| {
+            // Without `until`, a timeout can only come from a `within` clause of its own.
+            Err(self.error(match &c.within {
+                Some(w) => Diagnostic::error(Code::E034, w.span, "`within` without `until`")
+                    .label("a timeout for which condition?")
+                    .help("give the stop condition: `until force z >= 8 N within 3 s`"),
+                None => Diagnostic::error(Code::E036, cmd.frame.span, "`contact` needs an `until` condition")
+                    .label("when should the approach stop?")
+                    .help("add `until force z >= 8 N within 3 s`"),
+            }))
+        });
+        let (frame, direction, speed, guard) = (frame?, direction?, speed?, guard?);
+        let (timeout, limits) = (timeout?, limits?);
+        let mut axis = Vector3::zeros();
+        axis[direction.axis.index()] = direction.sign;
+        let dir_world = frame.rotation * axis;
+        self.last_approach = Some(dir_world);
+        // Nominally the approach ends on the frame's surface plane through its origin.
+        if let Some(cur) = &mut self.cursor {
+            let p = cur.pose.translation.vector;
+            let along = (frame.translation.vector - p).dot(&dir_world);
+            cur.pose.translation.vector = p + dir_world * along;
+        }
+        Ok(StepKind::Contact {
+            frame: cmd.frame.node.clone(),
+            direction: dir_world.map(clean).into(),
+            speed,
+            guard,
+            timeout,
+            limits,
+        })
+    }
+
+    fn guard(&mut self, g: &Spanned<Guard>) -> Checked<GuardSpec> {
+        Ok(match &g.node {
+            Guard::Or(list) | Guard::And(list) => {
+                let of: Vec<Checked<GuardSpec>> = list.iter().map(|x| self.guard(x)).collect();
+                let of = of.into_iter().collect::<Checked<Vec<_>>>()?;
+                if matches!(g.node, Guard::Or(_)) {
+                    GuardSpec::Any { of }
+                } else {
+                    GuardSpec::All { of }
+                }
+            }
+            Guard::Force { axis, cmp: c, value } => GuardSpec::Force {
+                axis: axis.map(Axis::index),
+                cmp: cmp(*c),
+                value: self.quantity(value, Dimension::Force)?,
+            },
+            Guard::Moment { axis, cmp: c, value } => GuardSpec::Moment {
+                axis: axis.map(Axis::index),
+                cmp: cmp(*c),
+                value: self.quantity(value, Dimension::Moment)?,
+            },
+            Guard::Distance { cmp: c, value } => GuardSpec::Distance {
+                cmp: cmp(*c),
+                value: self.non_negative(value, Dimension::Length, "a distance")?,
+            },
+            Guard::Time { cmp: c, value } => GuardSpec::Time {
+                cmp: cmp(*c),
+                value: self.non_negative(value, Dimension::Time, "a time")?,
+            },
+        })
+    }
+
+    fn retreat(&mut self, r: &RetreatCmd, span: Span) -> Checked<StepKind> {
+        let distance = self.positive(&r.distance, Dimension::Length, "a retreat distance");
+        let speed = r.speed.as_ref().map_or(Ok(DEFAULT_RETREAT_SPEED), |q| {
+            self.positive(q, Dimension::LinearSpeed, "a speed")
+        });
+        let direction = match (&r.along, self.last_approach) {
+            (Some((d, f)), _) => {
+                let frame = self.frame(f)?;
+                let mut axis = Vector3::zeros();
+                axis[d.node.axis.index()] = d.node.sign;
+                Ok(frame.rotation * axis)
+            }
+            (None, Some(approach)) => Ok(-approach),
+            (None, None) => Err(self.error(
+                Diagnostic::error(
+                    Code::E036,
+                    span,
+                    "`retreat` without a preceding `contact` needs a direction",
+                )
+                .label("which way?")
+                .help("write `retreat 0.05 m along -z in board`"),
+            )),
+        };
+        let (distance, speed, direction) = (distance?, speed?, direction?);
+        if let Some(cur) = &mut self.cursor {
+            cur.pose.translation.vector += direction * distance;
+        }
+        Ok(StepKind::Retreat {
+            direction: direction.map(clean).into(),
+            distance,
+            speed,
+        })
+    }
+}

@@ -1,0 +1,603 @@
+//! Declarations: task, robot, tool, frames (with cycle detection), workpieces, poses and
+//! friction. They are checked before any command: frames first, then the arm, then the
+//! rest in order, so a frame may name a parent and a joint pose an arm declared below it.
+
+use super::{rpy_rotation, sorted, Checker, PoseValue, Robot};
+use crate::diag::{did_you_mean, Checked, Code, Diagnostic, Span};
+use crate::plan::step::*;
+use crate::robot::RobotModel;
+use crate::syntax::ast::*;
+use crate::syntax::units::Dimension;
+use nalgebra::{Isometry3, Translation3};
+use std::collections::HashMap;
+
+/// A `robot … { }` block's clauses, each at most once.
+#[derive(Default)]
+struct RobotClauses<'a> {
+    tip: Option<Spanned<&'a str>>,
+    armature: Option<Spanned<&'a Vector>>,
+    damping: Option<Spanned<&'a Vector>>,
+}
+
+/// A `tool … { }` block's clauses, each at most once.
+#[derive(Default)]
+struct ToolClauses<'a> {
+    mass: Option<Spanned<&'a Quantity>>,
+    tcp: Option<Spanned<(&'a Vector, Option<&'a Vector>)>>,
+    shape: Option<Spanned<&'a Shape>>,
+    compliance: Option<Spanned<(&'a Quantity, Option<&'a Quantity>)>>,
+}
+
+/// A `workpiece … { }` block's clauses, each at most once.
+#[derive(Default)]
+struct WorkpieceClauses<'a> {
+    friction: Option<Spanned<&'a Quantity>>,
+    deviation: Option<Spanned<&'a [Spanned<Deviation>]>>,
+}
+
+/// How far the depth-first resolution of one frame declaration has got.
+#[derive(Clone, Copy)]
+enum Visit {
+    New,
+    /// Being resolved: meeting it again closes a cycle.
+    OnStack,
+    Done(Checked<Isometry3<f64>>),
+}
+
+impl Checker<'_> {
+    pub(super) fn declarations(&mut self, items: &[Item]) {
+        // Frames first, in any order, so that frames may refer to frames declared later.
+        let frame_decls: Vec<&FrameDecl> = items
+            .iter()
+            .filter_map(|i| match &i.kind {
+                ItemKind::Frame(f) => Some(f),
+                _ => None,
+            })
+            .collect();
+        self.resolve_frames(&frame_decls);
+        // Then the arm, which joint targets are checked against.
+        for item in items {
+            match &item.kind {
+                ItemKind::Robot(r) => self.robot_decl(r, item.span),
+                ItemKind::Tool(t) => self.tool_decl(t, item.span),
+                _ => {}
+            }
+        }
+        self.report_missing_arm(items);
+        for item in items {
+            match &item.kind {
+                ItemKind::Task(name) => {
+                    if self.task.is_some() {
+                        self.error(
+                            Diagnostic::error(Code::E023, item.span, "the task is named twice")
+                                .label("second `task`")
+                                .help("keep one `task` line"),
+                        );
+                    }
+                    self.task = Some(name.node.clone());
+                }
+                ItemKind::Workpiece(w) => {
+                    if let Ok(spec) = self.workpiece_decl(w) {
+                        self.workpieces.push(spec);
+                    }
+                }
+                ItemKind::Friction(f) => {
+                    if let Ok(m) = self.friction_spec(f) {
+                        self.friction = m;
+                    }
+                }
+                ItemKind::Pose(p) => self.pose_decl(p),
+                ItemKind::Repeat { body, .. } => {
+                    for inner in body.iter().filter(|i| is_declaration(&i.kind)) {
+                        self.error(
+                            Diagnostic::error(
+                                Code::E027,
+                                inner.span,
+                                "declarations belong at the top level, not inside `repeat`",
+                            )
+                            .label("declared inside a block")
+                            .help("move it before the `repeat`"),
+                        );
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// A missing robot or tool is reported once: at the first motion command, or at the
+    /// start of the script when there is none (an unusable one was reported at its text).
+    fn report_missing_arm(&mut self, items: &[Item]) {
+        if (self.robot.is_none() || self.tool.is_none()) && self.missing_arm.is_none() {
+            self.missing_arm_at(first_motion(items));
+        }
+    }
+
+    // ------------------------------------------------------------ frames
+    fn resolve_frames(&mut self, decls: &[&FrameDecl]) {
+        let by_name: HashMap<&str, usize> = decls
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (d.name.node.as_str(), i))
+            .collect();
+        for d in decls.iter().filter(|d| d.name.node == "world") {
+            self.error(
+                Diagnostic::error(
+                    Code::E023,
+                    d.name.span,
+                    "`world` is the robot base frame and cannot be redefined",
+                )
+                .label("reserved frame name"),
+            );
+        }
+        let mut seen: HashMap<&str, Span> = HashMap::new();
+        for d in decls {
+            if let Some(first) = seen.get(d.name.node.as_str()) {
+                self.error(
+                    Diagnostic::error(
+                        Code::E023,
+                        d.name.span,
+                        format!("frame `{}` is defined twice", d.name.node),
+                    )
+                    .label("second definition")
+                    .with_secondary(*first, "first defined here")
+                    .help("give the frames different names"),
+                );
+            } else {
+                seen.insert(&d.name.node, d.name.span);
+            }
+        }
+        let mut visits = vec![Visit::New; decls.len()];
+        for i in 0..decls.len() {
+            // A failed frame is reported; frames built on it are left out silently.
+            let _ = self.resolve_frame(i, decls, &by_name, &mut visits);
+        }
+        self.frames
+            .entry("world".into())
+            .or_insert((Isometry3::identity(), Span::default()));
+        let mut order = Vec::new();
+        for d in decls {
+            if !order.contains(&d.name.node) && self.frames.contains_key(&d.name.node) {
+                order.push(d.name.node.clone());
+            }
+        }
+        self.frame_order = order;
+    }
+
+    fn resolve_frame(
+        &mut self,
+        i: usize,
+        decls: &[&FrameDecl],
+        by_name: &HashMap<&str, usize>,
+        visits: &mut [Visit],
+    ) -> Checked<Isometry3<f64>> {
+        let d = decls[i];
+        match visits[i] {
+            // By name: of two frames of one name (reported) the first resolved counts.
+            Visit::Done(done) => return self.frames.get(&d.name.node).map_or(done, |(p, _)| Ok(*p)),
+            Visit::OnStack => {
+                return Err(self.error(
+                    Diagnostic::error(
+                        Code::E025,
+                        d.name.span,
+                        format!("frame `{}` is defined in terms of itself", d.name.node),
+                    )
+                    .label("part of a cycle of frames")
+                    .help("one frame of the cycle must be given in `world`"),
+                ))
+            }
+            Visit::New => {}
+        }
+        visits[i] = Visit::OnStack;
+        let parent = match &d.parent {
+            None => Ok(Isometry3::identity()),
+            Some(p) if p.node == "world" => Ok(Isometry3::identity()),
+            Some(p) => match by_name.get(p.node.as_str()) {
+                Some(&j) => self.resolve_frame(j, decls, by_name, visits),
+                None => {
+                    let names = sorted(by_name.keys().copied().chain(["world"]));
+                    let mut e = Diagnostic::error(Code::E022, p.span, format!("unknown frame `{}`", p.node))
+                        .label("no frame of this name");
+                    if let Some(s) = did_you_mean(&p.node, names) {
+                        e = e.help(format!("did you mean `{s}`?"));
+                    }
+                    Err(self.error(e))
+                }
+            },
+        };
+        let local = self.placement(&d.at, d.rpy.as_ref(), "a frame origin");
+        let pose = parent.and_then(|parent| Ok(parent * local?));
+        visits[i] = Visit::Done(pose);
+        if let Ok(pose) = pose {
+            self.frames.entry(d.name.node.clone()).or_insert((pose, d.name.span));
+        }
+        pose
+    }
+
+    // ------------------------------------------------------------ the arm
+    fn robot_clauses<'c>(&mut self, r: &'c RobotDecl) -> RobotClauses<'c> {
+        let mut c = RobotClauses::default();
+        for cl in &r.clauses {
+            match &cl.node {
+                RobotClause::Tip(t) => self.once(&mut c.tip, "tip", t.node.as_str(), cl.span),
+                RobotClause::Armature(v) => self.once(&mut c.armature, "armature", v, cl.span),
+                RobotClause::Damping(v) => self.once(&mut c.damping, "damping", v, cl.span),
+            }
+        }
+        c
+    }
+
+    fn robot_decl(&mut self, r: &RobotDecl, span: Span) {
+        if self.robot.is_some() {
+            self.error(
+                Diagnostic::error(Code::E023, span, "a second `robot` is declared")
+                    .label("one arm per script")
+                    .help("keep one `robot` line"),
+            );
+            return;
+        }
+        match self.load_robot(r) {
+            Ok(robot) => self.robot = Some(robot),
+            Err(proof) => self.missing_arm = Some(proof),
+        }
+    }
+
+    /// The arm from its URDF, with the script's armature and damping. An unusable URDF is
+    /// reported once here; every later command then goes unchecked.
+    fn load_robot(&mut self, r: &RobotDecl) -> Checked<Robot> {
+        let c = self.robot_clauses(r);
+        // Read the file here so that messages name the path as the script wrote it, not
+        // where this checkout happens to live.
+        let text = self.loader.read(&r.urdf.node).map_err(|e| {
+            self.error(
+                Diagnostic::error(
+                    Code::E040,
+                    r.urdf.span,
+                    format!("cannot read the URDF `{}`: {e}", r.urdf.node),
+                )
+                .label("this file")
+                .help("the path is relative to the script's folder"),
+            )
+        })?;
+        let model = RobotModel::from_urdf_str(&text, c.tip.as_ref().map(|t| t.node)).map_err(|e| {
+            self.error(
+                Diagnostic::error(
+                    Code::E040,
+                    r.urdf.span,
+                    format!("robot `{}` cannot be loaded: {e}", r.name.node),
+                )
+                .label("this URDF")
+                .help("the path is relative to the script's folder"),
+            )
+        })?;
+        let n = model.dof();
+        let mut armature: Vec<f64> = model.joints.iter().map(|j| j.armature).collect();
+        let mut damping: Vec<f64> = model.joints.iter().map(|j| j.damping).collect();
+        // A wrong armature or damping is reported; the arm stays usable for the commands.
+        if let Some(v) = c.armature {
+            if let Ok(a) = self.vector(v.node, Dimension::Inertia, n, "armature (one value per joint)") {
+                armature = a;
+            }
+        }
+        if let Some(v) = c.damping {
+            if let Ok(d) = self.vector(
+                v.node,
+                Dimension::AngularDamping,
+                n,
+                "joint damping (one value per joint)",
+            ) {
+                damping = d;
+            }
+        }
+        // The model as executed: the script's armature and damping replace the defaults, so
+        // the simulator and the controller integrate the same values.
+        let mut executed = model.clone();
+        for (i, j) in executed.joints.iter_mut().enumerate() {
+            j.armature = armature.get(i).copied().unwrap_or(j.armature);
+            j.damping = damping.get(i).copied().unwrap_or(j.damping);
+        }
+        let spec = RobotSpec {
+            name: r.name.node.clone(),
+            urdf: r.urdf.node.clone(),
+            tip: model.tip.clone(),
+            joints: model.joints.iter().map(|j| j.name.clone()).collect(),
+            armature,
+            damping,
+            model: executed,
+        };
+        Ok(Robot { spec, model })
+    }
+
+    fn tool_clauses<'c>(&mut self, t: &'c ToolDecl) -> ToolClauses<'c> {
+        let mut c = ToolClauses::default();
+        for cl in &t.clauses {
+            match &cl.node {
+                ToolClause::Mass(q) => self.once(&mut c.mass, "mass", q, cl.span),
+                ToolClause::Tcp { position, rpy } => self.once(&mut c.tcp, "tcp", (position, rpy.as_ref()), cl.span),
+                ToolClause::Shape(s) => self.once(&mut c.shape, "shape", s, cl.span),
+                ToolClause::Compliance { stiffness, damping } => {
+                    self.once(&mut c.compliance, "compliance", (stiffness, damping.as_ref()), cl.span)
+                }
+            }
+        }
+        c
+    }
+
+    fn tool_decl(&mut self, t: &ToolDecl, span: Span) {
+        if self.tool.is_some() {
+            self.error(
+                Diagnostic::error(Code::E023, span, "a second `tool` is declared")
+                    .label("one tool per script")
+                    .help("keep one `tool`; change tools in another script"),
+            );
+            return;
+        }
+        match self.tool_spec(t) {
+            Ok(tool) => self.tool = Some(tool),
+            Err(proof) => self.missing_arm = Some(proof),
+        }
+    }
+
+    /// The tool from its block: `mass` and `shape` are required, `tcp` defaults to the
+    /// flange, `compliance` to the default pad.
+    fn tool_spec(&mut self, t: &ToolDecl) -> Checked<ToolSpec> {
+        let c = self.tool_clauses(t);
+        let mass = c.mass.map(|q| self.positive(q.node, Dimension::Mass, "mass"));
+        let tcp = c.tcp.map_or(Ok(Isometry3::identity()), |p| {
+            let (position, rpy) = p.node;
+            self.placement(position, rpy, "a tool centre point")
+        });
+        let shape = c.shape.map(|s| self.shape(s.node));
+        let compliance = c.compliance.map_or(Ok(DEFAULT_COMPLIANCE), |clause| {
+            let (stiffness, damping) = clause.node;
+            let k = self.positive(stiffness, Dimension::LinearStiffness, "stiffness");
+            let d = damping.map_or(Ok(DEFAULT_COMPLIANCE.damping), |d| {
+                self.non_negative(d, Dimension::LinearDamping, "damping")
+            });
+            Ok(Compliance {
+                stiffness: k?,
+                damping: d?,
+            })
+        });
+        let mass = self.required(mass, || tool_needs(t, "mass", "`mass 0.15 kg`"));
+        let shape = self.required(shape, || tool_needs(t, "shape", "`shape box (0.12, 0.05, 0.03) m`"));
+        Ok(ToolSpec {
+            name: t.name.node.clone(),
+            mass: mass.and_then(|mass| mass)?,
+            tcp: to_pose(&tcp?),
+            shape: shape.and_then(|shape| shape)?,
+            compliance: compliance?,
+        })
+    }
+
+    fn shape(&mut self, s: &Shape) -> Checked<ShapeSpec> {
+        match s {
+            Shape::Box(v) => {
+                let size = self.vec3(v, Dimension::Length, "a box size")?;
+                if size.iter().any(|x| *x <= 0.0) {
+                    return Err(self.error(
+                        Diagnostic::error(Code::E037, v.span, "box sizes must be positive")
+                            .label("a side is zero or negative"),
+                    ));
+                }
+                Ok(ShapeSpec::Box { size })
+            }
+            Shape::Cylinder { radius, length } => {
+                let r = self.positive(radius, Dimension::Length, "radius");
+                let l = self.positive(length, Dimension::Length, "length");
+                Ok(ShapeSpec::Cylinder { radius: r?, length: l? })
+            }
+            Shape::Sphere { radius } => Ok(ShapeSpec::Sphere {
+                radius: self.positive(radius, Dimension::Length, "radius")?,
+            }),
+            Shape::Plate { size, thickness } => {
+                let s = self.array::<2>(size, Dimension::Length, "a plate size (length, width)");
+                let t = self.positive(thickness, Dimension::Length, "thickness");
+                let (s, t) = (s?, t?);
+                if s.iter().any(|x| *x <= 0.0) {
+                    return Err(self.error(
+                        Diagnostic::error(Code::E037, size.span, "plate sizes must be positive")
+                            .label("a side is zero or negative"),
+                    ));
+                }
+                Ok(ShapeSpec::Box { size: [s[0], s[1], t] })
+            }
+        }
+    }
+
+    // ------------------------------------------------------------ the scene
+    fn workpiece_clauses<'c>(&mut self, w: &'c WorkpieceDecl) -> WorkpieceClauses<'c> {
+        let mut c = WorkpieceClauses::default();
+        for cl in &w.clauses {
+            match &cl.node {
+                WorkpieceClause::Friction(q) => self.once(&mut c.friction, "friction", q, cl.span),
+                WorkpieceClause::Deviation(list) => self.once(&mut c.deviation, "deviation", list.as_slice(), cl.span),
+            }
+        }
+        c
+    }
+
+    fn workpiece_decl(&mut self, w: &WorkpieceDecl) -> Checked<WorkpieceSpec> {
+        let shape = self.shape(&w.shape.node);
+        let frame = self.frame(&w.frame);
+        let c = self.workpiece_clauses(w);
+        // A workpiece's own friction overrides the script's (a sensed one has no number).
+        let default_mu = match self.friction {
+            FrictionModel::Fixed { mu } => mu,
+            FrictionModel::Sensor => DEFAULT_FRICTION,
+        };
+        let friction = c.friction.map_or(Ok(default_mu), |q| {
+            self.plain(q.node, "a friction coefficient", (0.0, 2.0))
+        });
+        let deviation = c
+            .deviation
+            .map_or(Ok(DeviationSpec::default()), |d| self.deviation(d.node));
+        let (shape, frame, friction, deviation) = (shape?, frame?, friction?, deviation?);
+        let dev = Isometry3::from_parts(
+            Translation3::new(deviation.offset[0], deviation.offset[1], deviation.offset[2]),
+            rpy_rotation(&deviation.tilt),
+        );
+        Ok(WorkpieceSpec {
+            name: w.name.node.clone(),
+            shape,
+            frame: w.frame.node.clone(),
+            nominal: to_pose(&frame),
+            actual: to_pose(&(frame * dev)),
+            friction,
+            deviation,
+        })
+    }
+
+    /// How the real part differs from the declared one; repeated tilts and offsets add up.
+    fn deviation(&mut self, list: &[Spanned<Deviation>]) -> Checked<DeviationSpec> {
+        let mut deviation = DeviationSpec::default();
+        let mut checked = Ok(());
+        for d in list {
+            let (value, slot) = match &d.node {
+                Deviation::Tilt { angle, about } => (
+                    self.quantity(angle, Dimension::Angle),
+                    &mut deviation.tilt[about.index()],
+                ),
+                Deviation::Offset { distance, along } => (
+                    self.quantity(distance, Dimension::Length),
+                    &mut deviation.offset[along.index()],
+                ),
+            };
+            match value {
+                Ok(v) => *slot += v,
+                Err(proof) => checked = Err(proof),
+            }
+        }
+        checked.map(|()| deviation)
+    }
+
+    pub(super) fn friction_spec(&mut self, f: &FrictionSpec) -> Checked<FrictionModel> {
+        match f {
+            FrictionSpec::Sensor => Ok(FrictionModel::Sensor),
+            FrictionSpec::Fixed(q) => Ok(FrictionModel::Fixed {
+                mu: self.plain(q, "a friction coefficient", (0.0, 2.0))?,
+            }),
+        }
+    }
+
+    // ------------------------------------------------------------ poses
+    fn pose_decl(&mut self, p: &PoseDecl) {
+        if let Some((_, first)) = self.poses.get(&p.name.node) {
+            let first = *first;
+            self.error(
+                Diagnostic::error(
+                    Code::E023,
+                    p.name.span,
+                    format!("pose `{}` is defined twice", p.name.node),
+                )
+                .label("second definition")
+                .with_secondary(first, "first defined here")
+                .help("give the poses different names"),
+            );
+            return;
+        }
+        if self.frames.contains_key(&p.name.node) {
+            self.error(
+                Diagnostic::error(Code::E023, p.name.span, format!("`{}` is already a frame", p.name.node))
+                    .label("a pose cannot share a frame's name"),
+            );
+            return;
+        }
+        let value = match &p.target {
+            Target::Joints(v) => self.joint_target(v).map(PoseValue::Joints),
+            Target::Pose { frame, position, rpy } => {
+                self.frame_pose(frame, position, rpy.as_ref()).map(PoseValue::World)
+            }
+            Target::Named(n) => Err(self.error(
+                Diagnostic::error(
+                    Code::E001,
+                    n.span,
+                    "a pose is defined with `joints (…)` or `pose in FRAME (…)`",
+                )
+                .label("expected `joints` or `pose`"),
+            )),
+        };
+        if let Ok(v) = value {
+            self.poses.insert(p.name.node.clone(), (v, p.name.span));
+        }
+    }
+
+    /// Joint angles for the declared arm, inside its limits.
+    pub(super) fn joint_target(&mut self, v: &Vector) -> Checked<Vec<f64>> {
+        let Some(robot) = &self.robot else {
+            return Err(self.arm_missing(None));
+        };
+        let (what, dof) = (format!("a joint target of `{}`", robot.spec.name), robot.model.dof());
+        let q = self.vector(v, Dimension::Angle, dof, &what)?;
+        let joints = self.robot.iter().flat_map(|r| &r.model.joints);
+        let bad: Vec<String> = joints
+            .zip(&q)
+            .filter(|(j, qi)| **qi < j.lower - 1e-9 || **qi > j.upper + 1e-9)
+            .map(|(j, qi)| {
+                format!(
+                    "`{}` = {:.1}° outside [{:.1}°, {:.1}°]",
+                    j.name,
+                    qi.to_degrees(),
+                    j.lower.to_degrees(),
+                    j.upper.to_degrees()
+                )
+            })
+            .collect();
+        if !bad.is_empty() {
+            return Err(self.error(
+                Diagnostic::error(Code::E038, v.span, "joint target outside the joint limits")
+                    .label(bad.join("; "))
+                    .help("`tactus robot info` lists the limits"),
+            ));
+        }
+        Ok(q)
+    }
+
+    /// `pose in FRAME (x, y, z) m rpy (…)` in the world.
+    pub(super) fn frame_pose(
+        &mut self,
+        frame: &Name,
+        position: &Vector,
+        rpy: Option<&Vector>,
+    ) -> Checked<Isometry3<f64>> {
+        let f = self.frame(frame);
+        let local = self.placement(position, rpy, "a position");
+        Ok(f? * local?)
+    }
+}
+
+fn tool_needs(t: &ToolDecl, key: &str, example: &str) -> Diagnostic {
+    Diagnostic::error(
+        Code::E036,
+        t.name.span,
+        format!("tool `{}` has no `{key}`", t.name.node),
+    )
+    .label(format!("needs a `{key}` clause"))
+    .help(format!("add {example}"))
+}
+
+/// The first command that moves the arm, depth first through `repeat` blocks.
+fn first_motion(items: &[Item]) -> Option<Span> {
+    items.iter().find_map(|item| match &item.kind {
+        ItemKind::Move(_)
+        | ItemKind::Contact(_)
+        | ItemKind::Wipe(_)
+        | ItemKind::FollowEdge(_)
+        | ItemKind::Retreat(_) => Some(item.span),
+        ItemKind::Repeat { body, .. } => first_motion(body),
+        _ => None,
+    })
+}
+
+fn is_declaration(k: &ItemKind) -> bool {
+    matches!(
+        k,
+        ItemKind::Task(_)
+            | ItemKind::Robot(_)
+            | ItemKind::Tool(_)
+            | ItemKind::Frame(_)
+            | ItemKind::Workpiece(_)
+            | ItemKind::Friction(_)
+            | ItemKind::Pose(_)
+    )
+}

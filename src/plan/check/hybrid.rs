@@ -1,0 +1,606 @@
+//! Hybrid force/position commands (`wipe`, `follow edge`): their clauses, the switching
+//! matrices of eq. (7), gains and supervision limits, and the path, whose geometry is in
+//! [`crate::plan::path`].
+
+// Axis-indexed loops mirror the switching matrices (S_f, S_m per axis i).
+#![allow(clippy::needless_range_loop)]
+
+use super::{rpy_rotation, suggest, Checker, Cursor};
+use crate::diag::{Checked, Code, Diagnostic, Reported, Span};
+use crate::plan::path::{self, ForceAxes, Param, PathError};
+use crate::plan::step::*;
+use crate::syntax::ast::*;
+use crate::syntax::units::Dimension;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+const AXES: [char; 3] = ['x', 'y', 'z'];
+
+/// What the tool follows: a `path` pattern (wipe) or an `edge` polyline (follow edge).
+#[derive(Clone, Copy)]
+enum PathSource<'a> {
+    Path(&'a PathSpec),
+    Edge(&'a [Vector]),
+}
+
+/// A `wipe`/`follow edge` block's clauses, each at most once.
+#[derive(Default)]
+struct HybridClauses<'a> {
+    force: Option<Spanned<&'a [AxisValue]>>,
+    moment: Option<Spanned<&'a [AxisValue]>>,
+    /// `path` in a wipe, `edge` in a follow edge.
+    path: Option<Spanned<PathSource<'a>>>,
+    orientation: Option<Spanned<&'a Vector>>,
+    speed: Option<Spanned<&'a Quantity>>,
+    accel: Option<Spanned<&'a Quantity>>,
+    policy: Option<Spanned<&'a Name>>,
+    gains: Option<Spanned<&'a [GainItem]>>,
+    limit: Option<Spanned<&'a [LimitItem]>>,
+    ramp: Option<Spanned<&'a Quantity>>,
+    settle: Option<Spanned<&'a Quantity>>,
+    on_contact_lost: Option<Spanned<ContactLost>>,
+    /// Proof that a clause of the other command was given (`edge` in a wipe, …).
+    misplaced: Option<Reported>,
+}
+
+/// The axes a `force` or `moment` clause controls.
+#[derive(Clone, Copy, Default)]
+struct AxisTargets {
+    /// Per axis x, y, z: the target in SI and the text `z 10 N` it came from.
+    given: [Option<(f64, Span)>; 3],
+    /// Proof that an axis value was unusable or an axis was given twice.
+    refused: Option<Reported>,
+}
+
+impl AxisTargets {
+    fn selected(&self) -> [bool; 3] {
+        self.given.map(|g| g.is_some())
+    }
+    fn values(&self) -> [f64; 3] {
+        self.given.map(|g| g.map_or(0.0, |(v, _)| v))
+    }
+    fn checked(&self) -> Checked<()> {
+        self.refused.map_or(Ok(()), Err)
+    }
+}
+
+/// A `gains { … }` list's entries, each at most once.
+#[derive(Default)]
+struct GainClauses<'a> {
+    stiffness: Option<Spanned<&'a GainItem>>,
+    damping: Option<Spanned<&'a GainItem>>,
+    inertia: Option<Spanned<&'a GainItem>>,
+    force_integral: Option<Spanned<&'a GainItem>>,
+    force_damping: Option<Spanned<&'a GainItem>>,
+    force_loop: Option<Spanned<&'a GainItem>>,
+    /// Proof that an unknown gain was named.
+    unknown: Option<Reported>,
+}
+
+impl Checker<'_> {
+    fn hybrid_clauses<'c>(&mut self, h: &'c HybridCmd, kind: HybridKind) -> HybridClauses<'c> {
+        let mut c = HybridClauses::default();
+        for cl in &h.clauses {
+            let span = cl.span;
+            match &cl.node {
+                HybridClause::Force(list) => self.once(&mut c.force, "force", list.as_slice(), span),
+                HybridClause::Moment(list) => self.once(&mut c.moment, "moment", list.as_slice(), span),
+                HybridClause::Path(p) if kind == HybridKind::Wipe => {
+                    self.once(&mut c.path, "path", PathSource::Path(p), span)
+                }
+                HybridClause::Edge(points) if kind == HybridKind::FollowEdge => {
+                    self.once(&mut c.path, "edge", PathSource::Edge(points), span)
+                }
+                HybridClause::Path(_) => {
+                    c.misplaced = Some(
+                        self.error(
+                            Diagnostic::error(Code::E043, span, "`follow edge` follows an `edge`, not a `path`")
+                                .label("not allowed in `follow edge`")
+                                .help("give the edge: `edge from (…) m to (…) m` or `edge through (…) m, (…) m`"),
+                        ),
+                    )
+                }
+                HybridClause::Edge(_) => {
+                    c.misplaced = Some(
+                        self.error(
+                            Diagnostic::error(
+                                Code::E043,
+                                span,
+                                "`wipe` takes a `path`; `edge` belongs to `follow edge`",
+                            )
+                            .label("not allowed in `wipe`")
+                            .help("write `follow edge in FRAME { edge … }` to follow an edge"),
+                        ),
+                    )
+                }
+                HybridClause::Orientation(v) => self.once(&mut c.orientation, "orientation", v, span),
+                HybridClause::Speed(q) => self.once(&mut c.speed, "speed", q, span),
+                HybridClause::Accel(q) => self.once(&mut c.accel, "accel", q, span),
+                HybridClause::Policy(p) => self.once(&mut c.policy, "policy", p, span),
+                HybridClause::Gains(items) => self.once(&mut c.gains, "gains", items.as_slice(), span),
+                HybridClause::Limit(items) => self.once(&mut c.limit, "limit", items.as_slice(), span),
+                HybridClause::Ramp(q) => self.once(&mut c.ramp, "ramp", q, span),
+                HybridClause::Settle(q) => self.once(&mut c.settle, "settle", q, span),
+                HybridClause::OnContactLost(a) => self.once(&mut c.on_contact_lost, "on contact_lost", *a, span),
+            }
+        }
+        c
+    }
+
+    pub(super) fn hybrid(&mut self, h: &HybridCmd, kind: HybridKind) -> Checked<HybridStep> {
+        let frame = self.frame(&h.frame);
+        let c = self.hybrid_clauses(h, kind);
+        let force = c
+            .force
+            .as_ref()
+            .map_or_else(AxisTargets::default, |f| self.axis_targets(f.node, Dimension::Force));
+        let moment = c
+            .moment
+            .as_ref()
+            .map_or_else(AxisTargets::default, |m| self.axis_targets(m.node, Dimension::Moment));
+        let orientation = c
+            .orientation
+            .as_ref()
+            .map(|v| {
+                self.vec3(v.node, Dimension::Angle, "an orientation")
+                    .map(|o| (o, v.node.span))
+            })
+            .transpose();
+        let speed = c
+            .speed
+            .as_ref()
+            .map(|q| self.positive(q.node, Dimension::LinearSpeed, "a speed"));
+        let accel = c.accel.as_ref().map_or(Ok(DEFAULT_PATH_ACCEL), |q| {
+            self.positive(q.node, Dimension::LinearAccel, "an acceleration")
+        });
+        let policy = c.policy.as_ref().map_or(Ok(self.policy), |p| self.policy_name(p.node));
+        let gains = match &c.gains {
+            Some(g) => self.gains_override(g.node).map(|o| o.apply(&self.gains)),
+            None => Ok(self.gains),
+        };
+        let limits = c.limit.as_ref().map_or(Ok(Limits::default()), |l| self.limits(l.node));
+        let ramp = c.ramp.as_ref().map_or(Ok(DEFAULT_RAMP), |q| {
+            self.non_negative(q.node, Dimension::Time, "a ramp time")
+        });
+        let settle = c.settle.as_ref().map_or(Ok(DEFAULT_SETTLE), |q| {
+            self.non_negative(q.node, Dimension::Time, "a settle time")
+        });
+        let on_contact_lost = match c.on_contact_lost.as_ref().map(|a| a.node) {
+            None | Some(ContactLost::Abort) => OnContactLost::Abort,
+            Some(ContactLost::Skip) => OnContactLost::Skip,
+            Some(ContactLost::Retry(n)) => OnContactLost::Retry { times: n },
+        };
+        let (force_clause, path_clause, speed) = self.hybrid_required(h, kind, &c, speed);
+        let free_rotations = self.moments_free_of_orientation(orientation.as_ref().ok().copied().flatten(), &moment);
+
+        let frame = frame?;
+        let (speed, accel, policy, gains, ramp, settle) = (speed?, accel?, policy?, gains?, ramp?, settle?);
+        let (path_clause, force_span, orientation, limits) = (path_clause?, force_clause?, orientation?, limits?);
+        force.checked()?;
+        moment.checked()?;
+        free_rotations?;
+        c.misplaced.map_or(Ok(()), Err)?;
+
+        let rot = rpy_rotation(&orientation.map_or([0.0; 3], |(o, _)| o));
+        let path = self.hybrid_path(&frame, &path_clause, &force, force_span, rot)?;
+        Ok(HybridStep {
+            kind,
+            frame: h.frame.node.clone(),
+            frame_pose: to_pose(&frame),
+            switching: Switching::from_selected(force.selected(), moment.selected()),
+            force_ref: force.values(),
+            moment_ref: moment.values(),
+            orientation: to_pose(&Isometry3::from_parts(Translation3::identity(), rot)).quaternion,
+            path,
+            speed,
+            accel,
+            policy,
+            gains,
+            limits,
+            ramp,
+            settle,
+            on_contact_lost,
+        })
+    }
+
+    /// The path in the step's frame, within reach at every waypoint in the nominal
+    /// orientation `rot`. Moves the cursor to its end; the pressing direction becomes the
+    /// approach a later `retreat` backs away from.
+    fn hybrid_path(
+        &mut self,
+        frame: &Isometry3<f64>,
+        clause: &Spanned<PathSource>,
+        force: &AxisTargets,
+        force_span: Span,
+        rot: UnitQuaternion<f64>,
+    ) -> Checked<PathPlan> {
+        let force_sel = force.selected();
+        let start = self.cursor.map(|cur| frame.inverse() * cur.pose);
+        let path = self.path(clause, start.map(|s| s.translation.vector), force_sel, force_span)?;
+        let at = |w: &[f64; 3]| frame * Isometry3::from_parts(Translation3::new(w[0], w[1], w[2]), rot);
+        for w in &path.waypoints {
+            self.reach(&at(w), clause.span)?;
+        }
+        if let Some(last) = path.waypoints.last() {
+            self.cursor = Some(Cursor { pose: at(last) });
+        }
+        let force_ref = force.values();
+        if let Some(n) = force_sel.iter().position(|s| *s) {
+            let mut axis = Vector3::zeros();
+            axis[n] = force_ref[n].signum().max(0.0) * 2.0 - 1.0;
+            self.last_approach = Some(frame.rotation * axis);
+        }
+        Ok(path)
+    }
+
+    /// `force`, the path and `speed` are required: E036 at the command's frame for each
+    /// one missing. Returns the force clause's span, the path clause and the speed.
+    fn hybrid_required<'c>(
+        &mut self,
+        h: &HybridCmd,
+        kind: HybridKind,
+        c: &HybridClauses<'c>,
+        speed: Option<Checked<f64>>,
+    ) -> (Checked<Span>, Checked<Spanned<PathSource<'c>>>, Checked<f64>) {
+        let (cmd, path_key, example) = match kind {
+            HybridKind::Wipe => ("wipe", "path", "add e.g. `path line to (0.25, 0, 0) m`"),
+            HybridKind::FollowEdge => (
+                "follow edge",
+                "edge",
+                "add e.g. `edge from (0, -0.1, 0) m to (0, 0.1, 0) m`",
+            ),
+        };
+        let header = h.frame.span;
+        let force = self.required(c.force.as_ref().map(|f| f.span), || {
+            Diagnostic::error(Code::E036, header, format!("`{cmd}` needs a `force` clause"))
+                .label("no force-controlled axis")
+                .help("add the normal force, e.g. `force z 10 N`; for pure motion use `move linear`")
+        });
+        let path = self.required(c.path.clone(), || {
+            Diagnostic::error(Code::E036, header, format!("`{cmd}` needs a `{path_key}` clause"))
+                .label(format!("no `{path_key}`"))
+                .help(example)
+        });
+        let speed = self.required(speed, || {
+            Diagnostic::error(Code::E036, header, format!("`{cmd}` needs a `speed`"))
+                .label("how fast along the path?")
+                .help("add e.g. `speed 0.2 m/s`")
+        });
+        (force, path, speed.and_then(|speed| speed))
+    }
+
+    /// Eq. (5): a moment-controlled rotation takes the current angle, so an orientation
+    /// target on the same rotation contradicts it (E031, one per axis).
+    fn moments_free_of_orientation(
+        &mut self,
+        orientation: Option<([f64; 3], Span)>,
+        moment: &AxisTargets,
+    ) -> Checked<()> {
+        let Some((o, ospan)) = orientation else {
+            return Ok(());
+        };
+        let mut checked = Ok(());
+        for i in 0..3 {
+            let Some((_, ms)) = moment.given[i] else { continue };
+            if o[i].abs() > 1e-12 {
+                checked = Err(self.error(
+                    Diagnostic::error(
+                        Code::E031,
+                        ospan,
+                        format!(
+                            "rotation about `{}` is moment-controlled but has an orientation target",
+                            AXES[i]
+                        ),
+                    )
+                    .label(format!("{:.2}° about {}", o[i].to_degrees(), AXES[i]))
+                    .help("an axis is either orientation- or moment-controlled: drop the angle or the moment")
+                    .with_secondary(ms, "moment-controlled here"),
+                ));
+            }
+        }
+        checked
+    }
+
+    /// `force z 10 N` / `moment x 0.5 Nm, y 0.5 Nm`: per axis its target; an axis named
+    /// twice is E035 and the first value counts.
+    fn axis_targets(&mut self, list: &[AxisValue], dim: Dimension) -> AxisTargets {
+        let mut t = AxisTargets::default();
+        let mut named: [Option<Span>; 3] = [None; 3];
+        for av in list {
+            let i = av.axis.node.index();
+            if let Some(first) = named[i] {
+                t.refused = Some(
+                    self.error(
+                        Diagnostic::error(
+                            Code::E035,
+                            av.axis.span,
+                            format!("axis `{}` is given twice", av.axis.node.letter()),
+                        )
+                        .label("second time")
+                        .with_secondary(first, "first here"),
+                    ),
+                );
+                continue;
+            }
+            named[i] = Some(av.axis.span);
+            match self.quantity(&av.value, dim) {
+                Ok(v) => t.given[i] = Some((v, av.axis.span.to(av.value.span))),
+                Err(proof) => t.refused = Some(proof),
+            }
+        }
+        t
+    }
+}
+
+// ------------------------------------------------------------ the path
+impl Checker<'_> {
+    /// Expand a path or edge into waypoints in the frame; check it against the force axes.
+    /// `start`: where the TCP is in the frame, when known.
+    fn path(
+        &mut self,
+        clause: &Spanned<PathSource>,
+        start: Option<Vector3<f64>>,
+        force: ForceAxes,
+        force_span: Span,
+    ) -> Checked<PathPlan> {
+        let s = path::on_surface(start, force);
+        let built = match clause.node {
+            PathSource::Path(PathSpec::Line { to }) => {
+                let t = self.vec3(to, Dimension::Length, "a path end point")?;
+                self.along_force_axis(to, t, force, force_span)?;
+                path::line(s, Vector3::from(t))
+            }
+            PathSource::Path(PathSpec::Zigzag { to, width, pitch }) => {
+                let t = self.vec3(to, Dimension::Length, "a path end point");
+                let w = self.positive(width, Dimension::Length, "a zigzag width");
+                let p = self.positive(pitch, Dimension::Length, "a zigzag pitch");
+                let (t, w, p) = (t?, w?, p?);
+                self.along_force_axis(to, t, force, force_span)?;
+                path::zigzag(s, Vector3::from(t), w, p, force)
+            }
+            PathSource::Path(PathSpec::Spiral { radius, pitch }) => {
+                let r = self.positive(radius, Dimension::Length, "a spiral radius");
+                let p = self.positive(pitch, Dimension::Length, "a spiral pitch");
+                path::spiral(s, r?, p?, force)
+            }
+            PathSource::Path(PathSpec::Raster { size, pitch, angle }) => {
+                let sz = self.array::<2>(size, Dimension::Length, "a raster size (length, width)");
+                let p = self.positive(pitch, Dimension::Length, "a raster pitch");
+                let a = angle.as_ref().map_or(Ok(0.0), |q| self.quantity(q, Dimension::Angle));
+                let (sz, p, a) = (sz?, p?, a?);
+                path::raster(s, sz, p, a, force)
+            }
+            PathSource::Edge(points) => {
+                let mut pts = Vec::with_capacity(points.len());
+                for v in points {
+                    let t = self.vec3(v, Dimension::Length, "an edge point")?;
+                    self.along_force_axis(v, t, force, force_span)?;
+                    pts.push(Vector3::from(t));
+                }
+                path::edge(start.map(|_| s), &pts)
+            }
+        };
+        built.map_err(|e| self.path_error(e, clause))
+    }
+
+    /// A path point must not move along a force-controlled axis (E030): there the force,
+    /// not the path, decides the position.
+    fn along_force_axis(&mut self, v: &Vector, p: [f64; 3], force: ForceAxes, force_span: Span) -> Checked<()> {
+        let Some(i) = (0..3).find(|i| force[*i] && p[*i].abs() > 1e-12) else {
+            return Ok(());
+        };
+        let axis = AXES[i];
+        Err(self.error(
+            Diagnostic::error(
+                Code::E030,
+                v.span,
+                format!("axis `{axis}` is force-controlled, but the path moves along it"),
+            )
+            .label(format!("{axis} component {} m", p[i]))
+            .help(format!(
+                "an axis is either position- or force-controlled: set the {axis} component to 0 or drop `force {axis}`"
+            ))
+            .with_secondary(force_span, "force-controlled here"),
+        ))
+    }
+
+    /// The diagnostic for a path the geometry refused.
+    fn path_error(&mut self, e: PathError, clause: &Spanned<PathSource>) -> Reported {
+        let span = clause.span;
+        let d = match e {
+            PathError::ZeroLength => Diagnostic::error(Code::E033, span, "the path has zero length")
+                .label("ends where it starts")
+                .help("the path starts where the previous command left the tool"),
+            PathError::TooManyWaypoints { max, .. } => Diagnostic::error(
+                Code::E033,
+                span,
+                format!("the path expands to more than {max} waypoints"),
+            )
+            .label("pitch too fine for its size"),
+            PathError::NotPlanar { .. } => Diagnostic::error(
+                Code::E043,
+                span,
+                "this pattern needs exactly one force-controlled axis (the surface normal)",
+            )
+            .label("the pattern runs in the plane of the two position-controlled axes")
+            .help("control force along one axis only, e.g. `force z 10 N`"),
+            PathError::NonPositive { what: Param::Size } => {
+                let at = match clause.node {
+                    PathSource::Path(PathSpec::Raster { size, .. }) => size.span,
+                    _ => span,
+                };
+                Diagnostic::error(Code::E033, at, "raster sizes must be positive").label("zero or negative side")
+            }
+            // The checker has made widths, pitches and radii positive (E032) already.
+            PathError::NonPositive { what } => {
+                Diagnostic::error(Code::E033, span, format!("the {} must be positive", what.name()))
+                    .label("zero or negative")
+            }
+        };
+        self.error(d)
+    }
+}
+
+// ------------------------------------------------------------ gains and limits
+const GAINS: [&str; 6] = [
+    "stiffness",
+    "damping",
+    "inertia",
+    "force_integral",
+    "force_damping",
+    "force_loop",
+];
+const LIMITS: [&str; 4] = ["force", "moment", "tilt", "deviation"];
+
+impl Checker<'_> {
+    fn gain_clauses<'c>(&mut self, items: &'c [GainItem]) -> GainClauses<'c> {
+        let mut g = GainClauses::default();
+        for item in items {
+            let slot = match item.name.node.as_str() {
+                "stiffness" => &mut g.stiffness,
+                "damping" => &mut g.damping,
+                "inertia" => &mut g.inertia,
+                "force_integral" => &mut g.force_integral,
+                "force_damping" => &mut g.force_damping,
+                "force_loop" => &mut g.force_loop,
+                other => {
+                    let d = Diagnostic::error(Code::E042, item.name.span, format!("unknown gain `{other}`"))
+                        .label("not a gain");
+                    let d = suggest(d, other, GAINS, format!("gains: {}", GAINS.join(", ")));
+                    g.unknown = Some(self.error(d));
+                    continue;
+                }
+            };
+            self.once(slot, &item.name.node, item, item.span);
+        }
+        g
+    }
+
+    /// `gains { stiffness …; force_loop … }`: only the named gains change.
+    pub(super) fn gains_override(&mut self, items: &[GainItem]) -> Checked<GainsOverride> {
+        use Dimension::*;
+        let g = self.gain_clauses(items);
+        let stiffness = g
+            .stiffness
+            .map(|i| self.gain6(i.node, LinearStiffness, AngularStiffness));
+        let damping = g.damping.map(|i| self.gain6(i.node, LinearDamping, AngularDamping));
+        let inertia = g.inertia.map(|i| self.gain6(i.node, Mass, Inertia));
+        let force_damping = g
+            .force_damping
+            .map(|i| self.gain6(i.node, LinearDamping, AngularDamping));
+        let force_integral = g.force_integral.map(|i| self.force_integral(i.node));
+        let force_loop = g.force_loop.map(|i| self.force_loop(i.node));
+        g.unknown.map_or(Ok(()), Err)?;
+        Ok(GainsOverride {
+            stiffness: stiffness.transpose()?,
+            damping: damping.transpose()?,
+            inertia: inertia.transpose()?,
+            force_integral: force_integral.transpose()?,
+            force_damping: force_damping.transpose()?,
+            force_loop: force_loop.transpose()?,
+        })
+    }
+
+    /// A 6-vector gain from `(x, y, z) unit, (rx, ry, rz) unit` or `a unit, b unit`.
+    fn gain6(&mut self, item: &GainItem, lin: Dimension, ang: Dimension) -> Checked<[f64; 6]> {
+        let [translation, rotation] = item.values.as_slice() else {
+            let (n, l, a) = (&item.name.node, unit_of(lin), unit_of(ang));
+            return Err(self.error(
+                Diagnostic::error(
+                    Code::E028,
+                    item.span,
+                    format!("`{n}` needs a translational and a rotational value"),
+                )
+                .label("expected two values")
+                .help(format!(
+                    "write `{n} (3000, 3000, 3000) {l}, (300, 300, 300) {a}` or `{n} 3000 {l}, 300 {a}`"
+                )),
+            ));
+        };
+        let t = self.gain3(translation, lin);
+        let r = self.gain3(rotation, ang);
+        let (t, r) = (t?, r?);
+        Ok([t[0], t[1], t[2], r[0], r[1], r[2]])
+    }
+
+    /// Three gains of one kind: `(x, y, z) unit`, or one value for all three.
+    fn gain3(&mut self, v: &GainValue, dim: Dimension) -> Checked<[f64; 3]> {
+        let three = match v {
+            GainValue::Vector(vec) => self.vec3(vec, dim, "a gain")?,
+            GainValue::Quantity(q) => [self.non_negative(q, dim, "a gain")?; 3],
+            GainValue::Word(w) => {
+                return Err(self.error(
+                    Diagnostic::error(Code::E001, w.span, format!("expected a value, found `{}`", w.node))
+                        .label("not a number"),
+                ))
+            }
+        };
+        if three.iter().any(|x| *x < 0.0) {
+            return Err(self
+                .error(Diagnostic::error(Code::E037, v.span(), "gains must not be negative").label("negative gain")));
+        }
+        Ok(three)
+    }
+
+    fn force_integral(&mut self, item: &GainItem) -> Checked<f64> {
+        match item.values.as_slice() {
+            [GainValue::Quantity(q)] => self.plain(q, "the force integral gain", (0.0, 1.0)),
+            _ => Err(self.error(
+                Diagnostic::error(Code::E028, item.span, "`force_integral` takes one plain number")
+                    .label("expected one value")
+                    .help("write `force_integral 0.002`"),
+            )),
+        }
+    }
+
+    fn force_loop(&mut self, item: &GainItem) -> Checked<ForceLoop> {
+        match item.values.as_slice() {
+            [GainValue::Word(w)] if w.node == "damped" => Ok(ForceLoop::Damped),
+            [GainValue::Word(w)] if w.node == "literal" => Ok(ForceLoop::Literal),
+            _ => Err(self.error(
+                Diagnostic::error(Code::E042, item.span, "`force_loop` is `damped` or `literal`")
+                    .label("expected `damped` or `literal`")
+                    .help(
+                        "`literal` is the seed's integral-only loop; `damped` adds velocity damping on the force axes",
+                    ),
+            )),
+        }
+    }
+
+    /// `limit force 40 N, tilt 5 deg`: supervision limits over the defaults.
+    pub(super) fn limits(&mut self, items: &[LimitItem]) -> Checked<Limits> {
+        let mut limits = Limits::default();
+        let mut checked = Ok(());
+        for l in items {
+            let (field, dim): (fn(&mut Limits) -> &mut f64, Dimension) = match l.name.node.as_str() {
+                "force" => (|l| &mut l.force, Dimension::Force),
+                "moment" => (|l| &mut l.moment, Dimension::Moment),
+                "tilt" => (|l| &mut l.tilt, Dimension::Angle),
+                "deviation" => (|l| &mut l.deviation, Dimension::Length),
+                other => {
+                    let d = Diagnostic::error(Code::E042, l.name.span, format!("unknown limit `{other}`"))
+                        .label("not a supervised quantity");
+                    let d = suggest(d, other, LIMITS, format!("limits: {}", LIMITS.join(", ")));
+                    checked = Err(self.error(d));
+                    continue;
+                }
+            };
+            match self.positive(&l.value, dim, "a limit") {
+                Ok(v) => *field(&mut limits) = v,
+                Err(proof) => checked = Err(proof),
+            }
+        }
+        checked.map(|()| limits)
+    }
+}
+
+fn unit_of(d: Dimension) -> &'static str {
+    match d {
+        Dimension::LinearStiffness => "N/m",
+        Dimension::AngularStiffness => "Nm/rad",
+        Dimension::LinearDamping => "Ns/m",
+        Dimension::AngularDamping => "Nms/rad",
+        Dimension::Mass => "kg",
+        Dimension::Inertia => "kg*m^2",
+        _ => "",
+    }
+}

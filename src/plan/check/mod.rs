@@ -1,0 +1,452 @@
+//! AST → Plan: resolve names and frames, check units and contradictions, derive the
+//! switching matrices, expand paths. Every problem is collected; none stops the check.
+//!
+//! A checking function returns [`Checked<T>`]: `Err(Reported)` is the proof that its problem
+//! has been reported, so the caller drops the item without a second message. The parts of a
+//! declaration or command are all checked before any `?`, so one run reports every mistake.
+//!
+//! - `decl`: task, robot, tool, frames, workpieces, poses, friction;
+//! - `command`: move, contact, retreat, wait, set, repeat, expect;
+//! - `hybrid`: wipe and follow edge, their gains and limits;
+//! - [`crate::plan::path`]: the path geometry itself.
+
+mod command;
+mod decl;
+mod hybrid;
+#[cfg(test)]
+mod tests;
+
+use super::load::Loader;
+use super::step::*;
+use crate::diag::{did_you_mean, Checked, Code, Diagnostic, Diagnostics, Reported, SourceFile, Span};
+use crate::robot::RobotModel;
+use crate::syntax::ast::*;
+use crate::syntax::units::{Dimension, UnitDef};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use std::collections::HashMap;
+
+/// Where the TCP nominally is between steps (world frame), for zero-length and reach checks.
+#[derive(Clone, Copy)]
+struct Cursor {
+    pose: Isometry3<f64>,
+}
+
+/// A named pose: joint angles, or a TCP pose in the world.
+enum PoseValue {
+    Joints(Vec<f64>),
+    World(Isometry3<f64>),
+}
+
+/// The declared arm: what the plan carries, and the model the checker computes reach with.
+struct Robot {
+    spec: RobotSpec,
+    model: RobotModel,
+}
+
+/// One check in progress: what is declared so far, where the tool nominally is, and the
+/// diagnostics reported.
+pub struct Checker<'a> {
+    source: &'a SourceFile,
+    loader: &'a dyn Loader,
+    diags: Diagnostics,
+    /// Spans of the parser's errors, by start: a number or unit it could not use is skipped
+    /// here without a second message.
+    parsed: Vec<Span>,
+    task: Option<String>,
+    robot: Option<Robot>,
+    tool: Option<ToolSpec>,
+    frames: HashMap<String, (Isometry3<f64>, Span)>,
+    frame_order: Vec<String>,
+    poses: HashMap<String, (PoseValue, Span)>,
+    workpieces: Vec<WorkpieceSpec>,
+    friction: FrictionModel,
+    policy: Policy,
+    gains: Gains,
+    cursor: Option<Cursor>,
+    /// Direction of the last approach (world), the default retreat direction is its opposite.
+    last_approach: Option<Vector3<f64>>,
+    /// Proof that a missing or unusable robot or tool is reported, so that commands do not
+    /// each complain.
+    missing_arm: Option<Reported>,
+    expectations: Vec<ExpectationSpec>,
+}
+
+/// Check a parsed program. Returns the plan when there is no error, and all diagnostics.
+pub fn check(source: &SourceFile, program: &Program, loader: &dyn Loader) -> (Option<Plan>, Vec<Diagnostic>) {
+    check_parsed(source, program, Vec::new(), loader)
+}
+
+/// [`check`] a program whose parse reported `parsed`: what the parser reported (an unusable
+/// number, an unknown unit) is not reported again. Returns the plan when neither stage found
+/// an error, and the diagnostics of both, the parser's first, sorted by position.
+pub fn check_parsed(
+    source: &SourceFile,
+    program: &Program,
+    parsed: Vec<Diagnostic>,
+    loader: &dyn Loader,
+) -> (Option<Plan>, Vec<Diagnostic>) {
+    let mut c = Checker::new(source, loader, parsed);
+    c.declarations(&program.items);
+    let steps = c.commands(&program.items, true);
+    let mut diags = c.diags.into_vec();
+    diags.sort_by_key(|d| (d.span.start, d.span.end));
+    if diags.iter().any(Diagnostic::is_error) {
+        return (None, diags);
+    }
+    let (Some(robot), Some(tool)) = (c.robot, c.tool) else {
+        return (None, diags);
+    };
+    let frames = c
+        .frame_order
+        .iter()
+        .filter_map(|n| {
+            c.frames.get(n).map(|(p, _)| NamedFrame {
+                name: n.clone(),
+                pose: to_pose(p),
+            })
+        })
+        .collect();
+    let plan = Plan {
+        task: c.task.unwrap_or_default(),
+        source: source.name.clone(),
+        robot: robot.spec,
+        tool,
+        frames,
+        workpieces: c.workpieces,
+        friction: c.friction,
+        steps,
+        expectations: c.expectations,
+    };
+    (Some(plan), diags)
+}
+
+fn rpy_rotation(v: &[f64; 3]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_euler_angles(v[0], v[1], v[2])
+}
+
+fn cmp(c: Cmp) -> Comparison {
+    match c {
+        Cmp::Ge => Comparison::Ge,
+        Cmp::Gt => Comparison::Gt,
+        Cmp::Le => Comparison::Le,
+        Cmp::Lt => Comparison::Lt,
+    }
+}
+
+/// Names in a fixed order, so that of two equally close ones the same is suggested each run.
+fn sorted<'a>(names: impl IntoIterator<Item = &'a str>) -> Vec<&'a str> {
+    let mut names: Vec<&str> = names.into_iter().collect();
+    names.sort_unstable();
+    names
+}
+
+/// `help: did you mean …?` when a candidate is close, else `otherwise`.
+fn suggest<'a>(
+    d: Diagnostic,
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+    otherwise: String,
+) -> Diagnostic {
+    match did_you_mean(word, candidates) {
+        Some(s) => d.help(format!("did you mean `{s}`?")),
+        None => d.help(otherwise),
+    }
+}
+
+impl<'a> Checker<'a> {
+    fn new(source: &'a SourceFile, loader: &'a dyn Loader, parsed: Vec<Diagnostic>) -> Self {
+        let mut diags = Diagnostics::new();
+        diags.extend(parsed);
+        let mut parsed: Vec<Span> = diags
+            .as_slice()
+            .iter()
+            .filter(|d| d.is_error())
+            .map(|d| d.span)
+            .collect();
+        parsed.sort_by_key(|s| (s.start, s.end));
+        Checker {
+            source,
+            loader,
+            diags,
+            parsed,
+            task: None,
+            robot: None,
+            tool: None,
+            frames: HashMap::new(),
+            frame_order: Vec::new(),
+            poses: HashMap::new(),
+            workpieces: Vec::new(),
+            friction: FrictionModel::Fixed { mu: DEFAULT_FRICTION },
+            policy: Policy::Case1,
+            gains: Gains::default(),
+            cursor: None,
+            last_approach: None,
+            missing_arm: None,
+            expectations: Vec::new(),
+        }
+    }
+}
+
+impl Checker<'_> {
+    fn error(&mut self, d: Diagnostic) -> Reported {
+        self.diags.error(d)
+    }
+
+    /// The proof for a problem the parser reported inside `span`. A program that did not come
+    /// from the parser has no such report, and gets `fallback` instead.
+    fn parser_reported(&mut self, span: Span, fallback: impl FnOnce() -> Diagnostic) -> Reported {
+        let from = self.parsed.partition_point(|s| s.start < span.start);
+        let inside = self.parsed[from..]
+            .iter()
+            .take_while(|s| s.start <= span.end)
+            .any(|s| s.end <= span.end);
+        match self.diags.reported() {
+            Some(proof) if inside => proof,
+            _ => self.error(fallback()),
+        }
+    }
+
+    fn source_ref(&self, span: Span) -> SourceRef {
+        let (line, column) = self.source.line_col(span.start);
+        SourceRef {
+            start: span.start,
+            end: span.end,
+            line,
+            column,
+        }
+    }
+
+    /// Fill a clause's slot in a block's clause struct. A clause given twice is reported here
+    /// (E035) and the first one counts.
+    fn once<T>(&mut self, slot: &mut Option<Spanned<T>>, key: &str, value: T, span: Span) {
+        match slot {
+            Some(first) => {
+                let first = first.span;
+                self.error(
+                    Diagnostic::error(Code::E035, span, format!("`{key}` is given twice"))
+                        .label("second time")
+                        .with_secondary(first, "first given here")
+                        .help("keep one of them"),
+                );
+            }
+            None => *slot = Some(Spanned::new(value, span)),
+        }
+    }
+
+    /// A clause the block cannot do without, or the `missing` diagnostic (E036).
+    fn required<T>(&mut self, clause: Option<T>, missing: impl FnOnce() -> Diagnostic) -> Checked<T> {
+        clause.ok_or_else(|| self.error(missing()))
+    }
+
+    // ------------------------------------------------------------ values with units
+    /// The numbers of a quantity or vector are usable and carry a unit of `dim`.
+    /// `unreadable`: a number is NaN, the parser's mark for one it could not read.
+    fn in_unit(&mut self, dim: Dimension, unit: Option<&Unit>, span: Span, unreadable: bool) -> Checked<()> {
+        if unreadable {
+            return Err(self.parser_reported(span, || {
+                Diagnostic::error(Code::E008, span, "this number cannot be used").label("not a finite number")
+            }));
+        }
+        let Some(unit) = unit else {
+            return Err(self.error(
+                Diagnostic::error(Code::E004, span, format!("missing unit: this {} needs one", dim.noun()))
+                    .label(format!("expected a {} unit after this number", dim.noun()))
+                    .help(format!("write the unit, such as {}", dim.examples())),
+            ));
+        };
+        let def = self.unit_def(unit)?;
+        if def.dimension != dim {
+            return Err(self.error(
+                Diagnostic::error(
+                    Code::E020,
+                    unit.span,
+                    format!("expected a {} unit, found `{}`", dim.noun(), unit.text),
+                )
+                .label(format!("`{}` is a {} unit", unit.text, def.dimension.noun()))
+                .help(format!(
+                    "expected a {} unit such as {}, found `{}`",
+                    dim.noun(),
+                    dim.examples(),
+                    unit.text
+                )),
+            ));
+        }
+        Ok(())
+    }
+
+    /// What a written unit means; one the parser did not know it has reported.
+    fn unit_def(&mut self, unit: &Unit) -> Checked<UnitDef> {
+        match unit.def {
+            Some(def) => Ok(def),
+            None => Err(self.parser_reported(unit.span, || {
+                Diagnostic::error(Code::E021, unit.span, format!("unknown unit `{}`", unit.text)).label("not a unit")
+            })),
+        }
+    }
+
+    /// A quantity of the given dimension in SI, or a diagnostic.
+    fn quantity(&mut self, q: &Quantity, dim: Dimension) -> Checked<f64> {
+        self.in_unit(dim, q.unit.as_ref(), q.span, q.value.is_nan())?;
+        Ok(q.value)
+    }
+
+    fn positive(&mut self, q: &Quantity, dim: Dimension, what: &str) -> Checked<f64> {
+        let v = self.quantity(q, dim)?;
+        if v <= 0.0 {
+            return Err(self.error(
+                Diagnostic::error(Code::E032, q.span, format!("{what} must be positive"))
+                    .label(format!("{what} of {}", self.source.slice(q.span)))
+                    .help(format!("give a {what} greater than zero")),
+            ));
+        }
+        Ok(v)
+    }
+
+    fn non_negative(&mut self, q: &Quantity, dim: Dimension, what: &str) -> Checked<f64> {
+        let v = self.quantity(q, dim)?;
+        if v < 0.0 {
+            return Err(self.error(
+                Diagnostic::error(Code::E032, q.span, format!("{what} must not be negative"))
+                    .label("negative")
+                    .help(format!("give a {what} of zero or more")),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// A dimensionless number such as a friction coefficient or an integral gain.
+    fn plain(&mut self, q: &Quantity, what: &str, range: (f64, f64)) -> Checked<f64> {
+        if let Some(u) = &q.unit {
+            return Err(self.error(
+                Diagnostic::error(Code::E020, u.span, format!("{what} has no unit, found `{}`", u.text))
+                    .label("remove this unit")
+                    .help(format!("{what} is a plain number")),
+            ));
+        }
+        if q.value.is_nan() {
+            return Err(self.parser_reported(q.span, || {
+                Diagnostic::error(Code::E008, q.span, "this number cannot be used").label("not a finite number")
+            }));
+        }
+        if q.value < range.0 || q.value > range.1 {
+            return Err(self.error(
+                Diagnostic::error(Code::E037, q.span, format!("{what} {} is out of range", q.value))
+                    .label(format!("expected {} to {}", range.0, range.1))
+                    .help(format!("{what} lies between {} and {}", range.0, range.1)),
+            ));
+        }
+        Ok(q.value)
+    }
+
+    /// `n` components in `dim`, `n` known only from the script (the robot's joint count).
+    fn vector(&mut self, v: &Vector, dim: Dimension, n: usize, what: &str) -> Checked<Vec<f64>> {
+        if v.values.len() != n {
+            return Err(self.wrong_count(v, n, what));
+        }
+        self.in_unit(dim, v.unit.as_ref(), v.span, v.values.iter().any(|x| x.is_nan()))?;
+        Ok(v.values.clone())
+    }
+
+    /// `N` components in `dim`: a position, an rpy triple, a plate size.
+    fn array<const N: usize>(&mut self, v: &Vector, dim: Dimension, what: &str) -> Checked<[f64; N]> {
+        let Ok(a) = <[f64; N]>::try_from(v.values.as_slice()) else {
+            return Err(self.wrong_count(v, N, what));
+        };
+        self.in_unit(dim, v.unit.as_ref(), v.span, a.iter().any(|x| x.is_nan()))?;
+        Ok(a)
+    }
+
+    fn vec3(&mut self, v: &Vector, dim: Dimension, what: &str) -> Checked<[f64; 3]> {
+        self.array(v, dim, what)
+    }
+
+    fn wrong_count(&mut self, v: &Vector, n: usize, what: &str) -> Reported {
+        let found = v.values.len();
+        self.error(
+            Diagnostic::error(
+                Code::E028,
+                v.span,
+                format!("{what} needs {n} components, found {found}"),
+            )
+            .label(format!("{found} component{}", if found == 1 { "" } else { "s" }))
+            .help(format!("write {n} values in `( … )`")),
+        )
+    }
+
+    /// `(x, y, z) m rpy (r, p, y) deg`: a placement relative to some frame.
+    fn placement(&mut self, position: &Vector, rpy: Option<&Vector>, what: &str) -> Checked<Isometry3<f64>> {
+        let p = self.vec3(position, Dimension::Length, what);
+        let r = rpy.map_or(Ok([0.0; 3]), |v| self.vec3(v, Dimension::Angle, "rpy"));
+        let (p, r) = (p?, r?);
+        Ok(Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            rpy_rotation(&r),
+        ))
+    }
+
+    // ------------------------------------------------------------ names
+    fn frame(&mut self, name: &Name) -> Checked<Isometry3<f64>> {
+        if let Some((p, _)) = self.frames.get(&name.node) {
+            return Ok(*p);
+        }
+        if self.poses.contains_key(&name.node) {
+            return Err(self.error(
+                Diagnostic::error(Code::E026, name.span, format!("`{}` is a pose, not a frame", name.node))
+                    .label("expected a frame")
+                    .help("declare a frame with `frame NAME at (x, y, z) m rpy (r, p, y) deg`"),
+            ));
+        }
+        let names = sorted(self.frames.keys().map(String::as_str).chain(["world"]));
+        let d = Diagnostic::error(Code::E022, name.span, format!("unknown frame `{}`", name.node))
+            .label("no frame of this name");
+        let d = suggest(
+            d,
+            &name.node,
+            names,
+            "declare it with `frame NAME at (x, y, z) m rpy (r, p, y) deg`".into(),
+        );
+        Err(self.error(d))
+    }
+
+    /// Motion needs the robot and the tool.
+    fn require_arm(&mut self, span: Span) -> Checked<()> {
+        if self.robot.is_some() && self.tool.is_some() {
+            return Ok(());
+        }
+        Err(self.arm_missing(Some(span)))
+    }
+
+    /// The proof that the robot or tool is missing or unusable. It is reported once, where
+    /// it first matters (see `decl::report_missing_arm`); `at` is only a fallback.
+    fn arm_missing(&mut self, at: Option<Span>) -> Reported {
+        match self.missing_arm {
+            Some(proof) => proof,
+            None => self.missing_arm_at(at),
+        }
+    }
+
+    /// Report the missing robot (else tool) at the first motion command `at`, or at the start
+    /// of the script when there is none.
+    fn missing_arm_at(&mut self, at: Option<Span>) -> Reported {
+        let what = if self.robot.is_none() { "robot" } else { "tool" };
+        let d = match at {
+            Some(span) => Diagnostic::error(
+                Code::E024,
+                span,
+                format!("motion command before any `{what}` is declared"),
+            )
+            .label(format!("needs a {what}"))
+            .help(format!("declare the {what} at the top of the script")),
+            None => Diagnostic::error(Code::E024, Span::new(0, 0), format!("no `{what}` is declared"))
+                .label("the script starts here")
+                .help(if self.robot.is_none() {
+                    "declare the arm, e.g. `robot rpy6 from \"robots/rpy6.urdf\"`"
+                } else {
+                    "declare the tool: `tool eraser { mass 0.15 kg; tcp (0, 0, 0.045) m; shape box (0.12, 0.05, 0.03) m }`"
+                }),
+        };
+        let proof = self.error(d);
+        self.missing_arm = Some(proof);
+        proof
+    }
+}
