@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- rpy6: the seed's 6-DOF "RPY-type" arm (J1 twist, J2/J3 bend, J4 twist, J5 bend, J6 twist).
+<!-- rpy6: the patent's 6-DOF "RPY-type" arm (J1 twist, J2/J3 bend, J4 twist, J5 bend, J6 twist).
      All joint axes are aligned with the links at q = 0, where the arm stands straight up.
      Links are modelled as solid aluminium-and-motor rods: inertia from mass, length and radius
      (I = m(L²/12 + r²/4) across, m r²/2 along the rod). Base height 0.40 m to the shoulder,

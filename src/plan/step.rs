@@ -167,7 +167,7 @@ pub struct DeviationSpec {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum FrictionModel {
-    /// Pre-measured Coulomb coefficient (seed §0081).
+    /// Pre-measured Coulomb coefficient (patent [0081], docs/method.md §11.10).
     Fixed { mu: f64 },
     /// Friction force measured by the sensor.
     Sensor,
@@ -208,7 +208,7 @@ impl Policy {
     }
 }
 
-/// Diagonals of the switching matrices (method.md): 1 selects the axis. For each axis
+/// Diagonals of the switching matrices (docs/method.md §3): 1 selects the axis. For each axis
 /// exactly one of `s_p`/`s_f` and one of `s_o`/`s_m` is 1 — the plan guarantees it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Switching {
@@ -260,7 +260,7 @@ pub struct Gains {
     pub inertia: [f64; 6],
     /// `K_fm`: integral gain of the force loop per control tick (dimensionless).
     pub force_integral: f64,
-    /// `D_f`: velocity damping on the force/moment axes (method.md, our addition).
+    /// `D_f`: velocity damping on the force/moment axes (docs/method.md §11.3, our addition).
     pub force_damping: [f64; 6],
     pub force_loop: ForceLoop,
 }
@@ -268,9 +268,9 @@ pub struct Gains {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ForceLoop {
-    /// `F_fm = F_ref − K_fm Σ(F_ref − F) − D_f Ẋ_S` (default).
+    /// `F_fm = F_ref + K_fm Σ(F_ref − F) − D_f Ẋ_S` (default; docs/method.md §10).
     Damped,
-    /// The seed's literal `F_fm = F_ref − K_fm Σ(F_ref − F)`.
+    /// The patent's integral-only loop without `D_f`: `F_fm = F_ref + K_fm Σ(F_ref − F)` (sign: docs/method.md §11.2).
     Literal,
 }
 

@@ -560,7 +560,7 @@ impl Checker<'_> {
                 Diagnostic::error(Code::E042, item.span, "`force_loop` is `damped` or `literal`")
                     .label("expected `damped` or `literal`")
                     .help(
-                        "`literal` is the seed's integral-only loop; `damped` adds velocity damping on the force axes",
+                        "`literal` is the patent's integral-only loop; `damped` adds velocity damping on the force axes",
                     ),
             )),
         }
