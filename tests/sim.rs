@@ -277,3 +277,36 @@ fn a_recorder_sees_every_tick_and_step_and_changes_nothing() {
         tally.max_force_command
     );
 }
+
+#[test]
+fn expect_statistics_compute_what_they_name() {
+    // The whiteboard wipe's normal force swings around its 10 N target: its minimum is
+    // below 11 N even though its maximum is above (the old summary reported the max).
+    let text = std::fs::read_to_string(common::root().join("programs/wipe_whiteboard.tact")).expect("program")
+        + "expect min force > 11 N, max force > 11 N, mean force > 9 N, final tilt < 1 deg, max moment < 10 Nm\n";
+    let src = SourceFile::new("programs/wipe_whiteboard.tact", text);
+    let loader = tactus::plan::FsLoader::new(common::root().join("programs"));
+    let (plan, diags) = tactus::plan::compile(&src, &loader);
+    assert!(diags.is_empty(), "{}", tactus::diag::render_all(&diags, &src));
+    let summary = tactus::runtime::run(&plan.expect("plan"), Default::default()).expect("run");
+    let m = summary
+        .steps
+        .iter()
+        .find_map(|s| s.metrics.as_ref())
+        .expect("wipe metrics");
+    let e = &summary.expectations;
+    let (min, max) = (m.force.min, m.force.max);
+    assert!(min < 11.0 && max > 11.0, "force range {min}..{max} N");
+    assert_eq!(e[2].measured, Some(min));
+    assert!(!e[2].holds, "min force {min} N is not > 11 N");
+    assert_eq!(e[3].measured, Some(max));
+    assert!(e[3].holds);
+    assert_eq!(e[4].measured, Some(m.mean_force()));
+    assert_eq!(e[5].measured, Some(m.tilt.last));
+    assert!(
+        m.moment.count == m.samples && m.moment.max > 0.0,
+        "the moment is measured"
+    );
+    assert_eq!(e[6].measured, Some(m.moment.max));
+    assert!(!summary.ok());
+}

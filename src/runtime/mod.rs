@@ -7,6 +7,7 @@ mod hybrid;
 mod motion;
 mod profile;
 pub mod record;
+pub mod stats;
 pub mod stop;
 pub mod summary;
 

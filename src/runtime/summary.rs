@@ -1,5 +1,6 @@
 //! What a run reports: per step outcome, wipe metrics, expectations. Deterministic text.
 
+use super::stats::Stats;
 use crate::plan::{ExpectationSpec, Metric, Plan, Policy, Statistic, Switching};
 use nalgebra::Vector6;
 use std::fmt;
@@ -13,7 +14,7 @@ pub enum StepOutcome {
 }
 
 /// Force error, tilt and contact of one hybrid step, over its moving phase (the landing
-/// and settling are kept out).
+/// and settling are kept out): each signal's full statistics, per tick.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HybridMetrics {
     pub policy: Policy,
@@ -21,14 +22,18 @@ pub struct HybridMetrics {
     pub force_ref: [f64; 3],
     pub switching: Switching,
     pub samples: usize,
-    pub sum_error: f64,
-    pub sum_sq_error: f64,
-    pub max_error: f64,
-    pub sum_force: f64,
-    pub max_force: f64,
-    pub peak_tilt: f64,
+    /// Normal force: the norm of the applied force on the force-controlled axes, N.
+    pub force: Stats,
+    /// Its error against the target, N.
+    pub force_error: Stats,
+    /// The applied moment's magnitude about the TCP, N·m.
+    pub moment: Stats,
+    /// Tilt of the tool face against the surface, rad.
+    pub tilt: Stats,
+    /// Deviation from the path on the position-controlled axes, m.
+    pub path_error: Stats,
+    /// Time without contact, s.
     pub contact_loss: f64,
-    pub max_deviation: f64,
     /// Fewest face corners that carried load at one tick while moving (4: flat face);
     /// `None` when the plant cannot tell (a real arm has no observer).
     pub min_corners: Option<u32>,
@@ -45,14 +50,12 @@ impl HybridMetrics {
             force_ref,
             switching,
             samples: 0,
-            sum_error: 0.0,
-            sum_sq_error: 0.0,
-            max_error: 0.0,
-            sum_force: 0.0,
-            max_force: 0.0,
-            peak_tilt: 0.0,
+            force: Stats::default(),
+            force_error: Stats::default(),
+            moment: Stats::default(),
+            tilt: Stats::default(),
+            path_error: Stats::default(),
             contact_loss: 0.0,
-            max_deviation: 0.0,
             min_corners: None,
             friction_tangential: 0.0,
             friction_normal: 0.0,
@@ -69,15 +72,12 @@ impl HybridMetrics {
                 force2 += applied[i].powi(2);
             }
         }
-        let (e, f) = (err2.sqrt(), force2.sqrt());
         self.samples += 1;
-        self.sum_error += e;
-        self.sum_sq_error += e * e;
-        self.max_error = self.max_error.max(e);
-        self.sum_force += f;
-        self.max_force = self.max_force.max(f);
-        self.peak_tilt = self.peak_tilt.max(tilt);
-        self.max_deviation = self.max_deviation.max(deviation);
+        self.force_error.push(err2.sqrt());
+        self.force.push(force2.sqrt());
+        self.moment.push(applied.fixed_rows::<3>(3).norm());
+        self.tilt.push(tilt);
+        self.path_error.push(deviation);
         if !touching {
             self.contact_loss += dt;
         }
@@ -98,13 +98,22 @@ impl HybridMetrics {
     }
 
     pub fn mean_error(&self) -> f64 {
-        self.sum_error / self.samples.max(1) as f64
+        self.force_error.mean().unwrap_or(0.0)
     }
     pub fn rms_error(&self) -> f64 {
-        (self.sum_sq_error / self.samples.max(1) as f64).sqrt()
+        self.force_error.rms().unwrap_or(0.0)
+    }
+    pub fn max_error(&self) -> f64 {
+        self.force_error.get(Statistic::Max).unwrap_or(0.0)
     }
     pub fn mean_force(&self) -> f64 {
-        self.sum_force / self.samples.max(1) as f64
+        self.force.mean().unwrap_or(0.0)
+    }
+    pub fn peak_tilt(&self) -> f64 {
+        self.tilt.get(Statistic::Max).unwrap_or(0.0)
+    }
+    pub fn max_deviation(&self) -> f64 {
+        self.path_error.get(Statistic::Max).unwrap_or(0.0)
     }
     pub fn target(&self) -> f64 {
         (0..3)
@@ -206,26 +215,25 @@ impl RunSummary {
     }
 }
 
+/// An expectation's statistic over the run: the hybrid steps' signals merged in order
+/// (contact loss: the steps' totals as the series; duration: the run's, one value).
 fn measure(e: &ExpectationSpec, hybrid: &[&HybridMetrics], duration: f64) -> Option<f64> {
-    if e.metric == Metric::Duration {
-        return Some(duration);
-    }
-    if hybrid.is_empty() {
-        return None;
-    }
-    let n: usize = hybrid.iter().map(|h| h.samples).sum();
-    let nf = n.max(1) as f64;
-    Some(match (e.metric, e.statistic) {
-        (Metric::Tilt, _) => hybrid.iter().map(|h| h.peak_tilt).fold(0.0, f64::max),
-        (Metric::ForceError, Statistic::Rms) => (hybrid.iter().map(|h| h.sum_sq_error).sum::<f64>() / nf).sqrt(),
-        (Metric::ForceError, Statistic::Mean) => hybrid.iter().map(|h| h.sum_error).sum::<f64>() / nf,
-        (Metric::ForceError, _) => hybrid.iter().map(|h| h.max_error).fold(0.0, f64::max),
-        (Metric::Force, Statistic::Mean) => hybrid.iter().map(|h| h.sum_force).sum::<f64>() / nf,
-        (Metric::Force, _) => hybrid.iter().map(|h| h.max_force).fold(0.0, f64::max),
-        (Metric::ContactLoss, _) => hybrid.iter().map(|h| h.contact_loss).sum(),
-        (Metric::PathError, _) => hybrid.iter().map(|h| h.max_deviation).fold(0.0, f64::max),
-        (Metric::Moment, _) | (Metric::Duration, _) => return None,
-    })
+    let merged =
+        |signal: fn(&HybridMetrics) -> &Stats| hybrid.iter().fold(Stats::default(), |acc, h| acc.merged(signal(h)));
+    let series = match e.metric {
+        Metric::Duration => return Some(duration),
+        Metric::Tilt => merged(|h| &h.tilt),
+        Metric::ForceError => merged(|h| &h.force_error),
+        Metric::Force => merged(|h| &h.force),
+        Metric::Moment => merged(|h| &h.moment),
+        Metric::PathError => merged(|h| &h.path_error),
+        Metric::ContactLoss => {
+            let mut s = Stats::default();
+            hybrid.iter().for_each(|h| s.push(h.contact_loss));
+            s
+        }
+    };
+    series.get(e.statistic)
 }
 
 fn unit(m: Metric) -> (&'static str, f64) {
@@ -242,12 +250,7 @@ impl fmt::Display for RunSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "task \"{}\": {:.3} s simulated", self.task, self.duration)?;
         for (i, s) in self.steps.iter().enumerate() {
-            let outcome = match &s.outcome {
-                StepOutcome::Done => "done".to_string(),
-                StepOutcome::GuardFired(g) => format!("done, guard fired: {g}"),
-                StepOutcome::Skipped(r) => format!("skipped: {r}"),
-                StepOutcome::Stopped(r) => format!("STOPPED: {r}"),
-            };
+            let outcome = s.outcome.text();
             writeln!(
                 f,
                 "  {:>2}. line {:>3} {:<12} {:>7.3} s  {outcome}",
@@ -267,19 +270,19 @@ impl fmt::Display for RunSummary {
                     m.mean_error(),
                     m.rms_error(),
                     100.0 * m.rms_error() / m.target().max(1e-9),
-                    m.max_error
+                    m.max_error()
                 )?;
                 writeln!(
                     f,
                     "      peak tilt {:.3}°, {}, contact lost {:.3} s, max path deviation {:.2} mm{}",
-                    m.peak_tilt.to_degrees(),
+                    m.peak_tilt().to_degrees(),
                     match m.min_corners {
                         Some(4) => "face contact throughout (4 corners)".to_string(),
                         Some(c) => format!("down to {c} corner(s) in contact"),
                         None => "corners not observed".to_string(),
                     },
                     m.contact_loss,
-                    m.max_deviation * 1e3,
+                    m.max_deviation() * 1e3,
                     m.friction_ratio()
                         .map_or(String::new(), |mu| format!(", sensed friction μ {mu:.3}"))
                 )?;
@@ -293,28 +296,98 @@ impl fmt::Display for RunSummary {
             )?;
         }
         for e in &self.expectations {
-            let (u, k) = unit(e.spec.metric);
-            let (stat, metric) = (e.spec.statistic.name(), e.spec.metric.name());
-            let measured = e
-                .measured
-                .map_or("not measured".to_string(), |m| format!("{:.3} {u}", m * k));
-            let verdict = match (&self.stop, e.holds) {
-                (Some(_), _) => "not evaluated (stopped)",
-                (None, true) => "ok",
-                (None, false) => "FAILED",
+            let measured = e.measured_text();
+            let verdict = match self.verdict(e) {
+                Verdict::NotEvaluated => "not evaluated (stopped)",
+                Verdict::Ok => "ok",
+                Verdict::Failed => "FAILED",
             };
             writeln!(
                 f,
-                "  expect line {:>3}: {stat} {metric} {} {:.3} {u}: {measured} — {verdict}",
+                "  expect line {:>3}: {}: {measured} — {verdict}",
                 e.spec.span.line,
-                e.spec.cmp.symbol(),
-                e.spec.value * k,
+                e.spec_text()
             )?;
         }
+        write!(f, "{}", self.status_text())
+    }
+}
+
+/// How a run ended, as `--summary` states it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Completed,
+    Stopped,
+    ExpectationFailed,
+}
+
+/// What became of one `expect` line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    Ok,
+    Failed,
+    /// The run stopped before it could be judged.
+    NotEvaluated,
+}
+
+impl RunSummary {
+    pub fn status(&self) -> Status {
         match &self.stop {
-            Some(s) => write!(f, "protective stop at t = {:.3} s: {}", s.time, s.reason),
-            None if self.ok() => write!(f, "completed"),
-            None => write!(f, "completed, but an expectation failed"),
+            Some(_) => Status::Stopped,
+            None if self.ok() => Status::Completed,
+            None => Status::ExpectationFailed,
+        }
+    }
+
+    /// The summary's last line: how the run ended.
+    pub fn status_text(&self) -> String {
+        match &self.stop {
+            Some(s) => format!("protective stop at t = {:.3} s: {}", s.time, s.reason),
+            None if self.ok() => "completed".to_string(),
+            None => "completed, but an expectation failed".to_string(),
+        }
+    }
+
+    pub fn verdict(&self, e: &ExpectationResult) -> Verdict {
+        match (&self.stop, e.holds) {
+            (Some(_), _) => Verdict::NotEvaluated,
+            (None, true) => Verdict::Ok,
+            (None, false) => Verdict::Failed,
+        }
+    }
+}
+
+impl ExpectationResult {
+    /// The expectation as the summary prints it, in display units: `max tilt < 1.000 °`.
+    pub fn spec_text(&self) -> String {
+        let (u, k) = unit(self.spec.metric);
+        format!(
+            "{} {} {} {:.3} {u}",
+            self.spec.statistic.name(),
+            self.spec.metric.name(),
+            self.spec.cmp.symbol(),
+            self.spec.value * k
+        )
+    }
+
+    /// The measured value in display units, or `not measured`.
+    pub fn measured_text(&self) -> String {
+        let (u, k) = unit(self.spec.metric);
+        self.measured
+            .map_or("not measured".to_string(), |m| format!("{:.3} {u}", m * k))
+    }
+}
+
+impl StepOutcome {
+    /// The outcome as the summary prints it: `done, guard fired: …`, `STOPPED: …`.
+    pub fn text(&self) -> String {
+        match self {
+            StepOutcome::Done => "done".to_string(),
+            StepOutcome::GuardFired(g) => format!("done, guard fired: {g}"),
+            StepOutcome::Skipped(r) => format!("skipped: {r}"),
+            StepOutcome::Stopped(r) => format!("STOPPED: {r}"),
         }
     }
 }
