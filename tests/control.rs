@@ -130,7 +130,7 @@ fn case1_motion_term_has_no_selected_component_and_conventional_has() {
             "{p:?}"
         );
     }
-    assert!(control_wrench(Policy::Conventional, &lambda, &s, &z, &xdd_selected, &z).amax() > 0.1);
+    assert!(control_wrench(Policy::NoSeparation, &lambda, &s, &z, &xdd_selected, &z).amax() > 0.1);
     // Cases 1 and 3 pass S F_fm through unchanged; 2 and 4 shape it by ΛΛ̄.
     let ffm = Vector6::new(5.0, 5.0, 10.0, 1.0, 1.0, 5.0);
     let sf = s.component_mul(&ffm);
@@ -273,4 +273,135 @@ fn impedance_loop_pulls_towards_the_target_on_motion_axes_only() {
     // eq. (4): the virtual target keeps the current position along the force axis z.
     let vt = hold.task_frame.inverse() * (cmd.virtual_pose.translation.vector - cmd.pose.translation.vector);
     assert!(vt.z.abs() < 1e-12 && (vt.y - 0.01).abs() < 1e-12, "{vt}");
+}
+
+/// A pressing target 1 cm off on the motion axes, moving, with a 10 N force target.
+fn pressing_target(c: &Controller, st: &ArmState, offset: f64) -> Target {
+    let mut t = hold_target(
+        c,
+        st,
+        Switching::from_selected([false, false, true], [true, true, false]),
+    );
+    t.pose.translation.vector += Vector3::new(0.0, offset, 0.0);
+    t.velocity = Vector6::new(0.0, 0.1, 0.0, 0.0, 0.0, 0.0);
+    t.wrench = Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0);
+    t
+}
+
+fn moving_state() -> ArmState {
+    let mut st = state([0.2, 0.7, 1.48, 0.1, -0.61, 0.3]);
+    st.qd = JointVector::from_column_slice(&[0.1, -0.2, 0.15, 0.05, 0.1, -0.1, 0.0]);
+    st
+}
+
+#[test]
+fn case1_is_khatibs_operational_space_hybrid_law() {
+    // Khatib (1987): F = Λ(I−S) Ẍ* + S F_fm + μ + p, with p = J̄ᵀ g, μ = J̄ᵀ (C q̇ + D q̇) − Λ J̇ q̇
+    // and J̄ = M⁻¹ Jᵀ Λ the dynamically consistent inverse — computed here from the model's
+    // pieces, not from the controller.
+    let mut c = controller();
+    let st = moving_state();
+    let t = pressing_target(&c, &st, 0.01);
+    let cmd = c
+        .tick(&st, &Vector6::new(0.0, 0.0, 9.0, 0.0, 0.0, 0.0), &t, 1e-3)
+        .expect("tick");
+    let n = 6;
+    let q = st.q.as_slice();
+    let qd = st.qd.as_slice();
+    let f = c.model.frames(q);
+    let (jac, pose) = c.model.jacobian(&f, &c.tool);
+    let mut m = c.model.crba(&f);
+    for i in 0..n {
+        m[(i, i)] += c.armature[i];
+    }
+    let m = m.fixed_view::<6, 6>(0, 0).into_owned();
+    let rt = {
+        let r = t.task_frame.to_rotation_matrix().transpose();
+        let mut rt = Matrix6::zeros();
+        rt.fixed_view_mut::<3, 3>(0, 0).copy_from(r.matrix());
+        rt.fixed_view_mut::<3, 3>(3, 3).copy_from(r.matrix());
+        rt
+    };
+    let j = rt * jac.fixed_view::<6, 6>(0, 0).into_owned();
+    let m_inv = m.try_inverse().expect("M invertible");
+    let lambda = (j * m_inv * j.transpose()).try_inverse().expect("Λ");
+    let j_bar = m_inv * j.transpose() * lambda;
+    let g = c.model.rnea(&f, &[0.0; 6], &[0.0; 6], &GRAVITY);
+    let cqd = c.model.rnea(&f, qd, &[0.0; 6], &Vector3::zeros());
+    let mut h = nalgebra::Vector6::zeros();
+    for i in 0..n {
+        h[i] = g[i] + cqd[i] + c.joint_damping[i] * qd[i];
+    }
+    let jdot_qd = rt * c.model.bias_acceleration(&f, qd, &pose.translation.vector);
+    let mu_p = j_bar.transpose() * h - lambda * jdot_qd;
+    let s = Vector6::new(0.0, 0.0, 1.0, 1.0, 1.0, 0.0);
+    let free = Vector6::repeat(1.0) - s;
+    let khatib = lambda * free.component_mul(&cmd.xdd_po) + cmd.force_command + mu_p;
+    let diff = (khatib - cmd.wrench).amax();
+    assert!(
+        diff < 1e-6 * (1.0 + khatib.amax()),
+        "case 1 {:?} vs Khatib {:?}",
+        cmd.wrench,
+        khatib
+    );
+}
+
+#[test]
+fn joint_hybrid_servos_to_the_iks_joint_targets_and_reports_non_convergence() {
+    let st = moving_state();
+    let mut torques = Vec::new();
+    for offset in [0.0, 0.01] {
+        let mut c = controller();
+        c.set_policy(Policy::JointHybrid);
+        let t = pressing_target(&c, &st, offset);
+        let cmd = c.tick(&st, &Vector6::zeros(), &t, 1e-3).expect("tick");
+        assert!(cmd.ik_residual < 1e-9, "IK residual {}", cmd.ik_residual);
+        // The IK's joint target reaches the virtual target (eq. 6, used for real).
+        let reached = c.model.tip_pose(cmd.virtual_q.as_slice()) * c.tool;
+        assert!((reached.translation.vector - cmd.virtual_pose.translation.vector).norm() < 1e-8);
+        torques.push(cmd.tau);
+    }
+    // Moving the target moves the IK's joint target, and with it the torque.
+    assert!((torques[0] - torques[1]).amax() > 1.0, "{:?}", torques);
+    // A target far out of reach: the IK does not converge and the controller says so.
+    let mut c = controller();
+    c.set_policy(Policy::JointHybrid);
+    let mut t = pressing_target(&c, &st, 0.0);
+    t.pose.translation.vector += Vector3::new(0.0, 3.0, 0.0); // along a motion axis
+    assert!(matches!(
+        c.tick(&st, &Vector6::zeros(), &t, 1e-3),
+        Err(ControlError::IkNotConverged { .. })
+    ));
+}
+
+#[test]
+fn raibert_craig_at_rest_on_target_commands_the_force_through_jt_plus_gravity() {
+    let mut c = controller();
+    c.set_policy(Policy::RaibertCraig);
+    let st = state([0.2, 0.7, 1.48, 0.1, -0.61, 0.3]);
+    let mut t = pressing_target(&c, &st, 0.0);
+    t.velocity = Vector6::zeros();
+    let cmd = c
+        .tick(&st, &Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0), &t, 1e-3)
+        .expect("tick");
+    let f = c.model.frames(st.q.as_slice());
+    let (jac, _) = c.model.jacobian(&f, &c.tool);
+    let g = c.model.rnea(&f, &[0.0; 6], &[0.0; 6], &GRAVITY);
+    let rt_w = t.task_frame * Vector3::new(0.0, 0.0, cmd.force_command[2]);
+    let expected = jac.transpose() * Vector6::new(rt_w.x, rt_w.y, rt_w.z, 0.0, 0.0, 0.0) + g;
+    assert!((cmd.tau - expected).amax() < 1e-6, "{:?} vs {:?}", cmd.tau, expected);
+    // `conventional` in a script names this law.
+    assert_eq!(Policy::from_name("conventional"), Some(Policy::RaibertCraig));
+}
+
+#[test]
+fn a_non_finite_torque_is_a_stop_not_a_command() {
+    let mut c = controller();
+    c.gains.inertia[1] = 0.0; // Ẍ_po = K e / 0
+    let st = state([0.2, 0.7, 1.48, 0.1, -0.61, 0.3]);
+    let t = pressing_target(&c, &st, 0.01);
+    assert!(matches!(
+        c.tick(&st, &Vector6::zeros(), &t, 1e-3),
+        Err(ControlError::NonFinite { what }) if what.contains("torque")
+    ));
 }

@@ -231,7 +231,11 @@ impl clap::ValueEnum for plan::Policy {
             plan::Policy::Case2 => "eq. (10) case 2",
             plan::Policy::Case3 => "eq. (10) case 3",
             plan::Policy::Case4 => "eq. (10) case 4",
-            plan::Policy::Conventional => "eq. (9) on the raw reference: the virtual targets off",
+            plan::Policy::NoSeparation => "ablation: eq. (9) on the raw reference, the virtual targets off",
+            plan::Policy::JointHybrid => "baseline: IK of the virtual target, joint-space PD, force through Jᵀ (eq. 7)",
+            plan::Policy::RaibertCraig => {
+                "baseline: kinematic hybrid control (Raibert & Craig); `conventional` in scripts"
+            }
         };
         Some(clap::builder::PossibleValue::new(self.name()).help(help))
     }

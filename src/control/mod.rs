@@ -7,6 +7,7 @@
 // Joint-indexed loops over parallel arrays mirror the equations (τ_i, a_i, o_i …).
 #![allow(clippy::needless_range_loop)]
 
+pub mod baseline;
 pub mod force;
 pub mod orientation;
 pub mod policy;
@@ -81,6 +82,8 @@ pub enum ControlError {
     Singular { condition: f64 },
     #[error("the joint-space mass matrix is not positive definite")]
     BadMassMatrix,
+    #[error("the inverse kinematics of the virtual target did not converge (pose error {residual:.2e})")]
+    IkNotConverged { residual: f64 },
 }
 
 /// Jacobian condition number above which the controller stops the arm.
@@ -98,6 +101,8 @@ pub struct Controller {
     pub gains: Gains,
     pub force_loop: force::ForceLoop,
     virtual_q: Option<JointVector>,
+    /// The baselines' motion gains, fixed at the first tick of a step.
+    footing: Option<baseline::Footing>,
 }
 
 impl Controller {
@@ -122,6 +127,7 @@ impl Controller {
             gains: Gains::default(),
             force_loop: force::ForceLoop::default(),
             virtual_q: None,
+            footing: None,
         }
     }
 
@@ -134,6 +140,7 @@ impl Controller {
     pub fn reset(&mut self) {
         self.force_loop.reset();
         self.virtual_q = None;
+        self.footing = None;
     }
 
     /// Joint-space dynamics with the armature and damping the arm really has:
@@ -217,37 +224,69 @@ impl Controller {
         let frames = self.model.frames(state.q.as_slice());
         let task = self.task_dynamics(&frames, qd, &target.task_frame)?;
 
-        // The conventional baseline is hybrid control *without* the method's separation: its
+        // The no-separation ablation is eq. (9) *without* the method's virtual targets: its
         // motion loop works on the raw reference on every axis, so along an unknown slope
         // the position spring and orientation PD fight the force loop (docs/method.md
         // §11.5). With the virtual targets, eq. (9) and case 1 coincide (S Ẍ_po = 0).
-        let separate = self.policy != Policy::Conventional;
+        let separate = self.policy != Policy::NoSeparation;
         let (p_hat_c, r_hat_c) = virtual_targets(&task, target, separate);
         let rc = target.task_frame.to_rotation_matrix();
         let virtual_pose = Isometry3::from_parts(
             (rc * p_hat_c).into(),
             UnitQuaternion::from_rotation_matrix(&(rc * r_hat_c)),
         );
-        let (virtual_q, ik_residual) = self.ik_step(&state.q, &virtual_pose);
-
         let s = switching::s_vector(&target.switching);
         let xd = task.jc * state.qd;
-        let xdd_po = self.impedance_acceleration(&task, target, &p_hat_c, &r_hat_c, &xd, &s, separate);
+        let motion = self.impedance_acceleration(&task, target, &p_hat_c, &r_hat_c, &xd, &s, separate);
+        let xdd_po = motion.xdd_po;
 
         // eq. (10), line 6: force/moment loop (docs/method.md §10).
         let f_fm = self.force_loop.update(&target.wrench, measured, &s, &xd, &self.gains);
-        // Γ = H + F̂_d; friction compensated once, in force units (docs/method.md §11.1).
-        let gamma = task.h + target.friction;
-        let wrench = policy::control_wrench(self.policy, &task.lambda, &s, &f_fm, &xdd_po, &gamma);
-
-        // τ = Jᵀ F, clipped to the effort limits.
-        let mut tau = task.jc.transpose() * wrench;
+        let force_command = s.component_mul(&f_fm);
+        let (mut tau, wrench, virtual_q, ik_residual) = if self.policy.is_decoupling() || !separate {
+            let (virtual_q, ik_residual) = self.ik_step(&state.q, &virtual_pose);
+            // Γ = H + F̂_d; friction compensated once, in force units (docs/method.md §11.1).
+            let gamma = task.h + target.friction;
+            let wrench = policy::control_wrench(self.policy, &task.lambda, &s, &f_fm, &xdd_po, &gamma);
+            // τ = Jᵀ F.
+            (task.jc.transpose() * wrench, wrench, virtual_q, ik_residual)
+        } else {
+            let g = &self.gains;
+            let footing = *self
+                .footing
+                .get_or_insert_with(|| baseline::Footing::at(&task, &g.stiffness, &g.damping, &g.inertia));
+            let input = baseline::BaselineInput {
+                task: &task,
+                frames: &frames,
+                q: &state.q,
+                qd: &state.qd,
+                s: &s,
+                force_command: &force_command,
+                friction: &target.friction,
+                error: &motion.error,
+                xd_ref: &motion.xd_ref,
+                xd: &xd,
+                virtual_pose: &virtual_pose,
+            };
+            let out = match self.policy {
+                Policy::JointHybrid => self.joint_hybrid(&footing, &input)?,
+                _ => self.raibert_craig(&footing, &input),
+            };
+            (out.tau, out.wrench, out.virtual_q, out.ik_residual)
+        };
+        // The controller checks its own output: nothing non-finite reaches the arm.
+        if tau.iter().any(|t| !t.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "the commanded joint torque",
+            });
+        }
+        // Clipped to the effort limits.
         let saturated = self.saturate(&mut tau);
         Ok(Command {
             tau,
             saturated,
             wrench,
-            force_command: s.component_mul(&f_fm),
+            force_command,
             virtual_pose,
             virtual_q,
             ik_residual,
@@ -299,7 +338,8 @@ impl Controller {
         let vf = self.model.frames(vq.as_slice());
         let (vj, vpose) = self.model.jacobian(&vf, &self.tool);
         let ve = pose_error(virtual_pose, &vpose);
-        let dq = dls_step(&vj, &ve, 0.5 * ve.norm_squared() + 1e-9);
+        // No step when it cannot be computed: the residual reports the miss.
+        let dq = dls_step(&vj, &ve, 0.5 * ve.norm_squared() + 1e-9).unwrap_or_else(JointVector::zeros);
         for i in 0..self.model.dof() {
             vq[i] = (vq[i] + dq[i]).clamp(self.model.joints[i].lower, self.model.joints[i].upper);
         }
@@ -319,7 +359,7 @@ impl Controller {
         xd: &Vector6<f64>,
         s: &Vector6<f64>,
         separate: bool,
-    ) -> Vector6<f64> {
+    ) -> MotionLoop {
         let p_c = task.rct * task.pose.translation.vector;
         let r_c = task.rct * task.pose.rotation.to_rotation_matrix();
         // Through a quaternion: Rotation3's own axis-angle takes acos of a trace that rounding
@@ -346,7 +386,11 @@ impl Controller {
         for i in 0..6 {
             xdd_po[i] = xdd_por[i] + (g.damping[i] * (xd_por[i] - xd[i]) + g.stiffness[i] * err[i]) / g.inertia[i];
         }
-        xdd_po
+        MotionLoop {
+            xdd_po,
+            error: err,
+            xd_ref: xd_por,
+        }
     }
 }
 
@@ -395,4 +439,13 @@ fn virtual_targets(task: &TaskDynamics, target: &Target, separate: bool) -> (Vec
     } else {
         (p_ref_c, r_ref_c)
     }
+}
+
+/// The motion loop of one tick, task frame.
+struct MotionLoop {
+    /// `Ẍ_po` of eq. (10), line 5.
+    xdd_po: Vector6<f64>,
+    /// Pose error to the virtual target (or the raw reference) and the reference twist.
+    error: Vector6<f64>,
+    xd_ref: Vector6<f64>,
 }

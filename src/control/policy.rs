@@ -1,5 +1,7 @@
-//! The control laws: conventional hybrid control (eq. 9) and the four decoupling policies
-//! of eq. (10) / Fig. 4. Everything is in the task (constrained-space) frame.
+//! The task-space control laws: eq. (9) on the raw reference (the no-separation ablation)
+//! and the four decoupling policies of eq. (10) / Fig. 4 (docs/method.md §8). Everything is
+//! in the task (constrained-space) frame. The joint-space and kinematic baselines are in
+//! `baseline.rs`.
 
 use crate::plan::Policy;
 use nalgebra::{Matrix6, Vector6};
@@ -19,7 +21,7 @@ pub fn lambda_bar(lambda: &Matrix6<f64>, s: &Vector6<f64>) -> Matrix6<f64> {
 
 /// The control wrench `F` (task frame) of the chosen law.
 ///
-/// - conventional, eq. (9): `F = S F_fm + Λ Ẍ_po + Γ`
+/// - no-separation, eq. (9): `F = S F_fm + Λ Ẍ_po + Γ`
 /// - case 1: `F = S F_fm + Λ(I−S) Ẍ_po + Γ`
 /// - case 2: `F = ΛΛ̄ S F_fm + (I−ΛΛ̄) Λ(I−S) Ẍ_po + Γ`
 /// - case 3: `F = S F_fm + (I−ΛΛ̄) Λ(I−S) Ẍ_po + Γ`
@@ -40,7 +42,6 @@ pub fn control_wrench(
     let lam_free = lambda * motion.component_mul(xdd_po); // Λ(I−S) Ẍ_po
     let projector = || lambda * lambda_bar(lambda, s); // ΛΛ̄
     match policy {
-        Policy::Conventional => s_f + lambda * xdd_po + gamma,
         Policy::Case1 => s_f + lam_free + gamma,
         Policy::Case2 => {
             let p = projector();
@@ -51,5 +52,7 @@ pub fn control_wrench(
             s_f + (Matrix6::identity() - p) * lam_free + gamma
         }
         Policy::Case4 => projector() * s_f + lam_free + gamma,
+        // Eq. (9) as printed; the baselines never reach here, and get the same law.
+        Policy::NoSeparation | Policy::JointHybrid | Policy::RaibertCraig => s_f + lambda * xdd_po + gamma,
     }
 }

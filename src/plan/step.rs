@@ -173,7 +173,8 @@ pub enum FrictionModel {
     Sensor,
 }
 
-/// The control laws of eq. (9) and eq. (10).
+/// The control laws: the four decoupling policies of eq. (10) and the baselines they are
+/// compared with (docs/method.md §8, §11.5, §11.6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Policy {
@@ -181,16 +182,25 @@ pub enum Policy {
     Case2,
     Case3,
     Case4,
-    Conventional,
+    /// Eq. (9) on the raw reference: the virtual targets off (an ablation of eqs. 4–5).
+    NoSeparation,
+    /// The patent's architecture without its decoupling: IK of the virtual target, a
+    /// joint-space PD towards it, the force command through `Jᵀ` (eq. 7).
+    JointHybrid,
+    /// Kinematic hybrid position/force control (Raibert & Craig 1981), what `conventional`
+    /// names.
+    RaibertCraig,
 }
 
 impl Policy {
-    pub const ALL: [Policy; 5] = [
+    pub const ALL: [Policy; 7] = [
         Policy::Case1,
         Policy::Case2,
         Policy::Case3,
         Policy::Case4,
-        Policy::Conventional,
+        Policy::NoSeparation,
+        Policy::JointHybrid,
+        Policy::RaibertCraig,
     ];
 
     pub fn name(self) -> &'static str {
@@ -199,12 +209,23 @@ impl Policy {
             Policy::Case2 => "case2",
             Policy::Case3 => "case3",
             Policy::Case4 => "case4",
-            Policy::Conventional => "conventional",
+            Policy::NoSeparation => "no_separation",
+            Policy::JointHybrid => "joint_hybrid",
+            Policy::RaibertCraig => "raibert_craig",
         }
     }
 
+    /// The name in a script; `conventional` is the textbook hybrid law, Raibert–Craig.
     pub fn from_name(s: &str) -> Option<Policy> {
-        Policy::ALL.into_iter().find(|p| p.name() == s)
+        match s {
+            "conventional" => Some(Policy::RaibertCraig),
+            _ => Policy::ALL.into_iter().find(|p| p.name() == s),
+        }
+    }
+
+    /// The four decoupling policies of eq. (10) work in task space with `Λ`.
+    pub fn is_decoupling(self) -> bool {
+        matches!(self, Policy::Case1 | Policy::Case2 | Policy::Case3 | Policy::Case4)
     }
 }
 

@@ -126,7 +126,10 @@ impl RobotModel {
             if res <= opts.tolerance {
                 return (q.as_slice()[..n].to_vec(), res, it);
             }
-            let dq = dls_step(&jac, &e, 0.5 * e.norm_squared() + 1e-9);
+            // A step that cannot be computed ends this run; the caller restarts elsewhere.
+            let Some(dq) = dls_step(&jac, &e, 0.5 * e.norm_squared() + 1e-9) else {
+                break;
+            };
             for i in 0..n {
                 q[i] = (q[i] + dq[i]).clamp(self.joints[i].lower, self.joints[i].upper);
             }
@@ -138,10 +141,11 @@ impl RobotModel {
     }
 }
 
-/// Levenberg–Marquardt step `Δq = (JᵀJ + λI)⁻¹ Jᵀ e`.
-pub fn dls_step(jac: &Jacobian, e: &Vector6<f64>, lambda: f64) -> JointVector {
+/// Levenberg–Marquardt step `Δq = (JᵀJ + λI)⁻¹ Jᵀ e`; `None` when `JᵀJ + λI` cannot be
+/// factorised (a non-finite Jacobian or error), never a silent zero step.
+pub fn dls_step(jac: &Jacobian, e: &Vector6<f64>, lambda: f64) -> Option<JointVector> {
     let jt = jac.transpose();
     let a: JointMatrix = jt * jac + JointMatrix::identity() * lambda;
     let b = jt * e;
-    a.cholesky().map_or(JointVector::zeros(), |c| c.solve(&b))
+    a.cholesky().map(|c| c.solve(&b))
 }

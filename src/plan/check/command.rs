@@ -166,10 +166,16 @@ impl Checker<'_> {
         if let Some(policy) = Policy::from_name(&p.node) {
             return Ok(policy);
         }
-        let names = Policy::ALL.map(|p| p.name());
+        let laws = Policy::ALL.map(|p| p.name());
+        let names = laws.iter().copied().chain(["conventional"]);
         let d =
             Diagnostic::error(Code::E041, p.span, format!("unknown policy `{}`", p.node)).label("not a control policy");
-        let d = suggest(d, &p.node, names, format!("policies: {}", names.join(", ")));
+        let d = suggest(
+            d,
+            &p.node,
+            names,
+            format!("policies: {}; `conventional` is raibert_craig", laws.join(", ")),
+        );
         Err(self.error(d))
     }
 
