@@ -405,3 +405,31 @@ fn a_non_finite_torque_is_a_stop_not_a_command() {
         Err(ControlError::NonFinite { what }) if what.contains("torque")
     ));
 }
+
+#[test]
+fn the_force_integral_does_not_wind_up() {
+    let st = state([0.2, 0.7, 1.48, 0.1, -0.61, 0.3]);
+    // The tool presses nothing (measured zero): the integral grows only up to its bound.
+    let mut c = controller();
+    let t = pressing_target(&c, &st, 0.0);
+    for _ in 0..200_000 {
+        c.tick(&st, &Vector6::zeros(), &t, 1e-3).expect("tick");
+    }
+    let share = c.force_loop.integral[2] * c.gains.force_integral;
+    let bound = 10.0 + tactus::control::force::WINDUP_MARGIN;
+    assert!(
+        (share - bound).abs() < 1e-9,
+        "integral share {share} N, bound {bound} N"
+    );
+    // While the actuators saturate, the integral is frozen.
+    let mut c = controller();
+    c.effort = JointVector::repeat(1e-3);
+    let t = pressing_target(&c, &st, 0.0);
+    c.tick(&st, &Vector6::zeros(), &t, 1e-3).expect("tick");
+    let after_first = c.force_loop.integral;
+    for _ in 0..100 {
+        let cmd = c.tick(&st, &Vector6::zeros(), &t, 1e-3).expect("tick");
+        assert!(cmd.any_saturated());
+    }
+    assert_eq!(c.force_loop.integral, after_first, "the integral moved while saturated");
+}

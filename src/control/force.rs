@@ -10,15 +10,25 @@
 use crate::plan::{ForceLoop as LoopKind, Gains};
 use nalgebra::Vector6;
 
+/// Anti-windup bound: the integral's share of the command, `K_fm Σ(F_ref − F)`, stays
+/// within this many newtons (newton-metres for moments) beyond the target's own size on
+/// each axis. A loop that needs more than twice its target plus this margin is not
+/// tracking, and a larger integral only delays its recovery.
+pub const WINDUP_MARGIN: f64 = 20.0;
+
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ForceLoop {
     /// `Σ_steps (F_ref − F)` on the selected axes.
     pub integral: Vector6<f64>,
+    /// The integral is frozen while this is set: the last command saturated an actuator
+    /// (anti-windup, docs/method.md §10).
+    pub frozen: bool,
 }
 
 impl ForceLoop {
     pub fn reset(&mut self) {
         self.integral = Vector6::zeros();
+        self.frozen = false;
     }
 
     /// One control step. `s` selects the force/moment axes; `xd` is the task-frame twist.
@@ -30,8 +40,18 @@ impl ForceLoop {
         xd: &Vector6<f64>,
         gains: &Gains,
     ) -> Vector6<f64> {
-        self.integral += s.component_mul(&(f_ref - f));
-        let mut out = f_ref + self.integral * gains.force_integral;
+        if !self.frozen {
+            self.integral += s.component_mul(&(f_ref - f));
+        }
+        // Clamp the integral's share to |F_ref| + margin per axis (anti-windup).
+        let k = gains.force_integral;
+        if k > 0.0 {
+            for i in 0..6 {
+                let bound = (f_ref[i].abs() + WINDUP_MARGIN) / k;
+                self.integral[i] = self.integral[i].clamp(-bound, bound);
+            }
+        }
+        let mut out = f_ref + self.integral * k;
         if gains.force_loop == LoopKind::Damped {
             out -= Vector6::from(gains.force_damping).component_mul(xd);
         }

@@ -280,8 +280,10 @@ impl Controller {
                 what: "the commanded joint torque",
             });
         }
-        // Clipped to the effort limits.
+        // Clipped to the effort limits; a saturated arm cannot follow the force loop, so its
+        // integral waits (anti-windup).
         let saturated = self.saturate(&mut tau);
+        self.force_loop.frozen = saturated.iter().any(|s| *s);
         Ok(Command {
             tau,
             saturated,
