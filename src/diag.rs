@@ -140,6 +140,7 @@ codes! {
     E041 => "unknown policy",
     E042 => "unknown gain, limit or metric",
     E043 => "clause not allowed in this command",
+    E044 => "the first motion is linear but where the arm starts is not declared",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",
@@ -195,6 +196,18 @@ impl Diagnostics {
     }
     pub fn as_slice(&self) -> &[Diagnostic] {
         &self.list
+    }
+    /// How many have been emitted: a mark for [`Diagnostics::split_off`].
+    pub fn len(&self) -> usize {
+        self.list.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+    /// Take back those emitted since `mark`, to be filtered and emitted again (a checker
+    /// that checks the same text twice reports each problem once).
+    pub fn split_off(&mut self, mark: usize) -> Vec<Diagnostic> {
+        self.list.split_off(mark.min(self.list.len()))
     }
     pub fn into_vec(self) -> Vec<Diagnostic> {
         self.list

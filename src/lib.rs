@@ -12,6 +12,7 @@ pub mod bundled;
 pub mod cli;
 pub mod control;
 pub mod diag;
+pub mod log;
 pub mod plan;
 pub mod plant;
 pub mod robot;

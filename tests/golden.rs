@@ -104,8 +104,9 @@ fn every_error_code_is_documented() {
     }
 }
 
-/// Every program runs on the simulated arm to its golden summary (the simulation is
-/// deterministic: the same binary gives bit-identical runs).
+/// Every program runs on the simulated arm to its golden summary, printed and as the JSON
+/// of `tactus run --summary` (the simulation is deterministic: the same binary gives
+/// bit-identical runs).
 #[test]
 fn programs_run_to_their_golden_summaries() {
     let mut golden = Golden::new();
@@ -121,6 +122,8 @@ fn programs_run_to_their_golden_summaries() {
             &root().join(format!("tests/golden/runs/{name}.summary")),
             &format!("{summary}\n"),
         );
+        let json = serde_json::to_string_pretty(&summary).expect("summary JSON") + "\n";
+        golden.check(&root().join(format!("tests/golden/runs/{name}.summary.json")), &json);
     }
     golden.finish();
 }

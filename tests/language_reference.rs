@@ -10,7 +10,7 @@ const ROBOT: &str = "robot rpy6 from \"robots/rpy6.urdf\"\n";
 const TOOL: &str = "tool eraser { mass 0.15 kg; tcp (0, 0, 0.045) m; shape box (0.12, 0.05, 0.03) m }\n";
 const SCENE: &str = "frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg\n\
     home = joints (0, 40, 85, 0, -35, 0) deg\nstart = pose in board (0, -0.30, -0.05) m\n";
-const APPROACH: &str = "move linear to start speed 0.25 m/s\n\
+const APPROACH: &str = "move to home\nmove linear to start speed 0.25 m/s\n\
     contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }\n";
 
 fn examples() -> Vec<String> {
@@ -62,6 +62,7 @@ fn every_reference_example_compiles_cleanly() {
         "set gains",
         "set friction",
         "repeat",
+        "start joints",
         "retreat",
         "expect",
         "deviation",

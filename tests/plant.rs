@@ -55,6 +55,7 @@ tool pad {
 }
 frame plate at (0, 0, 0.5) m rpy (180, 0, 0) deg
 friction 0.3
+start joints (0, 0, -30) mm         // the pad 20 mm above the surface
 
 zero sensor
 contact in plate {
@@ -202,7 +203,14 @@ fn a_script_held_in_memory_checks_without_touching_the_disk() {
 #[test]
 fn a_hybrid_step_runs_against_a_hand_written_plant() {
     let p = plan();
-    let start = Vector3::new(0.0, 0.0, -0.03); // the pad 20 mm above the surface
+    // The script's `start`: the pad 20 mm above the surface.
+    assert_eq!(p.start.len(), 3);
+    assert!(
+        (p.start[2] + 0.03).abs() < 1e-12 && p.start[0] == 0.0 && p.start[1] == 0.0,
+        "{:?}",
+        p.start
+    );
+    let start = Vector3::from_column_slice(&p.start);
     let mut session = Session::new(&p, Gantry::new(&p, start), RunOptions::default());
     let result = session.steps(&p.steps);
     let reports = session.reports();

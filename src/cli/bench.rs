@@ -317,4 +317,83 @@ pub fn sim_bench(runs: usize) {
         rtf[rtf.len() - 1],
         1e6 / (percentile(&rtf, 0.5) * 1e3)
     );
+    log_bench(&plan, runs);
+}
+
+/// The same closed loop with the full log (every topic, MCAP with zstd) written to a
+/// temporary file. Plain runs are interleaved with the logged ones so both see the same
+/// machine load. Reported: real-time factor; the extra wall time; the extra CPU time of the
+/// control thread (what logging costs the loop itself) and the writer thread's CPU per
+/// tick (the wall time only stays flat while the second core is free for it); messages
+/// per wall-clock second; MB per simulated second.
+fn log_bench(plan: &crate::plan::Plan, runs: usize) {
+    use crate::log::thread_cpu_time;
+    // Per simulated second: wall and control-thread CPU, plain and logged; writer CPU.
+    let (mut plain, mut logged, mut plain_cpu, mut logged_cpu) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut writer_cpu, mut rate, mut size) = (Vec::new(), Vec::new(), 0.0);
+    for i in 0..runs {
+        let (t, c) = (Instant::now(), thread_cpu_time());
+        if let Ok(s) = crate::runtime::run(plan, crate::runtime::RunOptions::default()) {
+            plain.push(t.elapsed().as_secs_f64() / s.duration);
+            plain_cpu.extend(thread_cpu_time().zip(c).map(|(b, a)| (b - a) / s.duration));
+        }
+        let path = std::env::temp_dir().join(format!("tactus-bench-{}-{i}.mcap", std::process::id()));
+        let _ = std::fs::remove_file(&path);
+        let (t, c) = (Instant::now(), thread_cpu_time());
+        let result = logged_run(plan, &path);
+        let wall = t.elapsed().as_secs_f64();
+        let cpu = thread_cpu_time().zip(c).map(|(b, a)| b - a);
+        let _ = std::fs::remove_file(&path);
+        match result {
+            Ok((duration, report)) => {
+                logged.push(wall / duration);
+                logged_cpu.extend(cpu.map(|c| c / duration));
+                writer_cpu.extend(report.stats.cpu.map(|c| c / (duration * 1e3)));
+                rate.push(report.stats.messages() as f64 / wall);
+                size = report.bytes as f64 / 1e6 / duration;
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return;
+            }
+        }
+    }
+    for v in [
+        &mut plain,
+        &mut logged,
+        &mut plain_cpu,
+        &mut logged_cpu,
+        &mut writer_cpu,
+        &mut rate,
+    ] {
+        v.sort_by(f64::total_cmp);
+    }
+    let median = |v: &[f64]| if v.is_empty() { f64::NAN } else { percentile(v, 0.5) };
+    let (p, l) = (median(&plain), median(&logged));
+    println!(
+        "closed loop with full logging (MCAP, zstd, {} topics): real-time factor median {:.1}× (best {:.1}×), \
+         run time +{:.1} %; control thread CPU +{:.1} %, writer thread {:.1} µs CPU per tick; \
+         {:.0} messages/s, {size:.2} MB per simulated second",
+        crate::log::TOPICS.len(),
+        1.0 / l,
+        1.0 / logged[0],
+        100.0 * (l / p - 1.0),
+        100.0 * (median(&logged_cpu) / median(&plain_cpu) - 1.0),
+        1e6 * median(&writer_cpu),
+        median(&rate)
+    );
+}
+
+/// One run of `plan` logged to `path`: simulated seconds and what the log holds.
+fn logged_run(plan: &crate::plan::Plan, path: &std::path::Path) -> Result<(f64, crate::log::LogReport), String> {
+    let options = crate::log::LogOptions {
+        file: Some(path.to_path_buf()),
+        live_port: None,
+    };
+    let mut log = crate::log::RunLog::start(plan, &options).map_err(|e| e.to_string())?;
+    let mut session =
+        crate::runtime::Session::simulated(plan, crate::runtime::RunOptions::default()).map_err(|e| e.to_string())?;
+    session.record_to(&mut log);
+    let duration = session.run().duration;
+    Ok((duration, log.finish().map_err(|e| e.to_string())?))
 }

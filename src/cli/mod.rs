@@ -1,8 +1,11 @@
 //! The `tactus` command line: thin wrappers over the library stages.
 
 pub mod bench;
+mod outputs;
+mod progress;
 mod robot;
 mod run;
+mod signals;
 
 use crate::diag::{summary_line, Code, Diagnostic, SourceFile, Span};
 use crate::plan;
@@ -22,12 +25,17 @@ pub const EXIT_USAGE: u8 = 2;
 pub const EXIT_STOPPED: u8 = 3;
 /// The run completed but an `expect` did not hold (`E061`).
 pub const EXIT_EXPECT_FAILED: u8 = 4;
+/// Ctrl-C (SIGINT) stopped the run (`E060`, "interrupted"): 128 + 2, as shells report it.
+pub const EXIT_INTERRUPTED: u8 = 130;
+/// SIGTERM stopped the run (`E060`, "interrupted"): 128 + 15.
+pub const EXIT_TERMINATED: u8 = 143;
 
 /// The exit codes as `--help` and the README state them.
 const EXIT_CODES: &str =
-    "Exit status:\n  0  done: the script is clean, or the run completed and every `expect` holds\n  \
-1  errors in the script\n  2  bad usage, or a file that cannot be read or written\n  \
-3  protective stop during the run (error E060)\n  4  the run completed but an `expect` failed (error E061)";
+    "Exit status:\n    0  done: the script is clean, or the run completed and every `expect` holds\n    \
+1  errors in the script\n    2  bad usage, or a file that cannot be read or written\n    \
+3  protective stop during the run (error E060)\n    4  the run completed but an `expect` failed (error E061)\n  \
+130  interrupted by Ctrl-C (SIGINT; error E060 \"interrupted\")\n  143  interrupted by SIGTERM (error E060 \"interrupted\")";
 
 #[derive(Parser)]
 #[command(
@@ -38,7 +46,7 @@ const EXIT_CODES: &str =
 commands into a step plan, and runs them with a decoupled hybrid force/position controller \
 on a simulated arm.\n\n\
 Exit status: 0 done, 1 errors in the script, 2 bad usage or an unreadable file, 3 protective stop, \
-4 a failed `expect`.",
+4 a failed `expect`, 130/143 interrupted by SIGINT/SIGTERM.",
     after_help = "Examples:\n  tactus run programs/wipe_whiteboard.tact\n  tactus run programs/wipe_whiteboard.tact --policy conventional --speed 0.2\n  tactus check programs/*.tact\n  tactus compile programs/wipe_whiteboard.tact -o plan.json\n  tactus robot info programs/robots/rpy6.urdf --json\n  tactus bench sim"
 )]
 struct Cli {

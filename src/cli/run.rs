@@ -1,6 +1,7 @@
 //! `tactus run`: execute a script on the simulated arm and report the run.
 
-use super::{load, run_outcome, EXIT_CODES, EXIT_STOPPED, EXIT_USAGE};
+use super::outputs::Outputs;
+use super::{load, progress, run_outcome, signals, EXIT_CODES, EXIT_STOPPED, EXIT_USAGE};
 use crate::plan;
 use clap::Args;
 use std::path::PathBuf;
@@ -20,6 +21,30 @@ pub struct RunArgs {
     /// Also model the felt's tilt compliance (more faithful, about 35 % slower).
     #[arg(long)]
     pub tilt_compliance: bool,
+    /// Write an MCAP log of the run (open it in Foxglove; topics in docs/log.md). The file
+    /// must not exist.
+    #[arg(long, value_name = "OUT.mcap")]
+    pub log: Option<PathBuf>,
+    /// Serve the run live to Foxglove over WebSocket on 127.0.0.1 (Open connection ▸
+    /// Foxglove WebSocket).
+    #[arg(long)]
+    pub live: bool,
+    /// Port of the live view [default: 8765; 0 picks a free one].
+    #[arg(long, requires = "live")]
+    pub port: Option<u16>,
+    /// Hold the run to the wall clock, to watch it live.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Also write the run summary as JSON (stable keys, SI units), after a stop too.
+    #[arg(long, value_name = "OUT.json")]
+    pub summary: Option<PathBuf>,
+    /// Draw each `wipe` / `follow edge` step into this folder as SVG and PNG: normal force
+    /// against its target, moments, tilt, control input.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Print only errors and the final status: no progress, no summary table.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 pub fn run(args: &RunArgs) -> u8 {
@@ -31,6 +56,10 @@ pub fn run(args: &RunArgs) -> u8 {
     }
     let (source, plan) = match load(&args.file) {
         Ok(p) => p,
+        Err(code) => return code,
+    };
+    let mut outputs = match Outputs::open(args.summary.as_deref(), args.plot.as_deref(), &plan) {
+        Ok(o) => o,
         Err(code) => return code,
     };
     let mut options = crate::runtime::RunOptions {
@@ -47,7 +76,91 @@ pub fn run(args: &RunArgs) -> u8 {
             return EXIT_STOPPED;
         }
     };
+    let mut log = match open_log(args, &plan) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
+    let mut pacer = crate::log::live::Pacer::default();
+    let mut progress = progress::Progress::new(progress::Mode::detect(args.quiet), plan.steps.len());
+    let mut recorders = crate::runtime::Fanout::default();
+    recorders.0.push(&mut progress);
+    if let Some(series) = outputs.recorder() {
+        recorders.0.push(series);
+    }
+    if let Some(l) = log.as_mut() {
+        recorders.0.push(l);
+    }
+    if args.realtime {
+        recorders.0.push(&mut pacer);
+    }
+    let mut session = session;
+    session.record_to(&mut recorders);
+    match signals::install() {
+        Ok(flag) => session.interrupt_on(flag),
+        Err(e) => eprintln!("warning: Ctrl-C cannot stop the run cleanly: {e}"),
+    }
     let summary = session.run();
-    println!("{summary}");
-    run_outcome(&summary, &source)
+    drop(recorders);
+    progress.finish();
+    if args.quiet {
+        println!("{}", summary.status_text());
+    } else {
+        println!("{summary}");
+    }
+    let written = outputs.write(&plan, &summary, args.quiet);
+    if let Some(code) = finish_log(log, args) {
+        return code;
+    }
+    let outcome = run_outcome(&summary, &source);
+    let interrupted = summary
+        .stop
+        .as_ref()
+        .is_some_and(|s| s.reason == crate::runtime::StopReason::Interrupted);
+    match signals::exit_code() {
+        Some(code) if interrupted => code,
+        _ => written.err().unwrap_or(outcome),
+    }
+}
+
+/// Open the MCAP file and the live view the options ask for (`None`: neither).
+fn open_log(args: &RunArgs, plan: &plan::Plan) -> Result<Option<crate::log::RunLog>, u8> {
+    let options = crate::log::LogOptions {
+        file: args.log.clone(),
+        live_port: args.live.then(|| args.port.unwrap_or(crate::log::live::DEFAULT_PORT)),
+    };
+    if options.file.is_none() && options.live_port.is_none() {
+        return Ok(None);
+    }
+    let log = crate::log::RunLog::start(plan, &options).map_err(|e| {
+        eprintln!("error: {e}");
+        EXIT_USAGE
+    })?;
+    if let Some(port) = log.live_port() {
+        eprintln!(
+            "live view: ws://{}:{port} (Foxglove: Open connection ▸ Foxglove WebSocket)",
+            crate::log::live::HOST
+        );
+    }
+    Ok(Some(log))
+}
+
+/// Finish the log; an exit code when it could not be written.
+fn finish_log(log: Option<crate::log::RunLog>, args: &RunArgs) -> Option<u8> {
+    match log?.finish() {
+        Ok(report) => {
+            if let (Some(path), false) = (&args.log, args.quiet) {
+                eprintln!(
+                    "log: `{}`, {} messages, {:.1} MB",
+                    path.display(),
+                    report.stats.messages(),
+                    report.bytes as f64 / 1e6
+                );
+            }
+            None
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            Some(EXIT_USAGE)
+        }
+    }
 }

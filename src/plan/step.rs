@@ -68,6 +68,11 @@ pub const DEFAULT_COMPLIANCE: Compliance = Compliance {
     damping: 200.0,
 };
 pub const DEFAULT_FRICTION: f64 = 0.3;
+/// Most steps a plan may hold once `repeat` is unrolled.
+pub const MAX_PLAN_STEPS: usize = 100_000;
+/// Most path waypoints a plan may hold once `repeat` is unrolled (one path holds at most
+/// [`crate::plan::path::MAX_WAYPOINTS`]).
+pub const MAX_PLAN_WAYPOINTS: usize = 1_000_000;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
@@ -77,8 +82,12 @@ pub struct Plan {
     pub tool: ToolSpec,
     pub frames: Vec<NamedFrame>,
     pub workpieces: Vec<WorkpieceSpec>,
-    /// Friction model the controller compensates with (`F̂_d` of eq. 10).
-    pub friction: FrictionModel,
+    /// Joint positions the arm starts at (rad, m for a prismatic joint): the script's
+    /// `start`, else the target of its first motion, a joint move, else (a script that
+    /// never moves the arm) mid-range.
+    pub start: Vec<f64>,
+    /// What runs, in order. `repeat` is unrolled: each pass has its own steps, and a
+    /// step carries every setting (policy, gains, friction) in effect where it stands.
     pub steps: Vec<Step>,
     pub expectations: Vec<ExpectationSpec>,
 }
@@ -504,6 +513,9 @@ pub struct HybridStep {
     pub accel: f64,
     pub policy: Policy,
     pub gains: Gains,
+    /// Friction model the controller compensates with (`F̂_d` of eq. 10): the script's
+    /// `friction`, or the last `set friction` before this step.
+    pub friction: FrictionModel,
     pub limits: Limits,
     /// Force ramp in and out, s.
     pub ramp: f64,
@@ -554,18 +566,20 @@ pub enum StepKind {
     Wait {
         duration: f64,
     },
+    /// `set policy`: the policy of the hybrid steps after it (each carries its own). At run
+    /// time it is the policy of the session's own experiments (`Session::press`).
     SetPolicy {
         policy: Policy,
     },
+    /// `set gains`: the gains of every later step. Hybrid steps carry theirs; the motion
+    /// steps after it (move, contact, retreat, wait) run with these over the defaults.
     SetGains {
         gains: GainsOverride,
     },
+    /// `set friction`: the friction of the hybrid steps after it, which each carry theirs;
+    /// nothing to do at run time.
     SetFriction {
         friction: FrictionModel,
-    },
-    Repeat {
-        count: u64,
-        steps: Vec<Step>,
     },
 }
 

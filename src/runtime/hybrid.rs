@@ -3,7 +3,7 @@
 //! every tick, and measure the step.
 
 use super::profile::{Polyline, Profile};
-use super::{HybridMetrics, Session, StepOutcome, StopReason, LOSS_DEBOUNCE, MOVE_SETTLE};
+use super::{HybridMetrics, Session, StepOutcome, StepSample, StopReason, LOSS_DEBOUNCE, MOVE_SETTLE};
 use crate::control::{Command, Target};
 use crate::plan::{from_pose, FrictionModel, HybridStep, OnContactLost, Switching};
 use crate::plant::Plant;
@@ -74,8 +74,19 @@ impl<P: Plant> Session<'_, P> {
             let cmd = self.task_tick(&target)?;
             let m = self.measure(h, &layout);
             let deviation = path_deviation(&layout.frame, &h.switching, &cmd, &p);
-            supervise(h, &m, moving.then_some(deviation))?;
-            if !(moving && t <= layout.settle + layout.profile.duration()) {
+            let verdict = supervise(h, &m, moving.then_some(deviation));
+            let counted = verdict.is_ok() && moving && t <= layout.settle + layout.profile.duration();
+            self.sample(StepSample {
+                time: self.plant.time(),
+                step: self.step_index.saturating_sub(1),
+                applied: m.applied,
+                tilt: m.tilt,
+                touching: m.touching,
+                deviation,
+                counted,
+            });
+            verdict?;
+            if !counted {
                 continue;
             }
             metrics.record(&m.applied, m.tilt, m.touching, deviation, dt);
@@ -167,7 +178,14 @@ impl<P: Plant> Session<'_, P> {
         let wrench = l.s.component_mul(&(l.f0 + (l.wrench_ref - l.f0) * ramp));
         let (vel, acc) = (tangent * v, tangent * a);
         let tangent_task = l.frame.rotation.inverse() * tangent;
-        let friction = self.friction_compensation(&l.frame.rotation, &h.switching, &l.wrench_ref, &tangent_task, v);
+        let friction = self.friction_compensation(
+            h.friction,
+            &l.frame.rotation,
+            &h.switching,
+            &l.wrench_ref,
+            &tangent_task,
+            v,
+        );
         let target = Target {
             task_frame: l.frame.rotation,
             pose: Isometry3::from_parts(Translation3::from(p), l.orientation),
@@ -227,6 +245,7 @@ impl<P: Plant> Session<'_, P> {
     /// or the sensed tangential force (`friction sensor`).
     fn friction_compensation(
         &self,
+        model: FrictionModel,
         frame: &UnitQuaternion<f64>,
         s: &Switching,
         wrench_ref: &Vector6<f64>,
@@ -237,7 +256,7 @@ impl<P: Plant> Session<'_, P> {
             return Vector6::zeros();
         }
         let normal: f64 = (0..3).map(|i| f64::from(s.s_f[i]) * wrench_ref[i].abs()).sum();
-        let f = match self.friction {
+        let f = match model {
             FrictionModel::Fixed { mu } => tangent_task * (mu * normal),
             FrictionModel::Sensor => {
                 let w = self.applied_wrench(frame);

@@ -12,14 +12,14 @@ pub mod stop;
 pub mod summary;
 
 use crate::control::{ArmState, Command, Controller, Target};
-use crate::plan::{from_pose, FrictionModel, Plan, Policy, Step, StepKind, Switching};
+use crate::plan::{from_pose, Gains, Plan, Policy, Step, StepKind, Switching};
 use crate::plant::Plant;
 use crate::robot::dynamics::{JointVector, GRAVITY};
 use crate::robot::RobotModel;
 use crate::sim::{SimConfig, SimError, World};
 pub use motion::PressSample;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6};
-pub use record::{Fanout, Recorder, RunEvent, TickRecord};
+pub use record::{Fanout, Recorder, RunEvent, StepSample, TickRecord};
 use std::sync::atomic::{AtomicBool, Ordering};
 pub use stop::{Stop, StopReason};
 pub use summary::{HybridMetrics, RunSummary, StepOutcome, StepReport};
@@ -54,7 +54,7 @@ const MOVE_SETTLE: f64 = 0.2;
 /// Contact lost for longer than this counts as a loss event, s.
 const LOSS_DEBOUNCE: f64 = 0.05;
 
-/// Run a plan on the simulated arm from its first joint move's start.
+/// Run a plan on the simulated arm from its start.
 pub fn run(plan: &Plan, options: RunOptions) -> Result<RunSummary, SimError> {
     Ok(Session::simulated(plan, options)?.run())
 }
@@ -68,8 +68,11 @@ pub struct Session<'a, P: Plant> {
     options: RunOptions,
     /// Sensor offset removed by `zero sensor` (tool frame).
     tare: Vector6<f64>,
+    /// The last `set policy` (for [`Session::press`]); hybrid steps carry their own.
     policy: Policy,
-    friction: FrictionModel,
+    /// The defaults with every `set gains` so far: what the motion steps run with. Hybrid
+    /// steps carry their own.
+    gains: Gains,
     /// Where the TCP should be held between steps (world).
     hold: Isometry3<f64>,
     saturated_ticks: usize,
@@ -80,7 +83,7 @@ pub struct Session<'a, P: Plant> {
     recorder: Option<&'a mut dyn Recorder>,
     /// Set by a signal handler: stop at the next tick.
     interrupt: Option<&'a AtomicBool>,
-    /// Steps started so far (repeats unrolled).
+    /// Steps started so far.
     step_index: usize,
 }
 
@@ -116,7 +119,7 @@ impl<'a, P: Plant> Session<'a, P> {
             options,
             tare: Vector6::zeros(),
             policy: options.policy.unwrap_or(Policy::Case1),
-            friction: plan.friction,
+            gains: Gains::default(),
             hold,
             saturated_ticks: 0,
             reports: Vec::new(),
@@ -155,12 +158,6 @@ impl<'a, P: Plant> Session<'a, P> {
     /// Execute steps in order, recording a report for each.
     pub fn steps(&mut self, steps: &[Step]) -> Result<(), Stop> {
         for step in steps {
-            if let StepKind::Repeat { count, steps } = &step.kind {
-                for _ in 0..*count {
-                    self.steps(steps)?;
-                }
-                continue;
-            }
             let start = self.plant.time();
             let command = command_name(&step.kind);
             let index = self.step_index;
@@ -204,9 +201,13 @@ impl<'a, P: Plant> Session<'a, P> {
     }
 
     /// One step: how it ended (a stop is [`StepOutcome::Stopped`]) and, for a hybrid
-    /// step, its metrics up to the end.
+    /// step, its metrics up to the end. A step runs with what the plan says where it
+    /// stands: a hybrid step with its own policy, gains and friction, any other with the
+    /// gains of the `set gains` before it.
     fn step(&mut self, step: &Step) -> (StepOutcome, Option<HybridMetrics>) {
         self.ctrl.reset();
+        self.ctrl.gains = self.gains;
+        self.ctrl.set_policy(self.policy);
         let done = |r: Result<StepOutcome, StopReason>| (r.unwrap_or_else(StepOutcome::Stopped), None);
         match &step.kind {
             StepKind::MoveJoint { target, speed, accel } => done(self.move_joint(target, *speed, *accel)),
@@ -242,14 +243,11 @@ impl<'a, P: Plant> Session<'a, P> {
                 (StepOutcome::Done, None)
             }
             StepKind::SetGains { gains } => {
-                self.ctrl.gains = gains.apply(&self.ctrl.gains);
+                self.gains = gains.apply(&self.gains);
                 (StepOutcome::Done, None)
             }
-            StepKind::SetFriction { friction } => {
-                self.friction = *friction;
-                (StepOutcome::Done, None)
-            }
-            StepKind::Repeat { .. } => (StepOutcome::Done, None),
+            // The friction is in every later hybrid step already.
+            StepKind::SetFriction { .. } => (StepOutcome::Done, None),
         }
     }
 
@@ -305,6 +303,12 @@ impl<'a, P: Plant> Session<'a, P> {
     fn event(&mut self, e: RunEvent) {
         if let Some(r) = self.recorder.as_mut() {
             r.event(&e);
+        }
+    }
+
+    fn sample(&mut self, s: StepSample) {
+        if let Some(r) = self.recorder.as_mut() {
+            r.sample(&s);
         }
     }
 
@@ -399,16 +403,14 @@ impl<'a, P: Plant> Session<'a, P> {
     }
 }
 
-/// The arm starts at the first joint target of the script (or mid-range).
+/// Where the arm starts: the plan's `start` (mid-range for a hand-written plan whose
+/// `start` does not fit `model`).
 pub fn initial_q(plan: &Plan, model: &RobotModel) -> Vec<f64> {
-    fn first(steps: &[Step]) -> Option<Vec<f64>> {
-        steps.iter().find_map(|s| match &s.kind {
-            StepKind::MoveJoint { target, .. } => Some(target.clone()),
-            StepKind::Repeat { steps, .. } => first(steps),
-            _ => None,
-        })
+    if plan.start.len() == model.dof() {
+        plan.start.clone()
+    } else {
+        model.neutral_q().as_slice().to_vec()
     }
-    first(&plan.steps).unwrap_or_else(|| model.neutral_q().as_slice().to_vec())
 }
 
 fn jv(q: &[f64]) -> JointVector {
@@ -432,6 +434,5 @@ fn command_name(k: &StepKind) -> &'static str {
         StepKind::SetPolicy { .. } => "set policy",
         StepKind::SetGains { .. } => "set gains",
         StepKind::SetFriction { .. } => "set friction",
-        StepKind::Repeat { .. } => "repeat",
     }
 }

@@ -66,10 +66,35 @@ pub enum RunEvent {
     Stopped(Stop),
 }
 
+/// What a hybrid step (`wipe`, `follow edge`) measured at one tick, after the plant moved:
+/// the very values its supervision and its [`super::HybridMetrics`] see. The tilt here is
+/// against the real surface when a simulator can tell, which no [`TickRecord`] carries, and
+/// `counted` says whether the metrics took the tick (only the moving phase), so whoever
+/// plots a step can reproduce the summary's figures exactly.
+#[derive(Clone, Copy, Debug)]
+pub struct StepSample {
+    /// Simulated (or arm) time after the tick, s: the same as the tick's [`TickRecord::time`].
+    pub time: f64,
+    /// Index of the step, as in [`TickRecord::step`].
+    pub step: usize,
+    /// The wrench the tool applies, task frame, after the tick.
+    pub applied: Vector6<f64>,
+    /// Tilt of the tool face against the surface, rad.
+    pub tilt: f64,
+    pub touching: bool,
+    /// Distance of the TCP from the path on the position-controlled axes, m.
+    pub deviation: f64,
+    /// The step's metrics counted this tick (the moving phase, within the limits).
+    pub counted: bool,
+}
+
 /// Receives a run as it happens.
 pub trait Recorder {
     fn tick(&mut self, record: &TickRecord);
     fn event(&mut self, event: &RunEvent);
+    /// Called after [`Recorder::tick`] on every tick of a hybrid step; most recorders need
+    /// only the tick.
+    fn sample(&mut self, _sample: &StepSample) {}
 }
 
 /// Several recorders watching one run (a log, the live view, plots, a progress bar).
@@ -85,6 +110,11 @@ impl Recorder for Fanout<'_> {
     fn event(&mut self, event: &RunEvent) {
         for r in &mut self.0 {
             r.event(event);
+        }
+    }
+    fn sample(&mut self, sample: &StepSample) {
+        for r in &mut self.0 {
+            r.sample(sample);
         }
     }
 }

@@ -5,6 +5,8 @@ use crate::plan::{ExpectationSpec, Metric, Plan, Policy, Statistic, Switching};
 use nalgebra::Vector6;
 use std::fmt;
 
+mod json;
+
 #[derive(Clone, Debug, PartialEq)]
 pub enum StepOutcome {
     Done,
@@ -124,7 +126,9 @@ impl HybridMetrics {
     }
 }
 
-#[derive(Clone, Debug, PartialEq)]
+/// One executed step. As JSON: `command`, `line`, `outcome`, `duration` (s), `metrics`
+/// (hybrid steps, else `null`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct StepReport {
     pub command: String,
     pub line: usize,

@@ -94,6 +94,8 @@ pub enum ItemKind {
     Workpiece(WorkpieceDecl),
     Friction(FrictionSpec),
     Pose(PoseDecl),
+    /// `start joints (…) deg` / `start NAME`: where the arm is when the script starts.
+    Start(Spanned<Target>),
     Move(MoveCmd),
     Contact(ContactCmd),
     Wipe(HybridCmd),
@@ -102,7 +104,10 @@ pub enum ItemKind {
     Wait(Quantity),
     Set(SetCmd),
     ZeroSensor,
-    Repeat { count: Spanned<u64>, body: Vec<Item> },
+    Repeat {
+        count: Spanned<u64>,
+        body: Vec<Item>,
+    },
     Expect(Vec<Expectation>),
 }
 

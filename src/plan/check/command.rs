@@ -1,6 +1,7 @@
 //! Commands: move, contact, retreat, wait, set, repeat and expect (wipe and follow edge are
 //! in `hybrid`). A command that fails its check is left out of the plan; the cursor it would
-//! have moved stays, so later commands are checked from the last good position.
+//! have moved stays, so later commands are checked from the last good position. `repeat`
+//! is unrolled: the plan holds every pass.
 
 use super::{cmp, sorted, suggest, Checker, Cursor, PoseValue};
 use crate::diag::{Checked, Code, Diagnostic, Span};
@@ -26,7 +27,16 @@ impl Checker<'_> {
     pub(super) fn commands(&mut self, items: &[Item], top: bool) -> Vec<Step> {
         let mut steps = Vec::new();
         for item in items {
+            if let ItemKind::Repeat { count, body } = &item.kind {
+                steps.extend(self.repeat(count, body));
+                continue;
+            }
+            self.first_motion(item);
             if let Ok(Some(kind)) = self.command(item, top) {
+                self.size.steps += 1;
+                if let StepKind::Hybrid(h) = &kind {
+                    self.size.waypoints += h.path.waypoints.len();
+                }
                 steps.push(Step {
                     span: self.source_ref(item.span),
                     kind,
@@ -34,6 +44,122 @@ impl Checker<'_> {
             }
         }
         steps
+    }
+
+    /// The first motion decides whether the start must be declared: a joint move says
+    /// where the arm is; a linear motion (E044) moves the tool from a pose nobody wrote.
+    fn first_motion(&mut self, item: &Item) {
+        let keyword = match &item.kind {
+            ItemKind::Move(m) if !m.linear => None,
+            ItemKind::Move(_) => Some("move"),
+            ItemKind::Contact(_) => Some("contact"),
+            ItemKind::Wipe(_) => Some("wipe"),
+            ItemKind::FollowEdge(_) => Some("follow"),
+            ItemKind::Retreat(_) => Some("retreat"),
+            _ => return,
+        };
+        if std::mem::replace(&mut self.moved, true) || self.start.is_some() {
+            return;
+        }
+        let (Some(keyword), Some(robot), Some(_)) = (keyword, &self.robot, &self.tool) else {
+            return;
+        };
+        let (name, dof) = (robot.spec.name.clone(), robot.model.dof());
+        let at = Span::new(item.span.start, item.span.start + keyword.len());
+        self.error(
+            Diagnostic::error(
+                Code::E044,
+                at,
+                "the first motion is linear, but where the arm starts is not declared",
+            )
+            .label("moves the tool from a configuration the script does not give")
+            .help(format!(
+                "declare it before: `start joints (…) deg` with the {dof} joint angles of `{name}` \
+                 (or `start NAME` for a joint pose), or move to a joint target first"
+            )),
+        );
+    }
+
+    /// `repeat N { … }`, unrolled: each pass is checked from where the previous one left
+    /// the tool, with the settings the previous one left, exactly as the block written out
+    /// N times would be, so relative paths continue and the plan shows every pass. A later
+    /// pass reports only what the first did not (a pose out of reach on the third pass),
+    /// with the pass named; after a pass with errors no more are checked.
+    fn repeat(&mut self, count: &Spanned<u64>, body: &[Item]) -> Vec<Step> {
+        if count.node == 0 {
+            // A count the parser could not read (too large) is 0 here: it has reported it.
+            self.parser_reported(count.span, || {
+                Diagnostic::error(Code::E037, count.span, "`repeat 0` does nothing")
+                    .label("count of zero")
+                    .help("repeat at least once, or remove the block")
+            });
+        }
+        let (size, mark) = (self.size, self.diags.len());
+        let mut steps = self.commands(body, false);
+        let failed = self.diags.as_slice().iter().skip(mark).any(Diagnostic::is_error);
+        if count.node == 0 {
+            return Vec::new();
+        }
+        if count.node == 1 || steps.is_empty() || failed || self.fits(count, size).is_err() {
+            return steps;
+        }
+        for pass in 2..=count.node {
+            let mark = self.diags.len();
+            steps.extend(self.commands(body, false));
+            if self.report_pass(mark, pass, count) {
+                break;
+            }
+        }
+        steps
+    }
+
+    /// Whether `count` passes, each the size the first made since `before`, keep the plan
+    /// within [`MAX_PLAN_STEPS`] and [`MAX_PLAN_WAYPOINTS`] (E037 if not).
+    fn fits(&mut self, count: &Spanned<u64>, before: super::PlanSize) -> Checked<()> {
+        let more = usize::try_from(count.node - 1).unwrap_or(usize::MAX);
+        let grown = |now: usize, was: usize| {
+            now.saturating_sub(was)
+                .checked_mul(more)
+                .and_then(|m| m.checked_add(now))
+        };
+        let over = |total: Option<usize>, max: usize| total.is_none_or(|t| t > max).then_some(total);
+        let (steps, waypoints) = (
+            grown(self.size.steps, before.steps),
+            grown(self.size.waypoints, before.waypoints),
+        );
+        let (what, total, max) = match (over(steps, MAX_PLAN_STEPS), over(waypoints, MAX_PLAN_WAYPOINTS)) {
+            (Some(t), _) => ("steps", t, MAX_PLAN_STEPS),
+            (None, Some(t)) => ("path waypoints", t, MAX_PLAN_WAYPOINTS),
+            (None, None) => return Ok(()),
+        };
+        let made = total.map_or_else(|| "more than can be counted".to_string(), |t| t.to_string());
+        Err(self.error(
+            Diagnostic::error(
+                Code::E037,
+                count.span,
+                format!("`repeat {}` makes the plan too long", count.node),
+            )
+            .label(format!("the plan would hold {made} {what}; at most {max}"))
+            .help("repeat fewer times, or split the task into several scripts"),
+        ))
+    }
+
+    /// Emit again what a later pass (since `mark`) reported, leaving out what is already
+    /// reported and naming the pass. Whether the pass had an error.
+    fn report_pass(&mut self, mark: usize, pass: u64, count: &Spanned<u64>) -> bool {
+        let fresh = self.diags.split_off(mark);
+        let failed = fresh.iter().any(Diagnostic::is_error);
+        let known = |d: &Diagnostic, list: &[Diagnostic]| {
+            list.iter()
+                .any(|o| o.code == d.code && o.span == d.span && o.message == d.message)
+        };
+        for d in fresh {
+            if !known(&d, self.diags.as_slice()) {
+                let d = d.with_secondary(count.span, format!("on pass {pass} of {}", count.node));
+                self.diags.extend([d]);
+            }
+        }
+        failed
     }
 
     /// The step of one item; `None` for declarations and `expect`, which make none.
@@ -66,21 +192,6 @@ impl Checker<'_> {
             },
             ItemKind::ZeroSensor => StepKind::ZeroSensor,
             ItemKind::Set(s) => self.set(s)?,
-            ItemKind::Repeat { count, body } => {
-                if count.node == 0 {
-                    self.error(
-                        Diagnostic::error(Code::E037, count.span, "`repeat 0` does nothing")
-                            .label("count of zero")
-                            .help("repeat at least once, or remove the block"),
-                    );
-                }
-                // The nominal cursor after the block is that of one pass.
-                let steps = self.commands(body, false);
-                StepKind::Repeat {
-                    count: count.node,
-                    steps,
-                }
-            }
             ItemKind::Expect(list) => {
                 if !top {
                     return Err(self.error(
@@ -250,7 +361,7 @@ impl Checker<'_> {
     }
 
     /// Where a `move` goes: joint angles, a pose in a frame, or a named pose.
-    fn target(&mut self, target: &Target) -> Checked<PoseValue> {
+    pub(super) fn target(&mut self, target: &Target) -> Checked<PoseValue> {
         let n = match target {
             Target::Joints(v) => return self.joint_target(v).map(PoseValue::Joints),
             Target::Pose { frame, position, rpy } => {

@@ -1,11 +1,12 @@
-//! Declarations: task, robot, tool, frames (with cycle detection), workpieces, poses and
-//! friction. They are checked before any command: frames first, then the arm, then the
-//! rest in order, so a frame may name a parent and a joint pose an arm declared below it.
+//! Declarations: task, robot, tool, frames (with cycle detection), workpieces, poses,
+//! friction and the start. They are checked before any command: frames first, then the
+//! arm, then the rest in order, so a frame may name a parent and a joint pose an arm
+//! declared below it.
 
-use super::{rpy_rotation, sorted, Checker, PoseValue, Robot};
+use super::{rpy_rotation, sorted, Checker, Cursor, PoseValue, Robot};
 use crate::diag::{did_you_mean, Checked, Code, Diagnostic, Span};
 use crate::plan::step::*;
-use crate::robot::RobotModel;
+use crate::robot::{JointKind, RobotModel};
 use crate::syntax::ast::*;
 use crate::syntax::units::Dimension;
 use nalgebra::{Isometry3, Translation3};
@@ -87,6 +88,7 @@ impl Checker<'_> {
                     }
                 }
                 ItemKind::Pose(p) => self.pose_decl(p),
+                ItemKind::Start(_) => {}
                 ItemKind::Repeat { body, .. } => {
                     for inner in body.iter().filter(|i| is_declaration(&i.kind)) {
                         self.error(
@@ -102,6 +104,46 @@ impl Checker<'_> {
                 }
                 _ => {}
             }
+        }
+        // After the poses, so that `start NAME` may name a pose declared below it.
+        for item in items {
+            if let ItemKind::Start(target) = &item.kind {
+                self.start_decl(target, item.span);
+            }
+        }
+    }
+
+    /// `start joints (…) deg` or `start NAME` (a joint pose): where the arm is when the
+    /// script starts, declared once.
+    fn start_decl(&mut self, target: &Spanned<Target>, span: Span) {
+        if let Some((_, first)) = &self.start {
+            let first = *first;
+            self.error(
+                Diagnostic::error(Code::E023, span, "the start is declared twice")
+                    .label("second `start`")
+                    .with_secondary(first, "first declared here")
+                    .help("keep one `start` line"),
+            );
+            return;
+        }
+        let q = match self.target(&target.node) {
+            Ok(PoseValue::Joints(q)) => Ok(q),
+            Ok(PoseValue::World(_)) => Err(self.error(
+                Diagnostic::error(Code::E026, target.span, "the start needs joint positions")
+                    .label("this is a Cartesian pose")
+                    .help("write `start joints (…) deg`, or name a pose declared as `NAME = joints (…) deg`"),
+            )),
+            Err(proof) => Err(proof),
+        };
+        self.start = Some((q, span));
+    }
+
+    /// With a declared start, the tool is where those joints put it before any command.
+    pub(super) fn place_at_start(&mut self) {
+        if let (Some((Ok(q), _)), Some(robot), Some(tool)) = (&self.start, &self.robot, &self.tool) {
+            self.cursor = Some(Cursor {
+                pose: robot.model.tip_pose(q) * from_pose(&tool.tcp),
+            });
         }
     }
 
@@ -528,18 +570,25 @@ impl Checker<'_> {
             return Err(self.arm_missing(None));
         };
         let (what, dof) = (format!("a joint target of `{}`", robot.spec.name), robot.model.dof());
-        let q = self.vector(v, Dimension::Angle, dof, &what)?;
+        // An arm of prismatic joints only (a gantry) is positioned in lengths.
+        let prismatic = robot.model.joints.iter().all(|j| j.kind == JointKind::Prismatic);
+        let dim = if prismatic { Dimension::Length } else { Dimension::Angle };
+        let q = self.vector(v, dim, dof, &what)?;
         let joints = self.robot.iter().flat_map(|r| &r.model.joints);
+        let show = |x: f64| match prismatic {
+            true => format!("{:.1} mm", x * 1e3),
+            false => format!("{:.1}°", x.to_degrees()),
+        };
         let bad: Vec<String> = joints
             .zip(&q)
             .filter(|(j, qi)| **qi < j.lower - 1e-9 || **qi > j.upper + 1e-9)
             .map(|(j, qi)| {
                 format!(
-                    "`{}` = {:.1}° outside [{:.1}°, {:.1}°]",
+                    "`{}` = {} outside [{}, {}]",
                     j.name,
-                    qi.to_degrees(),
-                    j.lower.to_degrees(),
-                    j.upper.to_degrees()
+                    show(*qi),
+                    show(j.lower),
+                    show(j.upper)
                 )
             })
             .collect();
@@ -599,5 +648,6 @@ fn is_declaration(k: &ItemKind) -> bool {
             | ItemKind::Workpiece(_)
             | ItemKind::Friction(_)
             | ItemKind::Pose(_)
+            | ItemKind::Start(_)
     )
 }

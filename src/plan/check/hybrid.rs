@@ -195,6 +195,7 @@ impl Checker<'_> {
             accel,
             policy,
             gains,
+            friction: self.friction,
             limits,
             ramp,
             settle,

@@ -63,6 +63,14 @@ pub struct Checker<'a> {
     policy: Policy,
     gains: Gains,
     cursor: Option<Cursor>,
+    /// The script's `start` (joint positions) and where it is written.
+    start: Option<(Checked<Vec<f64>>, Span)>,
+    /// Whether a motion command has been checked: the first decides whether the start
+    /// must be declared (E044).
+    moved: bool,
+    /// Steps and waypoints made so far, against [`MAX_PLAN_STEPS`] and
+    /// [`MAX_PLAN_WAYPOINTS`] when a `repeat` unrolls.
+    size: PlanSize,
     /// Direction of the last approach (world), the default retreat direction is its opposite.
     last_approach: Option<Vector3<f64>>,
     /// Proof that a missing or unusable robot or tool is reported, so that commands do not
@@ -87,6 +95,7 @@ pub fn check_parsed(
 ) -> (Option<Plan>, Vec<Diagnostic>) {
     let mut c = Checker::new(source, loader, parsed);
     c.declarations(&program.items);
+    c.place_at_start();
     let steps = c.commands(&program.items, true);
     let mut diags = c.diags.into_vec();
     diags.sort_by_key(|d| (d.span.start, d.span.end));
@@ -106,6 +115,10 @@ pub fn check_parsed(
             })
         })
         .collect();
+    let start = match c.start {
+        Some((Ok(q), _)) => q,
+        _ => first_joint_target(&steps).unwrap_or_else(|| robot.model.neutral_q().as_slice().to_vec()),
+    };
     let plan = Plan {
         task: c.task.unwrap_or_default(),
         source: source.name.clone(),
@@ -113,11 +126,30 @@ pub fn check_parsed(
         tool,
         frames,
         workpieces: c.workpieces,
-        friction: c.friction,
+        start,
         steps,
         expectations: c.expectations,
     };
     (Some(plan), diags)
+}
+
+/// How large the plan has grown: steps, and waypoints of their paths.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct PlanSize {
+    steps: usize,
+    waypoints: usize,
+}
+
+/// The target of the first motion when it is a joint move (a script without `start`
+/// starts there).
+fn first_joint_target(steps: &[Step]) -> Option<Vec<f64>> {
+    steps.iter().find_map(|s| match &s.kind {
+        StepKind::MoveJoint { target, .. } => Some(Some(target.clone())),
+        StepKind::MoveLinear { .. } | StepKind::Contact { .. } | StepKind::Hybrid(_) | StepKind::Retreat { .. } => {
+            Some(None)
+        }
+        _ => None,
+    })?
 }
 
 fn rpy_rotation(v: &[f64; 3]) -> UnitQuaternion<f64> {
@@ -180,6 +212,9 @@ impl<'a> Checker<'a> {
             policy: Policy::Case1,
             gains: Gains::default(),
             cursor: None,
+            start: None,
+            moved: false,
+            size: PlanSize::default(),
             last_approach: None,
             missing_arm: None,
             expectations: Vec::new(),

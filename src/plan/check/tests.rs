@@ -96,3 +96,121 @@ fn equally_close_names_suggest_the_same_one_every_time() {
         assert_eq!(unknown.help.as_deref(), Some("did you mean `a`?"));
     }
 }
+
+const BOARD: &str = "frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg\n";
+const HOME_DEG: [f64; 6] = [0.0, 40.0, 85.0, 0.0, -35.0, 0.0];
+
+fn home() -> Vec<f64> {
+    HOME_DEG.iter().map(|d| d.to_radians()).collect()
+}
+
+fn close(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
+}
+
+#[test]
+fn a_linear_first_motion_without_a_start_is_refused_at_its_keyword() {
+    for first in [
+        "move linear to pose in board (0, 0, -0.05) m",
+        "contact in board { approach +z; until force z >= 5 N within 5 s }",
+        "wipe in board { force z 10 N; path line to (0, 0.1, 0) m; speed 0.1 m/s }",
+        "retreat 20 mm along -z in board",
+    ] {
+        let text = format!("{ARM}{BOARD}wait 1 s\n{first}\nmove to joints (0, 40, 85, 0, -35, 0) deg\n");
+        let source = SourceFile::new("t.tact", text.as_str());
+        let (plan, diags) = compile(&source, &loader());
+        assert!(plan.is_none(), "{first}");
+        assert_eq!(codes(&diags), [Code::E044], "{first}: {diags:?}");
+        assert_eq!(source.slice(diags[0].span), first.split(' ').next().unwrap());
+        assert!(diags[0].help.as_deref().unwrap().contains("`start joints (…) deg`"));
+    }
+}
+
+#[test]
+fn a_declared_start_is_where_the_plan_starts_and_where_the_tool_is() {
+    let text = format!(
+        "{ARM}{BOARD}start joints (0, 40, 85, 0, -35, 0) deg\n\
+         move linear to pose in board (0, -0.3, -0.05) m\nmove to joints (0, 30, 90, 0, -30, 0) deg\n"
+    );
+    let (plan, diags) = compiled(&text);
+    assert!(diags.is_empty(), "{diags:?}");
+    let plan = plan.unwrap();
+    assert!(close(&plan.start, &home()), "{:?}", plan.start);
+    assert!(close(&crate::runtime::initial_q(&plan, &plan.robot.model), &home()));
+}
+
+#[test]
+fn without_a_start_the_plan_starts_at_the_first_joint_move() {
+    let (plan, _) = compiled(&grind_plate());
+    let ready: Vec<f64> = [0.0f64, 35.0, 95.0, 0.0, 50.0, 0.0]
+        .iter()
+        .map(|d| d.to_radians())
+        .collect();
+    assert!(close(&plan.unwrap().start, &ready));
+}
+
+#[test]
+fn start_names_a_joint_pose_declared_anywhere_but_not_a_cartesian_one() {
+    let named = format!("{ARM}{BOARD}start ready\nready = joints (0, 40, 85, 0, -35, 0) deg\nwait 1 s\n");
+    let (plan, diags) = compiled(&named);
+    assert!(diags.is_empty(), "{diags:?}");
+    assert!(close(&plan.unwrap().start, &home()));
+
+    let cartesian = format!("{ARM}{BOARD}above = pose in board (0, 0, -0.05) m\nstart above\n");
+    let (_, diags) = compiled(&cartesian);
+    assert_eq!(codes(&diags), [Code::E026]);
+    assert_eq!(diags[0].message, "the start needs joint positions");
+
+    let twice = format!("{ARM}start joints (0, 40, 85, 0, -35, 0) deg\nstart joints (0, 0, 90, 0, 0, 0) deg\n");
+    let (_, diags) = compiled(&twice);
+    assert_eq!(codes(&diags), [Code::E023]);
+}
+
+#[test]
+fn a_repeat_that_would_make_the_plan_too_long_is_refused_at_its_count() {
+    let flat = format!("{ARM}repeat 60000 {{\n    wait 1 ms\n    wait 1 ms\n}}\n");
+    let (plan, diags) = compiled(&flat);
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E037]);
+    assert_eq!(diags[0].message, "`repeat 60000` makes the plan too long");
+    assert_eq!(diags[0].label, "the plan would hold 120000 steps; at most 100000");
+    // Nested, the passes multiply: refused at the outer count, before it unrolls.
+    let nested = format!("{ARM}repeat 1000 {{\n    repeat 1000 {{\n        wait 1 ms\n    }}\n}}\n");
+    let source = SourceFile::new("t.tact", nested.as_str());
+    let (_, diags) = compile(&source, &loader());
+    assert_eq!(codes(&diags), [Code::E037]);
+    assert_eq!(source.slice(diags[0].span), "1000");
+    assert_eq!(diags[0].span.start, nested.find("repeat 1000").unwrap() + 7);
+    // A count too large to parse is the parser's error alone.
+    let huge = format!("{ARM}repeat 99999999999999999999999 {{\n    wait 1 ms\n}}\n");
+    let (_, diags) = compiled(&huge);
+    assert_eq!(codes(&diags), [Code::E008]);
+}
+
+#[test]
+fn a_later_pass_that_leaves_the_reach_is_reported_once_naming_its_pass() {
+    // Each pass ends 20 mm further along y: some pass walks out of the arm's reach.
+    let text = format!(
+        "{ARM}{BOARD}move to joints (0, 40, 85, 0, -35, 0) deg\nmove linear to pose in board (0, -0.3, -0.05) m\n\
+         repeat 200 {{\n    wipe in board {{ force z 10 N; path raster size (0.1, 0.02) m pitch 0.02 m; speed 0.1 m/s }}\n}}\n"
+    );
+    let (plan, diags) = compiled(&text);
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E039], "{diags:?}");
+    let pass = &diags[0].secondary[0].text;
+    assert!(pass.starts_with("on pass ") && pass.ends_with(" of 200"), "{pass}");
+    let k: u64 = pass["on pass ".len()..pass.len() - " of 200".len()].parse().unwrap();
+    assert!(k > 1 && k < 200, "{k}");
+}
+
+#[test]
+fn a_repeated_line_to_a_fixed_point_has_no_length_on_its_second_pass() {
+    let text = format!(
+        "{ARM}{BOARD}move to joints (0, 40, 85, 0, -35, 0) deg\nmove linear to pose in board (0, -0.3, -0.05) m\n\
+         repeat 3 {{\n    wipe in board {{ force z 10 N; path line to (0, -0.2, 0) m; speed 0.1 m/s }}\n}}\n"
+    );
+    let (_, diags) = compiled(&text);
+    assert_eq!(codes(&diags), [Code::E033]);
+    assert_eq!(diags[0].message, "the path has zero length");
+    assert_eq!(diags[0].secondary[0].text, "on pass 2 of 3");
+}

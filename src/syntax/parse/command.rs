@@ -27,6 +27,7 @@ impl<'a> Builder<'a> {
             Rule::workpiece_decl => ItemKind::Workpiece(self.workpiece(p)?),
             Rule::friction_decl => ItemKind::Friction(self.friction_value(self.only_choice(p, "a `friction_value`")?)?),
             Rule::pose_decl => ItemKind::Pose(self.pose_decl(p)?),
+            Rule::start_decl => ItemKind::Start(self.start_decl(p)?),
             Rule::move_cmd => ItemKind::Move(self.move_cmd(p)?),
             Rule::contact_cmd => ItemKind::Contact(self.contact(p)?),
             Rule::wipe_cmd => ItemKind::Wipe(self.hybrid(p, "wipe")?),

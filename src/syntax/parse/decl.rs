@@ -1,4 +1,4 @@
-//! Declarations: robot, tool, frame, workpiece, friction and named poses.
+//! Declarations: robot, tool, frame, workpiece, friction, named poses and the start.
 
 use super::builder::Builder;
 use super::recovery::{Block, ROBOT_CLAUSES, TOOL_CLAUSES, WORKPIECE_CLAUSES};
@@ -208,6 +208,15 @@ impl<'a> Builder<'a> {
         let target = self.target(c.choice("a `pose_expr`")?)?.node;
         c.finish()?;
         Ok(PoseDecl { name, target })
+    }
+
+    /// `start_decl = { start_kw ~ target }`
+    pub(super) fn start_decl(&self, p: Pair<'a, Rule>) -> Checked<Spanned<Target>> {
+        let mut c = self.children(p);
+        c.expect(Rule::start_kw)?;
+        let target = self.target(c.choice("a `target`")?)?;
+        c.finish()?;
+        Ok(target)
     }
 
     /// `target`: `joints (…)`, `pose in FRAME (…)` or the name of a pose.

@@ -47,6 +47,7 @@ const COMMANDS: &[&str] = &[
     "frame",
     "workpiece",
     "friction",
+    "start",
     "move",
     "contact",
     "wipe",

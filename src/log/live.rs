@@ -1,0 +1,97 @@
+//! The live view: the run's channels served by the Foxglove SDK's WebSocket server on
+//! loopback (subprotocol `foxglove.sdk.v1`), and a pacer that holds the run to the wall
+//! clock so a person can watch it (`tactus run --live --realtime`).
+
+use super::LogError;
+use crate::runtime::{Recorder, RunEvent, TickRecord};
+use foxglove::websocket::{ChannelView, Client, ServerListener};
+use foxglove::{Context, PartialMetadata, RawChannel, WebSocketServerHandle};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// The port Foxglove's "Open connection" dialog suggests.
+pub const DEFAULT_PORT: u16 = 8765;
+/// Loopback only: the live view is for the person at this machine.
+pub const HOST: &str = "127.0.0.1";
+/// Time given to the clients to receive what is queued before the server stops.
+const LINGER: Duration = Duration::from_millis(300);
+
+/// A running WebSocket server on the run's context.
+pub struct LiveServer {
+    handle: WebSocketServerHandle,
+}
+
+impl LiveServer {
+    /// Serve every channel of `ctx` on `127.0.0.1:port` (0: any free port). `/plan` is
+    /// logged once at the start of the run, so a client that subscribes later gets it sent
+    /// on subscription.
+    pub fn start(
+        ctx: &Arc<Context>,
+        port: u16,
+        plan: Arc<RawChannel>,
+        plan_json: Arc<Vec<u8>>,
+    ) -> Result<LiveServer, LogError> {
+        let handle = ctx
+            .websocket_server()
+            .name("tactus")
+            .bind(HOST, port)
+            .listener(Arc::new(PlanLatch {
+                channel: plan,
+                json: plan_json,
+            }))
+            .start_blocking()
+            .map_err(|source| LogError::Serve { port, source })?;
+        Ok(LiveServer { handle })
+    }
+
+    pub fn port(&self) -> u16 {
+        self.handle.port()
+    }
+
+    /// Let connected clients drain their queues, then close their connections.
+    pub fn stop(self) {
+        if self.handle.client_count() > 0 {
+            std::thread::sleep(LINGER);
+        }
+        self.handle.stop().wait_blocking();
+    }
+}
+
+/// Sends the plan to each client that subscribes to `/plan` (and to that client only).
+struct PlanLatch {
+    channel: Arc<RawChannel>,
+    json: Arc<Vec<u8>>,
+}
+
+impl ServerListener for PlanLatch {
+    fn on_subscribe(&self, client: Client, channel: ChannelView) {
+        // Without a sink id the message would go to every sink, the MCAP file included.
+        if let (true, Some(sink)) = (channel.id() == self.channel.id(), client.sink_id()) {
+            self.channel
+                .log_with_meta_to_sink(&self.json, PartialMetadata::with_log_time(0u64), Some(sink));
+        }
+    }
+}
+
+/// Holds the run to the wall clock: each tick waits until the wall time since the first
+/// tick has caught up with the simulated time. It sleeps only when ahead by more than
+/// `SLACK`, so the OS's sleep granularity does not slow the run below real time.
+#[derive(Default)]
+pub struct Pacer {
+    start: Option<(Instant, f64)>,
+}
+
+const SLACK: Duration = Duration::from_millis(2);
+
+impl Recorder for Pacer {
+    fn tick(&mut self, record: &TickRecord) {
+        let (wall0, sim0) = *self.start.get_or_insert((Instant::now(), record.time));
+        let due = Duration::from_secs_f64((record.time - sim0).max(0.0));
+        let ahead = due.saturating_sub(wall0.elapsed());
+        if ahead > SLACK {
+            std::thread::sleep(ahead);
+        }
+    }
+
+    fn event(&mut self, _event: &RunEvent) {}
+}

@@ -1,0 +1,188 @@
+//! Stage after runtime: records a run as Foxglove messages, to an MCAP file and the live view.
+//!
+//! The control thread only copies each tick's record into a bounded channel; a writer
+//! thread owns the Foxglove channels and encodes and compresses on the other core
+//! ([`writer`]). Topics, schemas and rates: docs/log.md.
+
+pub mod live;
+pub mod mcap;
+/// Plots of each hybrid step (`tactus run --plot`); not part of the log's messages.
+pub mod plot;
+mod scene;
+pub mod schema;
+pub mod series;
+mod writer;
+
+use crate::plan::Plan;
+use crate::runtime::{Recorder, RunEvent, TickRecord};
+use foxglove::{Context, FoxgloveError};
+use std::path::PathBuf;
+use std::sync::mpsc::{channel, sync_channel, Receiver, SyncSender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use thiserror::Error;
+pub use writer::{WriterStats, TOPICS};
+
+/// Rate of the 3D topics (`/tf`, `/scene`) per simulated second; the signal topics are
+/// logged every control tick (1 kHz).
+pub const RATE_3D: f64 = 50.0;
+/// Records handed over at once: one wake-up of the writer per batch, not per tick (a
+/// wake-up is a system call of a few µs). 64 ticks is 64 ms of lag at real time.
+const BATCH: usize = 64;
+/// Batches the control thread may be ahead of the writer before it waits (about 1 KB a record).
+const QUEUE: usize = 64;
+
+/// Where a run's messages go.
+#[derive(Clone, Debug, Default)]
+pub struct LogOptions {
+    /// Write an MCAP file here (it must not exist).
+    pub file: Option<PathBuf>,
+    /// Serve the live view on this loopback port (0: any free port).
+    pub live_port: Option<u16>,
+}
+
+#[derive(Debug, Error)]
+pub enum LogError {
+    #[error("`{}` already exists; remove it or choose another log file", .0.display())]
+    Exists(PathBuf),
+    #[error("cannot create `{}`: {source}", path.display())]
+    Create { path: PathBuf, source: FoxgloveError },
+    #[error("cannot finish writing `{}`: {source}", path.display())]
+    Close { path: PathBuf, source: FoxgloveError },
+    #[error("cannot serve the live view on {host}:{port}: {source}", host = live::HOST)]
+    Serve { port: u16, source: FoxgloveError },
+    #[error("cannot set up the log: {0}")]
+    Setup(FoxgloveError),
+    #[error("cannot serialise the plan for /plan: {0}")]
+    Plan(#[from] serde_json::Error),
+    #[error("the log writer thread failed; the log is incomplete")]
+    Writer,
+}
+
+/// CPU time the calling thread has used so far, s (`None` where the OS cannot tell). With
+/// it `tactus bench sim` tells the control thread's share of logging's cost from the
+/// writer's, which the wall clock alone cannot when another process has the second core.
+pub fn thread_cpu_time() -> Option<f64> {
+    #[cfg(unix)]
+    {
+        let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+        // SAFETY: clock_gettime only writes the timespec it is handed, which lives here.
+        let ok = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) } == 0;
+        ok.then_some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
+    }
+    #[cfg(not(unix))]
+    {
+        None
+    }
+}
+
+/// What a finished log holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogReport {
+    pub stats: WriterStats,
+    /// Size of the MCAP file, bytes (0 without a file).
+    pub bytes: u64,
+}
+
+/// The run's recorder: hands every tick and event to the writer thread, in order.
+pub struct RunLog {
+    /// The batch being filled, the way to the writer, and emptied batches coming back.
+    batch: Vec<writer::Record>,
+    records: Option<SyncSender<Vec<writer::Record>>>,
+    spare: Receiver<Vec<writer::Record>>,
+    writer: Option<JoinHandle<WriterStats>>,
+    file: Option<mcap::McapFile>,
+    live: Option<live::LiveServer>,
+    /// Owns the channels and sinks of this run only (not the SDK's global context).
+    _context: Arc<Context>,
+}
+
+impl RunLog {
+    /// Open the sinks `options` name and start the writer thread for `plan`.
+    pub fn start(plan: &Plan, options: &LogOptions) -> Result<RunLog, LogError> {
+        let context = Context::new();
+        let channels = writer::Channels::new(&context).map_err(LogError::Setup)?;
+        let plan_json = Arc::new(serde_json::to_vec(plan)?);
+        let file = match &options.file {
+            Some(path) => Some(mcap::McapFile::create(&context, path)?),
+            None => None,
+        };
+        let live = match options.live_port {
+            Some(port) => Some(live::LiveServer::start(
+                &context,
+                port,
+                channels.plan.clone(),
+                plan_json.clone(),
+            )?),
+            None => None,
+        };
+        let writer = writer::Writer::new(plan, channels, plan_json, RATE_3D);
+        let (records, received) = sync_channel(QUEUE);
+        let (recycle, spare) = channel();
+        let thread = std::thread::Builder::new()
+            .name("tactus-log".into())
+            .spawn(move || writer.run(received, recycle))
+            .map_err(|e| LogError::Setup(FoxgloveError::IoError(e)))?;
+        Ok(RunLog {
+            batch: Vec::with_capacity(BATCH),
+            records: Some(records),
+            spare,
+            writer: Some(thread),
+            file,
+            live,
+            _context: context,
+        })
+    }
+
+    /// The live view's port (the one chosen when asked for port 0).
+    pub fn live_port(&self) -> Option<u16> {
+        self.live.as_ref().map(live::LiveServer::port)
+    }
+
+    /// Wait for the writer to log everything, finish the file, stop the server.
+    pub fn finish(mut self) -> Result<LogReport, LogError> {
+        self.flush();
+        self.records = None;
+        let stats = self.writer.take().map(JoinHandle::join);
+        let bytes = match self.file.take() {
+            Some(f) => f.close()?,
+            None => 0,
+        };
+        if let Some(live) = self.live.take() {
+            live.stop();
+        }
+        match stats {
+            Some(Ok(stats)) => Ok(LogReport { stats, bytes }),
+            _ => Err(LogError::Writer),
+        }
+    }
+
+    fn push(&mut self, record: writer::Record) {
+        self.batch.push(record);
+        if self.batch.len() >= BATCH {
+            self.flush();
+        }
+    }
+
+    /// Hand the batch to the writer (waiting while it is `QUEUE` batches behind).
+    fn flush(&mut self) {
+        let next = self.spare.try_recv().unwrap_or_else(|_| Vec::with_capacity(BATCH));
+        let full = std::mem::replace(&mut self.batch, next);
+        // A writer that is gone has failed; `finish` says so. The run goes on regardless.
+        if let Some(tx) = &self.records {
+            if tx.send(full).is_err() {
+                self.records = None;
+            }
+        }
+    }
+}
+
+impl Recorder for RunLog {
+    fn tick(&mut self, record: &TickRecord) {
+        self.push(writer::Record::Tick(*record));
+    }
+
+    fn event(&mut self, event: &RunEvent) {
+        self.push(writer::Record::Event(event.clone()));
+    }
+}

@@ -1,0 +1,469 @@
+//! `tactus run --plot DIR`: one figure per hybrid step (`wipe`, `follow edge`), as SVG and
+//! PNG, of the kind of the seed's Figs. 8–9 (docs/method.md §14): the normal force against
+//! its target, the moments, the tool's tilt against the surface and the control input over
+//! the step, with its moving phase — the ticks the run summary's figures are over — shaded.
+//!
+//! Text is drawn with the DejaVu Sans font built into the binary, so plots render the same
+//! on a headless machine without fonts or fontconfig.
+
+use super::series::{Row, StepSeries};
+use crate::plan::Plan;
+use crate::runtime::RunSummary;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+use thiserror::Error;
+
+mod raster;
+
+/// Figure size, pixels (the SVG's user units).
+const SIZE: (u32, u32) = (1200, 1500);
+/// Height of the header with the title and the step's figures.
+const HEADER: u32 = 110;
+/// Points drawn per line at most: min/max per bucket keeps every peak visible.
+const MAX_POINTS: usize = 2400;
+const FONT: &str = "sans-serif";
+/// Tick labels per axis, about.
+const X_LABELS: usize = 12;
+const Y_LABELS: usize = 6;
+
+#[derive(Debug, Error)]
+pub enum PlotError {
+    #[error("cannot create the plot folder `{}`: {source}", path.display())]
+    Folder { path: PathBuf, source: std::io::Error },
+    #[error("cannot write plots into `{}`: {source}", path.display())]
+    Unwritable { path: PathBuf, source: std::io::Error },
+    #[error("cannot draw `{}`: {message}", path.display())]
+    Draw { path: PathBuf, message: String },
+}
+
+/// Create `dir` and make sure files can be written into it, before a run that would
+/// otherwise find out only at its end.
+pub fn prepare_dir(dir: &Path) -> Result<(), PlotError> {
+    std::fs::create_dir_all(dir).map_err(|source| PlotError::Folder {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let probe = dir.join(format!(".tactus-plot-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|source| PlotError::Unwritable {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    // Removing the probe may fail on odd file systems; the plots can still be written.
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// Draw every recorded hybrid step into `dir` as `<script>-step<N>-<command>-line<L>.svg`
+/// and `.png`; returns the files written.
+pub fn write(dir: &Path, plan: &Plan, steps: &[StepSeries], summary: &RunSummary) -> Result<Vec<PathBuf>, PlotError> {
+    register_fonts();
+    let stem = Path::new(&plan.source)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("run")
+        .to_string();
+    let mut written = Vec::new();
+    for s in steps {
+        let figure = Figure::new(plan, s, summary);
+        let name = format!(
+            "{stem}-step{}-{}-line{}",
+            s.step + 1,
+            s.command.replace(' ', "-"),
+            s.source.line
+        );
+        let svg = dir.join(format!("{name}.svg"));
+        let png = dir.join(format!("{name}.png"));
+        render(&svg, &figure, SVGBackend::new(&svg, SIZE).into_drawing_area())?;
+        let bitmap = raster::Raster::new(BitMapBackend::new(&png, SIZE)).map_err(|e| PlotError::Draw {
+            path: png.clone(),
+            message: e.to_string(),
+        })?;
+        render(&png, &figure, bitmap.into_drawing_area())?;
+        written.extend([svg, png]);
+    }
+    Ok(written)
+}
+
+fn register_fonts() {
+    static FONTS: Once = Once::new();
+    FONTS.call_once(|| {
+        // The bundled fonts are valid TrueType files: these cannot fail.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// One line of a panel.
+struct Line {
+    label: String,
+    color: RGBColor,
+    dashed: bool,
+    points: Vec<(f64, f64)>,
+}
+
+/// One chart of the figure: a title, the unit of its y axis and its lines.
+struct Panel {
+    title: String,
+    unit: &'static str,
+    lines: Vec<Line>,
+    /// Keep 0 inside the y range (magnitudes such as the tilt).
+    from_zero: bool,
+}
+
+/// Everything drawn for one step, computed before any backend is touched.
+struct Figure {
+    header: Vec<String>,
+    time: (f64, f64),
+    moving: Option<(f64, f64)>,
+    stop: Option<f64>,
+    panels: Vec<Panel>,
+}
+
+const BLUE_: RGBColor = RGBColor(31, 119, 180);
+const ORANGE: RGBColor = RGBColor(255, 127, 14);
+const GREEN_: RGBColor = RGBColor(44, 160, 44);
+const RED_: RGBColor = RGBColor(214, 39, 40);
+const PURPLE: RGBColor = RGBColor(148, 103, 189);
+const BROWN: RGBColor = RGBColor(140, 86, 75);
+const GREY: RGBColor = RGBColor(90, 90, 90);
+const AXES: [&str; 3] = ["x", "y", "z"];
+const AXIS_COLORS: [RGBColor; 3] = [RED_, GREEN_, PURPLE];
+const JOINT_COLORS: [RGBColor; 7] = [BLUE_, ORANGE, GREEN_, RED_, PURPLE, BROWN, RGBColor(227, 119, 194)];
+
+impl Figure {
+    fn new(plan: &Plan, s: &StepSeries, summary: &RunSummary) -> Figure {
+        Figure {
+            header: header(plan, s, summary),
+            time: time_axis(s),
+            moving: s.moving_phase(),
+            stop: s.stop.as_ref().map(|st| st.time),
+            panels: vec![
+                force_panel(s),
+                moment_panel(s),
+                tilt_panel(s),
+                command_panel(s),
+                torque_panel(s),
+            ],
+        }
+    }
+}
+
+/// The step's time span; after a stop a little more, so that the stop's line shows.
+fn time_axis(s: &StepSeries) -> (f64, f64) {
+    let end = s.end.max(s.start + 1e-3);
+    let pad = if s.stop.is_some() { 0.015 * (end - s.start) } else { 0.0 };
+    (s.start, end + pad)
+}
+
+/// Title, the step's settings, and the figures of its moving phase (which the run summary
+/// reports too).
+fn header(plan: &Plan, s: &StepSeries, summary: &RunSummary) -> Vec<String> {
+    let mut lines = vec![format!(
+        "{} — step {}: {} (line {})",
+        plan.task,
+        s.step + 1,
+        s.command,
+        s.source.line
+    )];
+    let metrics = summary.steps.get(s.step).and_then(|r| r.metrics.as_ref());
+    if let Some(m) = metrics {
+        lines.push(format!(
+            "{} · policy {} · speed {:.2} m/s · normal force target {:.1} N",
+            plan.source,
+            m.policy.name(),
+            m.speed,
+            m.target()
+        ));
+    }
+    match (s.moving_phase(), s.rms_force_error(), s.peak_tilt()) {
+        (Some((a, b)), Some(rms), Some(tilt)) => {
+            let target = metrics.map_or(0.0, |m| m.target()).max(1e-9);
+            lines.push(format!(
+                "moving phase (shaded, {:.3} s, {} ticks): RMS force error {rms:.3} N ({:.1} %), peak tilt {:.3}°",
+                b - a,
+                s.counted().count(),
+                100.0 * rms / target,
+                tilt.to_degrees()
+            ));
+        }
+        _ => lines.push("the step stopped before it moved: no moving phase".to_string()),
+    }
+    if let Some(stop) = &s.stop {
+        lines.push(format!("PROTECTIVE STOP (red line): {stop}"));
+    }
+    lines
+}
+
+fn force_panel(s: &StepSeries) -> Panel {
+    let mut lines = Vec::new();
+    for i in (0..3).filter(|&i| s.switching.s_f[i] == 1) {
+        lines.push(line(s, format!("F{} measured", AXES[i]), BLUE_, false, |r| {
+            r.applied[i]
+        }));
+        lines.push(line(s, format!("F{} target", AXES[i]), GREY, true, |r| r.target[i]));
+    }
+    Panel {
+        title: "Normal force on the force-controlled axes (task frame)".into(),
+        unit: "force (N)",
+        lines,
+        from_zero: false,
+    }
+}
+
+fn moment_panel(s: &StepSeries) -> Panel {
+    let mut lines: Vec<Line> = (0..3)
+        .map(|i| {
+            line(s, format!("M{} measured", AXES[i]), AXIS_COLORS[i], false, |r| {
+                r.applied[3 + i]
+            })
+        })
+        .collect();
+    for i in (0..3).filter(|&i| s.switching.s_m[i] == 1) {
+        lines.push(line(s, format!("M{} target", AXES[i]), AXIS_COLORS[i], true, |r| {
+            r.target[3 + i]
+        }));
+    }
+    Panel {
+        title: "Moments about the TCP (task frame)".into(),
+        unit: "moment (N·m)",
+        lines,
+        from_zero: false,
+    }
+}
+
+fn tilt_panel(s: &StepSeries) -> Panel {
+    let mut lines = vec![line(s, "tilt".into(), ORANGE, false, |r| r.tilt.to_degrees())];
+    let peak = s.rows.iter().map(|r| r.tilt).fold(0.0, f64::max);
+    let mut title = "Tilt of the tool face against the surface".to_string();
+    if let Some(limit) = s.limits.map(|l| l.tilt) {
+        title.push_str(&format!(" (limit {:.1}°)", limit.to_degrees()));
+        // The limit line only where the tilt comes near it: else it squashes the curve.
+        if peak > 0.4 * limit {
+            let (a, b) = (s.start, s.end);
+            lines.push(Line {
+                label: "tilt limit".into(),
+                color: RED_,
+                dashed: true,
+                points: vec![(a, limit.to_degrees()), (b, limit.to_degrees())],
+            });
+        }
+    }
+    Panel {
+        title,
+        unit: "tilt (°)",
+        lines,
+        from_zero: true,
+    }
+}
+
+fn command_panel(s: &StepSeries) -> Panel {
+    let lines = (0..3)
+        .filter(|&i| s.switching.s_f[i] == 1)
+        .map(|i| line(s, format!("S·F_fm {}", AXES[i]), BLUE_, false, |r| r.force_command[i]))
+        .collect();
+    Panel {
+        title: "Control input: the force loop's command S·F_fm on the force axes".into(),
+        unit: "force (N)",
+        lines,
+        from_zero: false,
+    }
+}
+
+fn torque_panel(s: &StepSeries) -> Panel {
+    let lines = (0..s.dof.min(JOINT_COLORS.len()))
+        .map(|j| line(s, format!("τ{}", j + 1), JOINT_COLORS[j], false, |r| r.tau[j]))
+        .collect();
+    Panel {
+        title: "Control input: joint torques".into(),
+        unit: "torque (N·m)",
+        lines,
+        from_zero: false,
+    }
+}
+
+fn line(s: &StepSeries, label: String, color: RGBColor, dashed: bool, value: impl Fn(&Row) -> f64) -> Line {
+    Line {
+        label,
+        color,
+        dashed,
+        points: decimate(&s.rows, value),
+    }
+}
+
+/// At most [`MAX_POINTS`] points: each bucket of rows gives its minimum and its maximum, in
+/// time order, so spikes and the peak survive.
+fn decimate(rows: &[Row], value: impl Fn(&Row) -> f64) -> Vec<(f64, f64)> {
+    let bucket = rows.len().div_ceil(MAX_POINTS / 2).max(1);
+    if bucket <= 2 {
+        return rows.iter().map(|r| (r.time, value(r))).collect();
+    }
+    let mut out = Vec::with_capacity(MAX_POINTS);
+    for chunk in rows.chunks(bucket) {
+        let v = |r: &&Row| value(r);
+        let lo = chunk.iter().min_by(|a, b| v(a).total_cmp(&v(b)));
+        let hi = chunk.iter().max_by(|a, b| v(a).total_cmp(&v(b)));
+        if let (Some(lo), Some(hi)) = (lo, hi) {
+            let (first, second) = if lo.time <= hi.time { (lo, hi) } else { (hi, lo) };
+            out.push((first.time, value(first)));
+            out.push((second.time, value(second)));
+        }
+    }
+    out
+}
+
+/// The corner of the chart where the fewest points lie, for the legend (upper right when
+/// all are equal).
+fn legend_corner(p: &Panel, (t0, t1): (f64, f64), (lo, hi): (f64, f64)) -> SeriesLabelPosition {
+    let (w, h) = (0.25 * (t1 - t0), 0.35 * (hi - lo));
+    let corners = [
+        (SeriesLabelPosition::UpperRight, t1 - w, t1, hi - h, hi),
+        (SeriesLabelPosition::UpperLeft, t0, t0 + w, hi - h, hi),
+        (SeriesLabelPosition::LowerRight, t1 - w, t1, lo, lo + h),
+        (SeriesLabelPosition::LowerLeft, t0, t0 + w, lo, lo + h),
+    ];
+    let count = |&(_, a, b, c, d): &(SeriesLabelPosition, f64, f64, f64, f64)| {
+        p.lines
+            .iter()
+            .flat_map(|l| &l.points)
+            .filter(|(t, v)| (a..=b).contains(t) && (c..=d).contains(v))
+            .count()
+    };
+    let best = corners.iter().min_by_key(|c| count(c)).map(|c| c.0.clone());
+    best.unwrap_or(SeriesLabelPosition::UpperRight)
+}
+
+/// A tick label with as many decimals as the tick spacing (about `step`) needs, and no
+/// "-0.0".
+fn tick_label(v: f64, step: f64) -> String {
+    let decimals = (-step.log10().floor()).clamp(0.0, 6.0) as usize;
+    let text = format!("{v:.decimals$}");
+    if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        text.trim_start_matches('-').to_string()
+    } else {
+        text
+    }
+}
+
+/// The y range of a panel with a margin; a flat signal gets a visible band.
+fn y_range(p: &Panel) -> (f64, f64) {
+    let values = p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.1));
+    let (mut lo, mut hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    if p.from_zero {
+        lo = lo.min(0.0);
+    }
+    let span = hi - lo;
+    let pad = if span < 1e-9 {
+        0.5 * lo.abs().max(hi.abs()).max(1e-3)
+    } else {
+        0.08 * span
+    };
+    hi += pad;
+    if !(p.from_zero && lo >= 0.0) {
+        lo -= pad;
+    }
+    (lo, hi)
+}
+
+fn render<DB: DrawingBackend>(path: &Path, f: &Figure, root: DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| PlotError::Draw {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    draw(f, &root).map_err(err)?;
+    root.present().map_err(err)
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn draw<DB: DrawingBackend>(f: &Figure, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let (header, body) = root.split_vertically(HEADER);
+    for (i, text) in f.header.iter().enumerate() {
+        let style = if i == 0 {
+            (FONT, 26, FontStyle::Bold).into_font().color(&BLACK)
+        } else if text.starts_with("PROTECTIVE STOP") {
+            (FONT, 17, FontStyle::Bold).into_font().color(&RED_)
+        } else {
+            (FONT, 17).into_font().color(&BLACK)
+        };
+        let y = if i == 0 { 10 } else { 22 + 21 * i as i32 };
+        header.draw_text(text, &style, (24, y))?;
+    }
+    let areas = body.split_evenly((f.panels.len(), 1));
+    for (i, (p, area)) in f.panels.iter().zip(&areas).enumerate() {
+        draw_panel(f, p, area, i + 1 == f.panels.len())?;
+    }
+    Ok(())
+}
+
+fn draw_panel<DB: DrawingBackend>(f: &Figure, p: &Panel, area: &DrawingArea<DB, Shift>, last: bool) -> DrawResult<DB> {
+    let (lo, hi) = y_range(p);
+    let mut chart = ChartBuilder::on(area)
+        .margin_left(16)
+        .margin_right(24)
+        .margin_top(6)
+        .caption(&p.title, (FONT, 18, FontStyle::Bold))
+        .x_label_area_size(if last { 48 } else { 26 })
+        .y_label_area_size(78)
+        .build_cartesian_2d(f.time.0..f.time.1, lo..hi)?;
+    let (y_step, x_step) = ((hi - lo) / Y_LABELS as f64, (f.time.1 - f.time.0) / X_LABELS as f64);
+    let y_label = |v: &f64| tick_label(*v, y_step);
+    let x_label = |v: &f64| tick_label(*v, x_step);
+    let mut mesh = chart.configure_mesh();
+    mesh.y_desc(p.unit)
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(205, 205, 205))
+        .x_labels(X_LABELS)
+        .y_labels(Y_LABELS)
+        .y_label_formatter(&y_label)
+        .x_label_formatter(&x_label);
+    if last {
+        mesh.x_desc("run time t (s)");
+    }
+    mesh.draw()?;
+    if let Some((a, b)) = f.moving {
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(a, lo), (b, hi)],
+            RGBColor(70, 130, 220).mix(0.10).filled(),
+        )))?;
+    }
+    for l in &p.lines {
+        let style = l.color.stroke_width(2);
+        let anno = if l.dashed {
+            chart.draw_series(DashedLineSeries::new(l.points.iter().copied(), 8, 5, style))?
+        } else {
+            chart.draw_series(LineSeries::new(l.points.iter().copied(), style))?
+        };
+        let (color, dashed) = (l.color, l.dashed);
+        anno.label(l.label.as_str()).legend(move |(x, y)| {
+            let style = color.stroke_width(3);
+            // A dashed line's sample is dashed too: two strokes with a gap.
+            let (first, gap) = if dashed { (9, 13) } else { (22, 22) };
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (first, 0)], style)
+                + PathElement::new(vec![(gap, 0), (22, 0)], style)
+        });
+    }
+    if let Some(t) = f.stop {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(t, lo), (t, hi)],
+            RED_.stroke_width(2),
+        )))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(legend_corner(p, f.time, (lo, hi)))
+        .label_font((FONT, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .draw()
+}

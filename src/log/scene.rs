@@ -1,0 +1,356 @@
+//! The 3D topics: `/tf` (where every frame is) and `/scene` (what to draw in those frames),
+//! built from the plan's robot model, tool and workpieces and one tick's record.
+//!
+//! Geometry is attached to the frames (`frame_locked`), so the arm moves with `/tf`; every
+//! `/scene` message carries the whole scene, so a viewer that joins late sees everything.
+
+use crate::plan::{from_pose, Plan, ShapeSpec};
+use crate::robot::RobotModel;
+use crate::runtime::TickRecord;
+use foxglove::messages::{
+    ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, Pose, Quaternion,
+    SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
+};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3 as V3};
+
+/// The root of the frame tree: the robot base.
+pub const WORLD: &str = "world";
+/// Arrow length per newton of force in `/scene`, m/N (10 N draws 10 cm).
+pub const ARROW_M_PER_N: f64 = 0.01;
+/// Forces below this are not drawn, N.
+const ARROW_MIN_N: f64 = 0.05;
+/// Radius of the contact markers, m.
+const CONTACT_MARKER: f64 = 0.006;
+
+const ARM: Color = rgba(0.55, 0.62, 0.72, 1.0);
+const HUB: Color = rgba(0.35, 0.40, 0.48, 1.0);
+const TOOL: Color = rgba(0.95, 0.55, 0.15, 1.0);
+const PART: Color = rgba(0.92, 0.92, 0.88, 0.85);
+const CONTACT: Color = rgba(0.90, 0.10, 0.10, 1.0);
+const MEASURED: Color = rgba(0.10, 0.75, 0.25, 1.0);
+const COMMANDED: Color = rgba(0.15, 0.35, 0.95, 1.0);
+
+const fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
+    Color { r, g, b, a }
+}
+
+/// A straight piece of the arm between two joint origins, drawn as a cylinder in `frame`.
+struct Segment {
+    frame: String,
+    from: V3<f64>,
+    to: V3<f64>,
+    radius: f64,
+}
+
+/// Everything about the scene that the plan fixes, prepared once per run.
+pub struct Scene {
+    model: RobotModel,
+    links: Vec<String>,
+    segments: Vec<Segment>,
+    /// Joint axes in their body frames, for the hubs drawn at each joint.
+    hubs: Vec<(V3<f64>, f64)>,
+    tool_shape: ShapeSpec,
+    tool_pose: Isometry3<f64>,
+    /// Corners of the tool's working face in the TCP frame, by quadrant bit (see
+    /// [`crate::plant::ContactReading::corners`]).
+    face_corners: [V3<f64>; 4],
+    /// Work frames as declared (nominal) and workpieces where they really are (actual).
+    fixed: Vec<(String, Isometry3<f64>)>,
+    parts: Vec<(String, ShapeSpec)>,
+    bodies: Vec<Isometry3<f64>>,
+}
+
+impl Scene {
+    pub fn new(plan: &Plan) -> Scene {
+        let model = plan.robot.model.clone();
+        let n = model.dof();
+        let links: Vec<String> = (1..=n).map(|i| format!("link{i}")).collect();
+        // Thicker at the base, thinner at the wrist, like the bundled URDF's visuals.
+        let radius = |i: usize| 0.06 - 0.025 * i as f64 / n.max(1) as f64;
+        let mut segments = Vec::with_capacity(n + 1);
+        let first = model
+            .joints
+            .first()
+            .map_or(V3::zeros(), |j| j.origin.translation.vector);
+        segments.push(Segment {
+            frame: WORLD.into(),
+            from: V3::zeros(),
+            to: first,
+            radius: radius(0) + 0.01,
+        });
+        for (i, link) in links.iter().enumerate() {
+            let next = model
+                .joints
+                .get(i + 1)
+                .map_or(model.tip_offset.translation.vector, |j| j.origin.translation.vector);
+            segments.push(Segment {
+                frame: link.clone(),
+                from: V3::zeros(),
+                to: next,
+                radius: radius(i),
+            });
+        }
+        let hubs = model
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| (j.axis.into_inner(), radius(i) * 1.2))
+            .collect();
+        let fixed = plan
+            .frames
+            .iter()
+            .map(|f| (frame_id(&f.name), from_pose(&f.pose)))
+            .chain(
+                plan.workpieces
+                    .iter()
+                    .map(|w| (workpiece_id(&w.name), from_pose(&w.actual))),
+            )
+            .collect();
+        let parts = plan
+            .workpieces
+            .iter()
+            .map(|w| (workpiece_id(&w.name), w.shape.clone()))
+            .collect();
+        let (hx, hy) = face_half_extents(&plan.tool.shape);
+        Scene {
+            bodies: vec![Isometry3::identity(); n],
+            model,
+            links,
+            segments,
+            hubs,
+            tool_shape: plan.tool.shape.clone(),
+            tool_pose: plan.tool.shape_pose(),
+            face_corners: [
+                V3::new(-hx, -hy, 0.0),
+                V3::new(hx, -hy, 0.0),
+                V3::new(-hx, hy, 0.0),
+                V3::new(hx, hy, 0.0),
+            ],
+            fixed,
+            parts,
+        }
+    }
+
+    /// Every frame in the world at this tick: the links at the record's joint angles, the
+    /// flange, the TCP, the tool face as it really is (simulator only), the nominal work
+    /// frames and the actual workpieces.
+    pub fn transforms(&mut self, r: &TickRecord) -> FrameTransforms {
+        let stamp = timestamp(r.time);
+        let n = self.model.dof();
+        self.model.body_poses(&r.q.as_slice()[..n], &mut self.bodies);
+        let flange = self
+            .bodies
+            .last()
+            .map_or(self.model.tip_offset, |b| b * self.model.tip_offset);
+        let mut transforms = Vec::with_capacity(n + 4 + self.fixed.len());
+        let mut push = |child: &str, pose: &Isometry3<f64>| {
+            transforms.push(FrameTransform {
+                timestamp: Some(stamp),
+                parent_frame_id: WORLD.into(),
+                child_frame_id: child.into(),
+                translation: Some(vector(&pose.translation.vector)),
+                rotation: Some(quaternion(&pose.rotation)),
+            })
+        };
+        for (link, pose) in self.links.iter().zip(&self.bodies) {
+            push(link, pose);
+        }
+        push("flange", &flange);
+        push("tcp", &r.tcp);
+        if let Some(face) = &r.tool_face {
+            push("tool_face", face);
+        }
+        for (name, pose) in &self.fixed {
+            push(name, pose);
+        }
+        FrameTransforms { transforms }
+    }
+
+    /// The whole scene at this tick: arm, tool, workpieces, the loaded corners of the tool
+    /// face, and the measured (green) and commanded (blue) force at the TCP.
+    pub fn update(&self, r: &TickRecord) -> SceneUpdate {
+        let stamp = timestamp(r.time);
+        let entity = |id: &str, frame: &str| SceneEntity {
+            timestamp: Some(stamp),
+            frame_id: frame.into(),
+            id: id.into(),
+            frame_locked: true,
+            ..Default::default()
+        };
+        let mut entities = Vec::with_capacity(self.segments.len() + self.parts.len() + 3);
+        for (i, s) in self.segments.iter().enumerate() {
+            let mut e = entity(&format!("arm/{i}"), &s.frame);
+            e.cylinders.push(segment_cylinder(s));
+            if let Some((axis, r)) = i.checked_sub(1).and_then(|j| self.hubs.get(j)) {
+                e.cylinders.push(hub(axis, *r));
+            }
+            entities.push(e);
+        }
+        let mut tool = entity("tool", "flange");
+        push_shape(&mut tool, &self.tool_shape, &self.tool_pose, TOOL);
+        entities.push(tool);
+        for (id, shape) in &self.parts {
+            let mut e = entity(id, id);
+            // The part's surface is at its frame's origin; the solid lies along +z.
+            let centre = Isometry3::translation(0.0, 0.0, 0.5 * shape.depth());
+            push_shape(&mut e, shape, &centre, PART);
+            entities.push(e);
+        }
+        if r.tool_face.is_some() {
+            let mut contact = entity("contact", "tool_face");
+            let loaded = r.contact.map_or(0, |c| if c.touching() { c.corners } else { 0 });
+            for (bit, corner) in self.face_corners.iter().enumerate() {
+                if loaded & (1 << bit) != 0 {
+                    contact.spheres.push(SpherePrimitive {
+                        pose: Some(pose(&Isometry3::translation(corner.x, corner.y, corner.z))),
+                        size: Some(vec3(V3::repeat(2.0 * CONTACT_MARKER))),
+                        color: Some(CONTACT),
+                    });
+                }
+            }
+            entities.push(contact);
+        }
+        let mut forces = entity("forces", WORLD);
+        let at = r.tcp.translation.vector;
+        for (wrench, color) in [(&r.measured, MEASURED), (&r.force_command, COMMANDED)] {
+            let f = r.task_frame * V3::new(wrench[0], wrench[1], wrench[2]);
+            if let Some(a) = arrow(&at, &f, color) {
+                forces.arrows.push(a);
+            }
+        }
+        entities.push(forces);
+        SceneUpdate {
+            deletions: Vec::new(),
+            entities,
+        }
+    }
+}
+
+/// Frame id of a work frame, as the script names it.
+pub fn frame_id(name: &str) -> String {
+    format!("frame/{name}")
+}
+
+/// Frame id of a workpiece's real surface frame.
+pub fn workpiece_id(name: &str) -> String {
+    format!("workpiece/{name}")
+}
+
+/// Half extents of the tool's working face (its +z face) along the tool's x and y.
+fn face_half_extents(shape: &ShapeSpec) -> (f64, f64) {
+    match shape {
+        ShapeSpec::Box { size } => (0.5 * size[0], 0.5 * size[1]),
+        // The quadrant markers sit on the rim, at 45°.
+        ShapeSpec::Cylinder { radius, .. } => (radius / 2f64.sqrt(), radius / 2f64.sqrt()),
+        ShapeSpec::Sphere { radius } => (0.2 * radius, 0.2 * radius),
+    }
+}
+
+fn push_shape(e: &mut SceneEntity, shape: &ShapeSpec, at: &Isometry3<f64>, color: Color) {
+    let p = Some(pose(at));
+    match shape {
+        ShapeSpec::Box { size } => e.cubes.push(CubePrimitive {
+            pose: p,
+            size: Some(vec3(V3::from(*size))),
+            color: Some(color),
+        }),
+        ShapeSpec::Cylinder { radius, length } => e.cylinders.push(CylinderPrimitive {
+            pose: p,
+            size: Some(vec3(V3::new(2.0 * radius, 2.0 * radius, *length))),
+            bottom_scale: 1.0,
+            top_scale: 1.0,
+            color: Some(color),
+        }),
+        ShapeSpec::Sphere { radius } => e.spheres.push(SpherePrimitive {
+            pose: p,
+            size: Some(vec3(V3::repeat(2.0 * radius))),
+            color: Some(color),
+        }),
+    }
+}
+
+/// A cylinder from `from` to `to` (a cylinder primitive's axis is its z).
+fn segment_cylinder(s: &Segment) -> CylinderPrimitive {
+    let d = s.to - s.from;
+    let length = d.norm().max(1e-3);
+    let rotation = UnitQuaternion::rotation_between(&V3::z(), &d)
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&V3::x_axis(), std::f64::consts::PI));
+    let centre = Isometry3::from_parts(Translation3::from(s.from + 0.5 * d), rotation);
+    CylinderPrimitive {
+        pose: Some(pose(&centre)),
+        size: Some(vec3(V3::new(2.0 * s.radius, 2.0 * s.radius, length))),
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color: Some(ARM),
+    }
+}
+
+/// A short, wider cylinder along a joint's axis at its origin: where the joint turns.
+fn hub(axis: &V3<f64>, radius: f64) -> CylinderPrimitive {
+    let rotation = UnitQuaternion::rotation_between(&V3::z(), axis).unwrap_or_else(UnitQuaternion::identity);
+    CylinderPrimitive {
+        pose: Some(pose(&Isometry3::from_parts(Translation3::identity(), rotation))),
+        size: Some(vec3(V3::new(2.0 * radius, 2.0 * radius, 2.0 * radius))),
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color: Some(HUB),
+    }
+}
+
+/// An arrow with its tail at `at` along the force `f` (world), or none for a negligible force.
+fn arrow(at: &V3<f64>, f: &V3<f64>, color: Color) -> Option<ArrowPrimitive> {
+    let magnitude = f.norm();
+    if !(magnitude.is_finite() && magnitude > ARROW_MIN_N) {
+        return None;
+    }
+    // An arrow primitive points along its pose's +x.
+    let rotation = UnitQuaternion::rotation_between(&V3::x(), f)
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&V3::z_axis(), std::f64::consts::PI));
+    let length = magnitude * ARROW_M_PER_N;
+    Some(ArrowPrimitive {
+        pose: Some(pose(&Isometry3::from_parts(Translation3::from(*at), rotation))),
+        shaft_length: 0.8 * length,
+        shaft_diameter: 0.004,
+        head_length: 0.2 * length,
+        head_diameter: 0.010,
+        color: Some(color),
+    })
+}
+
+/// Simulated time as a Foxglove timestamp (seconds since the run's start, read as since 1970).
+pub fn timestamp(t: f64) -> Timestamp {
+    let ns = nanos(t);
+    Timestamp::new(
+        u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX),
+        (ns % 1_000_000_000) as u32,
+    )
+}
+
+/// Simulated time in nanoseconds since the run's start: the log time of every message.
+pub fn nanos(t: f64) -> u64 {
+    (t.max(0.0) * 1e9).round() as u64
+}
+
+pub fn pose(p: &Isometry3<f64>) -> Pose {
+    Pose {
+        position: Some(vector(&p.translation.vector)),
+        orientation: Some(quaternion(&p.rotation)),
+    }
+}
+
+fn vector(v: &V3<f64>) -> Vector3 {
+    Vector3 { x: v.x, y: v.y, z: v.z }
+}
+
+fn vec3(v: V3<f64>) -> Vector3 {
+    vector(&v)
+}
+
+fn quaternion(q: &UnitQuaternion<f64>) -> Quaternion {
+    Quaternion {
+        x: q.i,
+        y: q.j,
+        z: q.k,
+        w: q.w,
+    }
+}

@@ -1,0 +1,389 @@
+//! MCAP logs and the live view (`tactus run --log`, `--live`): what a file holds, read back
+//! with the `mcap` crate (and Python's `mcap` when installed), determinism, and a WebSocket
+//! client against a live run.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
+
+use foxglove::Decode;
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const WIPE: &str = "programs/wipe_whiteboard.tact";
+
+fn tactus(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run tactus")
+}
+
+/// A fresh path for a log file (removed if a previous test run left it).
+fn scratch(name: &str) -> PathBuf {
+    let p = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("log-test-{}-{name}.mcap", std::process::id()));
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+/// Run `program` with `--log` into a fresh file; its stdout and the file's bytes.
+fn logged_run(program: &str, name: &str) -> (String, Vec<u8>) {
+    let path = scratch(name);
+    let out = tactus(&["run", program, "--log", path.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{program}: {stderr}");
+    assert!(stderr.contains("messages"), "the log line on stderr: {stderr}");
+    let bytes = std::fs::read(&path).expect("the log file");
+    let _ = std::fs::remove_file(&path);
+    (String::from_utf8(out.stdout).unwrap(), bytes)
+}
+
+/// Topic → schema name, from the summary section.
+fn schemas(mcap: &[u8]) -> BTreeMap<String, String> {
+    let summary = mcap::Summary::read(mcap).unwrap().expect("a summary section");
+    assert!(!summary.chunk_indexes.is_empty(), "chunked, with chunk indexes");
+    summary
+        .channels
+        .values()
+        .map(|c| {
+            (
+                c.topic.clone(),
+                c.schema.as_ref().map_or(String::new(), |s| s.name.clone()),
+            )
+        })
+        .collect()
+}
+
+fn messages(mcap: &[u8]) -> Vec<mcap::Message<'static>> {
+    mcap::MessageStream::new(mcap)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap()
+}
+
+/// The simulated duration the summary's first line states (`task "…": 8.716 s simulated`).
+fn duration(summary: &str) -> f64 {
+    let first = summary.lines().next().unwrap();
+    let s = first.rsplit(": ").next().unwrap();
+    s.split(' ').next().unwrap().parse().unwrap()
+}
+
+const EXPECTED_SCHEMAS: [(&str, &str); 11] = [
+    ("/controller", "controller.Controller"),
+    ("/events", "foxglove.Log"),
+    ("/joints", "joints.Joints"),
+    ("/plan", "tactus.Plan"),
+    ("/pose/reference", "foxglove.PoseInFrame"),
+    ("/pose/tcp", "foxglove.PoseInFrame"),
+    ("/pose/virtual_target", "foxglove.PoseInFrame"),
+    ("/scene", "foxglove.SceneUpdate"),
+    ("/tf", "foxglove.FrameTransforms"),
+    ("/wrench/command", "wrench.Wrench"),
+    ("/wrench/measured", "wrench.Wrench"),
+];
+
+#[test]
+fn the_log_has_every_topic_at_its_rate_and_the_steps_in_order() {
+    let (summary, bytes) = logged_run(WIPE, "wipe");
+    let expected: BTreeMap<String, String> = EXPECTED_SCHEMAS
+        .iter()
+        .map(|(t, s)| (t.to_string(), s.to_string()))
+        .collect();
+    assert_eq!(schemas(&bytes), expected);
+
+    let all = messages(&bytes);
+    let mut count: HashMap<&str, usize> = HashMap::new();
+    let mut last_time: HashMap<&str, u64> = HashMap::new();
+    for m in &all {
+        let topic = m.channel.topic.as_str();
+        *count.entry(topic).or_default() += 1;
+        let previous = last_time.insert(topic, m.log_time).unwrap_or(0);
+        assert!(m.log_time >= previous, "{topic}: log time goes back");
+    }
+    let seconds = duration(&summary);
+    let ticks = (seconds * 1000.0).round() as usize;
+    for topic in [
+        "/pose/tcp",
+        "/pose/reference",
+        "/pose/virtual_target",
+        "/wrench/measured",
+        "/wrench/command",
+        "/joints",
+        "/controller",
+    ] {
+        assert_eq!(
+            count[topic], ticks,
+            "{topic}: one message per 1 kHz tick over {seconds} s"
+        );
+    }
+    for topic in ["/tf", "/scene"] {
+        let expected = seconds * 50.0;
+        assert!(
+            (count[topic] as f64 - expected).abs() <= 2.0,
+            "{topic}: {} at 50 Hz",
+            count[topic]
+        );
+    }
+    assert_eq!(count["/plan"], 1);
+    let last = all.iter().map(|m| m.log_time).max().unwrap();
+    assert_eq!(last, (seconds * 1e9).round() as u64, "log time is simulated time in ns");
+
+    let plan = all.iter().find(|m| m.channel.topic == "/plan").unwrap();
+    assert_eq!(plan.log_time, 0);
+    let plan: serde_json::Value = serde_json::from_slice(&plan.data).unwrap();
+    assert_eq!(plan["task"], "wipe whiteboard");
+
+    let started: Vec<String> = all
+        .iter()
+        .filter(|m| m.channel.topic == "/events")
+        .map(|m| foxglove::messages::Log::decode(&m.data[..]).unwrap())
+        .filter(|l| l.message.contains("started"))
+        .map(|l| {
+            assert_eq!(l.file, WIPE);
+            format!("{} {}", l.message.split('`').nth(1).unwrap(), l.line)
+        })
+        .collect();
+    assert_eq!(
+        started,
+        [
+            "move 44",
+            "move linear 45",
+            "zero sensor 47",
+            "contact 50",
+            "wipe 56",
+            "retreat 70",
+            "move 71"
+        ]
+    );
+}
+
+#[test]
+fn the_transforms_place_the_tcp_where_the_pose_topic_says() {
+    let (_, bytes) = logged_run(WIPE, "tf");
+    let all = messages(&bytes);
+    let tf = all.iter().rfind(|m| m.channel.topic == "/tf").unwrap();
+    let tf = foxglove::messages::FrameTransforms::decode(&tf.data[..]).unwrap();
+    let frames: BTreeSet<&str> = tf.transforms.iter().map(|t| t.child_frame_id.as_str()).collect();
+    for f in [
+        "link1",
+        "link6",
+        "flange",
+        "tcp",
+        "tool_face",
+        "frame/board",
+        "workpiece/whiteboard",
+    ] {
+        assert!(frames.contains(f), "/tf has `{f}`: {frames:?}");
+    }
+    let at = |name: &str| {
+        let t = tf.transforms.iter().find(|t| t.child_frame_id == name).unwrap();
+        t.translation.unwrap()
+    };
+    // The real board stands 2 mm farther away than the declared frame: the deviation shows.
+    assert!((at("workpiece/whiteboard").x - at("frame/board").x - 0.002).abs() < 1e-9);
+    let time = all.iter().rfind(|m| m.channel.topic == "/tf").unwrap().log_time;
+    let pose = all
+        .iter()
+        .find(|m| m.channel.topic == "/pose/tcp" && m.log_time == time)
+        .unwrap();
+    let pose = foxglove::messages::PoseInFrame::decode(&pose.data[..]).unwrap();
+    let p = pose.pose.unwrap().position.unwrap();
+    let tcp = at("tcp");
+    assert!((p.x - tcp.x).abs() + (p.y - tcp.y).abs() + (p.z - tcp.z).abs() < 1e-12);
+}
+
+#[test]
+fn two_runs_log_identical_messages() {
+    let (_, a) = logged_run(WIPE, "det-a");
+    let (_, b) = logged_run(WIPE, "det-b");
+    let (a, b) = (messages(&a), messages(&b));
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(
+            (&x.channel.topic, x.log_time, x.sequence),
+            (&y.channel.topic, y.log_time, y.sequence),
+            "message {i}"
+        );
+        assert!(x.data == y.data, "message {i} on {} differs", x.channel.topic);
+    }
+}
+
+#[test]
+fn logging_does_not_change_the_run() {
+    let plain = tactus(&["run", WIPE]);
+    assert_eq!(plain.status.code(), Some(0));
+    let (logged, _) = logged_run(WIPE, "same");
+    assert_eq!(String::from_utf8(plain.stdout).unwrap(), logged);
+}
+
+#[test]
+fn every_program_runs_with_a_log() {
+    for program in [
+        "programs/wipe_whiteboard.tact",
+        "programs/grind_plate.tact",
+        "programs/deburr_edge.tact",
+    ] {
+        let (_, bytes) = logged_run(program, program.rsplit('/').next().unwrap());
+        assert_eq!(schemas(&bytes).len(), EXPECTED_SCHEMAS.len(), "{program}");
+    }
+}
+
+#[test]
+fn an_existing_log_file_is_refused_and_left_alone() {
+    let path = scratch("exists");
+    std::fs::write(&path, b"keep me").unwrap();
+    let out = tactus(&["run", WIPE, "--log", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("already exists"), "{stderr}");
+    assert!(out.stdout.is_empty(), "nothing was run");
+    assert_eq!(std::fs::read(&path).unwrap(), b"keep me");
+    let _ = std::fs::remove_file(&path);
+}
+
+/// Python's `mcap` reader (installed by `.ci/run`) sees the same schema names.
+#[test]
+fn python_mcap_reads_the_schema_names() {
+    let available = Command::new("python3")
+        .args(["-c", "import mcap"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !available {
+        eprintln!("skipped: python3 with the `mcap` package is not installed");
+        return;
+    }
+    let (_, bytes) = logged_run(WIPE, "python");
+    let path = scratch("python-read");
+    std::fs::write(&path, bytes).unwrap();
+    let script = "import sys\nfrom mcap.reader import make_reader\n\
+        with open(sys.argv[1], 'rb') as f:\n    s = make_reader(f).get_summary()\n\
+        for c in sorted(s.channels.values(), key=lambda c: c.topic):\n    print(c.topic, s.schemas[c.schema_id].name)\n";
+    let out = Command::new("python3")
+        .args(["-c", script, path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_file(&path);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let expected: String = EXPECTED_SCHEMAS.iter().map(|(t, s)| format!("{t} {s}\n")).collect();
+    assert_eq!(String::from_utf8(out.stdout).unwrap(), expected);
+}
+
+/// A Foxglove client's view of a live run: `tactus run --live --port 0 --realtime` prints
+/// its port, a client asking for `foxglove.sdk.v1` gets the channel advertisements,
+/// subscribes to all, receives a message on each, and the run ends by itself.
+#[test]
+fn the_live_view_serves_every_topic_to_a_websocket_client() {
+    use tungstenite::client::IntoClientRequest;
+    use tungstenite::Message;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args(["run", WIPE, "--live", "--port", "0", "--realtime"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut url = None;
+    for _ in 0..20 {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap() == 0 {
+            break;
+        }
+        url = line
+            .split_whitespace()
+            .find(|w| w.starts_with("ws://127.0.0.1:"))
+            .map(str::to_string);
+        if url.is_some() {
+            break;
+        }
+    }
+    let url = url.expect("the live view's address on stderr");
+    // Keep reading stderr so the run never blocks on a full pipe.
+    std::thread::spawn(move || std::io::copy(&mut stderr, &mut std::io::sink()));
+
+    let mut request = url.as_str().into_client_request().unwrap();
+    request
+        .headers_mut()
+        .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+    let (mut socket, response) = tungstenite::connect(request).unwrap();
+    assert_eq!(response.headers()["Sec-WebSocket-Protocol"], "foxglove.sdk.v1");
+    if let tungstenite::stream::MaybeTlsStream::Plain(tcp) = socket.get_ref() {
+        tcp.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    }
+
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut topics: HashMap<u32, String> = HashMap::new(); // subscription id → topic
+    let mut received: BTreeSet<String> = BTreeSet::new();
+    while Instant::now() < deadline && (topics.is_empty() || received.len() < topics.len()) {
+        let Ok(msg) = socket.read() else { break };
+        match msg {
+            Message::Text(text) => {
+                let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+                if v["op"] != "advertise" {
+                    continue;
+                }
+                let mut subscriptions = Vec::new();
+                for c in v["channels"].as_array().unwrap() {
+                    let id = topics.len() as u32 + 1;
+                    topics.insert(id, c["topic"].as_str().unwrap().to_string());
+                    subscriptions.push(serde_json::json!({"id": id, "channelId": c["id"]}));
+                }
+                let subscribe = serde_json::json!({"op": "subscribe", "subscriptions": subscriptions});
+                socket.send(Message::text(subscribe.to_string())).unwrap();
+            }
+            Message::Binary(data) if data.first() == Some(&1) && data.len() >= 13 => {
+                let id = u32::from_le_bytes(data[1..5].try_into().unwrap());
+                if let Some(topic) = topics.get(&id) {
+                    received.insert(topic.clone());
+                }
+            }
+            _ => {}
+        }
+    }
+    let advertised: BTreeSet<String> = topics.values().cloned().collect();
+    let expected: BTreeSet<String> = EXPECTED_SCHEMAS.iter().map(|(t, _)| t.to_string()).collect();
+    assert_eq!(advertised, expected, "the advertised channels");
+    assert_eq!(received, expected, "a message on every topic");
+    drop(socket);
+
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "the live run ends by itself");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success());
+}
+
+/// `docs/foxglove-layout.json` plots fields that the log has: each path's topic is logged
+/// and each field name is in that topic's schema.
+#[test]
+fn the_foxglove_layout_plots_logged_fields() {
+    let layout: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string("docs/foxglove-layout.json").unwrap()).unwrap();
+    let (_, bytes) = logged_run(WIPE, "layout");
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let schema = |topic: &str| {
+        let c = summary.channels.values().find(|c| c.topic == topic);
+        c.and_then(|c| c.schema.clone()).map(|s| s.data.to_vec())
+    };
+    let configs = layout["configById"].as_object().unwrap();
+    assert!(configs.keys().any(|k| k.starts_with("3D!")), "a 3D panel");
+    let mut paths = 0;
+    for (id, config) in configs.iter().filter(|(k, _)| k.starts_with("Plot!")) {
+        for p in config["paths"].as_array().unwrap() {
+            let path = p["value"].as_str().unwrap();
+            let (topic, fields) = path.split_once('.').unwrap();
+            let data = schema(topic).unwrap_or_else(|| panic!("{id}: `{topic}` is not logged"));
+            for field in fields.split('.') {
+                let found = data.windows(field.len()).any(|w| w == field.as_bytes());
+                assert!(found, "{id}: `{path}`: no field `{field}` in the schema");
+            }
+            paths += 1;
+        }
+    }
+    assert!(paths >= 4, "the normal force and the moments are plotted");
+}

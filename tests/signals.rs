@@ -1,0 +1,111 @@
+//! Ctrl-C and SIGTERM during `tactus run`: the arm stops at the next tick with an E060
+//! "interrupted", the outputs are finished (summary JSON, MCAP log with its index) and the
+//! exit status is 130 or 143.
+#![cfg(unix)]
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The whiteboard program with a ten-minute wait after its first move: still running when
+/// the signal comes.
+fn long_script(name: &str) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("tactus-signals-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(dir.join("robots")).unwrap();
+    std::fs::copy(root.join("programs/robots/rpy6.urdf"), dir.join("robots/rpy6.urdf")).unwrap();
+    let text = std::fs::read_to_string(root.join("programs/wipe_whiteboard.tact")).unwrap();
+    let first_move = "move to home speed 30 deg/s\n";
+    assert!(text.contains(first_move));
+    let path = dir.join("long.tact");
+    std::fs::write(
+        &path,
+        text.replacen(first_move, &format!("{first_move}wait 600 s\n"), 1),
+    )
+    .unwrap();
+    path
+}
+
+/// Start the run, wait until its first step is reported, send `signal`; the exit status,
+/// standard output and standard error.
+fn interrupt(script: &Path, extra: &[&str], signal: libc::c_int) -> (Option<i32>, String, String) {
+    let mut child: Child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .arg("run")
+        .arg(script)
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut seen = String::new();
+    while !seen.contains("step 1/") {
+        let mut line = String::new();
+        assert!(stderr.read_line(&mut line).unwrap() > 0, "the run ended early:\n{seen}");
+        seen.push_str(&line);
+    }
+    let pid = libc::pid_t::try_from(child.id()).unwrap();
+    // SAFETY: a signal to the child this test spawned and still owns.
+    assert_eq!(unsafe { libc::kill(pid, signal) }, 0);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("the run did not stop within 60 s of the signal");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    stderr.read_to_string(&mut seen).unwrap();
+    let mut stdout = String::new();
+    child.stdout.take().unwrap().read_to_string(&mut stdout).unwrap();
+    (status.code(), stdout, seen)
+}
+
+#[test]
+fn sigint_stops_the_arm_with_e060_and_exit_130() {
+    let script = long_script("int");
+    let (code, stdout, stderr) = interrupt(&script, &[], libc::SIGINT);
+    assert_eq!(code, Some(130), "{stderr}");
+    assert!(stderr.contains("error[E060]: interrupted at t = "), "{stderr}");
+    assert!(stderr.contains("protective stop during this `wait`"), "{stderr}");
+    assert!(
+        stderr.contains("the run was interrupted (Ctrl-C or SIGTERM)"),
+        "{stderr}"
+    );
+    assert!(stdout.contains("STOPPED: interrupted"), "{stdout}");
+    let last = stdout.lines().last().unwrap();
+    assert!(
+        last.starts_with("protective stop at t = ") && last.ends_with(": interrupted"),
+        "{stdout}"
+    );
+    let _ = std::fs::remove_dir_all(script.parent().unwrap());
+}
+
+/// SIGTERM, with every output on: the summary JSON says so and the MCAP log is complete
+/// (its summary section, with the index, is written at the end).
+#[test]
+fn sigterm_exits_143_and_finishes_the_outputs() {
+    let script = long_script("term");
+    let dir = script.parent().unwrap();
+    let (json, log) = (dir.join("summary.json"), dir.join("run.mcap"));
+    let args = ["--summary", json.to_str().unwrap(), "--log", log.to_str().unwrap()];
+    let (code, _, stderr) = interrupt(&script, &args, libc::SIGTERM);
+    assert_eq!(code, Some(143), "{stderr}");
+    assert!(stderr.contains("error[E060]: interrupted at t = "), "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["status"], "stopped");
+    assert_eq!(v["stop"]["reason"]["kind"], "interrupted");
+    assert_eq!(v["stop"]["command"], "wait");
+    let bytes = std::fs::read(&log).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap();
+    assert!(
+        summary.is_some_and(|s| !s.chunk_indexes.is_empty()),
+        "the log has no index"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
