@@ -310,3 +310,44 @@ fn expect_statistics_compute_what_they_name() {
     assert_eq!(e[6].measured, Some(m.moment.max));
     assert!(!summary.ok());
 }
+
+#[test]
+fn two_force_axes_report_each_axis_and_no_friction_ratio() {
+    // Pressing 10 N into the board and 2 N along its x while sliding along y: the force
+    // error is reported per axis, and "sensed friction" (tangential over normal) is not
+    // defined with two force axes, so it is not printed.
+    let p = exact_plan(
+        "wipe in board { force x 2 N, z 10 N; moment x 0 Nm, y 0 Nm; path line to (0, 0.0, 0) m; speed 0.05 m/s; accel 0.5 m/s^2 }\n",
+    );
+    let summary = tactus::runtime::run(&p, Default::default()).expect("run");
+    let text = summary.to_string();
+    let m = summary
+        .steps
+        .iter()
+        .find_map(|s| s.metrics.as_ref())
+        .expect("wipe metrics");
+    assert_eq!(m.force_axes(), 2);
+    assert!(m.axis_error[0].count > 0 && m.axis_error[2].count > 0 && m.axis_error[1].count == 0);
+    assert!(text.contains("force error per axis: x RMS"), "{text}");
+    assert!(text.contains("; z RMS"), "{text}");
+    assert_eq!(m.friction_ratio(), None);
+    assert!(!text.contains("sensed friction"), "{text}");
+}
+
+#[test]
+fn a_stopped_step_reports_where_the_arm_stopped() {
+    let p = plan("wipe_whiteboard");
+    let options = tactus::runtime::RunOptions {
+        policy: Some(tactus::plan::Policy::Case2),
+        ..Default::default()
+    };
+    let summary = tactus::runtime::run(&p, options).expect("run");
+    let stop = summary.stop.as_ref().expect("case 2 tips over");
+    assert_eq!(stop.arm.q.len(), 6);
+    let text = summary.to_string();
+    assert!(text.contains("STOPPED: tilt limit"), "{text}");
+    assert!(text.contains("stopped at joints ("), "{text}");
+    // The statistics gathered up to the stop are still reported.
+    let m = summary.steps.iter().find_map(|s| s.metrics.as_ref()).expect("metrics");
+    assert!(m.samples > 0 && text.contains("policy case2"), "{text}");
+}

@@ -39,6 +39,7 @@ struct Measured {
     tilt: f64,
     touching: bool,
     corners: Option<u32>,
+    points: Option<usize>,
     /// The tool's force on the part split against the (real, if known) surface normal:
     /// tangential and normal magnitude.
     tangential: f64,
@@ -63,6 +64,7 @@ impl<P: Plant> Session<'_, P> {
         let dt = self.plant.period();
         let metrics = out.insert(HybridMetrics::new(policy, speed, h.force_ref, h.switching));
         metrics.min_corners = self.plant.observer().map(|_| 4);
+        metrics.face_tool = matches!(self.plan.tool.shape, crate::plan::ShapeSpec::Box { .. });
         let total = layout.settle + layout.profile.duration() + MOVE_SETTLE;
         let ticks = (total / dt).ceil() as usize;
         let mut lost_for = 0.0;
@@ -92,6 +94,9 @@ impl<P: Plant> Session<'_, P> {
             metrics.record(&m.applied, m.tilt, m.touching, deviation, dt);
             if let (true, Some(c)) = (m.touching, m.corners) {
                 metrics.record_corners(c);
+            }
+            if let (true, Some(n)) = (m.touching, m.points) {
+                metrics.record_points(n);
             }
             // Sensed friction: tangential over normal contact force while cruising.
             if a == 0.0 && v > 0.0 && m.touching {
@@ -217,6 +222,7 @@ impl<P: Plant> Session<'_, P> {
                     tilt,
                     touching: contact.touching(),
                     corners: Some(contact.corner_count()),
+                    points: Some(contact.points),
                     tangential,
                     normal,
                 }
@@ -233,6 +239,7 @@ impl<P: Plant> Session<'_, P> {
                     tilt,
                     touching: normal > CONTACT_FRACTION * target,
                     corners: None,
+                    points: None,
                     tangential,
                     normal,
                 }

@@ -182,6 +182,10 @@ impl<'a, P: Plant> Session<'a, P> {
                     time: self.plant.time(),
                     command,
                     source: step.span,
+                    arm: Box::new(stop::ArmAtStop {
+                        q: self.state().q.as_slice()[..self.ctrl.model.dof()].to_vec(),
+                        tcp: self.current_pose().translation.vector.into(),
+                    }),
                 }),
                 _ => None,
             };

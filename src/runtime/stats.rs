@@ -22,7 +22,8 @@ impl Default for Stats {
             sum_sq: 0.0,
             min: f64::INFINITY,
             max: f64::NEG_INFINITY,
-            last: f64::NAN,
+            // Never read while the series is empty; a number so that equal runs compare equal.
+            last: 0.0,
         }
     }
 }

@@ -49,6 +49,15 @@ pub struct Stop {
     /// The command that was executing.
     pub command: &'static str,
     pub source: SourceRef,
+    /// Where the arm was when it stopped.
+    pub arm: Box<ArmAtStop>,
+}
+
+/// Joint positions (rad, m) and the TCP position (world, m) at a stop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmAtStop {
+    pub q: Vec<f64>,
+    pub tcp: [f64; 3],
 }
 
 impl Stop {
@@ -88,6 +97,20 @@ impl Stop {
             StopReason::Control(_) | StopReason::Plant { .. } => "the controller cannot go on from this state".into(),
             StopReason::Interrupted => "the run was interrupted (Ctrl-C or SIGTERM)".into(),
         }
+    }
+}
+
+impl Stop {
+    /// `stopped at joints (10.0, 35.2, …) deg, TCP (0.612, 0.000, 0.450) m`.
+    pub fn arm_text(&self) -> String {
+        let q: Vec<String> = self.arm.q.iter().map(|v| format!("{:.1}", v.to_degrees())).collect();
+        format!(
+            "stopped at joints ({}) deg, TCP ({:.3}, {:.3}, {:.3}) m",
+            q.join(", "),
+            self.arm.tcp[0],
+            self.arm.tcp[1],
+            self.arm.tcp[2]
+        )
     }
 }
 

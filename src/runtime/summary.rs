@@ -39,6 +39,14 @@ pub struct HybridMetrics {
     /// Fewest face corners that carried load at one tick while moving (4: flat face);
     /// `None` when the plant cannot tell (a real arm has no observer).
     pub min_corners: Option<u32>,
+    /// Whether the tool has a flat rectangular face (a box), so that "corners" mean
+    /// something; round tools (cylinder, sphere) report contact points instead.
+    pub face_tool: bool,
+    /// Fewest and most contact points carrying load at one tick while touching (`None`:
+    /// the plant cannot tell).
+    pub contact_points: Option<(usize, usize)>,
+    /// The force error on each force-controlled axis separately (task frame x, y, z), N.
+    pub axis_error: [Stats; 3],
     /// Σ tangential and Σ normal contact force while cruising at constant speed.
     pub friction_tangential: f64,
     pub friction_normal: f64,
@@ -59,6 +67,9 @@ impl HybridMetrics {
             path_error: Stats::default(),
             contact_loss: 0.0,
             min_corners: None,
+            face_tool: true,
+            contact_points: None,
+            axis_error: [Stats::default(); 3],
             friction_tangential: 0.0,
             friction_normal: 0.0,
         }
@@ -70,7 +81,9 @@ impl HybridMetrics {
         let mut force2 = 0.0;
         for i in 0..3 {
             if self.switching.s_f[i] == 1 {
-                err2 += (applied[i] - self.force_ref[i]).powi(2);
+                let e = applied[i] - self.force_ref[i];
+                self.axis_error[i].push(e.abs());
+                err2 += e.powi(2);
                 force2 += applied[i].powi(2);
             }
         }
@@ -89,14 +102,27 @@ impl HybridMetrics {
         self.min_corners = Some(self.min_corners.map_or(corners, |c| c.min(corners)));
     }
 
+    pub fn record_points(&mut self, points: usize) {
+        self.contact_points = Some(
+            self.contact_points
+                .map_or((points, points), |(lo, hi)| (lo.min(points), hi.max(points))),
+        );
+    }
+
+    /// Force-controlled axes.
+    pub fn force_axes(&self) -> usize {
+        self.switching.s_f.iter().filter(|s| **s == 1).count()
+    }
+
     pub fn record_friction(&mut self, tangential: f64, normal: f64) {
         self.friction_tangential += tangential;
         self.friction_normal += normal;
     }
 
-    /// Sensed friction coefficient while cruising (`None` before any cruise sample).
+    /// Sensed friction coefficient while cruising (`None` before any cruise sample, and
+    /// with more than one force axis, where tangential and normal are not defined).
     pub fn friction_ratio(&self) -> Option<f64> {
-        (self.friction_normal > 0.0).then(|| self.friction_tangential / self.friction_normal)
+        (self.friction_normal > 0.0 && self.force_axes() == 1).then(|| self.friction_tangential / self.friction_normal)
     }
 
     pub fn mean_error(&self) -> f64 {
@@ -280,16 +306,32 @@ impl fmt::Display for RunSummary {
                     f,
                     "      peak tilt {:.3}°, {}, contact lost {:.3} s, max path deviation {:.2} mm{}",
                     m.peak_tilt().to_degrees(),
-                    match m.min_corners {
-                        Some(4) => "face contact throughout (4 corners)".to_string(),
-                        Some(c) => format!("down to {c} corner(s) in contact"),
-                        None => "corners not observed".to_string(),
-                    },
+                    contact_text(m),
                     m.contact_loss,
                     m.max_deviation() * 1e3,
                     m.friction_ratio()
                         .map_or(String::new(), |mu| format!(", sensed friction μ {mu:.3}"))
                 )?;
+                if m.force_axes() > 1 {
+                    let axes: Vec<String> = (0..3)
+                        .filter(|i| m.switching.s_f[*i] == 1)
+                        .map(|i| {
+                            let e = &m.axis_error[i];
+                            format!(
+                                "{} RMS {:.3} N, max {:.3} N",
+                                ["x", "y", "z"][i],
+                                e.rms().unwrap_or(0.0),
+                                e.get(Statistic::Max).unwrap_or(0.0)
+                            )
+                        })
+                        .collect();
+                    writeln!(f, "      force error per axis: {}", axes.join("; "))?;
+                }
+            }
+            if let (StepOutcome::Stopped(_), Some(stop)) = (&s.outcome, &self.stop) {
+                if stop.source.line == s.line {
+                    writeln!(f, "      {}", stop.arm_text())?;
+                }
             }
         }
         if self.saturated_ticks > 0 {
@@ -393,5 +435,21 @@ impl StepOutcome {
             StepOutcome::Skipped(r) => format!("skipped: {r}"),
             StepOutcome::Stopped(r) => format!("STOPPED: {r}"),
         }
+    }
+}
+
+/// How the tool touched: corners of a flat face, or contact points of a round tool.
+fn contact_text(m: &HybridMetrics) -> String {
+    if m.face_tool {
+        return match m.min_corners {
+            Some(4) => "face contact throughout (4 corners)".to_string(),
+            Some(c) => format!("down to {c} corner(s) in contact"),
+            None => "corners not observed".to_string(),
+        };
+    }
+    match m.contact_points {
+        Some((lo, hi)) if lo == hi => format!("{lo} contact point(s)"),
+        Some((lo, hi)) => format!("{lo} to {hi} contact points"),
+        None => "contact points not observed".to_string(),
     }
 }

@@ -57,6 +57,9 @@ struct StopJson<'a> {
     time: f64,
     command: &'static str,
     span: SourceRef,
+    /// Joint positions (rad, m) and the TCP position (world, m) at the stop.
+    q: &'a [f64],
+    tcp: [f64; 3],
 }
 
 impl<'a> From<&'a Stop> for StopJson<'a> {
@@ -68,6 +71,8 @@ impl<'a> From<&'a Stop> for StopJson<'a> {
             time: stop.time,
             command: stop.command,
             span: stop.source,
+            q: &stop.arm.q,
+            tcp: stop.arm.tcp,
         }
     }
 }
@@ -184,7 +189,9 @@ impl Serialize for HybridMetrics {
             tilt: (&self.tilt).into(),
             path_error: (&self.path_error).into(),
             contact_loss: self.contact_loss,
-            min_corners: self.min_corners,
+            min_corners: self.min_corners.filter(|_| self.face_tool),
+            contact_points: self.contact_points,
+            axis_error: std::array::from_fn(|i| (self.switching.s_f[i] == 1).then(|| (&self.axis_error[i]).into())),
             sensed_friction: self.friction_ratio(),
             friction_tangential: self.friction_tangential,
             friction_normal: self.friction_normal,
@@ -215,8 +222,13 @@ struct MetricsJson {
     path_error: StatsJson,
     /// s.
     contact_loss: f64,
-    /// Fewest face corners in contact at one tick (`null`: the plant cannot tell).
+    /// Fewest face corners in contact at one tick (`null`: the plant cannot tell, or the
+    /// tool is round).
     min_corners: Option<u32>,
+    /// Fewest and most contact points at one tick while touching (`null`: not observed).
+    contact_points: Option<(usize, usize)>,
+    /// The force error on each task axis, N (`null` on position-controlled axes).
+    axis_error: [Option<StatsJson>; 3],
     /// Tangential over normal force while cruising (`null`: no cruise sample).
     sensed_friction: Option<f64>,
     /// Σ of the tangential and the normal contact force while cruising, N.
