@@ -175,3 +175,59 @@ fn a_closed_output_pipe_is_not_a_panic() {
     );
     assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
 }
+
+#[test]
+fn robot_ik_solves_a_tcp_pose_in_a_script_frame() {
+    let script = "programs/wipe_whiteboard.tact";
+    let out = tactus(&[
+        "robot",
+        "ik",
+        "--script",
+        script,
+        "--frame",
+        "board",
+        "--pose",
+        "0,-0.2,-0.05,0,0,10",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    let q: Vec<f64> = serde_json::from_value(v["q"].clone()).expect("q");
+    assert_eq!(q.len(), 6);
+    // The solution puts the script's TCP at the pose in `board` (m, deg).
+    let plan: serde_json::Value = serde_json::from_slice(&tactus(&["compile", script]).stdout).expect("plan JSON");
+    let plan: tactus::plan::Plan = serde_json::from_value(plan).expect("plan");
+    let board = plan.frames.iter().find(|f| f.name == "board").expect("board");
+    let tcp = plan.robot.model.tip_pose(&q) * tactus::plan::step::from_pose(&plan.tool.tcp);
+    let want = tactus::plan::step::from_pose(&board.pose)
+        * nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(0.0, -0.2, -0.05),
+            nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, 10f64.to_radians()),
+        );
+    assert!((tcp.translation.vector - want.translation.vector).norm() < 1e-4);
+    assert!(tcp.rotation.angle_to(&want.rotation) < 1e-4);
+    let far = tactus(&[
+        "robot",
+        "ik",
+        "--script",
+        script,
+        "--frame",
+        "board",
+        "--pose",
+        "0,0,-3,0,0,0",
+    ]);
+    assert_eq!(far.status.code(), Some(1));
+    let unknown = tactus(&[
+        "robot",
+        "ik",
+        "--script",
+        script,
+        "--frame",
+        "nope",
+        "--pose",
+        "0,0,0,0,0,0",
+    ]);
+    assert_eq!(unknown.status.code(), Some(2));
+    let help = String::from_utf8_lossy(&tactus(&["robot", "ik", "--help"]).stdout).to_string();
+    assert!(help.contains("--script") && help.contains("in deg"), "{help}");
+}

@@ -1,5 +1,6 @@
 //! `tactus robot info|ik`: inspect a URDF the way Tactus sees it.
 
+use crate::plan::step::from_pose;
 use crate::robot::ik::IkOptions;
 use crate::robot::RobotModel;
 use clap::Subcommand;
@@ -27,15 +28,32 @@ with the tip link's origin as reference point. The mass matrix is that of the ri
         #[arg(long)]
         json: bool,
     },
-    /// Inverse kinematics (eq. 6, docs/method.md §4): joint angles for a tip pose.
+    /// Inverse kinematics (eq. 6, docs/method.md §4): joint angles for a tip pose, or for a
+    /// TCP pose in a script's frame.
+    #[command(
+        after_help = "With URDF, --pose is the tip link's pose in the robot base frame: x,y,z in m, \
+roll,pitch,yaw in rad (URDF convention: fixed axes x, then y, then z). With --script FILE \
+--frame NAME instead, the script's robot and tool are used and --pose is the tool centre \
+point's pose in the frame NAME (or `world`), in the script's units: x,y,z in m and \
+roll,pitch,yaw in deg, as in `pose in NAME (x, y, z) m rpy (r, p, y) deg`; the warm start is \
+the script's start. The script must check clean."
+    )]
     Ik {
-        urdf: PathBuf,
-        #[arg(long)]
+        /// Robot description (not with --script).
+        #[arg(required_unless_present = "script", conflicts_with = "script")]
+        urdf: Option<PathBuf>,
+        #[arg(long, conflicts_with = "script")]
         tip: Option<String>,
-        /// Target pose of the tip link: x,y,z (m), roll,pitch,yaw (rad, URDF convention).
+        /// Use this script's robot, tool and frames; --pose is then the TCP in --frame, m and deg.
+        #[arg(long, requires = "frame")]
+        script: Option<PathBuf>,
+        /// The script frame --pose is given in (with --script; `world` is the robot base).
+        #[arg(long, requires = "script")]
+        frame: Option<String>,
+        /// Target pose: x,y,z (m), roll,pitch,yaw (rad for a URDF's tip link; deg with --script).
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
         pose: Vec<f64>,
-        /// Warm-start joint angles in rad (default: mid-range).
+        /// Warm-start joint angles in rad (default: mid-range, or the script's start).
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         seed_q: Option<Vec<f64>>,
         #[arg(long)]
@@ -131,14 +149,12 @@ pub fn run(cmd: RobotCmd) -> u8 {
         RobotCmd::Ik {
             urdf,
             tip,
+            script,
+            frame,
             pose,
             seed_q,
             json,
         } => {
-            let model = match load(&urdf, tip.as_deref()) {
-                Ok(m) => m,
-                Err(c) => return c,
-            };
             if pose.len() != 6 || pose.iter().any(|v| !v.is_finite()) {
                 eprintln!(
                     "error: --pose needs x,y,z,roll,pitch,yaw (6 finite numbers), got {}",
@@ -146,37 +162,100 @@ pub fn run(cmd: RobotCmd) -> u8 {
                 );
                 return super::EXIT_USAGE;
             }
-            let seed: Vec<f64> = seed_q.unwrap_or_else(|| model.neutral_q().as_slice().to_vec());
-            if seed.len() != model.dof() {
-                eprintln!("error: --seed-q needs {} joint angles", model.dof());
-                return super::EXIT_USAGE;
-            }
-            let target = Isometry3::from_parts(
-                Translation3::new(pose[0], pose[1], pose[2]),
-                UnitQuaternion::from_euler_angles(pose[3], pose[4], pose[5]),
-            );
-            match model.inverse_kinematics(&target, &Isometry3::identity(), &seed, &IkOptions::default()) {
-                Ok(sol) => {
-                    if json {
-                        println!(
-                            "{}",
-                            serde_json::json!({"q": sol.q, "iterations": sol.iterations, "residual": sol.residual})
-                        );
-                    } else {
-                        println!("q (rad): {}", fmt_list(&sol.q));
-                        println!(
-                            "q (deg): {}",
-                            fmt_list(&sol.q.iter().map(|v| v.to_degrees()).collect::<Vec<_>>())
-                        );
-                        println!("residual {:.2e} after {} iterations", sol.residual, sol.iterations);
+            let problem = match (script, urdf) {
+                (Some(script), _) => script_problem(&script, frame.as_deref().unwrap_or("world"), &pose),
+                (None, Some(urdf)) => load(&urdf, tip.as_deref()).map(|model| {
+                    let seed = model.neutral_q().as_slice().to_vec();
+                    IkProblem {
+                        target: isometry(&pose, 1.0),
+                        tool: Isometry3::identity(),
+                        seed,
+                        model,
                     }
-                    super::EXIT_OK
+                }),
+                (None, None) => {
+                    eprintln!("error: give a URDF or --script FILE --frame NAME");
+                    Err(super::EXIT_USAGE)
                 }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    super::EXIT_FAILED
-                }
+            };
+            match problem {
+                Ok(p) => solve(p, seed_q, json),
+                Err(code) => code,
             }
+        }
+    }
+}
+
+/// One IK query: the model, the target of `tool` (relative to the tip link) and the seed.
+struct IkProblem {
+    model: RobotModel,
+    target: Isometry3<f64>,
+    tool: Isometry3<f64>,
+    seed: Vec<f64>,
+}
+
+/// x, y, z, roll, pitch, yaw with the angles in units of `angle` rad.
+fn isometry(pose: &[f64], angle: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(pose[0], pose[1], pose[2]),
+        UnitQuaternion::from_euler_angles(pose[3] * angle, pose[4] * angle, pose[5] * angle),
+    )
+}
+
+/// The script's robot and TCP, and `pose` (m, deg) in its frame `frame` in the world.
+fn script_problem(script: &std::path::Path, frame: &str, pose: &[f64]) -> Result<IkProblem, u8> {
+    let plan = super::load(script)?.1;
+    let in_frame = if frame == "world" {
+        Some(Isometry3::identity())
+    } else {
+        plan.frames.iter().find(|f| f.name == frame).map(|f| from_pose(&f.pose))
+    };
+    let Some(in_frame) = in_frame else {
+        let names: Vec<&str> = plan.frames.iter().map(|f| f.name.as_str()).collect();
+        eprintln!(
+            "error: `{}` declares no frame `{frame}`; its frames: world, {}",
+            script.display(),
+            names.join(", ")
+        );
+        return Err(super::EXIT_USAGE);
+    };
+    Ok(IkProblem {
+        target: in_frame * isometry(pose, 1f64.to_radians()),
+        tool: from_pose(&plan.tool.tcp),
+        seed: plan.start.clone(),
+        model: plan.robot.model,
+    })
+}
+
+fn solve(p: IkProblem, seed_q: Option<Vec<f64>>, json: bool) -> u8 {
+    let seed = seed_q.unwrap_or(p.seed);
+    if seed.len() != p.model.dof() {
+        eprintln!("error: --seed-q needs {} joint angles", p.model.dof());
+        return super::EXIT_USAGE;
+    }
+    match p
+        .model
+        .inverse_kinematics(&p.target, &p.tool, &seed, &IkOptions::default())
+    {
+        Ok(sol) => {
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({"q": sol.q, "iterations": sol.iterations, "residual": sol.residual})
+                );
+            } else {
+                println!("q (rad): {}", fmt_list(&sol.q));
+                println!(
+                    "q (deg): {}",
+                    fmt_list(&sol.q.iter().map(|v| v.to_degrees()).collect::<Vec<_>>())
+                );
+                println!("residual {:.2e} after {} iterations", sol.residual, sol.iterations);
+            }
+            super::EXIT_OK
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            super::EXIT_FAILED
         }
     }
 }

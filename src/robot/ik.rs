@@ -41,6 +41,9 @@ pub struct IkSolution {
     pub iterations: usize,
     /// Largest component of the remaining pose error.
     pub residual: f64,
+    /// The geometric Jacobian at `q` (reference point the tool), computed by the last
+    /// iteration: for a singularity test without another forward pass.
+    pub jacobian: Jacobian,
 }
 
 #[derive(Clone, Debug, Error, PartialEq)]
@@ -84,13 +87,14 @@ impl RobotModel {
             } else {
                 self.random_q(&mut rng)
             };
-            let (q, res, it) = self.newton_raphson(target, tool, &start, opts);
+            let (q, res, it, jac) = self.newton_raphson_jacobian(target, tool, &start, opts);
             total += it;
-            if res <= opts.tolerance {
+            if let (true, Some(jacobian)) = (res <= opts.tolerance, jac) {
                 return Ok(IkSolution {
                     q,
                     iterations: total,
                     residual: res,
+                    jacobian,
                 });
             }
             if res < best.0 {
@@ -112,6 +116,18 @@ impl RobotModel {
         start: &[f64],
         opts: &IkOptions,
     ) -> (Vec<f64>, f64, usize) {
+        let (q, res, it, _) = self.newton_raphson_jacobian(target, tool, start, opts);
+        (q, res, it)
+    }
+
+    /// [`RobotModel::newton_raphson`], with the Jacobian at the returned `q` when it converged.
+    fn newton_raphson_jacobian(
+        &self,
+        target: &Isometry3<f64>,
+        tool: &Isometry3<f64>,
+        start: &[f64],
+        opts: &IkOptions,
+    ) -> (Vec<f64>, f64, usize, Option<Jacobian>) {
         let n = self.dof();
         let mut q = JointVector::zeros();
         for i in 0..n {
@@ -124,7 +140,7 @@ impl RobotModel {
             let e = pose_error(target, &pose);
             res = e.amax();
             if res <= opts.tolerance {
-                return (q.as_slice()[..n].to_vec(), res, it);
+                return (q.as_slice()[..n].to_vec(), res, it, Some(jac));
             }
             // A step that cannot be computed ends this run; the caller restarts elsewhere.
             let Some(dq) = dls_step(&jac, &e, 0.5 * e.norm_squared() + 1e-9) else {
@@ -137,7 +153,7 @@ impl RobotModel {
         let f = self.frames(q.as_slice());
         let (_, pose) = self.jacobian(&f, tool);
         res = res.min(pose_error(target, &pose).amax());
-        (q.as_slice()[..n].to_vec(), res, opts.max_iterations)
+        (q.as_slice()[..n].to_vec(), res, opts.max_iterations, None)
     }
 }
 

@@ -77,6 +77,10 @@ pub enum Cmp {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Program {
     pub items: Vec<Item>,
+    /// Names of the declarations that did not parse (`frame board at (0, 0, 1 m) m`,
+    /// `home = joints …`), and `robot`/`tool` for an arm or tool that did not: the parser
+    /// has reported them, so the checker stays silent where they are used.
+    pub failed: Vec<String>,
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -3,6 +3,7 @@
 //! have moved stays, so later commands are checked from the last good position. `repeat`
 //! is unrolled: the plan holds every pass.
 
+use super::reach::{joint_vector, Place, ReachState};
 use super::{cmp, sorted, suggest, Checker, Cursor, PoseValue};
 use crate::diag::{Checked, Code, Diagnostic, Span};
 use crate::plan::step::*;
@@ -321,10 +322,17 @@ impl Checker<'_> {
             return Err(self.arm_missing(Some(span)));
         };
         let tcp = from_pose(&tool.tcp);
+        let place = Place {
+            span: m.target.span,
+            frame: "world",
+            frame_pose: Isometry3::identity(),
+        };
+        let name = || "the target".to_string();
         match (m.linear, target) {
             (false, PoseValue::Joints(q)) => {
                 self.cursor = Some(Cursor {
                     pose: robot.model.tip_pose(&q) * tcp,
+                    q: Some(joint_vector(&q)),
                 });
                 Ok(StepKind::MoveJoint {
                     target: q,
@@ -334,7 +342,12 @@ impl Checker<'_> {
             }
             (true, PoseValue::Joints(q)) => {
                 let pose = robot.model.tip_pose(&q) * tcp;
-                self.cursor = Some(Cursor { pose });
+                // The way there is a straight line; the end is the given joints.
+                self.reach_to(&pose, place, &name, &mut ReachState::default())?;
+                self.cursor = Some(Cursor {
+                    pose,
+                    q: Some(joint_vector(&q)),
+                });
                 Ok(StepKind::MoveLinear {
                     target: to_pose(&pose),
                     speed,
@@ -342,8 +355,11 @@ impl Checker<'_> {
                 })
             }
             (linear, PoseValue::World(pose)) => {
-                self.reach(&pose, m.target.span)?;
-                self.cursor = Some(Cursor { pose });
+                if !linear {
+                    // Not a straight line: only the end is checked (and refused below).
+                    self.cursor = self.cursor.map(|c| Cursor { pose, q: c.q });
+                }
+                self.reach_to(&pose, place, &name, &mut ReachState::default())?;
                 if !linear {
                     return Err(self.error(
                         Diagnostic::error(Code::E026, m.target.span, "a joint move needs a joint target")
@@ -374,6 +390,9 @@ impl Checker<'_> {
             Some((PoseValue::World(p), _)) => return Ok(PoseValue::World(*p)),
             None => {}
         }
+        if let Some(proof) = self.failed_name(&n.node) {
+            return Err(proof);
+        }
         if self.frames.contains_key(&n.node) {
             return Err(self.error(
                 Diagnostic::error(Code::E026, n.span, format!("`{}` is a frame, not a pose", n.node))
@@ -394,34 +413,6 @@ impl Checker<'_> {
             "define it first: `NAME = joints (…) deg` or `NAME = pose in FRAME (…) m`".into(),
         );
         Err(self.error(d))
-    }
-
-    /// Coarse reach check: the TCP target must lie within the arm's reach from its first
-    /// joint. (The IK-based check refines this.)
-    pub(super) fn reach(&mut self, pose: &Isometry3<f64>, span: Span) -> Checked<()> {
-        let (Some(robot), Some(tool)) = (&self.robot, &self.tool) else {
-            return Err(self.arm_missing(Some(span)));
-        };
-        let tcp = from_pose(&tool.tcp);
-        let base = robot
-            .model
-            .joints
-            .first()
-            .map_or(Vector3::zeros(), |j| j.origin.translation.vector);
-        let wrist = (pose * tcp.inverse()).translation.vector;
-        let d = (wrist - base).norm();
-        let reach = robot.model.reach_bound();
-        if d > reach {
-            let name = robot.spec.name.clone();
-            return Err(self.error(
-                Diagnostic::error(Code::E039, span, format!("pose out of reach of `{name}`"))
-                    .label(format!(
-                        "the flange would be {d:.3} m from the base; `{name}` reaches {reach:.3} m"
-                    ))
-                    .help("move the work frame closer to the robot"),
-            ));
-        }
-        Ok(())
     }
 
     // ------------------------------------------------------------ guarded motion
@@ -483,10 +474,18 @@ impl Checker<'_> {
         let dir_world = frame.rotation * axis;
         self.last_approach = Some(dir_world);
         // Nominally the approach ends on the frame's surface plane through its origin.
-        if let Some(cur) = &mut self.cursor {
-            let p = cur.pose.translation.vector;
+        if let Some(cur) = self.cursor {
+            let mut end = cur.pose;
+            let p = end.translation.vector;
             let along = (frame.translation.vector - p).dot(&dir_world);
-            cur.pose.translation.vector = p + dir_world * along;
+            end.translation.vector = p + dir_world * along;
+            let place = Place {
+                span: cmd.frame.span,
+                frame: &cmd.frame.node,
+                frame_pose: frame,
+            };
+            let name = || "the end of the approach".to_string();
+            self.reach_to(&end, place, &name, &mut ReachState::default())?;
         }
         Ok(StepKind::Contact {
             frame: cmd.frame.node.clone(),
@@ -554,8 +553,16 @@ impl Checker<'_> {
             )),
         };
         let (distance, speed, direction) = (distance?, speed?, direction?);
-        if let Some(cur) = &mut self.cursor {
-            cur.pose.translation.vector += direction * distance;
+        if let Some(cur) = self.cursor {
+            let mut end = cur.pose;
+            end.translation.vector += direction * distance;
+            let place = Place {
+                span: r.distance.span,
+                frame: "world",
+                frame_pose: Isometry3::identity(),
+            };
+            let name = || "the end of the retreat".to_string();
+            self.reach_to(&end, place, &name, &mut ReachState::default())?;
         }
         Ok(StepKind::Retreat {
             direction: direction.map(clean).into(),

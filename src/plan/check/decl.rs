@@ -143,6 +143,7 @@ impl Checker<'_> {
         if let (Some((Ok(q), _)), Some(robot), Some(tool)) = (&self.start, &self.robot, &self.tool) {
             self.cursor = Some(Cursor {
                 pose: robot.model.tip_pose(q) * from_pose(&tool.tcp),
+                q: Some(super::reach::joint_vector(q)),
             });
         }
     }
@@ -234,9 +235,11 @@ impl Checker<'_> {
         let parent = match &d.parent {
             None => Ok(Isometry3::identity()),
             Some(p) if p.node == "world" => Ok(Isometry3::identity()),
-            Some(p) => match by_name.get(p.node.as_str()) {
-                Some(&j) => self.resolve_frame(j, decls, by_name, visits),
-                None => {
+            Some(p) => match (by_name.get(p.node.as_str()), self.failed_name(&p.node)) {
+                (Some(&j), _) => self.resolve_frame(j, decls, by_name, visits),
+                // A parent whose declaration did not parse is reported there.
+                (None, Some(proof)) => Err(proof),
+                (None, None) => {
                     let names = sorted(by_name.keys().copied().chain(["world"]));
                     let mut e = Diagnostic::error(Code::E022, p.span, format!("unknown frame `{}`", p.node))
                         .label("no frame of this name");
@@ -250,8 +253,13 @@ impl Checker<'_> {
         let local = self.placement(&d.at, d.rpy.as_ref(), "a frame origin");
         let pose = parent.and_then(|parent| Ok(parent * local?));
         visits[i] = Visit::Done(pose);
-        if let Ok(pose) = pose {
-            self.frames.entry(d.name.node.clone()).or_insert((pose, d.name.span));
+        match pose {
+            Ok(pose) => {
+                self.frames.entry(d.name.node.clone()).or_insert((pose, d.name.span));
+            }
+            Err(_) => {
+                self.failed.insert(d.name.node.clone());
+            }
         }
         pose
     }
@@ -559,8 +567,13 @@ impl Checker<'_> {
                 .label("expected `joints` or `pose`"),
             )),
         };
-        if let Ok(v) = value {
-            self.poses.insert(p.name.node.clone(), (v, p.name.span));
+        match value {
+            Ok(v) => {
+                self.poses.insert(p.name.node.clone(), (v, p.name.span));
+            }
+            Err(_) => {
+                self.failed.insert(p.name.node.clone());
+            }
         }
     }
 

@@ -5,7 +5,8 @@
 // Axis-indexed loops mirror the switching matrices (S_f, S_m per axis i).
 #![allow(clippy::needless_range_loop)]
 
-use super::{rpy_rotation, suggest, Checker, Cursor};
+use super::reach::{Place, ReachState};
+use super::{rpy_rotation, suggest, Checker};
 use crate::diag::{Checked, Code, Diagnostic, Reported, Span};
 use crate::plan::path::{self, ForceAxes, Param, PathError};
 use crate::plan::step::*;
@@ -181,7 +182,7 @@ impl Checker<'_> {
         c.misplaced.map_or(Ok(()), Err)?;
 
         let rot = rpy_rotation(&orientation.map_or([0.0; 3], |(o, _)| o));
-        let path = self.hybrid_path(&frame, &path_clause, &force, force_span, rot)?;
+        let path = self.hybrid_path((&h.frame.node, &frame), &path_clause, &force, force_span, rot)?;
         Ok(HybridStep {
             kind,
             frame: h.frame.node.clone(),
@@ -208,7 +209,7 @@ impl Checker<'_> {
     /// approach a later `retreat` backs away from.
     fn hybrid_path(
         &mut self,
-        frame: &Isometry3<f64>,
+        (frame_name, frame): (&str, &Isometry3<f64>),
         clause: &Spanned<PathSource>,
         force: &AxisTargets,
         force_span: Span,
@@ -218,11 +219,19 @@ impl Checker<'_> {
         let start = self.cursor.map(|cur| frame.inverse() * cur.pose);
         let path = self.path(clause, start.map(|s| s.translation.vector), force_sel, force_span)?;
         let at = |w: &[f64; 3]| frame * Isometry3::from_parts(Translation3::new(w[0], w[1], w[2]), rot);
-        for w in &path.waypoints {
-            self.reach(&at(w), clause.span)?;
-        }
-        if let Some(last) = path.waypoints.last() {
-            self.cursor = Some(Cursor { pose: at(last) });
+        let before = self.cursor;
+        let mut state = ReachState::default();
+        for (i, w) in path.waypoints.iter().enumerate() {
+            let (span, name) = point_name(clause, i, path.waypoints.len());
+            let place = Place {
+                span,
+                frame: frame_name,
+                frame_pose: *frame,
+            };
+            if let Err(proof) = self.reach_to(&at(w), place, &*name, &mut state) {
+                self.cursor = before;
+                return Err(proof);
+            }
         }
         let force_ref = force.values();
         if let Some(n) = force_sel.iter().position(|s| *s) {
@@ -347,7 +356,7 @@ impl Checker<'_> {
         let built = match clause.node {
             PathSource::Path(PathSpec::Line { to }) => {
                 let t = self.vec3(to, Dimension::Length, "a path end point")?;
-                self.along_force_axis(to, t, force, force_span)?;
+                self.along_force_axis(to, t, (force, start), force_span)?;
                 path::line(s, Vector3::from(t))
             }
             PathSource::Path(PathSpec::Zigzag { to, width, pitch }) => {
@@ -355,7 +364,7 @@ impl Checker<'_> {
                 let w = self.positive(width, Dimension::Length, "a zigzag width");
                 let p = self.positive(pitch, Dimension::Length, "a zigzag pitch");
                 let (t, w, p) = (t?, w?, p?);
-                self.along_force_axis(to, t, force, force_span)?;
+                self.along_force_axis(to, t, (force, start), force_span)?;
                 path::zigzag(s, Vector3::from(t), w, p, force)
             }
             PathSource::Path(PathSpec::Spiral { radius, pitch }) => {
@@ -374,7 +383,7 @@ impl Checker<'_> {
                 let mut pts = Vec::with_capacity(points.len());
                 for v in points {
                     let t = self.vec3(v, Dimension::Length, "an edge point")?;
-                    self.along_force_axis(v, t, force, force_span)?;
+                    self.along_force_axis(v, t, (force, start), force_span)?;
                     pts.push(Vector3::from(t));
                 }
                 path::edge(start.map(|_| s), &pts)
@@ -384,21 +393,41 @@ impl Checker<'_> {
     }
 
     /// A path point must not move along a force-controlled axis (E030): there the force,
-    /// not the path, decides the position.
-    fn along_force_axis(&mut self, v: &Vector, p: [f64; 3], force: ForceAxes, force_span: Span) -> Checked<()> {
-        let Some(i) = (0..3).find(|i| force[*i] && p[*i].abs() > 1e-12) else {
+    /// not the path, decides the position. Its component along the axis is that of the
+    /// start (`start`, the tool in the frame, when known), or 0 (the surface plane, where
+    /// the path is laid).
+    fn along_force_axis(
+        &mut self,
+        v: &Vector,
+        p: [f64; 3],
+        (force, start): (ForceAxes, Option<Vector3<f64>>),
+        force_span: Span,
+    ) -> Checked<()> {
+        const SAME: f64 = 1e-6;
+        let from = |i: usize| start.map_or(0.0, |s| s[i]);
+        let moves = |i: usize| p[i].abs() > SAME && (p[i] - from(i)).abs() > SAME;
+        let Some(i) = (0..3).find(|i| force[*i] && moves(*i)) else {
             return Ok(());
         };
         let axis = AXES[i];
+        let s = from(i);
+        let (label, to) = if s.abs() > SAME {
+            (
+                format!("{axis} component {} m; the path starts at {axis} = {s:.4} m", p[i]),
+                format!("{s:.4} (the start) or 0 (the surface)"),
+            )
+        } else {
+            (format!("{axis} component {} m", p[i]), "0".to_string())
+        };
         Err(self.error(
             Diagnostic::error(
                 Code::E030,
                 v.span,
                 format!("axis `{axis}` is force-controlled, but the path moves along it"),
             )
-            .label(format!("{axis} component {} m", p[i]))
+            .label(label)
             .help(format!(
-                "an axis is either position- or force-controlled: set the {axis} component to 0 or drop `force {axis}`"
+                "an axis is either position- or force-controlled: set the {axis} component to {to} or drop `force {axis}`"
             ))
             .with_secondary(force_span, "force-controlled here"),
         ))
@@ -592,6 +621,28 @@ impl Checker<'_> {
         }
         checked.map(|()| limits)
     }
+}
+
+/// What waypoint `i` of `n` of a path is called in a diagnostic, and the text it comes
+/// from: an edge point names its own `( … )`, a pattern's waypoint the clause.
+fn point_name<'c>(clause: &'c Spanned<PathSource>, i: usize, n: usize) -> (Span, Box<dyn Fn() -> String + 'c>) {
+    let pattern = match clause.node {
+        PathSource::Edge(points) => {
+            // The path may start on the surface below the tool, before the first point.
+            return match (i + points.len()).checked_sub(n) {
+                Some(k) if k < points.len() => (points[k].span, Box::new(move || format!("the edge point {}", k + 1))),
+                _ => (clause.span, Box::new(|| "the start of the edge".to_string())),
+            };
+        }
+        PathSource::Path(PathSpec::Line { .. }) => "line",
+        PathSource::Path(PathSpec::Zigzag { .. }) => "zigzag",
+        PathSource::Path(PathSpec::Spiral { .. }) => "spiral",
+        PathSource::Path(PathSpec::Raster { .. }) => "raster",
+    };
+    (
+        clause.span,
+        Box::new(move || format!("waypoint {} of the {pattern}", i + 1)),
+    )
 }
 
 fn unit_of(d: Dimension) -> &'static str {

@@ -13,22 +13,26 @@
 mod command;
 mod decl;
 mod hybrid;
+mod reach;
 #[cfg(test)]
 mod tests;
 
 use super::load::Loader;
 use super::step::*;
 use crate::diag::{did_you_mean, Checked, Code, Diagnostic, Diagnostics, Reported, SourceFile, Span};
+use crate::robot::dynamics::JointVector;
 use crate::robot::RobotModel;
 use crate::syntax::ast::*;
 use crate::syntax::units::{Dimension, UnitDef};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
-/// Where the TCP nominally is between steps (world frame), for zero-length and reach checks.
+/// Where the TCP nominally is between steps (world frame), for zero-length and reach checks,
+/// and the joint solution that puts it there: the warm start of the next IK.
 #[derive(Clone, Copy)]
 struct Cursor {
     pose: Isometry3<f64>,
+    q: Option<JointVector>,
 }
 
 /// A named pose: joint angles, or a TCP pose in the world.
@@ -76,6 +80,9 @@ pub struct Checker<'a> {
     /// Proof that a missing or unusable robot or tool is reported, so that commands do not
     /// each complain.
     missing_arm: Option<Reported>,
+    /// Names whose declaration did not parse or check: reported there, so their uses are
+    /// not reported again as unknown.
+    failed: HashSet<String>,
     expectations: Vec<ExpectationSpec>,
 }
 
@@ -94,6 +101,10 @@ pub fn check_parsed(
     loader: &dyn Loader,
 ) -> (Option<Plan>, Vec<Diagnostic>) {
     let mut c = Checker::new(source, loader, parsed);
+    c.failed.extend(program.failed.iter().cloned());
+    if c.failed.contains("robot") || c.failed.contains("tool") {
+        c.missing_arm = c.diags.reported();
+    }
     c.declarations(&program.items);
     c.place_at_start();
     let steps = c.commands(&program.items, true);
@@ -217,6 +228,7 @@ impl<'a> Checker<'a> {
             size: PlanSize::default(),
             last_approach: None,
             missing_arm: None,
+            failed: HashSet::new(),
             expectations: Vec::new(),
         }
     }
@@ -420,9 +432,17 @@ impl Checker<'_> {
     }
 
     // ------------------------------------------------------------ names
+    /// The proof for a name whose declaration failed (and was reported).
+    fn failed_name(&self, name: &str) -> Option<Reported> {
+        self.failed.contains(name).then(|| self.diags.reported()).flatten()
+    }
+
     fn frame(&mut self, name: &Name) -> Checked<Isometry3<f64>> {
         if let Some((p, _)) = self.frames.get(&name.node) {
             return Ok(*p);
+        }
+        if let Some(proof) = self.failed_name(&name.node) {
+            return Err(proof);
         }
         if self.poses.contains_key(&name.node) {
             return Err(self.error(

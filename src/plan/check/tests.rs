@@ -214,3 +214,103 @@ fn a_repeated_line_to_a_fixed_point_has_no_length_on_its_second_pass() {
     assert_eq!(diags[0].message, "the path has zero length");
     assert_eq!(diags[0].secondary[0].text, "on pass 2 of 3");
 }
+
+/// A board in front of rpy6, the tool 5 cm off it, and contact made at `(0, -0.3, 0)`.
+const ABOVE_BOARD: &str = "start joints (0, 40, 85, 0, -35, 0) deg\n\
+    frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg\n\
+    above = pose in board (0, -0.3, -0.05) m\n\
+    move linear to above speed 0.25 m/s\n";
+
+#[test]
+fn an_unreachable_edge_point_is_named_with_its_distance() {
+    let edge = "contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }\n\
+        follow edge in board {\n    edge through (0, -0.3, 0) m, (0, 1.5, 0) m, (0, -0.1, 0) m\n    \
+        force z 15 N\n    speed 20 mm/s\n}\n";
+    let text = format!("{ARM}{ABOVE_BOARD}{edge}");
+    let (plan, diags) = compiled(&text);
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E039], "{diags:?}");
+    let d = &diags[0];
+    assert!(d.message.contains("the edge point 2"), "{}", d.message);
+    assert_eq!(&text[d.span.start..d.span.end], "(0, 1.5, 0) m");
+    assert!(
+        d.label.contains("m in `board`") && d.label.contains(" mm and "),
+        "{}",
+        d.label
+    );
+    assert!(d.help.as_deref().is_some_and(|h| h.contains("tactus robot ik")));
+}
+
+#[test]
+fn a_reachable_edge_checks_clean() {
+    let edge = "contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }\n\
+        follow edge in board {\n    edge through (0, -0.3, 0) m, (0, -0.2, 0) m, (0, -0.1, 0) m\n    \
+        force z 15 N\n    speed 20 mm/s\n}\nretreat 0.05 m\n";
+    let (plan, diags) = compiled(&format!("{ARM}{ABOVE_BOARD}{edge}"));
+    assert!(diags.is_empty(), "{diags:?}");
+    assert!(plan.is_some());
+}
+
+#[test]
+fn a_target_beyond_reach_names_how_far_the_ik_stays() {
+    let (plan, diags) = compiled(&format!(
+        "{ARM}{ABOVE_BOARD}move linear to pose in board (0, 0, -0.9) m\n"
+    ));
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E039], "{diags:?}");
+    assert!(diags[0].message.contains("the target"), "{}", diags[0].message);
+}
+
+#[test]
+fn a_path_may_keep_the_start_on_a_force_axis() {
+    // The tool is 5 cm off the board: a path at z = -0.05 does not move along z.
+    let wipe = |z: &str| {
+        format!("{ARM}{ABOVE_BOARD}wipe in board {{ force z 10 N; path line to (0, -0.2, {z}) m; speed 0.1 m/s }}\n")
+    };
+    for z in ["-0.05", "0"] {
+        let (plan, diags) = compiled(&wipe(z));
+        assert!(diags.is_empty(), "z = {z}: {diags:?}");
+        assert!(plan.is_some());
+    }
+    let (_, diags) = compiled(&wipe("0.02"));
+    assert_eq!(codes(&diags), [Code::E030]);
+    assert!(diags[0].label.contains("starts at z = -0.0500 m"), "{}", diags[0].label);
+}
+
+#[test]
+fn a_signed_deviation_axis_turns_the_deviation_over() {
+    let wp = |dev: &str| {
+        let text = format!(
+            "{ARM}frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg\n\
+             workpiece w box (0.9, 1.2, 0.02) m at board {{ deviation {dev} }}\n"
+        );
+        let (plan, diags) = compiled(&text);
+        assert!(diags.is_empty(), "{dev}: {diags:?}");
+        plan.map(|p| p.workpieces[0].deviation)
+    };
+    assert_eq!(
+        wp("offset 1.5 mm along -z, tilt 1 deg about -x"),
+        wp("offset -1.5 mm along z, tilt -1 deg about x")
+    );
+    let d = wp("offset 1.5 mm along -z").map(|d| d.offset[2]);
+    assert!(d.is_some_and(|z| (z + 0.0015).abs() < 1e-12), "{d:?}");
+}
+
+#[test]
+fn uses_of_a_declaration_that_did_not_parse_are_not_reported() {
+    let text = format!(
+        "{ARM}start joints (0, 40, 85, 0, -35, 0) deg\n\
+         frame board at (0.80, 0, 0.45 m) m rpy (0, 90, 0) deg\n\
+         above = pose in board (0, -0.3, -0.05) m\n\
+         home = joints (0, 40, 85 deg, 0, -35, 0) deg\n\
+         frame tool_frame at (0, 0, 0.1) m in board\n\
+         move to home\nmove linear to above\n\
+         contact in board {{ approach +z; until force z >= 8 N }}\n"
+    );
+    let (plan, diags) = compiled(&text);
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E001, Code::E001], "{diags:?}");
+    for d in &diags {
+        assert!(d.help.as_deref().is_some_and(|h| h.contains("after the `)`")), "{d:?}");
+    }
+}

@@ -165,22 +165,37 @@ impl<'a> Builder<'a> {
         let span = self.span(&p);
         let mut c = self.children(p);
         let deviation = match c.rule() {
-            Rule::deviation_tilt => Deviation::Tilt {
-                angle: self.quantity(c.expect(Rule::quantity)?)?,
-                about: self.axis(c.expect(Rule::axis)?)?.node,
-            },
-            Rule::deviation_offset => Deviation::Offset {
-                distance: self.quantity(c.expect(Rule::quantity)?)?,
-                along: c
-                    .optional(Rule::axis)
-                    .map(|a| self.axis(a))
-                    .transpose()?
-                    .map_or(Axis::Z, |a| a.node),
-            },
+            Rule::deviation_tilt => {
+                let mut angle = self.quantity(c.expect(Rule::quantity)?)?;
+                let about = match c.next_of(&[Rule::direction, Rule::axis]) {
+                    Some(p) => self.signed_axis(p, &mut angle)?,
+                    None => return Err(c.unexpected("an axis")),
+                };
+                Deviation::Tilt { angle, about }
+            }
+            Rule::deviation_offset => {
+                let mut distance = self.quantity(c.expect(Rule::quantity)?)?;
+                let along = match c.next_of(&[Rule::direction, Rule::axis]) {
+                    Some(p) => self.signed_axis(p, &mut distance)?,
+                    None => Axis::Z,
+                };
+                Deviation::Offset { distance, along }
+            }
             _ => return Err(c.unexpected("a `deviation_item`")),
         };
         c.finish()?;
         Ok(Spanned::new(deviation, span))
+    }
+
+    /// The axis of `about x` / `along -z`; a sign turns `value` over (`1.5 mm along -z` is
+    /// `-1.5 mm along z`).
+    fn signed_axis(&self, p: Pair<'a, Rule>, value: &mut Quantity) -> Checked<Axis> {
+        if p.as_rule() == Rule::direction {
+            let d = self.direction(p)?.node;
+            value.value *= d.sign;
+            return Ok(d.axis);
+        }
+        Ok(self.axis(p)?.node)
     }
 
     /// `friction_value`: `sensor` or a fixed coefficient.

@@ -73,16 +73,23 @@ pub fn parse(source: &SourceFile) -> (Program, Vec<Diagnostic>) {
     let mut diags = Diagnostics::new();
     if let Some(refused) = too_large(text).or_else(|| check_nesting(text)) {
         diags.error(refused);
-        return (Program { items: Vec::new() }, diags.into_vec());
+        return (
+            Program {
+                items: Vec::new(),
+                failed: Vec::new(),
+            },
+            diags.into_vec(),
+        );
     }
     let diags = RefCell::new(diags);
-    let items = statements(text, &diags);
-    (Program { items }, diags.into_inner().into_vec())
+    let mut failed = Vec::new();
+    let items = statements(text, &diags, &mut failed);
+    (Program { items, failed }, diags.into_inner().into_vec())
 }
 
 /// The recovery loop: parse and build one statement at a time, and after a statement that
 /// does not parse, report it and start again at the next statement.
-fn statements(text: &str, diags: &RefCell<Diagnostics>) -> Vec<super::ast::Item> {
+fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>) -> Vec<super::ast::Item> {
     let mut items = Vec::new();
     let mut pos = skip_trivia(text, 0, diags);
     while pos < text.len() {
@@ -95,8 +102,9 @@ fn statements(text: &str, diags: &RefCell<Diagnostics>) -> Vec<super::ast::Item>
                     break;
                 };
                 let end = pos + item.as_span().end();
-                if let Ok(item) = builder.item(item) {
-                    items.push(item);
+                match builder.item(item) {
+                    Ok(item) => items.push(item),
+                    Err(_) => failed.extend(declared_name(&text[pos..])),
                 }
                 pos = if end <= pos {
                     // Cannot happen with this grammar (every statement consumes text), but
@@ -110,12 +118,31 @@ fn statements(text: &str, diags: &RefCell<Diagnostics>) -> Vec<super::ast::Item>
                 let e = parse_detailed(Rule::item, &text[pos..]).err().unwrap_or(e);
                 let d = not_a_statement(pest_error(&e, text, pos), text, pos);
                 let at = d.span.start;
+                failed.extend(declared_name(&text[pos..]));
                 diags.borrow_mut().error(d);
                 pos = skip_trivia(text, resync(text, pos, at.max(pos + 1)), diags);
             }
         }
     }
     items
+}
+
+/// The name a statement starting `text` declares: `frame NAME`, `NAME =`, and `robot` or
+/// `tool` for the arm and the tool.
+fn declared_name(text: &str) -> Option<String> {
+    let word = |s: &str| -> String {
+        s.trim_start_matches([' ', '\t'])
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect()
+    };
+    let first = word(text);
+    match first.as_str() {
+        "frame" => Some(word(&text[first.len()..])).filter(|n| !n.is_empty()),
+        "robot" | "tool" => Some(first),
+        "" => None,
+        _ => text[first.len()..].trim_start().starts_with('=').then_some(first),
+    }
 }
 
 /// A statement that fails at its first word gets a message about statements, not tokens.

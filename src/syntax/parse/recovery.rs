@@ -92,7 +92,30 @@ pub(super) fn pest_error(e: &pest::error::Error<Rule>, text: &str, offset: usize
     } else {
         format!("expected {}, found {found_text}", join_or(&expected))
     };
-    Diagnostic::error(Code::E001, span, message).label("unexpected here")
+    unit_inside_vector(
+        Diagnostic::error(Code::E001, span, message).label("unexpected here"),
+        text,
+        offset,
+    )
+}
+
+/// A unit written inside a vector, after a component (`(0, 0, 12 mm) m`): say that a
+/// vector has one unit, after its `)`.
+fn unit_inside_vector(mut d: Diagnostic, text: &str, pos: usize) -> Diagnostic {
+    let at = d.span.start;
+    let before = text[pos..at].trim_end_matches([' ', '\t']);
+    let open = before.rfind('(');
+    let inside = open.is_some_and(|o| !before[o..].contains(')') && !before[o..].contains('\n'));
+    let after_number = before.ends_with(|c: char| c.is_ascii_digit() || c == '.');
+    let word = text[at..].starts_with(|c: char| c.is_alphabetic());
+    if inside && after_number && word {
+        d.help = Some(
+            "a vector has one unit for all its components, after the `)`: write `(0, 0, 0.012) m`, \
+             not `(0, 0, 12 mm) m`"
+                .into(),
+        );
+    }
+    d
 }
 
 fn join_or(items: &[String]) -> String {
