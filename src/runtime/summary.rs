@@ -227,13 +227,7 @@ impl RunSummary {
                 crate::diag::Diagnostic::error(
                     crate::diag::Code::E061,
                     crate::diag::Span::new(e.spec.span.start, e.spec.span.end),
-                    format!(
-                        "expectation not met: {} {} {} {:.3} {u}, {measured}",
-                        e.spec.statistic.name(),
-                        e.spec.metric.name(),
-                        e.spec.cmp.symbol(),
-                        e.spec.value * k
-                    ),
+                    format!("expectation not met: {}, {measured}", e.spec_text()),
                 )
                 .label("this expectation")
             })
