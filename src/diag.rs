@@ -142,6 +142,7 @@ codes! {
     E043 => "clause not allowed in this command",
     E044 => "the first motion is linear but where the arm starts is not declared",
     E045 => "motion near a singularity of the arm (a warning)",
+    E046 => "expectation on a metric no step of the script measures",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

@@ -108,6 +108,7 @@ pub fn check_parsed(
     c.declarations(&program.items);
     c.place_at_start();
     let steps = c.commands(&program.items, true);
+    c.expectations_measurable(&steps);
     let mut diags = c.diags.into_vec();
     diags.sort_by_key(|d| (d.span.start, d.span.end));
     if diags.iter().any(Diagnostic::is_error) {
@@ -503,5 +504,36 @@ impl Checker<'_> {
         let proof = self.error(d);
         self.missing_arm = Some(proof);
         proof
+    }
+}
+
+impl Checker<'_> {
+    /// A metric only a hybrid step measures, in a script without one, could never be
+    /// evaluated: say so now, not "not measured" after the run.
+    fn expectations_measurable(&mut self, steps: &[Step]) {
+        // After an error a hybrid step may be missing only because it failed: stay silent.
+        if self.diags.has_errors() || steps.iter().any(|s| matches!(s.kind, StepKind::Hybrid(_))) {
+            return;
+        }
+        let unmeasured: Vec<(Metric, SourceRef)> = self
+            .expectations
+            .iter()
+            .filter(|e| e.metric != Metric::Duration)
+            .map(|e| (e.metric, e.span))
+            .collect();
+        for (metric, at) in unmeasured {
+            self.error(
+                Diagnostic::error(
+                    Code::E046,
+                    Span::new(at.start, at.end),
+                    format!(
+                        "`{}` is measured only during `wipe` and `follow edge`, and this script has neither",
+                        metric.name()
+                    ),
+                )
+                .label("never measured")
+                .help("remove this expectation, or expect `duration`, which every run measures"),
+            );
+        }
     }
 }
