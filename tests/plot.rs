@@ -4,21 +4,11 @@
 
 mod common;
 
-use tactus::diag::SourceFile;
 use tactus::log::{plot, series::SeriesRecorder};
 use tactus::plan::Policy;
 use tactus::runtime::{Fanout, Recorder, RunEvent, RunOptions, RunSummary, Session, StepSample, TickRecord};
 
-fn plan(name: &str) -> tactus::plan::Plan {
-    let rel = format!("programs/{name}.tact");
-    let src = SourceFile::new(
-        rel.clone(),
-        std::fs::read_to_string(common::root().join(&rel)).expect("program"),
-    );
-    tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")))
-        .0
-        .expect("plan")
-}
+use common::program_plan as plan;
 
 /// Every tick's measured wrench and every step sample, in order.
 #[derive(Default)]

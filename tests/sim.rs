@@ -9,16 +9,7 @@ use tactus::plant::Plant;
 use tactus::robot::dynamics::{JointVector, GRAVITY};
 use tactus::sim::{SimConfig, World};
 
-fn plan(name: &str) -> tactus::plan::Plan {
-    let rel = format!("programs/{name}.tact");
-    let src = SourceFile::new(
-        rel.clone(),
-        std::fs::read_to_string(common::root().join(&rel)).expect("program"),
-    );
-    tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")))
-        .0
-        .expect("plan")
-}
+use common::program_plan as plan;
 
 const Q: [f64; 6] = [0.2, 0.7, 1.48, 0.1, -0.61, 0.3];
 

@@ -5,6 +5,16 @@
 
 use std::path::{Path, PathBuf};
 
+/// A bundled program (`programs/NAME.tact`) compiled from disk; panics on any error.
+pub fn program_plan(name: &str) -> tactus::plan::Plan {
+    let rel = format!("programs/{name}.tact");
+    let text = std::fs::read_to_string(root().join(&rel)).expect("program");
+    let src = tactus::diag::SourceFile::new(rel, text);
+    tactus::plan::compile(&src, &tactus::plan::FsLoader::new(root().join("programs")))
+        .0
+        .expect("plan")
+}
+
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
