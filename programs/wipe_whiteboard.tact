@@ -60,7 +60,7 @@ wipe in board {
     speed 1.0 m/s
     accel 5 m/s^2
     policy case1                     // case1 | case2 | case3 | case4 | conventional
-    gains { force_integral 0.002; stiffness (3000, 3000, 3000) N/m, (300, 300, 300) Nm/rad }
+    gains { force_integral 2 Hz; stiffness (3000, 3000, 3000) N/m, (300, 300, 300) Nm/rad }
     limit force 40 N, tilt 5 deg     // supervision: violating one is a protective stop
     ramp 0.2 s
     settle 0.5 s

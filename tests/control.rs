@@ -4,9 +4,11 @@
 mod common;
 
 use nalgebra::{Isometry3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+use tactus::control::force::ForceLoop;
 use tactus::control::orientation::{decompose, order, recompose, separate};
 use tactus::control::policy::{control_wrench, lambda_bar};
 use tactus::control::{virtual_target, ArmState, ControlError, Controller, Target};
+use tactus::plan::Gains;
 use tactus::plan::{Policy, Switching};
 use tactus::robot::dynamics::{JointVector, GRAVITY};
 use tactus::robot::RobotModel;
@@ -97,7 +99,7 @@ fn policies_reduce_to_motion_control_without_selection() {
     let pure = lambda * xdd + gamma;
     for p in Policy::ALL {
         assert!(
-            (control_wrench(p, &lambda, &s, &ffm, &xdd, &gamma) - pure).amax() < 1e-12,
+            (control_wrench(p, &lambda, &s, &ffm, &xdd, &gamma).unwrap() - pure).amax() < 1e-12,
             "{p:?}"
         );
     }
@@ -107,7 +109,7 @@ fn policies_reduce_to_motion_control_without_selection() {
 fn lambda_lambda_bar_is_a_projector_onto_the_constrained_subspace() {
     let lambda = spd();
     let s = Vector6::new(0.0, 0.0, 1.0, 1.0, 1.0, 0.0);
-    let lb = lambda_bar(&lambda, &s);
+    let lb = lambda_bar(&lambda, &s).unwrap();
     let p = lambda * lb;
     assert!((p * p - p).amax() < 1e-12, "idempotent");
     assert!((lb * lambda * lb - lb).amax() < 1e-12);
@@ -118,6 +120,26 @@ fn lambda_lambda_bar_is_a_projector_onto_the_constrained_subspace() {
     assert!((p * lambda * sm - lambda * sm).amax() < 1e-12);
 }
 
+/// A constrained block of Λ that cannot be inverted is reported, not replaced by zeros
+/// (which would have silently dropped the force command of cases 2 and 4).
+#[test]
+fn a_singular_constrained_block_is_reported() {
+    let mut lambda = spd();
+    for i in 0..6 {
+        lambda[(2, i)] = 0.0;
+        lambda[(i, 2)] = 0.0;
+    }
+    let s = Vector6::new(0.0, 0.0, 1.0, 1.0, 1.0, 0.0);
+    assert!(lambda_bar(&lambda, &s).is_none());
+    let f = Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0);
+    let z = Vector6::zeros();
+    for p in [Policy::Case2, Policy::Case3, Policy::Case4] {
+        assert!(control_wrench(p, &lambda, &s, &f, &z, &z).is_none(), "{p:?}");
+    }
+    // Case 1 needs no Λ̄.
+    assert!(control_wrench(Policy::Case1, &lambda, &s, &f, &z, &z).is_some());
+}
+
 #[test]
 fn case1_motion_term_has_no_selected_component_and_conventional_has() {
     let lambda = spd();
@@ -126,18 +148,23 @@ fn case1_motion_term_has_no_selected_component_and_conventional_has() {
     let z = Vector6::zeros();
     for p in [Policy::Case1, Policy::Case2, Policy::Case3, Policy::Case4] {
         assert!(
-            control_wrench(p, &lambda, &s, &z, &xdd_selected, &z).amax() < 1e-12,
+            control_wrench(p, &lambda, &s, &z, &xdd_selected, &z).unwrap().amax() < 1e-12,
             "{p:?}"
         );
     }
-    assert!(control_wrench(Policy::NoSeparation, &lambda, &s, &z, &xdd_selected, &z).amax() > 0.1);
+    assert!(
+        control_wrench(Policy::NoSeparation, &lambda, &s, &z, &xdd_selected, &z)
+            .unwrap()
+            .amax()
+            > 0.1
+    );
     // Cases 1 and 3 pass S F_fm through unchanged; 2 and 4 shape it by ΛΛ̄.
     let ffm = Vector6::new(5.0, 5.0, 10.0, 1.0, 1.0, 5.0);
     let sf = s.component_mul(&ffm);
-    assert!((control_wrench(Policy::Case1, &lambda, &s, &ffm, &z, &z) - sf).amax() < 1e-12);
-    assert!((control_wrench(Policy::Case3, &lambda, &s, &ffm, &z, &z) - sf).amax() < 1e-12);
-    let shaped = lambda * lambda_bar(&lambda, &s) * sf;
-    assert!((control_wrench(Policy::Case4, &lambda, &s, &ffm, &z, &z) - shaped).amax() < 1e-12);
+    assert!((control_wrench(Policy::Case1, &lambda, &s, &ffm, &z, &z).unwrap() - sf).amax() < 1e-12);
+    assert!((control_wrench(Policy::Case3, &lambda, &s, &ffm, &z, &z).unwrap() - sf).amax() < 1e-12);
+    let shaped = lambda * lambda_bar(&lambda, &s).unwrap() * sf;
+    assert!((control_wrench(Policy::Case4, &lambda, &s, &ffm, &z, &z).unwrap() - shaped).amax() < 1e-12);
 }
 
 fn controller() -> Controller {
@@ -219,8 +246,7 @@ fn effort_saturation_is_reported() {
 
 #[test]
 fn force_loop_integral_raises_the_command_on_a_shortfall_and_only_on_selected_axes() {
-    use tactus::control::force::ForceLoop;
-    use tactus::plan::{ForceLoop as Kind, Gains};
+    use tactus::plan::ForceLoop as Kind;
     let gains = Gains {
         force_loop: Kind::Literal,
         ..Gains::default()
@@ -236,9 +262,10 @@ fn force_loop_integral_raises_the_command_on_a_shortfall_and_only_on_selected_ax
             &s,
             &Vector6::zeros(),
             &gains,
+            1e-3,
         );
-        // F_fm = F_ref + K_fm Σ (F_ref − F): grows by K_fm · 2 N each step.
-        assert!((out[2] - (10.0 + gains.force_integral * 2.0 * k as f64)).abs() < 1e-12);
+        // F_fm = F_ref + K_fm ∫ (F_ref − F) dt: grows by K_fm · 2 N · dt each step.
+        assert!((out[2] - (10.0 + gains.force_integral * 2.0 * 1e-3 * k as f64)).abs() < 1e-12);
         assert_eq!(out[0], 0.0, "unselected axes carry no force command");
         last = out[2];
     }
@@ -251,8 +278,31 @@ fn force_loop_integral_raises_the_command_on_a_shortfall_and_only_on_selected_ax
         &s,
         &Vector6::new(0.0, 0.0, 0.1, 0.0, 0.0, 0.0),
         &Gains::default(),
+        1e-3,
     );
     assert!((out[2] - (10.0 - Gains::default().force_damping[2] * 0.1)).abs() < 1e-12);
+}
+
+/// `K_fm` is per second: the same error for the same time gives the same command at 1 kHz
+/// and at 4 kHz (it did not while the integral counted ticks).
+#[test]
+fn the_force_integral_does_not_depend_on_the_control_rate() {
+    let gains = Gains::default();
+    let s = Vector6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
+    let f_ref = Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0);
+    let measured = Vector6::new(0.0, 0.0, 9.0, 0.0, 0.0, 0.0);
+    let after = |rate: usize| {
+        let mut fl = ForceLoop::default();
+        let mut out = Vector6::zeros();
+        for _ in 0..rate / 2 {
+            out = fl.update(&f_ref, &measured, &s, &Vector6::zeros(), &gains, 1.0 / rate as f64);
+        }
+        out[2]
+    };
+    let (slow, fast) = (after(1000), after(4000));
+    // Half a second of a 1 N shortfall: K_fm · 1 N · 0.5 s more than the target.
+    assert!((slow - (10.0 + gains.force_integral * 0.5)).abs() < 1e-9, "{slow}");
+    assert!((slow - fast).abs() < 1e-9, "1 kHz {slow} N, 4 kHz {fast} N");
 }
 
 #[test]
@@ -432,4 +482,68 @@ fn the_force_integral_does_not_wind_up() {
         assert!(cmd.any_saturated());
     }
     assert_eq!(c.force_loop.integral, after_first, "the integral moved while saturated");
+}
+
+/// `F̂_d` with a fixed μ is μ times the *measured* normal load, along the sliding
+/// direction, one magnitude for however many force axes (it was μ Σ|F_ref,i|).
+#[test]
+fn friction_compensation_uses_the_measured_normal_force_along_the_sliding_direction() {
+    use tactus::control::friction::compensation;
+    use tactus::plan::FrictionModel;
+    let mu = 0.35;
+    let fixed = FrictionModel::Fixed { mu };
+    // Wiping: force on z, sliding along y.
+    let s = Switching::from_selected([false, false, true], [true, true, false]);
+    let measured = Vector6::new(0.4, -3.0, 12.0, 0.0, 0.0, 0.0);
+    let y = Vector3::y();
+    let f = compensation(fixed, &s, &measured, &y, 0.5);
+    assert!(
+        (f - Vector6::new(0.0, mu * 12.0, 0.0, 0.0, 0.0, 0.0)).amax() < 1e-12,
+        "{f}"
+    );
+    // Nothing while the tool does not slide, nor when it is lifted off.
+    assert_eq!(compensation(fixed, &s, &measured, &y, 0.0), Vector6::zeros());
+    let lifted = Vector6::zeros();
+    assert_eq!(compensation(fixed, &s, &lifted, &y, 0.5), Vector6::zeros());
+    // A tangent with a component on the force axis slides only along the motion axes.
+    let slanted = Vector3::new(0.0, 0.6, 0.8);
+    let f = compensation(fixed, &s, &measured, &slanted, 0.5);
+    assert!(
+        (f - Vector6::new(0.0, mu * 12.0, 0.0, 0.0, 0.0, 0.0)).amax() < 1e-12,
+        "{f}"
+    );
+    // An edge: force on y and z, sliding along x; the normal load is ‖(F_y, F_z)‖, once.
+    let edge = Switching::from_selected([false, true, true], [false, false, false]);
+    let load = Vector6::new(1.0, 3.0, 4.0, 0.0, 0.0, 0.0);
+    let f = compensation(fixed, &edge, &load, &Vector3::x(), 0.2);
+    assert!((f[0] - mu * 5.0).abs() < 1e-12, "{f}");
+    // Sensed: the measured force along the sliding direction.
+    let f = compensation(FrictionModel::Sensor, &s, &measured, &y, 0.5);
+    assert!((f - Vector6::new(0.0, 3.0, 0.0, 0.0, 0.0, 0.0)).amax() < 1e-12, "{f}");
+}
+
+/// The law adds `F̂_d` exactly once: the control wrench with friction minus the one without
+/// is `F̂_d`, for every task-space policy.
+#[test]
+fn friction_compensation_is_added_once() {
+    let st = state([0.2, 0.7, 1.48, 0.1, -0.61, 0.3]);
+    let measured = Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0);
+    for policy in [
+        Policy::Case1,
+        Policy::Case2,
+        Policy::Case3,
+        Policy::Case4,
+        Policy::RaibertCraig,
+    ] {
+        let run = |friction: Vector6<f64>| {
+            let mut c = controller();
+            c.set_policy(policy);
+            let mut t = pressing_target(&c, &st, 0.0);
+            t.friction = friction;
+            c.tick(&st, &measured, &t, 1e-3).expect("tick").wrench
+        };
+        let f_d = Vector6::new(0.0, 3.5, 0.0, 0.0, 0.0, 0.0);
+        let diff = run(f_d) - run(Vector6::zeros());
+        assert!((diff - f_d).amax() < 1e-9, "{policy:?}: {diff}");
+    }
 }

@@ -1,6 +1,8 @@
 //! The force/moment loop (eq. 10, 6th line) with our documented damping term:
-//! `F_fm = F_ref + K_fm Σ_steps (F_ref − F) − D_f Ẋ` (docs/method.md §10, §11.3), or the
-//! patent's literal form without `D_f` (`ForceLoop::Literal`).
+//! `F_fm = F_ref + K_fm ∫ (F_ref − F) dt − D_f Ẋ` (docs/method.md §10, §11.3), or the
+//! patent's literal form without `D_f` (`ForceLoop::Literal`). The patent sums the error
+//! once per step; we integrate over time, so `K_fm` is a rate (s⁻¹) and the loop is the
+//! same at any control rate: the patent's per-tick constant is `K_fm·dt`.
 //!
 //! Sign: `F` is the wrench the tool applies to the surface, the same sense as `F_ref`, so
 //! a shortfall (`F < F_ref`) must raise the command. The patent prints `F_ref − K_fm Σ(…)`,
@@ -18,7 +20,7 @@ pub const WINDUP_MARGIN: f64 = 20.0;
 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ForceLoop {
-    /// `Σ_steps (F_ref − F)` on the selected axes.
+    /// `∫ (F_ref − F) dt` on the selected axes, N·s (N·m·s for moments).
     pub integral: Vector6<f64>,
     /// The integral is frozen while this is set: the last command saturated an actuator
     /// (anti-windup, docs/method.md §10).
@@ -31,7 +33,8 @@ impl ForceLoop {
         self.frozen = false;
     }
 
-    /// One control step. `s` selects the force/moment axes; `xd` is the task-frame twist.
+    /// One control step of `dt` seconds. `s` selects the force/moment axes; `xd` is the
+    /// task-frame twist.
     pub fn update(
         &mut self,
         f_ref: &Vector6<f64>,
@@ -39,9 +42,10 @@ impl ForceLoop {
         s: &Vector6<f64>,
         xd: &Vector6<f64>,
         gains: &Gains,
+        dt: f64,
     ) -> Vector6<f64> {
         if !self.frozen {
-            self.integral += s.component_mul(&(f_ref - f));
+            self.integral += s.component_mul(&(f_ref - f)) * dt;
         }
         // Clamp the integral's share to |F_ref| + margin per axis (anti-windup).
         let k = gains.force_integral;

@@ -9,6 +9,7 @@
 
 pub mod baseline;
 pub mod force;
+pub mod friction;
 pub mod orientation;
 pub mod policy;
 pub mod switching;
@@ -84,6 +85,8 @@ pub enum ControlError {
     BadMassMatrix,
     #[error("the inverse kinematics of the virtual target did not converge (pose error {residual:.2e})")]
     IkNotConverged { residual: f64 },
+    #[error("{what} cannot be inverted")]
+    NotInvertible { what: &'static str },
 }
 
 /// Jacobian condition number above which the controller stops the arm.
@@ -218,7 +221,6 @@ impl Controller {
         target: &Target,
         dt: f64,
     ) -> Result<Command, ControlError> {
-        let _ = dt; // the force integral counts steps (eq. 10); dt is kept for drivers
         check_finite(state, measured)?;
         let qd = state.qd.as_slice();
         let frames = self.model.frames(state.q.as_slice());
@@ -241,13 +243,19 @@ impl Controller {
         let xdd_po = motion.xdd_po;
 
         // eq. (10), line 6: force/moment loop (docs/method.md §10).
-        let f_fm = self.force_loop.update(&target.wrench, measured, &s, &xd, &self.gains);
+        let f_fm = self
+            .force_loop
+            .update(&target.wrench, measured, &s, &xd, &self.gains, dt);
         let force_command = s.component_mul(&f_fm);
         let (mut tau, wrench, virtual_q, ik_residual) = if self.policy.is_decoupling() || !separate {
-            let (virtual_q, ik_residual) = self.ik_step(&state.q, &virtual_pose);
+            let (virtual_q, ik_residual) = self.ik_step(&state.q, &virtual_pose)?;
             // Γ = H + F̂_d; friction compensated once, in force units (docs/method.md §11.1).
             let gamma = task.h + target.friction;
-            let wrench = policy::control_wrench(self.policy, &task.lambda, &s, &f_fm, &xdd_po, &gamma);
+            let wrench = policy::control_wrench(self.policy, &task.lambda, &s, &f_fm, &xdd_po, &gamma).ok_or(
+                ControlError::NotInvertible {
+                    what: "the constrained block of the task inertia (Λ̄, eq. 10)",
+                },
+            )?;
             // τ = Jᵀ F.
             (task.jc.transpose() * wrench, wrench, virtual_q, ik_residual)
         } else {
@@ -334,19 +342,24 @@ impl Controller {
     }
 
     /// eq. (6): one warm-started damped Newton–Raphson step towards the virtual target
-    /// (docs/method.md §11.11). Returns the joint angles and the pose residual.
-    fn ik_step(&mut self, q: &JointVector, virtual_pose: &Isometry3<f64>) -> (JointVector, f64) {
+    /// (docs/method.md §11.11). Returns the joint angles and the pose residual; a step that
+    /// cannot be computed (`JᵀJ + λI` not invertible, which only a non-finite pose causes) is
+    /// an error, never a silent zero step.
+    fn ik_step(&mut self, q: &JointVector, virtual_pose: &Isometry3<f64>) -> Result<(JointVector, f64), ControlError> {
         let mut vq = self.virtual_q.unwrap_or(*q);
         let vf = self.model.frames(vq.as_slice());
         let (vj, vpose) = self.model.jacobian(&vf, &self.tool);
         let ve = pose_error(virtual_pose, &vpose);
-        // No step when it cannot be computed: the residual reports the miss.
-        let dq = dls_step(&vj, &ve, 0.5 * ve.norm_squared() + 1e-9).unwrap_or_else(JointVector::zeros);
+        let dq = dls_step(&vj, &ve, 0.5 * ve.norm_squared() + 1e-9)
+            .filter(|dq| dq.iter().all(|v| v.is_finite()))
+            .ok_or(ControlError::NotInvertible {
+                what: "the damped least-squares step of the IK (eq. 6)",
+            })?;
         for i in 0..self.model.dof() {
             vq[i] = (vq[i] + dq[i]).clamp(self.model.joints[i].lower, self.model.joints[i].upper);
         }
         self.virtual_q = Some(vq);
-        (vq, ve.amax())
+        Ok((vq, ve.amax()))
     }
 
     /// eq. (10), line 5, with the derivative orders fixed and `F̂_d` moved to Γ

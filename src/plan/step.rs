@@ -288,7 +288,8 @@ pub struct Gains {
     pub damping: [f64; 6],
     /// `M`: kg ×3, kg·m² ×3.
     pub inertia: [f64; 6],
-    /// `K_fm`: integral gain of the force loop per control tick (dimensionless).
+    /// `K_fm`: integral gain of the force loop, s⁻¹ (the integral is over time, so the loop
+    /// does not depend on the control rate; docs/method.md §10).
     pub force_integral: f64,
     /// `D_f`: velocity damping on the force/moment axes (docs/method.md §11.3, our addition).
     pub force_damping: [f64; 6],
@@ -312,7 +313,7 @@ impl Default for Gains {
             stiffness,
             damping: critical_damping(stiffness, inertia),
             inertia,
-            force_integral: 0.002,
+            force_integral: 2.0,
             force_damping: [40.0, 40.0, 40.0, 1.0, 1.0, 1.0],
             force_loop: ForceLoop::Damped,
         }

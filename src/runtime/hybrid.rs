@@ -5,7 +5,7 @@
 use super::profile::{Polyline, Profile};
 use super::{HybridMetrics, Session, StepOutcome, StepSample, StopReason, LOSS_DEBOUNCE, MOVE_SETTLE};
 use crate::control::{Command, Target};
-use crate::plan::{from_pose, FrictionModel, HybridStep, OnContactLost, Switching};
+use crate::plan::{from_pose, HybridStep, OnContactLost, Switching};
 use crate::plant::Plant;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
 
@@ -183,14 +183,9 @@ impl<P: Plant> Session<'_, P> {
         let wrench = l.s.component_mul(&(l.f0 + (l.wrench_ref - l.f0) * ramp));
         let (vel, acc) = (tangent * v, tangent * a);
         let tangent_task = l.frame.rotation.inverse() * tangent;
-        let friction = self.friction_compensation(
-            h.friction,
-            &l.frame.rotation,
-            &h.switching,
-            &l.wrench_ref,
-            &tangent_task,
-            v,
-        );
+        // F̂_d from the load the sensor measures now (docs/method.md §11.10).
+        let measured = self.applied_wrench(&l.frame.rotation);
+        let friction = crate::control::friction::compensation(h.friction, &h.switching, &measured, &tangent_task, v);
         let target = Target {
             task_frame: l.frame.rotation,
             pose: Isometry3::from_parts(Translation3::from(p), l.orientation),
@@ -245,36 +240,6 @@ impl<P: Plant> Session<'_, P> {
                 }
             }
         }
-    }
-
-    /// `F̂_d` of eq. (10) (docs/method.md §11.10): the friction force the motion must overcome,
-    /// along the path direction in the task frame — fixed μ times the normal force target,
-    /// or the sensed tangential force (`friction sensor`).
-    fn friction_compensation(
-        &self,
-        model: FrictionModel,
-        frame: &UnitQuaternion<f64>,
-        s: &Switching,
-        wrench_ref: &Vector6<f64>,
-        tangent_task: &Vector3<f64>,
-        v: f64,
-    ) -> Vector6<f64> {
-        if v <= 0.0 {
-            return Vector6::zeros();
-        }
-        let normal: f64 = (0..3).map(|i| f64::from(s.s_f[i]) * wrench_ref[i].abs()).sum();
-        let f = match model {
-            FrictionModel::Fixed { mu } => tangent_task * (mu * normal),
-            FrictionModel::Sensor => {
-                let w = self.applied_wrench(frame);
-                let mut t = Vector3::new(w[0], w[1], w[2]);
-                for i in 0..3 {
-                    t[i] *= f64::from(s.s_p[i]);
-                }
-                tangent_task * t.dot(tangent_task).abs()
-            }
-        };
-        Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0)
     }
 }
 

@@ -15,6 +15,8 @@ use crate::syntax::units::Dimension;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 const AXES: [char; 3] = ['x', 'y', 'z'];
+/// Largest accepted force-loop integral gain, Hz (s⁻¹).
+const MAX_FORCE_INTEGRAL: f64 = 1000.0;
 
 /// What the tool follows: a `path` pattern (wipe) or an `edge` polyline (follow edge).
 #[derive(Clone, Copy)]
@@ -513,7 +515,7 @@ impl Checker<'_> {
             .stiffness
             .map(|i| self.gain6(i.node, LinearStiffness, AngularStiffness));
         let damping = g.damping.map(|i| self.gain6(i.node, LinearDamping, AngularDamping));
-        let inertia = g.inertia.map(|i| self.gain6(i.node, Mass, Inertia));
+        let inertia = g.inertia.map(|i| self.inertia(i.node));
         let force_damping = g
             .force_damping
             .map(|i| self.gain6(i.node, LinearDamping, AngularDamping));
@@ -528,6 +530,25 @@ impl Checker<'_> {
             force_damping: force_damping.transpose()?,
             force_loop: force_loop.transpose()?,
         })
+    }
+
+    /// `inertia …`: the impedance's `M`, which the motion loop divides by (eq. 10, line 5),
+    /// so every component must be positive.
+    fn inertia(&mut self, item: &GainItem) -> Checked<[f64; 6]> {
+        let m = self.gain6(item, Dimension::Mass, Dimension::Inertia)?;
+        if let Some(axis) = m.iter().position(|v| *v <= 0.0) {
+            let names = ["x", "y", "z", "rx", "ry", "rz"];
+            return Err(self.error(
+                Diagnostic::error(
+                    Code::E037,
+                    item.span,
+                    format!("the inertia of axis {} is zero", names[axis]),
+                )
+                .label("every component must be positive")
+                .help("the motion loop divides by the inertia: give each axis a positive mass or inertia"),
+            ));
+        }
+        Ok(m)
     }
 
     /// A 6-vector gain from `(x, y, z) unit, (rx, ry, rz) unit` or `a unit, b unit`.
@@ -571,13 +592,41 @@ impl Checker<'_> {
         Ok(three)
     }
 
+    /// `force_integral 2 Hz`: the force loop's integral gain `K_fm`, s⁻¹ (written `Hz`).
+    /// A plain number is refused: it would be read per tick or per second, 1000× apart.
     fn force_integral(&mut self, item: &GainItem) -> Checked<f64> {
         match item.values.as_slice() {
-            [GainValue::Quantity(q)] => self.plain(q, "the force integral gain", (0.0, 1.0)),
+            [GainValue::Quantity(q)] if q.unit.is_some() => {
+                let v = self.non_negative(q, Dimension::Frequency, "the force integral gain")?;
+                if v > MAX_FORCE_INTEGRAL {
+                    return Err(self.error(
+                        Diagnostic::error(
+                            Code::E037,
+                            q.span,
+                            format!("the force integral gain {v} Hz is out of range"),
+                        )
+                        .label(format!("expected 0 to {MAX_FORCE_INTEGRAL} Hz"))
+                        .help("a few Hz is typical: the integral then corrects a force error within a second"),
+                    ));
+                }
+                Ok(v)
+            }
+            [GainValue::Quantity(q)] => Err(self.error(
+                Diagnostic::error(
+                    Code::E028,
+                    q.span,
+                    "`force_integral` is a rate per second and needs its unit",
+                )
+                .label("no unit")
+                .help(format!(
+                    "write `force_integral {} Hz` (s⁻¹); a per-tick gain k at 1 kHz is 1000·k Hz",
+                    q.value * 1000.0
+                )),
+            )),
             _ => Err(self.error(
-                Diagnostic::error(Code::E028, item.span, "`force_integral` takes one plain number")
+                Diagnostic::error(Code::E028, item.span, "`force_integral` takes one value in Hz")
                     .label("expected one value")
-                    .help("write `force_integral 0.002`"),
+                    .help("write `force_integral 2 Hz`"),
             )),
         }
     }
