@@ -8,6 +8,7 @@
 //!
 //! Every arrow is plain data that can be printed, diffed and golden-tested.
 
+pub mod bench;
 pub mod bundled;
 pub mod cli;
 pub mod control;

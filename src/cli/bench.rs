@@ -31,6 +31,9 @@ pub enum Bench {
         #[arg(long, default_value_t = 5)]
         runs: usize,
     },
+    /// The seed's Table 1: every control law × speed × surface mismatch × force loop on the
+    /// whiteboard with a realistic plant; verdicts, CSV, JSON and figures (docs/results.md).
+    Policies(super::policies::PoliciesArgs),
     /// One control tick (FK + Jacobian + Λ + IK step + policy) and its parts: median and p99 in µs.
     Tick {
         #[arg(long, default_value_t = 20_000)]
@@ -67,6 +70,7 @@ pub fn run(b: Bench) -> u8 {
             sim_bench(runs.max(1));
             0
         }
+        Bench::Policies(args) => super::policies::run(&args),
         Bench::Tick { ticks } => {
             tick_bench(ticks.max(100));
             0

@@ -2,6 +2,7 @@
 
 pub mod bench;
 mod outputs;
+mod policies;
 mod progress;
 mod robot;
 mod run;

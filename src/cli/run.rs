@@ -21,6 +21,18 @@ pub struct RunArgs {
     /// Also model the felt's tilt compliance (more faithful, about 35 % slower).
     #[arg(long)]
     pub tilt_compliance: bool,
+    /// The wrist sensor: `ideal` reads the contact impulses plus the tool's weight;
+    /// `realistic` reads the wrench transmitted through it (tool inertia and felt included),
+    /// one tick late, with 0.1 N / 0.005 Nm noise and a bias `zero sensor` removes.
+    #[arg(long, value_enum, default_value_t = SensorKind::Ideal)]
+    pub sensor: SensorKind,
+    /// The controller's model error in percent: link masses alternately +/−, the tool's +
+    /// (what `tactus bench policies` uses: 5).
+    #[arg(long, value_name = "PERCENT", default_value_t = 0.0)]
+    pub model_error: f64,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// Write an MCAP log of the run (open it in Foxglove; topics in docs/log.md). The file
     /// must not exist.
     #[arg(long, value_name = "OUT.mcap")]
@@ -47,7 +59,18 @@ pub struct RunArgs {
     pub quiet: bool,
 }
 
+/// The wrist sensor's model (`--sensor`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SensorKind {
+    Ideal,
+    Realistic,
+}
+
 pub fn run(args: &RunArgs) -> u8 {
+    if !(args.model_error.is_finite() && (0.0..=50.0).contains(&args.model_error)) {
+        eprintln!("error: --model-error must be a percentage from 0 to 50");
+        return EXIT_USAGE;
+    }
     if let Some(v) = args.speed {
         if !(v.is_finite() && v > 0.0) {
             eprintln!("error: --speed must be a positive number of m/s");
@@ -68,6 +91,18 @@ pub fn run(args: &RunArgs) -> u8 {
         ..Default::default()
     };
     options.sim.tilt_compliance = args.tilt_compliance;
+    options.sim.sensor = match args.sensor {
+        SensorKind::Ideal => crate::sim::SensorConfig {
+            seed: args.seed,
+            ..Default::default()
+        },
+        SensorKind::Realistic => crate::sim::SensorConfig::realistic(args.seed),
+    };
+    let e = args.model_error / 100.0;
+    options.model_error = crate::runtime::ModelError {
+        link_mass: e,
+        tool_mass: e,
+    };
     let session = match crate::runtime::Session::simulated(&plan, options) {
         Ok(s) => s,
         Err(e) => {

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Once;
 use thiserror::Error;
 
-mod raster;
+pub(crate) mod raster;
 
 /// Figure size, pixels (the SVG's user units).
 const SIZE: (u32, u32) = (1200, 1500);
@@ -23,7 +23,7 @@ const SIZE: (u32, u32) = (1200, 1500);
 const HEADER: u32 = 110;
 /// Points drawn per line at most: min/max per bucket keeps every peak visible.
 const MAX_POINTS: usize = 2400;
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 /// Tick labels per axis, about.
 const X_LABELS: usize = 12;
 const Y_LABELS: usize = 6;
@@ -86,7 +86,7 @@ pub fn write(dir: &Path, plan: &Plan, steps: &[StepSeries], summary: &RunSummary
     Ok(written)
 }
 
-fn register_fonts() {
+pub(crate) fn register_fonts() {
     static FONTS: Once = Once::new();
     FONTS.call_once(|| {
         // The bundled fonts are valid TrueType files: these cannot fail.

@@ -44,6 +44,34 @@ pub struct RunOptions {
     pub speed: Option<f64>,
     /// The simulated plant's settings (used by [`run`] and [`Session::simulated`]).
     pub sim: SimConfig,
+    /// How far the controller's dynamic model is from the arm it drives.
+    pub model_error: ModelError,
+}
+
+/// The controller's model error, as fractions (0.05 = 5 %): a real controller never has
+/// the arm's exact masses. Link `i`'s mass and inertia are scaled by `1 + (−1)ⁱ link_mass`
+/// (alternating, so the error is not a mere scale of gravity), the tool's by
+/// `1 + tool_mass`; the sensor's weight compensation uses the same wrong tool mass.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ModelError {
+    pub link_mass: f64,
+    pub tool_mass: f64,
+}
+
+impl ModelError {
+    /// The benchmark's default: links ±5 %, tool +5 %.
+    pub const REALISTIC: ModelError = ModelError {
+        link_mass: 0.05,
+        tool_mass: 0.05,
+    };
+
+    fn apply(&self, model: &mut RobotModel) {
+        for (i, j) in model.joints.iter_mut().enumerate() {
+            let scale = 1.0 + if i % 2 == 0 { self.link_mass } else { -self.link_mass };
+            j.body.mass *= scale;
+            j.body.inertia *= scale;
+        }
+    }
 }
 
 /// Joint-space gains of `move` (computed torque): ω = 20 rad/s, critically damped.
@@ -103,8 +131,11 @@ impl<'a, P: Plant> Session<'a, P> {
     pub fn new(plan: &'a Plan, plant: P, options: RunOptions) -> Self {
         let model = &plan.robot.model;
         let mut ctrl_model = model.clone();
+        options.model_error.apply(&mut ctrl_model);
         let (m, c, i) = tool_payload(plan);
-        ctrl_model.attach_payload(m, c, i);
+        let tool_scale = 1.0 + options.model_error.tool_mass;
+        let m = m * tool_scale;
+        ctrl_model.attach_payload(m, c, i * tool_scale);
         let tcp = from_pose(&plan.tool.tcp);
         let armature: Vec<f64> = model.joints.iter().map(|j| j.armature).collect();
         let damping: Vec<f64> = model.joints.iter().map(|j| j.damping).collect();

@@ -72,8 +72,14 @@ impl World {
             tool_com_in_tool: shape_in_tool.translation.vector,
             tau: JointVector::zeros(),
             time: 0.0,
-            sensor: sensor::Sensor::new(config.sensor),
+            sensor: sensor::Sensor::new(sensor::SensorConfig {
+                dt: config.dt,
+                ..config.sensor
+            }),
+            sensor_transmission: config.sensor.transmission,
             contact: ContactReading::default(),
+            tool_inertia: Vector3::from(plan.tool.shape.inertia(plan.tool.mass)),
+            tool_velocity: None,
         };
         world.set_armature_and_damping();
         world.teleport(q0);

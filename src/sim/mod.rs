@@ -88,7 +88,13 @@ pub struct World {
     tau: JointVector,
     time: f64,
     sensor: sensor::Sensor,
+    /// The sensor measures the transmitted wrench ([`SensorConfig::transmission`]).
+    sensor_transmission: bool,
     contact: ContactReading,
+    /// The tool body's principal inertia about its centre of mass (its own axes), and its
+    /// velocity (centre of mass, world) after the last step: for the transmitted wrench.
+    tool_inertia: Vector3<f64>,
+    tool_velocity: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl World {
@@ -118,6 +124,7 @@ impl World {
         mb.generalized_velocity_mut().fill(0.0);
         mb.forward_kinematics(&self.physics.bodies, true);
         mb.update_rigid_bodies(&mut self.physics.bodies, true);
+        self.tool_velocity = None;
     }
 
     /// Joint state read from the multibody.
@@ -183,6 +190,24 @@ impl World {
             }
         }
         out
+    }
+}
+
+impl World {
+    /// The tool body's `(m a, I α + ω × I ω)` over the last step (world, about its centre
+    /// of mass), from its velocity change; `None` on the first step. rapier integrates
+    /// `m Δv = (ΣF) dt`, so this is exactly the wrench its solver applied to the body.
+    fn tool_inertial_wrench(&mut self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let body = &self.physics.bodies[self.tool_body];
+        let (v, w) = (vec_from_glam(body.linvel()), vec_from_glam(body.angvel()));
+        let previous = self.tool_velocity.replace((v, w));
+        let (v0, w0) = previous?;
+        let dt = self.physics.integration_parameters.dt;
+        let r = self.face_pose().rotation.to_rotation_matrix();
+        let inertia = r.matrix() * nalgebra::Matrix3::from_diagonal(&self.tool_inertia) * r.matrix().transpose();
+        let ma = (v - v0) * (self.tool_mass / dt);
+        let spin = inertia * ((w - w0) / dt) + w.cross(&(inertia * w));
+        Some((ma, spin))
     }
 }
 
@@ -267,8 +292,15 @@ impl Plant for World {
         self.contact = self.contact_wrench();
         let tcp_pose = self.tcp_pose_from_rapier();
         let com_world = self.face_pose() * nalgebra::Point3::from(self.tool_com_in_tool);
-        self.sensor
-            .measure(&self.contact, &tcp_pose, self.tool_mass, &com_world.coords);
+        let inertial = self.tool_inertial_wrench();
+        let load = sensor::Load::on_sensor(
+            &self.contact,
+            &tcp_pose.translation.vector,
+            self.tool_mass,
+            &com_world.coords,
+            inertial.filter(|_| self.sensor_transmission),
+        );
+        self.sensor.measure(&load, &tcp_pose);
         Ok(())
     }
 }

@@ -6,9 +6,18 @@ use nalgebra::{Isometry3, Vector3, Vector6};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
-/// Sensor imperfections, all off by default; the noise is seeded, so runs repeat exactly.
-#[derive(Clone, Copy, Debug)]
+/// What the wrist sensor measures and its imperfections, all ideal by default; the noise
+/// is seeded, so runs repeat exactly. [`SensorConfig::realistic`] is the benchmark's sensor.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SensorConfig {
+    /// Measure the wrench the tool transmits through the sensor — contact plus weight minus
+    /// the tool's inertial wrench, so the felt's spring-damper and the tool's mass filter
+    /// what the flange feels, as on a real wrist — instead of the contact impulses plus the
+    /// static weight.
+    pub transmission: bool,
+    /// Control ticks between a physics step and the reading the controller gets (a real
+    /// sensor and its bus are about one tick late).
+    pub delay_ticks: usize,
     /// Standard deviation of white noise on each force / moment channel, N and N·m.
     pub force_noise: f64,
     pub moment_noise: f64,
@@ -23,6 +32,8 @@ pub struct SensorConfig {
 impl Default for SensorConfig {
     fn default() -> Self {
         SensorConfig {
+            transmission: false,
+            delay_ticks: 0,
             force_noise: 0.0,
             moment_noise: 0.0,
             offset: [0.0; 6],
@@ -33,11 +44,63 @@ impl Default for SensorConfig {
     }
 }
 
+impl SensorConfig {
+    /// A wrist sensor as bought: the transmitted wrench, one tick late, with white noise
+    /// of 0.1 N and 0.005 N·m (an ATI Mini45 class sensor at 1 kHz is 0.05–0.1 N) and a
+    /// bias of about 1 N that `zero sensor` removes (docs/method.md §13).
+    pub fn realistic(seed: u64) -> Self {
+        SensorConfig {
+            transmission: true,
+            delay_ticks: 1,
+            force_noise: 0.1,
+            moment_noise: 0.005,
+            offset: [0.8, -0.5, 1.2, 0.02, -0.015, 0.01],
+            cutoff_hz: None,
+            seed,
+            dt: 1e-3,
+        }
+    }
+}
+
+/// The wrench the tool body exerts on the sensor, world axes, moment about the nominal
+/// TCP: what a wrist sensor carries before its own imperfections.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Load {
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+}
+
+impl Load {
+    /// Newton–Euler on the tool body: the flange holds it with `F_j = m a − F_c − m g`, so
+    /// the tool pushes the flange with `−F_j = F_c + m g − m a` (and the matching moment,
+    /// `I α + ω × I ω` about the centre of mass). `inertial` is `(m a, I α + ω × I ω)`;
+    /// `None` gives the static reading (contact plus weight).
+    pub fn on_sensor(
+        contact: &ContactReading,
+        tcp: &Vector3<f64>,
+        tool_mass: f64,
+        tool_com: &Vector3<f64>,
+        inertial: Option<(Vector3<f64>, Vector3<f64>)>,
+    ) -> Self {
+        let weight = crate::robot::dynamics::GRAVITY * tool_mass;
+        let lever = tool_com - tcp;
+        let mut force = contact.force + weight;
+        let mut moment = contact.moment + lever.cross(&weight);
+        if let Some((ma, spin)) = inertial {
+            force -= ma;
+            moment -= spin + lever.cross(&ma);
+        }
+        Load { force, moment }
+    }
+}
+
 pub struct Sensor {
     config: SensorConfig,
     rng: rand::rngs::ChaCha8Rng,
     output: Vector6<f64>,
     primed: bool,
+    /// Readings not yet delivered, oldest first (at most `delay_ticks + 1`).
+    pending: std::collections::VecDeque<Vector6<f64>>,
 }
 
 impl Sensor {
@@ -47,18 +110,15 @@ impl Sensor {
             rng: rand::rngs::ChaCha8Rng::seed_from_u64(config.seed),
             output: Vector6::zeros(),
             primed: false,
+            pending: std::collections::VecDeque::with_capacity(config.delay_ticks + 1),
         }
     }
 
-    /// The wrench the sensor carries, tool frame, moment about the TCP: the contact wrench
-    /// on the tool plus the tool's weight, as a real wrist sensor sees it (the tool's own
-    /// inertial force is neglected: the tool moves slowly compared with its mass).
-    pub fn measure(&mut self, contact: &ContactReading, tcp: &Isometry3<f64>, tool_mass: f64, tool_com: &Vector3<f64>) {
-        let weight = crate::robot::dynamics::GRAVITY * tool_mass;
-        let f_world = contact.force + weight;
-        let m_world = contact.moment + (tool_com - tcp.translation.vector).cross(&weight);
+    /// Take one reading of `load` (world axes, about the TCP) in the sensor's frame — the
+    /// TCP's axes — with bias, noise, filter and delay applied.
+    pub fn measure(&mut self, load: &Load, tcp: &Isometry3<f64>) {
         let inv = tcp.rotation.inverse();
-        let (f, m) = (inv * f_world, inv * m_world);
+        let (f, m) = (inv * load.force, inv * load.moment);
         let mut raw = Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z) + Vector6::from(self.config.offset);
         let noise = |std: f64, rng: &mut rand::rngs::ChaCha8Rng| {
             Normal::new(0.0, std).map_or(0.0, |n| if std > 0.0 { n.sample(rng) } else { 0.0 })
@@ -67,14 +127,20 @@ impl Sensor {
             raw[i] += noise(self.config.force_noise, &mut self.rng);
             raw[i + 3] += noise(self.config.moment_noise, &mut self.rng);
         }
-        self.output = match self.config.cutoff_hz {
-            Some(fc) if self.primed => {
+        let filtered = match (self.config.cutoff_hz, self.pending.back()) {
+            (Some(fc), Some(last)) if self.primed => {
                 let alpha = 1.0 - (-2.0 * std::f64::consts::PI * fc * self.config.dt).exp();
-                self.output + (raw - self.output) * alpha
+                last + (raw - last) * alpha
             }
             _ => raw,
         };
         self.primed = true;
+        self.pending.push_back(filtered);
+        // Until the pipe is full the oldest reading is repeated (the sensor's first sample).
+        while self.pending.len() > self.config.delay_ticks + 1 {
+            self.pending.pop_front();
+        }
+        self.output = self.pending.front().copied().unwrap_or(filtered);
     }
 
     pub fn output(&self) -> Vector6<f64> {

@@ -1,0 +1,170 @@
+//! Running one cell and judging it by the criteria of docs/results.md (written before the
+//! first sweep was looked at).
+
+use super::grid::Cell;
+use super::probe::{Probe, ProbeFigures, Trace};
+use super::scene;
+use crate::control::ControlError;
+use crate::diag::SourceFile;
+use crate::runtime::{ModelError, RunOptions, Session, StepOutcome, StopReason};
+use crate::sim::{SimConfig, SensorConfig};
+use serde::{Deserialize, Serialize};
+
+/// How a cell ended (docs/results.md, "Verdicts"), checked in this order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// The state blew up: the simulator diverged, a value became non-finite, the arm hit a
+    /// singularity or a matrix could not be inverted.
+    Diverged,
+    /// Any other protective stop: force, moment, tilt (5°) or path (20 mm) limit, contact
+    /// lost, effort saturation, the IK of joint-hybrid not converging, no contact.
+    Stopped,
+    /// Completed, but over the moving phase the eraser tilted past 1°, or contact was lost
+    /// for more than 1 % of it, or the high-passed normal force exceeds 10 % of the target
+    /// (RMS), or the high-passed tilting moment exceeds 0.05 N·m (RMS), or the high-passed
+    /// torque command exceeds 1 N·m (RMS) on any joint.
+    Oscillating,
+    /// Completed with none of the above.
+    Stable,
+}
+
+/// Thresholds of [`Verdict::Oscillating`] (docs/results.md).
+pub const MAX_STABLE_TILT_DEG: f64 = 1.0;
+pub const MAX_STABLE_CONTACT_LOSS: f64 = 0.01;
+pub const MAX_STABLE_FORCE_OSCILLATION: f64 = 0.10;
+pub const MAX_STABLE_MOMENT_OSCILLATION: f64 = 0.05;
+pub const MAX_STABLE_TORQUE_OSCILLATION: f64 = 1.0;
+/// A cell "reaches its speed" when the TCP's peak speed is within 5 % of the nominal.
+pub const SPEED_REACHED: f64 = 0.95;
+
+impl Verdict {
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Diverged => "diverged",
+            Verdict::Stopped => "stopped",
+            Verdict::Oscillating => "oscillating",
+            Verdict::Stable => "stable",
+        }
+    }
+}
+
+/// One cell's figures. Statistics are over the hybrid step's moving phase (touchdown,
+/// ramp and settling excluded); `None` when the run stopped before it began.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    pub id: String,
+    pub cell: Cell,
+    pub verdict: Verdict,
+    /// The protective stop, if any: its message and the command it stopped.
+    pub stop: Option<String>,
+    pub stopped_in: Option<String>,
+    /// Simulated duration of the whole cell script, s.
+    pub duration: f64,
+    /// Ticks in the moving phase.
+    pub samples: usize,
+    pub force_target: f64,
+    pub force_error_rms: Option<f64>,
+    pub force_error_max: Option<f64>,
+    pub peak_tilt_deg: Option<f64>,
+    /// Time without contact over the moving phase's duration.
+    pub contact_loss_fraction: Option<f64>,
+    pub probe: ProbeFigures,
+    /// Whether the TCP reached 95 % of the nominal speed.
+    pub reached_speed: bool,
+}
+
+/// Run `cell`; with `trace`, keep every second tick of the hybrid step for the figures.
+pub fn run(cell: &Cell, trace: bool) -> Result<(CellResult, Vec<Trace>), String> {
+    let source = SourceFile::new(format!("{}.tact", cell.id()), scene::script(cell));
+    let (plan, diags) = crate::plan::compile(&source, &crate::bundled::loader());
+    let Some(plan) = plan else {
+        let first = diags.first().map_or(String::new(), |d| d.render(&source));
+        return Err(format!("the scene script of cell {} does not check:\n{first}", cell.id()));
+    };
+    let options = options(cell);
+    let mut probe = Probe::new(options.sim.dt, trace.then_some(2));
+    let mut session = Session::simulated(&plan, options).map_err(|e| format!("cell {}: {e}", cell.id()))?;
+    session.record_to(&mut probe);
+    let summary = session.run();
+    let hybrid = summary.steps.iter().find_map(|s| s.metrics.as_ref());
+    let stopped = summary.steps.iter().find_map(|s| match &s.outcome {
+        StepOutcome::Stopped(r) => Some((r.clone(), s.command.clone())),
+        _ => None,
+    });
+    let figures = probe.figures();
+    let samples = hybrid.map_or(0, |m| m.samples);
+    let moving = samples > 0;
+    let dt = options.sim.dt;
+    let result = CellResult {
+        id: cell.id(),
+        cell: *cell,
+        verdict: Verdict::Stable,
+        stop: stopped.as_ref().map(|(r, _)| r.to_string()),
+        stopped_in: stopped.as_ref().map(|(_, c)| c.clone()),
+        duration: summary.duration,
+        samples,
+        force_target: hybrid.map_or(0.0, |m| m.target()),
+        force_error_rms: hybrid.filter(|_| moving).map(|m| m.rms_error()),
+        force_error_max: hybrid.filter(|_| moving).map(|m| m.max_error()),
+        peak_tilt_deg: hybrid.filter(|_| moving).map(|m| m.peak_tilt().to_degrees()),
+        contact_loss_fraction: hybrid
+            .filter(|_| moving)
+            .map(|m| m.contact_loss / (m.samples as f64 * dt)),
+        probe: figures,
+        reached_speed: figures.peak_speed >= SPEED_REACHED * cell.speed,
+    };
+    let verdict = judge(&result, stopped.as_ref().map(|(r, _)| r));
+    Ok((CellResult { verdict, ..result }, probe.trace))
+}
+
+/// The plant and model of a cell: the realistic sensor and model error unless switched off.
+pub fn options(cell: &Cell) -> RunOptions {
+    let sensor = if cell.realism.sensor {
+        SensorConfig::realistic(cell.seed)
+    } else {
+        SensorConfig {
+            seed: cell.seed,
+            ..SensorConfig::default()
+        }
+    };
+    RunOptions {
+        sim: SimConfig {
+            sensor,
+            ..SimConfig::default()
+        },
+        model_error: if cell.realism.model {
+            ModelError::REALISTIC
+        } else {
+            ModelError::default()
+        },
+        ..RunOptions::default()
+    }
+}
+
+/// The verdict by docs/results.md's criteria.
+pub fn judge(r: &CellResult, stop: Option<&StopReason>) -> Verdict {
+    if let Some(reason) = stop {
+        return match reason {
+            StopReason::Plant { .. }
+            | StopReason::Control(
+                ControlError::NonFinite { .. }
+                | ControlError::Singular { .. }
+                | ControlError::BadMassMatrix
+                | ControlError::NotInvertible { .. },
+            ) => Verdict::Diverged,
+            _ => Verdict::Stopped,
+        };
+    }
+    let target = r.force_target.max(1e-9);
+    let oscillating = r.peak_tilt_deg.is_some_and(|t| t > MAX_STABLE_TILT_DEG)
+        || r.contact_loss_fraction.is_some_and(|c| c > MAX_STABLE_CONTACT_LOSS)
+        || r.probe.force_oscillation > MAX_STABLE_FORCE_OSCILLATION * target
+        || r.probe.moment_oscillation > MAX_STABLE_MOMENT_OSCILLATION
+        || r.probe.torque_oscillation > MAX_STABLE_TORQUE_OSCILLATION;
+    if oscillating {
+        Verdict::Oscillating
+    } else {
+        Verdict::Stable
+    }
+}

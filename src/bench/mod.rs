@@ -1,0 +1,131 @@
+//! Stage: `tactus bench policies`, the seed's whiteboard experiment (Table 1, Figs. 8–9)
+//! for every control law × speed × surface mismatch × force loop, on one scene with one
+//! path, acceleration limit and supervision for all, and a realistic plant (docs/results.md).
+//! Cells are independent, deterministic runs; rayon spreads them over the cores, and the
+//! results come back in the grid's order whatever the thread count.
+
+pub mod cell;
+pub mod grid;
+pub mod plot;
+pub mod probe;
+pub mod report;
+pub mod scene;
+
+use cell::CellResult;
+use grid::{Cell, Friction, Mismatch, Scene};
+use probe::Trace;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// Cells whose time series are kept for the Figs. 8–9 plots: the seed's board with the
+/// 1° + 2 mm mismatch, damped loop, fixed μ, default gains, at 0.2 and 1.0 m/s.
+pub fn traced(c: &Cell) -> bool {
+    c.scene == Scene::Whiteboard
+        && c.mismatch == Mismatch::Tilt1Offset2
+        && c.force_loop == crate::plan::ForceLoop::Damped
+        && c.friction == Friction::Fixed
+        && c.motion_hz.is_none()
+        && [0.2, 1.0].contains(&c.speed)
+}
+
+/// Run `cells` on `threads` workers (`None`: all cores), calling `done` after each.
+pub fn run_cells(
+    cells: &[Cell],
+    threads: Option<usize>,
+    done: &(dyn Fn() + Sync),
+) -> Result<Vec<(CellResult, Vec<Trace>)>, String> {
+    let work = || {
+        cells
+            .par_iter()
+            .map(|c| {
+                let r = cell::run(c, traced(c));
+                done();
+                r
+            })
+            .collect::<Result<Vec<_>, String>>()
+    };
+    match threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| format!("cannot start {n} worker threads: {e}"))?
+            .install(work),
+        None => work(),
+    }
+}
+
+/// Write `results.json`, `results.csv`, the figures and every cell's script into `dir`;
+/// returns the files written.
+pub fn write_outputs(
+    dir: &Path,
+    results: &report::Results,
+    traces: &[(Cell, Vec<Trace>)],
+) -> Result<Vec<std::path::PathBuf>, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
+    let mut written = vec![dir.join("results.json"), dir.join("results.csv")];
+    report::write_json(&written[0], results)?;
+    report::write_csv(&written[1], &results.cells)?;
+    let scripts = dir.join("scripts");
+    std::fs::create_dir_all(scripts.join("robots")).map_err(|e| format!("cannot create `{}`: {e}", scripts.display()))?;
+    std::fs::write(scripts.join("robots/rpy6.urdf"), crate::bundled::RPY6_URDF)
+        .map_err(|e| format!("cannot write into `{}`: {e}", scripts.display()))?;
+    for r in &results.cells {
+        let path = scripts.join(format!("{}.tact", r.id));
+        std::fs::write(&path, scene::script(&r.cell)).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    }
+    written.extend(figures(dir, results, traces)?);
+    Ok(written)
+}
+
+/// Figures: per scene and force loop (fixed μ, default gains), force error and tilt
+/// against speed with a panel per mismatch; Figs. 8–9 at each traced speed.
+fn figures(
+    dir: &Path,
+    results: &report::Results,
+    traces: &[(Cell, Vec<Trace>)],
+) -> Result<Vec<std::path::PathBuf>, String> {
+    let mut written = Vec::new();
+    let mut groups: Vec<(Scene, crate::plan::ForceLoop, Friction, Option<f64>)> = Vec::new();
+    for r in &results.cells {
+        let key = (r.cell.scene, r.cell.force_loop, r.cell.friction, r.cell.motion_hz);
+        if !groups.contains(&key) {
+            groups.push(key);
+        }
+    }
+    for (scene, force_loop, friction, hz) in groups {
+        let cells: Vec<&CellResult> = results
+            .cells
+            .iter()
+            .filter(|r| {
+                (r.cell.scene, r.cell.force_loop, r.cell.friction, r.cell.motion_hz) == (scene, force_loop, friction, hz)
+            })
+            .collect();
+        let name = format!(
+            "{} {} {} {}",
+            grid::scene_name(scene),
+            grid::loop_name(force_loop),
+            grid::friction_name(friction),
+            hz.map_or("default".to_string(), |f| format!("{f}hz"))
+        );
+        written.extend(plot::versus_speed(dir, &name, &cells, "force error", "RMS force error (N)", |c| {
+            c.force_error_rms
+        })?);
+        written.extend(plot::versus_speed(dir, &name, &cells, "tilt", "peak tilt (°)", |c| c.peak_tilt_deg)?);
+    }
+    let mut speeds: Vec<f64> = traces.iter().map(|(c, _)| c.speed).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    for s in speeds {
+        let these: Vec<(crate::plan::Policy, &[Trace])> = traces
+            .iter()
+            .filter(|(c, t)| c.speed == s && !t.is_empty())
+            .map(|(c, t)| (c.policy, t.as_slice()))
+            .collect();
+        if these.is_empty() {
+            continue;
+        }
+        let subtitle = "whiteboard, 1° tilt + 2 mm, damped force loop, fixed μ, realistic plant; a line ends where its run stopped";
+        written.extend(plot::figs_8_9(dir, s, subtitle, &these)?);
+    }
+    Ok(written)
+}

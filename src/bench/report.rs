@@ -1,0 +1,175 @@
+//! The sweep's outputs: the printed table, CSV, JSON, and merging cells run elsewhere.
+
+use super::cell::{CellResult, Verdict};
+use super::grid::{friction_name, loop_name, mismatch_label, policy_label, scene_name, Cell};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Everything a sweep wrote, as `results.json` holds it.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Results {
+    /// The command that made these results.
+    pub command: String,
+    /// Worker threads and wall time of the sweep, s (not compared between runs).
+    pub threads: usize,
+    pub wall_time: f64,
+    pub cells: Vec<CellResult>,
+}
+
+/// A group of cells that differ only by law and speed: one printed table.
+fn group_key(c: &Cell) -> String {
+    format!(
+        "{} · {} · {} force loop · {} friction · motion loop {}",
+        scene_name(c.scene),
+        mismatch_label(c.mismatch),
+        loop_name(c.force_loop),
+        friction_name(c.friction),
+        c.motion_hz.map_or("default (6.2 Hz)".to_string(), |f| format!("{f} Hz")),
+    )
+}
+
+fn short(v: Verdict) -> &'static str {
+    match v {
+        Verdict::Stable => "stable",
+        Verdict::Oscillating => "OSCILL",
+        Verdict::Diverged => "DIVERG",
+        Verdict::Stopped => "STOP",
+    }
+}
+
+fn num(v: Option<f64>, digits: usize) -> String {
+    v.filter(|x| x.is_finite())
+        .map_or("—".to_string(), |x| format!("{x:.digits$}"))
+}
+
+/// The printed tables: per group, a row per law and a column per speed, each entry
+/// "RMS force error (N) / peak tilt (°) verdict", with `*` where the speed was not reached.
+pub fn table(cells: &[CellResult]) -> String {
+    let mut groups: Vec<(String, Vec<&CellResult>)> = Vec::new();
+    for r in cells {
+        let key = group_key(&r.cell);
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, v)) => v.push(r),
+            None => groups.push((key, vec![r])),
+        }
+    }
+    let mut out = String::new();
+    for (key, rows) in groups {
+        let mut speeds: Vec<f64> = rows.iter().map(|r| r.cell.speed).collect();
+        speeds.sort_by(f64::total_cmp);
+        speeds.dedup();
+        let mut policies = Vec::new();
+        for r in &rows {
+            if !policies.contains(&r.cell.policy) {
+                policies.push(r.cell.policy);
+            }
+        }
+        let _ = writeln!(out, "\n{key}\n  entries: RMS force error N / peak tilt ° / verdict (* speed not reached)");
+        let _ = write!(out, "  {:<44}", "law");
+        for s in &speeds {
+            let _ = write!(out, "{:>22}", format!("{s:.2} m/s"));
+        }
+        out.push('\n');
+        for p in policies {
+            let _ = write!(out, "  {:<44}", policy_label(p));
+            for s in &speeds {
+                let entry = rows
+                    .iter()
+                    .find(|r| r.cell.policy == p && r.cell.speed == *s)
+                    .map_or("".to_string(), |r| {
+                        format!(
+                            "{}/{} {}{}",
+                            num(r.force_error_rms, 2),
+                            num(r.peak_tilt_deg, 1),
+                            short(r.verdict),
+                            if r.reached_speed || r.verdict != Verdict::Stable { "" } else { "*" }
+                        )
+                    });
+                let _ = write!(out, "{entry:>22}");
+            }
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// One CSV row per cell, every figure in SI (tilt in degrees), empty where undefined.
+pub fn write_csv(path: &Path, cells: &[CellResult]) -> Result<(), String> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    let header = [
+        "id", "scene", "policy", "speed", "mismatch", "force_loop", "friction", "motion_hz", "sensor", "model",
+        "mu", "seed", "verdict", "stop", "stopped_in", "duration_s", "samples", "force_target_n", "force_error_rms_n",
+        "force_error_max_n", "peak_tilt_deg", "contact_loss_fraction", "mx_rms_nm", "my_rms_nm", "mz_rms_nm",
+        "torque_oscillation_nm", "force_oscillation_n", "moment_oscillation_nm", "peak_speed", "reached_speed",
+    ];
+    let io = |e: csv::Error| format!("cannot write `{}`: {e}", path.display());
+    w.write_record(header).map_err(io)?;
+    for r in cells {
+        let c = &r.cell;
+        let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+        w.write_record([
+            r.id.clone(),
+            scene_name(c.scene).to_string(),
+            c.policy.name().to_string(),
+            c.speed.to_string(),
+            super::grid::mismatch_name(c.mismatch).to_string(),
+            loop_name(c.force_loop).to_string(),
+            friction_name(c.friction).to_string(),
+            opt(c.motion_hz),
+            c.realism.sensor.to_string(),
+            c.realism.model.to_string(),
+            c.realism.friction.to_string(),
+            c.seed.to_string(),
+            r.verdict.name().to_string(),
+            r.stop.clone().unwrap_or_default(),
+            r.stopped_in.clone().unwrap_or_default(),
+            r.duration.to_string(),
+            r.samples.to_string(),
+            r.force_target.to_string(),
+            opt(r.force_error_rms),
+            opt(r.force_error_max),
+            opt(r.peak_tilt_deg),
+            opt(r.contact_loss_fraction),
+            r.probe.moment_rms[0].to_string(),
+            r.probe.moment_rms[1].to_string(),
+            r.probe.moment_rms[2].to_string(),
+            r.probe.torque_oscillation.to_string(),
+            r.probe.force_oscillation.to_string(),
+            r.probe.moment_oscillation.to_string(),
+            r.probe.peak_speed.to_string(),
+            r.reached_speed.to_string(),
+        ])
+        .map_err(io)?;
+    }
+    w.flush().map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+}
+
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), String> {
+    let json = serde_json::to_string_pretty(value).map_err(|e| format!("cannot serialise: {e}"))?;
+    std::fs::write(path, json + "\n").map_err(|e| format!("cannot write `{}`: {e}", path.display()))
+}
+
+/// The results of cells run one by one (`--cell ID --out DIR` writes `DIR/cells/ID.json`),
+/// in id order.
+pub fn collect(dir: &Path) -> Result<Vec<CellResult>, String> {
+    let cells_dir = dir.join("cells");
+    let entries =
+        std::fs::read_dir(&cells_dir).map_err(|e| format!("cannot read `{}`: {e}", cells_dir.display()))?;
+    let mut paths: Vec<_> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    paths.sort();
+    let mut out = Vec::with_capacity(paths.len());
+    for p in paths {
+        let text = std::fs::read_to_string(&p).map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
+        let r: CellResult =
+            serde_json::from_str(&text).map_err(|e| format!("`{}` is not a cell result: {e}", p.display()))?;
+        out.push(r);
+    }
+    if out.is_empty() {
+        return Err(format!("no cell results (`*.json`) in `{}`", cells_dir.display()));
+    }
+    Ok(out)
+}
