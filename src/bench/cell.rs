@@ -7,7 +7,7 @@ use super::scene;
 use crate::control::ControlError;
 use crate::diag::SourceFile;
 use crate::runtime::{ModelError, RunOptions, Session, StepOutcome, StopReason};
-use crate::sim::{SimConfig, SensorConfig};
+use crate::sim::{SensorConfig, SimConfig};
 use serde::{Deserialize, Serialize};
 
 /// How a cell ended (docs/results.md, "Verdicts"), checked in this order.
@@ -56,6 +56,8 @@ pub struct CellResult {
     pub id: String,
     pub cell: Cell,
     pub verdict: Verdict,
+    /// Which of the oscillation criteria fired (empty unless `oscillating`).
+    pub reasons: Vec<String>,
     /// The protective stop, if any: its message and the command it stopped.
     pub stop: Option<String>,
     pub stopped_in: Option<String>,
@@ -80,7 +82,10 @@ pub fn run(cell: &Cell, trace: bool) -> Result<(CellResult, Vec<Trace>), String>
     let (plan, diags) = crate::plan::compile(&source, &crate::bundled::loader());
     let Some(plan) = plan else {
         let first = diags.first().map_or(String::new(), |d| d.render(&source));
-        return Err(format!("the scene script of cell {} does not check:\n{first}", cell.id()));
+        return Err(format!(
+            "the scene script of cell {} does not check:\n{first}",
+            cell.id()
+        ));
     };
     let options = options(cell);
     let mut probe = Probe::new(options.sim.dt, trace.then_some(2));
@@ -100,6 +105,7 @@ pub fn run(cell: &Cell, trace: bool) -> Result<(CellResult, Vec<Trace>), String>
         id: cell.id(),
         cell: *cell,
         verdict: Verdict::Stable,
+        reasons: Vec::new(),
         stop: stopped.as_ref().map(|(r, _)| r.to_string()),
         stopped_in: stopped.as_ref().map(|(_, c)| c.clone()),
         duration: summary.duration,
@@ -114,8 +120,15 @@ pub fn run(cell: &Cell, trace: bool) -> Result<(CellResult, Vec<Trace>), String>
         probe: figures,
         reached_speed: figures.peak_speed >= SPEED_REACHED * cell.speed,
     };
-    let verdict = judge(&result, stopped.as_ref().map(|(r, _)| r));
-    Ok((CellResult { verdict, ..result }, probe.trace))
+    let (verdict, reasons) = judge(&result, stopped.as_ref().map(|(r, _)| r));
+    Ok((
+        CellResult {
+            verdict,
+            reasons,
+            ..result
+        },
+        probe.trace,
+    ))
 }
 
 /// The plant and model of a cell: the realistic sensor and model error unless switched off.
@@ -142,10 +155,10 @@ pub fn options(cell: &Cell) -> RunOptions {
     }
 }
 
-/// The verdict by docs/results.md's criteria.
-pub fn judge(r: &CellResult, stop: Option<&StopReason>) -> Verdict {
+/// The verdict by docs/results.md's criteria, with the oscillation criteria that fired.
+pub fn judge(r: &CellResult, stop: Option<&StopReason>) -> (Verdict, Vec<String>) {
     if let Some(reason) = stop {
-        return match reason {
+        let v = match reason {
             StopReason::Plant { .. }
             | StopReason::Control(
                 ControlError::NonFinite { .. }
@@ -155,16 +168,28 @@ pub fn judge(r: &CellResult, stop: Option<&StopReason>) -> Verdict {
             ) => Verdict::Diverged,
             _ => Verdict::Stopped,
         };
+        return (v, Vec::new());
     }
     let target = r.force_target.max(1e-9);
-    let oscillating = r.peak_tilt_deg.is_some_and(|t| t > MAX_STABLE_TILT_DEG)
-        || r.contact_loss_fraction.is_some_and(|c| c > MAX_STABLE_CONTACT_LOSS)
-        || r.probe.force_oscillation > MAX_STABLE_FORCE_OSCILLATION * target
-        || r.probe.moment_oscillation > MAX_STABLE_MOMENT_OSCILLATION
-        || r.probe.torque_oscillation > MAX_STABLE_TORQUE_OSCILLATION;
-    if oscillating {
-        Verdict::Oscillating
+    let p = &r.probe;
+    let criteria = [
+        (r.peak_tilt_deg.is_some_and(|t| t > MAX_STABLE_TILT_DEG), "tilt"),
+        (
+            r.contact_loss_fraction.is_some_and(|c| c > MAX_STABLE_CONTACT_LOSS),
+            "contact",
+        ),
+        (p.force_oscillation > MAX_STABLE_FORCE_OSCILLATION * target, "force"),
+        (p.moment_oscillation > MAX_STABLE_MOMENT_OSCILLATION, "moment"),
+        (p.torque_oscillation > MAX_STABLE_TORQUE_OSCILLATION, "torque"),
+    ];
+    let reasons: Vec<String> = criteria
+        .iter()
+        .filter(|(hit, _)| *hit)
+        .map(|(_, n)| n.to_string())
+        .collect();
+    if reasons.is_empty() {
+        (Verdict::Stable, reasons)
     } else {
-        Verdict::Stable
+        (Verdict::Oscillating, reasons)
     }
 }

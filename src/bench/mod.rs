@@ -66,7 +66,8 @@ pub fn write_outputs(
     report::write_json(&written[0], results)?;
     report::write_csv(&written[1], &results.cells)?;
     let scripts = dir.join("scripts");
-    std::fs::create_dir_all(scripts.join("robots")).map_err(|e| format!("cannot create `{}`: {e}", scripts.display()))?;
+    std::fs::create_dir_all(scripts.join("robots"))
+        .map_err(|e| format!("cannot create `{}`: {e}", scripts.display()))?;
     std::fs::write(scripts.join("robots/rpy6.urdf"), crate::bundled::RPY6_URDF)
         .map_err(|e| format!("cannot write into `{}`: {e}", scripts.display()))?;
     for r in &results.cells {
@@ -97,7 +98,8 @@ fn figures(
             .cells
             .iter()
             .filter(|r| {
-                (r.cell.scene, r.cell.force_loop, r.cell.friction, r.cell.motion_hz) == (scene, force_loop, friction, hz)
+                (r.cell.scene, r.cell.force_loop, r.cell.friction, r.cell.motion_hz)
+                    == (scene, force_loop, friction, hz)
             })
             .collect();
         let name = format!(
@@ -107,10 +109,17 @@ fn figures(
             grid::friction_name(friction),
             hz.map_or("default".to_string(), |f| format!("{f}hz"))
         );
-        written.extend(plot::versus_speed(dir, &name, &cells, "force error", "RMS force error (N)", |c| {
-            c.force_error_rms
+        written.extend(plot::versus_speed(
+            dir,
+            &name,
+            &cells,
+            "force error",
+            "RMS force error (N)",
+            |c| c.force_error_rms,
+        )?);
+        written.extend(plot::versus_speed(dir, &name, &cells, "tilt", "peak tilt (°)", |c| {
+            c.peak_tilt_deg
         })?);
-        written.extend(plot::versus_speed(dir, &name, &cells, "tilt", "peak tilt (°)", |c| c.peak_tilt_deg)?);
     }
     let mut speeds: Vec<f64> = traces.iter().map(|(c, _)| c.speed).collect();
     speeds.sort_by(f64::total_cmp);

@@ -73,7 +73,11 @@ type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::Er
 fn draw<DB: DrawingBackend>(f: &Figure, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let (header, body) = root.split_vertically(70);
-    header.draw_text(&f.title, &(FONT, 24, FontStyle::Bold).into_font().color(&BLACK), (20, 8))?;
+    header.draw_text(
+        &f.title,
+        &(FONT, 24, FontStyle::Bold).into_font().color(&BLACK),
+        (20, 8),
+    )?;
     header.draw_text(&f.subtitle, &(FONT, 15).into_font().color(&BLACK), (20, 42))?;
     let rows = f.charts.len().div_ceil(f.columns);
     let areas = body.split_evenly((rows, f.columns));
@@ -196,7 +200,12 @@ pub fn versus_speed(
         charts,
         columns,
     };
-    render(dir, &format!("{}_vs_speed-{}", metric.replace(' ', "_"), group_file(group)), &figure, (600 * columns as u32, 560))
+    render(
+        dir,
+        &format!("{}_vs_speed-{}", metric.replace(' ', "_"), group_file(group)),
+        &figure,
+        (600 * columns as u32, 560),
+    )
 }
 
 fn group_file(group: &str) -> String {

@@ -3,8 +3,8 @@
 //! touchdown and settling are left out): the moments per axis, high-passed oscillation of
 //! the torque command, the normal force and the tilting moment, and the speed reached.
 
-use crate::runtime::{Recorder, RunEvent, StepSample, TickRecord};
 use crate::robot::dynamics::MAX_DOF;
+use crate::runtime::{Recorder, RunEvent, StepSample, TickRecord};
 use nalgebra::Vector3;
 
 /// Cut-off of the high-pass that separates oscillation from the path's own slow changes

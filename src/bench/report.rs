@@ -25,7 +25,8 @@ fn group_key(c: &Cell) -> String {
         mismatch_label(c.mismatch),
         loop_name(c.force_loop),
         friction_name(c.friction),
-        c.motion_hz.map_or("default (6.2 Hz)".to_string(), |f| format!("{f} Hz")),
+        c.motion_hz
+            .map_or("default (6.2 Hz)".to_string(), |f| format!("{f} Hz")),
     )
 }
 
@@ -65,7 +66,10 @@ pub fn table(cells: &[CellResult]) -> String {
                 policies.push(r.cell.policy);
             }
         }
-        let _ = writeln!(out, "\n{key}\n  entries: RMS force error N / peak tilt ° / verdict (* speed not reached)");
+        let _ = writeln!(
+            out,
+            "\n{key}\n  entries: RMS force error N / peak tilt ° / verdict (* speed not reached)"
+        );
         let _ = write!(out, "  {:<44}", "law");
         for s in &speeds {
             let _ = write!(out, "{:>22}", format!("{s:.2} m/s"));
@@ -74,18 +78,22 @@ pub fn table(cells: &[CellResult]) -> String {
         for p in policies {
             let _ = write!(out, "  {:<44}", policy_label(p));
             for s in &speeds {
-                let entry = rows
-                    .iter()
-                    .find(|r| r.cell.policy == p && r.cell.speed == *s)
-                    .map_or("".to_string(), |r| {
-                        format!(
-                            "{}/{} {}{}",
-                            num(r.force_error_rms, 2),
-                            num(r.peak_tilt_deg, 1),
-                            short(r.verdict),
-                            if r.reached_speed || r.verdict != Verdict::Stable { "" } else { "*" }
-                        )
-                    });
+                let entry =
+                    rows.iter()
+                        .find(|r| r.cell.policy == p && r.cell.speed == *s)
+                        .map_or("".to_string(), |r| {
+                            format!(
+                                "{}/{} {}{}",
+                                num(r.force_error_rms, 2),
+                                num(r.peak_tilt_deg, 1),
+                                short(r.verdict),
+                                if r.reached_speed || r.verdict != Verdict::Stable {
+                                    ""
+                                } else {
+                                    "*"
+                                }
+                            )
+                        });
                 let _ = write!(out, "{entry:>22}");
             }
             out.push('\n');
@@ -98,10 +106,37 @@ pub fn table(cells: &[CellResult]) -> String {
 pub fn write_csv(path: &Path, cells: &[CellResult]) -> Result<(), String> {
     let mut w = csv::Writer::from_path(path).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
     let header = [
-        "id", "scene", "policy", "speed", "mismatch", "force_loop", "friction", "motion_hz", "sensor", "model",
-        "mu", "seed", "verdict", "stop", "stopped_in", "duration_s", "samples", "force_target_n", "force_error_rms_n",
-        "force_error_max_n", "peak_tilt_deg", "contact_loss_fraction", "mx_rms_nm", "my_rms_nm", "mz_rms_nm",
-        "torque_oscillation_nm", "force_oscillation_n", "moment_oscillation_nm", "peak_speed", "reached_speed",
+        "id",
+        "scene",
+        "policy",
+        "speed",
+        "mismatch",
+        "force_loop",
+        "friction",
+        "motion_hz",
+        "sensor",
+        "model",
+        "mu",
+        "seed",
+        "verdict",
+        "oscillation_criteria",
+        "stop",
+        "stopped_in",
+        "duration_s",
+        "samples",
+        "force_target_n",
+        "force_error_rms_n",
+        "force_error_max_n",
+        "peak_tilt_deg",
+        "contact_loss_fraction",
+        "mx_rms_nm",
+        "my_rms_nm",
+        "mz_rms_nm",
+        "torque_oscillation_nm",
+        "force_oscillation_n",
+        "moment_oscillation_nm",
+        "peak_speed",
+        "reached_speed",
     ];
     let io = |e: csv::Error| format!("cannot write `{}`: {e}", path.display());
     w.write_record(header).map_err(io)?;
@@ -122,6 +157,7 @@ pub fn write_csv(path: &Path, cells: &[CellResult]) -> Result<(), String> {
             c.realism.friction.to_string(),
             c.seed.to_string(),
             r.verdict.name().to_string(),
+            r.reasons.join("+"),
             r.stop.clone().unwrap_or_default(),
             r.stopped_in.clone().unwrap_or_default(),
             r.duration.to_string(),
@@ -154,8 +190,7 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), String> {
 /// in id order.
 pub fn collect(dir: &Path) -> Result<Vec<CellResult>, String> {
     let cells_dir = dir.join("cells");
-    let entries =
-        std::fs::read_dir(&cells_dir).map_err(|e| format!("cannot read `{}`: {e}", cells_dir.display()))?;
+    let entries = std::fs::read_dir(&cells_dir).map_err(|e| format!("cannot read `{}`: {e}", cells_dir.display()))?;
     let mut paths: Vec<_> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "json"))

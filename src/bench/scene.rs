@@ -49,7 +49,8 @@ pub fn run_flags(cell: &Cell) -> String {
 
 const ERASER: &str = "tool eraser {\n    mass 0.15 kg\n    tcp (0, 0, 0.045) m\n    shape box (0.12, 0.05, 0.03) m\n    compliance stiffness 20000 N/m damping 200 Ns/m\n}\n";
 const BALL: &str = "tool ball {\n    mass 0.2 kg\n    tcp (0, 0, 0.06) m\n    shape sphere radius 0.02 m\n    compliance stiffness 20000 N/m damping 200 Ns/m\n}\n";
-const FILE: &str = "tool file {\n    mass 0.4 kg\n    tcp (0, 0, 0.08) m\n    shape cylinder radius 0.02 m length 0.01 m\n}\n";
+const FILE: &str =
+    "tool file {\n    mass 0.4 kg\n    tcp (0, 0, 0.08) m\n    shape cylinder radius 0.02 m length 0.01 m\n}\n";
 
 fn deviation(m: Mismatch) -> &'static str {
     match m {

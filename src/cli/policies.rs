@@ -80,16 +80,24 @@ fn parse_speed(s: &str) -> Result<f64, String> {
 }
 
 fn pick<T: Copy>(s: &str, names: &[(&str, T)]) -> Result<T, String> {
-    names.iter().find(|(n, _)| *n == s.trim()).map(|(_, v)| *v).ok_or_else(|| {
-        let all: Vec<&str> = names.iter().map(|(n, _)| *n).collect();
-        format!("`{s}` is not one of {}", all.join(", "))
-    })
+    names
+        .iter()
+        .find(|(n, _)| *n == s.trim())
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let all: Vec<&str> = names.iter().map(|(n, _)| *n).collect();
+            format!("`{s}` is not one of {}", all.join(", "))
+        })
 }
 
 fn parse_mismatch(s: &str) -> Result<Mismatch, String> {
     pick(
         s,
-        &[("exact", Mismatch::Exact), ("tilt1off2", Mismatch::Tilt1Offset2), ("tilt2", Mismatch::Tilt2)],
+        &[
+            ("exact", Mismatch::Exact),
+            ("tilt1off2", Mismatch::Tilt1Offset2),
+            ("tilt2", Mismatch::Tilt2),
+        ],
     )
 }
 
@@ -117,7 +125,10 @@ fn parse_hz(s: &str) -> Result<Option<f64>, String> {
     if s.trim() == "default" {
         return Ok(None);
     }
-    let v: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a frequency in Hz"))?;
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a frequency in Hz"))?;
     if v.is_finite() && (0.5..=50.0).contains(&v) {
         Ok(Some(v))
     } else {
@@ -172,16 +183,35 @@ fn grid_flags(g: &Grid) -> String {
         join(g.scenes.iter().map(|s| grid::scene_name(*s).to_string()).collect()),
         join(g.policies.iter().map(|p| p.name().to_string()).collect()),
         join(g.speeds.iter().map(|s| s.to_string()).collect()),
-        join(g.mismatches.iter().map(|m| grid::mismatch_name(*m).to_string()).collect()),
+        join(
+            g.mismatches
+                .iter()
+                .map(|m| grid::mismatch_name(*m).to_string())
+                .collect()
+        ),
         join(g.loops.iter().map(|l| grid::loop_name(*l).to_string()).collect()),
-        join(g.frictions.iter().map(|f| grid::friction_name(*f).to_string()).collect()),
-        join(g.motion_hz.iter().map(|h| h.map_or("default".to_string(), |v| v.to_string())).collect()),
+        join(
+            g.frictions
+                .iter()
+                .map(|f| grid::friction_name(*f).to_string())
+                .collect()
+        ),
+        join(
+            g.motion_hz
+                .iter()
+                .map(|h| h.map_or("default".to_string(), |v| v.to_string()))
+                .collect()
+        ),
     );
-    let ideal: Vec<&str> = [(g.realism.sensor, "sensor"), (g.realism.model, "model"), (g.realism.friction, "friction")]
-        .iter()
-        .filter(|(on, _)| !on)
-        .map(|(_, n)| *n)
-        .collect();
+    let ideal: Vec<&str> = [
+        (g.realism.sensor, "sensor"),
+        (g.realism.model, "model"),
+        (g.realism.friction, "friction"),
+    ]
+    .iter()
+    .filter(|(on, _)| !on)
+    .map(|(_, n)| *n)
+    .collect();
     if !ideal.is_empty() {
         f.push_str(&format!(" --ideal {}", ideal.join(",")));
     }
@@ -201,7 +231,11 @@ pub fn run(args: &PoliciesArgs) -> u8 {
         let out = args.out.as_deref().unwrap_or(Path::new("bench-policies"));
         let flags = grid_flags(&grid);
         for c in &cells {
-            println!("tactus bench policies {flags} --cell {} --out {}", c.id(), out.display());
+            println!(
+                "tactus bench policies {flags} --cell {} --out {}",
+                c.id(),
+                out.display()
+            );
         }
         return EXIT_OK;
     }
@@ -235,8 +269,11 @@ pub fn run(args: &PoliciesArgs) -> u8 {
         }
     };
     let wall = start.elapsed().as_secs_f64();
-    let traces: Vec<(Cell, Vec<crate::bench::probe::Trace>)> =
-        done.iter().filter(|(_, t)| !t.is_empty()).map(|(r, t)| (r.cell, t.clone())).collect();
+    let traces: Vec<(Cell, Vec<crate::bench::probe::Trace>)> = done
+        .iter()
+        .filter(|(_, t)| !t.is_empty())
+        .map(|(r, t)| (r.cell, t.clone()))
+        .collect();
     let results = report::Results {
         command: format!("tactus bench policies {}", grid_flags(&grid)),
         threads,
@@ -255,7 +292,11 @@ pub fn run(args: &PoliciesArgs) -> u8 {
     }
     match crate::bench::write_outputs(out, &results, &traces) {
         Ok(files) => {
-            eprintln!("wrote {} files into `{}`", files.len() + results.cells.len(), out.display());
+            eprintln!(
+                "wrote {} files into `{}`",
+                files.len() + results.cells.len(),
+                out.display()
+            );
             EXIT_OK
         }
         Err(e) => {
@@ -268,9 +309,17 @@ pub fn run(args: &PoliciesArgs) -> u8 {
 fn plant_text(r: Realism) -> String {
     format!(
         "sensor {}, model {}, controller μ {}",
-        if r.sensor { "realistic (transmitted wrench, 1 tick late, noise, bias)" } else { "ideal" },
+        if r.sensor {
+            "realistic (transmitted wrench, 1 tick late, noise, bias)"
+        } else {
+            "ideal"
+        },
         if r.model { "±5 % masses" } else { "exact" },
-        if r.friction { "0.30 on a 0.35 board" } else { "0.35 (exact)" }
+        if r.friction {
+            "0.30 on a 0.35 board"
+        } else {
+            "0.35 (exact)"
+        }
     )
 }
 
