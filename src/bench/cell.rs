@@ -58,6 +58,10 @@ pub struct CellResult {
     pub verdict: Verdict,
     /// Which of the oscillation criteria fired (empty unless `oscillating`).
     pub reasons: Vec<String>,
+    /// The verdict with the amended torque criterion (over the cruise only; docs/results.md,
+    /// "Amendment"), and its reasons.
+    pub amended: Verdict,
+    pub amended_reasons: Vec<String>,
     /// The protective stop, if any: its message and the command it stopped.
     pub stop: Option<String>,
     pub stopped_in: Option<String>,
@@ -88,7 +92,7 @@ pub fn run(cell: &Cell, trace: bool) -> Result<(CellResult, Vec<Trace>), String>
         ));
     };
     let options = options(cell);
-    let mut probe = Probe::new(options.sim.dt, trace.then_some(2));
+    let mut probe = Probe::new(options.sim.dt, cell.speed, trace.then_some(2));
     let mut session = Session::simulated(&plan, options).map_err(|e| format!("cell {}: {e}", cell.id()))?;
     session.record_to(&mut probe);
     let summary = session.run();
@@ -106,6 +110,8 @@ pub fn run(cell: &Cell, trace: bool) -> Result<(CellResult, Vec<Trace>), String>
         cell: *cell,
         verdict: Verdict::Stable,
         reasons: Vec::new(),
+        amended: Verdict::Stable,
+        amended_reasons: Vec::new(),
         stop: stopped.as_ref().map(|(r, _)| r.to_string()),
         stopped_in: stopped.as_ref().map(|(_, c)| c.clone()),
         duration: summary.duration,
@@ -120,11 +126,15 @@ pub fn run(cell: &Cell, trace: bool) -> Result<(CellResult, Vec<Trace>), String>
         probe: figures,
         reached_speed: figures.peak_speed >= SPEED_REACHED * cell.speed,
     };
-    let (verdict, reasons) = judge(&result, stopped.as_ref().map(|(r, _)| r));
+    let stop = stopped.as_ref().map(|(r, _)| r);
+    let (verdict, reasons) = judge(&result, stop, false);
+    let (amended, amended_reasons) = judge(&result, stop, true);
     Ok((
         CellResult {
             verdict,
             reasons,
+            amended,
+            amended_reasons,
             ..result
         },
         probe.trace,
@@ -155,8 +165,9 @@ pub fn options(cell: &Cell) -> RunOptions {
     }
 }
 
-/// The verdict by docs/results.md's criteria, with the oscillation criteria that fired.
-pub fn judge(r: &CellResult, stop: Option<&StopReason>) -> (Verdict, Vec<String>) {
+/// The verdict by docs/results.md's criteria, with the oscillation criteria that fired;
+/// `amended`: the torque criterion over the cruise only (docs/results.md, "Amendment").
+pub fn judge(r: &CellResult, stop: Option<&StopReason>, amended: bool) -> (Verdict, Vec<String>) {
     if let Some(reason) = stop {
         let v = match reason {
             StopReason::Plant { .. }
@@ -180,7 +191,14 @@ pub fn judge(r: &CellResult, stop: Option<&StopReason>) -> (Verdict, Vec<String>
         ),
         (p.force_oscillation > MAX_STABLE_FORCE_OSCILLATION * target, "force"),
         (p.moment_oscillation > MAX_STABLE_MOMENT_OSCILLATION, "moment"),
-        (p.torque_oscillation > MAX_STABLE_TORQUE_OSCILLATION, "torque"),
+        (
+            if amended {
+                p.cruise_torque_oscillation
+            } else {
+                p.torque_oscillation
+            } > MAX_STABLE_TORQUE_OSCILLATION,
+            "torque",
+        ),
     ];
     let reasons: Vec<String> = criteria
         .iter()

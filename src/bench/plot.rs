@@ -2,7 +2,7 @@
 //! panel per surface mismatch, and the seed's Figs. 8–9 — normal force, moments and the
 //! control input over time — for case 1 against the baselines at one speed.
 
-use super::cell::CellResult;
+use super::cell::{CellResult, Verdict};
 use super::grid::{mismatch_label, policy_label, Mismatch};
 use super::probe::Trace;
 use crate::log::plot::{raster::Raster, register_fonts, FONT};
@@ -34,6 +34,10 @@ struct Chart {
     lines: Vec<(Policy, Vec<(f64, f64)>)>,
     /// Mark points (speed sweeps) or draw plain lines (time series).
     markers: bool,
+    /// Draw the legend in this panel.
+    legend: bool,
+    /// Points (x, y) of cells that ended in a stop: drawn as crosses over their line.
+    stopped: Vec<(Policy, (f64, f64))>,
 }
 
 struct Figure {
@@ -98,7 +102,10 @@ fn draw<DB: DrawingBackend>(f: &Figure, root: &DrawingArea<DB, Shift>) -> DrawRe
             .axis_desc_style((FONT, 14))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
-        for (p, pts) in &c.lines {
+        // Case 1 last, so that the method's line is on top.
+        let mut order: Vec<&(Policy, Vec<(f64, f64)>)> = c.lines.iter().collect();
+        order.sort_by_key(|(p, _)| *p == Policy::Case1);
+        for (p, pts) in order {
             let col = color(*p);
             // Split at missing values so a stopped cell leaves a gap.
             let mut segment = Vec::new();
@@ -122,9 +129,18 @@ fn draw<DB: DrawingBackend>(f: &Figure, root: &DrawingArea<DB, Shift>) -> DrawRe
                 }
             }
         }
+        chart.draw_series(
+            c.stopped
+                .iter()
+                .filter(|(_, q)| q.1.is_finite())
+                .map(|(p, q)| Cross::new(*q, 7, color(*p).stroke_width(3))),
+        )?;
+        if !c.legend {
+            continue;
+        }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(SeriesLabelPosition::UpperRight)
             .label_font((FONT, 12))
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(180, 180, 180))
@@ -179,6 +195,12 @@ pub fn versus_speed(
             x_desc: "speed (m/s)",
             y_desc,
             markers: true,
+            legend: true,
+            stopped: cells
+                .iter()
+                .filter(|c| c.cell.mismatch == *m && matches!(c.verdict, Verdict::Stopped | Verdict::Diverged))
+                .map(|c| (c.cell.policy, (c.cell.speed, value(c).unwrap_or(f64::NAN))))
+                .collect(),
             lines: policies
                 .iter()
                 .map(|p| {
@@ -196,7 +218,9 @@ pub fn versus_speed(
     let columns = charts.len().clamp(1, 3);
     let figure = Figure {
         title: format!("{metric} against speed"),
-        subtitle: format!("{group}; a gap is a cell that stopped before its moving phase"),
+        subtitle: format!(
+            "{group}; × marks a cell that ended in a protective stop (its figure is up to the stop); a gap, one that stopped before its moving phase"
+        ),
         charts,
         columns,
     };
@@ -232,11 +256,14 @@ pub fn figs_8_9(dir: &Path, speed: f64, subtitle: &str, traces: &[(Policy, &[Tra
     ];
     let charts = panels
         .iter()
-        .map(|(title, unit, pick)| Chart {
+        .enumerate()
+        .map(|(i, (title, unit, pick))| Chart {
             title: (*title).to_string(),
             x_desc: "time in the wipe (s)",
             y_desc: unit,
             markers: false,
+            legend: i == 0,
+            stopped: Vec::new(),
             lines: traces
                 .iter()
                 .map(|(p, tr)| (*p, tr.iter().map(|t| (t.t, pick(t))).collect()))

@@ -12,6 +12,10 @@ use nalgebra::Vector3;
 pub const HIGH_PASS_HZ: f64 = 10.0;
 /// Ticks over which the TCP speed is differenced (10 ms; averages sensor-rate jitter out).
 const SPEED_WINDOW: usize = 10;
+/// The amended torque criterion (docs/results.md, "Amendment") counts a tick as cruising
+/// once the reference has moved at the nominal speed (±0.1 %) for this long: three time
+/// constants of the high-pass, so an acceleration step's transient has decayed.
+const CRUISE_SETTLE_TICKS: usize = 50;
 
 /// First-order high-pass `y = x − lowpass(x)`, started on the first sample.
 #[derive(Clone, Copy, Debug, Default)]
@@ -70,6 +74,11 @@ pub struct Probe {
     alpha: f64,
     tau_hp: [HighPass; MAX_DOF],
     tau_rms: [Rms; MAX_DOF],
+    cruise_tau_rms: [Rms; MAX_DOF],
+    /// The nominal path speed and how many ticks in a row the reference has moved at it.
+    nominal_speed: f64,
+    cruising_for: usize,
+    last_reference: Option<Vector3<f64>>,
     force_hp: HighPass,
     force_rms: Rms,
     tilt_moment_hp: [HighPass; 2],
@@ -98,12 +107,16 @@ pub struct ProbeFigures {
     pub moment_oscillation: f64,
     /// Highest TCP speed over the moving phase, m/s.
     pub peak_speed: f64,
+    /// `torque_oscillation` over the cruise only, 50 ms after the reference reached the
+    /// nominal speed (the amended criterion, docs/results.md).
+    pub cruise_torque_oscillation: f64,
 }
 
 impl Probe {
-    pub fn new(dt: f64, keep_trace_every: Option<usize>) -> Self {
+    pub fn new(dt: f64, nominal_speed: f64, keep_trace_every: Option<usize>) -> Self {
         Probe {
             dt,
+            nominal_speed,
             alpha: 1.0 - (-2.0 * std::f64::consts::PI * HIGH_PASS_HZ * dt).exp(),
             keep_every: keep_trace_every,
             ..Probe::default()
@@ -117,6 +130,7 @@ impl Probe {
             force_oscillation: self.force_rms.value(),
             moment_oscillation: self.tilt_moment_rms.value(),
             peak_speed: self.peak_speed,
+            cruise_torque_oscillation: self.cruise_tau_rms.iter().map(Rms::value).fold(0.0, f64::max),
         }
     }
 }
@@ -142,6 +156,14 @@ impl Recorder for Probe {
         let mut tau_hp = [0.0; MAX_DOF];
         for (i, hp) in self.tau_hp.iter_mut().enumerate().take(tick.dof) {
             tau_hp[i] = hp.step(tick.tau[i], a);
+        }
+        let reference = tick.reference.translation.vector;
+        let ref_speed = self.last_reference.map_or(0.0, |r| (reference - r).norm() / self.dt);
+        self.last_reference = Some(reference);
+        if (ref_speed - self.nominal_speed).abs() <= 1e-3 * self.nominal_speed {
+            self.cruising_for += 1;
+        } else {
+            self.cruising_for = 0;
         }
         self.recent.push_back(tick.tcp.translation.vector);
         if self.recent.len() > SPEED_WINDOW + 1 {
@@ -172,6 +194,11 @@ impl Recorder for Probe {
         }
         for (i, r) in self.tau_rms.iter_mut().enumerate().take(tick.dof) {
             r.add(tau_hp[i]);
+        }
+        if self.cruising_for >= CRUISE_SETTLE_TICKS {
+            for (i, r) in self.cruise_tau_rms.iter_mut().enumerate().take(tick.dof) {
+                r.add(tau_hp[i]);
+            }
         }
         if self.recent.len() == SPEED_WINDOW + 1 {
             if let (Some(first), Some(last)) = (self.recent.front(), self.recent.back()) {

@@ -68,38 +68,43 @@ pub fn table(cells: &[CellResult]) -> String {
         }
         let _ = writeln!(
             out,
-            "\n{key}\n  entries: RMS force error N / peak tilt ° / verdict (* speed not reached)"
+            "\n{key}\n  entries: RMS force error N / peak tilt ° / verdict [→ amended verdict where it differs] (* speed not reached)"
         );
         let _ = write!(out, "  {:<44}", "law");
         for s in &speeds {
-            let _ = write!(out, "{:>22}", format!("{s:.2} m/s"));
+            let _ = write!(out, "{:>26}", format!("{s:.2} m/s"));
         }
         out.push('\n');
         for p in policies {
             let _ = write!(out, "  {:<44}", policy_label(p));
             for s in &speeds {
-                let entry =
-                    rows.iter()
-                        .find(|r| r.cell.policy == p && r.cell.speed == *s)
-                        .map_or("".to_string(), |r| {
-                            format!(
-                                "{}/{} {}{}",
-                                num(r.force_error_rms, 2),
-                                num(r.peak_tilt_deg, 1),
-                                short(r.verdict),
-                                if r.reached_speed || r.verdict != Verdict::Stable {
-                                    ""
-                                } else {
-                                    "*"
-                                }
-                            )
-                        });
-                let _ = write!(out, "{entry:>22}");
+                let entry = rows
+                    .iter()
+                    .find(|r| r.cell.policy == p && r.cell.speed == *s)
+                    .map_or(String::new(), |r| entry(r));
+                let _ = write!(out, "{entry:>26}");
             }
             out.push('\n');
         }
     }
     out
+}
+
+/// "0.28/0.6 OSCILL→stable": RMS force error, peak tilt, the verdict and the amended one.
+fn entry(r: &CellResult) -> String {
+    let amended = if r.amended == r.verdict {
+        String::new()
+    } else {
+        format!("→{}", short(r.amended).to_lowercase())
+    };
+    let completed = !matches!(r.verdict, Verdict::Stopped | Verdict::Diverged);
+    format!(
+        "{}/{} {}{amended}{}",
+        num(r.force_error_rms, 2),
+        num(r.peak_tilt_deg, 1),
+        short(r.verdict),
+        if completed && !r.reached_speed { "*" } else { "" }
+    )
 }
 
 /// One CSV row per cell, every figure in SI (tilt in degrees), empty where undefined.
@@ -120,6 +125,8 @@ pub fn write_csv(path: &Path, cells: &[CellResult]) -> Result<(), String> {
         "seed",
         "verdict",
         "oscillation_criteria",
+        "amended_verdict",
+        "amended_criteria",
         "stop",
         "stopped_in",
         "duration_s",
@@ -133,6 +140,7 @@ pub fn write_csv(path: &Path, cells: &[CellResult]) -> Result<(), String> {
         "my_rms_nm",
         "mz_rms_nm",
         "torque_oscillation_nm",
+        "cruise_torque_oscillation_nm",
         "force_oscillation_n",
         "moment_oscillation_nm",
         "peak_speed",
@@ -158,6 +166,8 @@ pub fn write_csv(path: &Path, cells: &[CellResult]) -> Result<(), String> {
             c.seed.to_string(),
             r.verdict.name().to_string(),
             r.reasons.join("+"),
+            r.amended.name().to_string(),
+            r.amended_reasons.join("+"),
             r.stop.clone().unwrap_or_default(),
             r.stopped_in.clone().unwrap_or_default(),
             r.duration.to_string(),
@@ -171,6 +181,7 @@ pub fn write_csv(path: &Path, cells: &[CellResult]) -> Result<(), String> {
             r.probe.moment_rms[1].to_string(),
             r.probe.moment_rms[2].to_string(),
             r.probe.torque_oscillation.to_string(),
+            r.probe.cruise_torque_oscillation.to_string(),
             r.probe.force_oscillation.to_string(),
             r.probe.moment_oscillation.to_string(),
             r.probe.peak_speed.to_string(),
