@@ -15,6 +15,7 @@ pub mod diag;
 pub mod log;
 pub mod plan;
 pub mod plant;
+pub mod repl;
 pub mod robot;
 pub mod runtime;
 pub mod sim;

@@ -10,6 +10,7 @@ pub mod record;
 pub mod stats;
 pub mod stop;
 pub mod summary;
+pub mod teach;
 
 use crate::control::{ArmState, Command, Controller, Target};
 use crate::plan::{from_pose, Gains, Plan, Policy, Step, StepKind, Switching};

@@ -270,63 +270,82 @@ fn unit(m: Metric) -> (&'static str, f64) {
     }
 }
 
+impl RunSummary {
+    /// Step `i` (0-based) as the summary prints it: its line and, for a hybrid step, its
+    /// metrics (the REPL's `next` prints the same text).
+    pub fn step_text(&self, i: usize) -> String {
+        let mut text = String::new();
+        // Writing into a String cannot fail.
+        let _ = self.write_step(&mut text, i);
+        text
+    }
+
+    fn write_step(&self, f: &mut dyn fmt::Write, i: usize) -> fmt::Result {
+        let Some(s) = self.steps.get(i) else {
+            return Ok(());
+        };
+        let outcome = s.outcome.text();
+        writeln!(
+            f,
+            "  {:>2}. line {:>3} {:<12} {:>7.3} s  {outcome}",
+            i + 1,
+            s.line,
+            s.command,
+            s.duration
+        )?;
+        if let Some(m) = s.metrics.as_ref().filter(|m| m.samples > 0) {
+            writeln!(
+                f,
+                "      policy {} at {:.2} m/s: normal force mean {:.3} N (target {:.1} N), error mean {:.3} N, RMS {:.3} N ({:.1} %), max {:.3} N",
+                m.policy.name(),
+                m.speed,
+                m.mean_force(),
+                m.target(),
+                m.mean_error(),
+                m.rms_error(),
+                100.0 * m.rms_error() / m.target().max(1e-9),
+                m.max_error()
+            )?;
+            writeln!(
+                f,
+                "      peak tilt {:.3}°, {}, contact lost {:.3} s, max path deviation {:.2} mm{}",
+                m.peak_tilt().to_degrees(),
+                contact_text(m),
+                m.contact_loss,
+                m.max_deviation() * 1e3,
+                m.friction_ratio()
+                    .map_or(String::new(), |mu| format!(", sensed friction μ {mu:.3}"))
+            )?;
+            if m.force_axes() > 1 {
+                let axes: Vec<String> = (0..3)
+                    .filter(|i| m.switching.s_f[*i] == 1)
+                    .map(|i| {
+                        let e = &m.axis_error[i];
+                        format!(
+                            "{} RMS {:.3} N, max {:.3} N",
+                            ["x", "y", "z"][i],
+                            e.rms().unwrap_or(0.0),
+                            e.get(Statistic::Max).unwrap_or(0.0)
+                        )
+                    })
+                    .collect();
+                writeln!(f, "      force error per axis: {}", axes.join("; "))?;
+            }
+        }
+        if let (StepOutcome::Stopped(_), Some(stop)) = (&s.outcome, &self.stop) {
+            if stop.source.line == s.line {
+                writeln!(f, "      {}", stop.arm_text())?;
+            }
+        }
+        Ok(())
+    }
+}
+
 impl fmt::Display for RunSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "task \"{}\": {:.3} s simulated", self.task, self.duration)?;
-        for (i, s) in self.steps.iter().enumerate() {
-            let outcome = s.outcome.text();
-            writeln!(
-                f,
-                "  {:>2}. line {:>3} {:<12} {:>7.3} s  {outcome}",
-                i + 1,
-                s.line,
-                s.command,
-                s.duration
-            )?;
-            if let Some(m) = s.metrics.as_ref().filter(|m| m.samples > 0) {
-                writeln!(
-                    f,
-                    "      policy {} at {:.2} m/s: normal force mean {:.3} N (target {:.1} N), error mean {:.3} N, RMS {:.3} N ({:.1} %), max {:.3} N",
-                    m.policy.name(),
-                    m.speed,
-                    m.mean_force(),
-                    m.target(),
-                    m.mean_error(),
-                    m.rms_error(),
-                    100.0 * m.rms_error() / m.target().max(1e-9),
-                    m.max_error()
-                )?;
-                writeln!(
-                    f,
-                    "      peak tilt {:.3}°, {}, contact lost {:.3} s, max path deviation {:.2} mm{}",
-                    m.peak_tilt().to_degrees(),
-                    contact_text(m),
-                    m.contact_loss,
-                    m.max_deviation() * 1e3,
-                    m.friction_ratio()
-                        .map_or(String::new(), |mu| format!(", sensed friction μ {mu:.3}"))
-                )?;
-                if m.force_axes() > 1 {
-                    let axes: Vec<String> = (0..3)
-                        .filter(|i| m.switching.s_f[*i] == 1)
-                        .map(|i| {
-                            let e = &m.axis_error[i];
-                            format!(
-                                "{} RMS {:.3} N, max {:.3} N",
-                                ["x", "y", "z"][i],
-                                e.rms().unwrap_or(0.0),
-                                e.get(Statistic::Max).unwrap_or(0.0)
-                            )
-                        })
-                        .collect();
-                    writeln!(f, "      force error per axis: {}", axes.join("; "))?;
-                }
-            }
-            if let (StepOutcome::Stopped(_), Some(stop)) = (&s.outcome, &self.stop) {
-                if stop.source.line == s.line {
-                    writeln!(f, "      {}", stop.arm_text())?;
-                }
-            }
+        for i in 0..self.steps.len() {
+            self.write_step(f, i)?;
         }
         if self.saturated_ticks > 0 {
             writeln!(

@@ -1,0 +1,108 @@
+//! `tactus repl [SCRIPT]`: the teaching REPL on the simulated arm (src/repl, docs/repl.md).
+
+use super::{signals, EXIT_FAILED, EXIT_OK, EXIT_USAGE};
+use crate::repl::line::{history_path, PlainLines, Terminal, Vocabulary};
+use crate::repl::session::SessionOptions;
+use crate::repl::transcript::Transcript;
+use clap::Args;
+use std::cell::RefCell;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::rc::Rc;
+
+/// Teach on the simulated arm: jog, teach poses, run statements live, step through a script.
+#[derive(Args, Debug)]
+#[command(after_help = REPL_HELP)]
+pub struct ReplArgs {
+    /// A script to step through (`next`, `continue`); without one, the bundled whiteboard scene.
+    pub script: Option<PathBuf>,
+    /// Serve the session live to Foxglove over WebSocket on 127.0.0.1.
+    #[arg(long)]
+    pub live: bool,
+    /// Port of the live view [default: 8765; 0 picks a free one].
+    #[arg(long, requires = "live")]
+    pub port: Option<u16>,
+    /// Hold every command to the wall clock (to watch it; implied by --live).
+    #[arg(long)]
+    pub realtime: bool,
+}
+
+const REPL_HELP: &str = "\
+Commands at the prompt: any statement of the language (run at once), and
+  jog J3 +5 deg | jog x +10 mm [in FRAME] | jog rz -2 deg [in FRAME]
+  where [in FRAME] · teach NAME [in FRAME] · list · undo · policy NAME
+  save FILE · load FILE · next · continue · break LINE · show plan
+  log start FILE.mcap · log stop · help [TOPIC] · quit (or Ctrl-D)
+Ctrl-C stops the running command (protective stop, \"interrupted\") and the session goes on.
+Simulated time advances only while a command runs. On a terminal: history in
+$TACTUS_HISTORY or $XDG_STATE_HOME/tactus/history, tab completion, hints. With standard
+input not a terminal, the lines are read and a plain transcript is printed.
+Exit status: 0 after `quit` or the end of the input, 1 when SCRIPT does not check, 2 when
+it cannot be read or the live view cannot start.";
+
+pub fn run(args: &ReplArgs) -> u8 {
+    let terminal = std::io::stdin().is_terminal() && std::io::stdout().is_terminal();
+    let styled = terminal && std::env::var_os("NO_COLOR").is_none();
+    let mut stdout = std::io::stdout();
+    let mut t = Transcript::new(&mut stdout, styled);
+    let interrupt = match signals::install() {
+        Ok(flag) => Some(flag),
+        Err(e) => {
+            t.line(format!("warning: Ctrl-C cannot stop a command cleanly: {e}"));
+            None
+        }
+    };
+    let options = SessionOptions {
+        interrupt,
+        realtime: args.realtime || args.live,
+        ..Default::default()
+    };
+    if let Some(script) = &args.script {
+        if !script.is_file() {
+            t.line(format!("error: cannot read `{}`", script.display()));
+            return EXIT_USAGE;
+        }
+    }
+    let Some(mut session) = crate::repl::open(args.script.as_deref(), options, &mut t) else {
+        return EXIT_FAILED;
+    };
+    if args.live {
+        let log_options = crate::log::LogOptions {
+            file: None,
+            live_port: Some(args.port.unwrap_or(crate::log::live::DEFAULT_PORT)),
+        };
+        match crate::log::RunLog::start(&session.plan, &log_options) {
+            Ok(live) => {
+                if let Some(port) = live.live_port() {
+                    t.line(format!(
+                        "live view: ws://{}:{port} (Foxglove: Open connection ▸ Foxglove WebSocket)",
+                        crate::log::live::HOST
+                    ));
+                }
+                session.live = Some(live);
+            }
+            Err(e) => {
+                t.line(format!("error: {e}"));
+                return EXIT_USAGE;
+            }
+        }
+    }
+    let vocabulary = Rc::new(RefCell::new(Vocabulary::default()));
+    if terminal {
+        match Terminal::new(vocabulary.clone(), history_path()) {
+            Ok(mut input) => crate::repl::run(session, &mut input, &mut t, &vocabulary),
+            Err(e) => {
+                t.line(format!("error: the terminal cannot be read: {e}"));
+                return EXIT_USAGE;
+            }
+        }
+    } else {
+        let stdin = std::io::stdin();
+        let mut input = PlainLines {
+            input: stdin.lock(),
+            echo: std::io::stdout(),
+        };
+        crate::repl::run(session, &mut input, &mut t, &vocabulary);
+    }
+    EXIT_OK
+}

@@ -1,0 +1,293 @@
+//! Reading lines: rustyline on a terminal (persistent history, tab completion of keywords,
+//! names and units, hints), plain lines echoed after the prompt otherwise, so that a
+//! session fed from a file prints a plain transcript.
+
+use super::command::WORDS;
+use rustyline::completion::{Completer, Pair};
+use rustyline::highlight::Highlighter;
+use rustyline::hint::Hinter;
+use rustyline::history::DefaultHistory;
+use rustyline::validate::Validator;
+use rustyline::{Context, Editor, Helper};
+use std::cell::RefCell;
+use std::io::BufRead;
+use std::path::PathBuf;
+use std::rc::Rc;
+
+pub const PROMPT: &str = "tactus> ";
+pub const CONTINUATION: &str = "   ...> ";
+
+/// What a read gave.
+pub enum Read {
+    Line(String),
+    /// Ctrl-C at the prompt: the line is dropped, the session goes on.
+    Interrupted,
+    /// Ctrl-D or the end of the input.
+    End,
+}
+
+pub trait LineSource {
+    fn read(&mut self, prompt: &str) -> Read;
+}
+
+/// Lines from a pipe or a file, each echoed after its prompt into the transcript.
+pub struct PlainLines<R: BufRead, W: std::io::Write> {
+    pub input: R,
+    pub echo: W,
+}
+
+impl<R: BufRead, W: std::io::Write> LineSource for PlainLines<R, W> {
+    fn read(&mut self, prompt: &str) -> Read {
+        let mut line = String::new();
+        match self.input.read_line(&mut line) {
+            Ok(0) | Err(_) => Read::End,
+            Ok(_) => {
+                let line = line.trim_end_matches(['\n', '\r']).to_string();
+                let _ = writeln!(self.echo, "{prompt}{line}");
+                Read::Line(line)
+            }
+        }
+    }
+}
+
+/// Names the completer offers besides the keywords: poses, frames, joints.
+#[derive(Clone, Debug, Default)]
+pub struct Vocabulary {
+    pub names: Vec<String>,
+}
+
+/// The language's statement and clause words, and its units.
+const LANGUAGE: &[&str] = &[
+    "move",
+    "linear",
+    "to",
+    "contact",
+    "wipe",
+    "follow",
+    "edge",
+    "retreat",
+    "wait",
+    "set",
+    "zero",
+    "sensor",
+    "repeat",
+    "expect",
+    "frame",
+    "workpiece",
+    "friction",
+    "start",
+    "joints",
+    "pose",
+    "in",
+    "at",
+    "rpy",
+    "speed",
+    "accel",
+    "approach",
+    "until",
+    "within",
+    "force",
+    "moment",
+    "path",
+    "line",
+    "zigzag",
+    "spiral",
+    "raster",
+    "policy",
+    "gains",
+    "limit",
+    "ramp",
+    "settle",
+    "along",
+    "plan",
+    "clear",
+    "case1",
+    "case2",
+    "case3",
+    "case4",
+    "conventional",
+];
+const UNITS: &[&str] = &[
+    "mm", "m", "cm", "deg", "rad", "N", "Nm", "m/s", "mm/s", "deg/s", "m/s^2", "s", "ms",
+];
+
+/// Syntax hints for a line that starts a REPL command.
+const HINTS: &[&str] = &[
+    "jog J1 +5 deg",
+    "jog x +10 mm in FRAME",
+    "where in FRAME",
+    "teach NAME in FRAME",
+    "save FILE.tact",
+    "load FILE.tact",
+    "break LINE",
+    "show plan",
+    "log start FILE.mcap",
+    "help TOPIC",
+    "move to NAME speed 30 deg/s",
+    "move linear to NAME speed 0.1 m/s",
+    "contact in FRAME { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }",
+];
+
+pub struct ReplHelper {
+    pub vocabulary: Rc<RefCell<Vocabulary>>,
+}
+
+impl Completer for ReplHelper {
+    type Candidate = Pair;
+    fn complete(&self, line: &str, pos: usize, _ctx: &Context<'_>) -> rustyline::Result<(usize, Vec<Pair>)> {
+        let start = line[..pos]
+            .rfind(|c: char| c.is_whitespace() || "(){};,".contains(c))
+            .map_or(0, |i| i + 1);
+        let word = &line[start..pos];
+        let first = start == 0;
+        let vocabulary = self.vocabulary.borrow();
+        let mut candidates: Vec<String> = WORDS
+            .iter()
+            .chain(LANGUAGE)
+            .filter(|w| first || !WORDS.contains(w))
+            .map(|w| w.to_string())
+            .chain(vocabulary.names.iter().cloned())
+            .chain(UNITS.iter().filter(|_| !first).map(|u| u.to_string()))
+            .filter(|c| c.starts_with(word))
+            .collect();
+        candidates.sort();
+        candidates.dedup();
+        Ok((
+            start,
+            candidates
+                .into_iter()
+                .map(|c| Pair {
+                    display: c.clone(),
+                    replacement: c,
+                })
+                .collect(),
+        ))
+    }
+}
+
+impl Hinter for ReplHelper {
+    type Hint = String;
+    fn hint(&self, line: &str, pos: usize, _ctx: &Context<'_>) -> Option<String> {
+        if pos < line.len() || line.trim().is_empty() {
+            return None;
+        }
+        HINTS
+            .iter()
+            .find(|h| h.starts_with(line) && h.len() > line.len())
+            .map(|h| h[line.len()..].to_string())
+    }
+}
+
+impl Highlighter for ReplHelper {}
+impl Validator for ReplHelper {}
+impl Helper for ReplHelper {}
+
+/// A terminal: rustyline with history in `history` (appended after every line).
+pub struct Terminal {
+    editor: Editor<ReplHelper, DefaultHistory>,
+    history: Option<PathBuf>,
+}
+
+impl Terminal {
+    pub fn new(vocabulary: Rc<RefCell<Vocabulary>>, history: Option<PathBuf>) -> rustyline::Result<Terminal> {
+        let config = rustyline::Config::builder()
+            .auto_add_history(false)
+            .completion_type(rustyline::CompletionType::List)
+            .build();
+        let mut editor = Editor::with_config(config)?;
+        editor.set_helper(Some(ReplHelper { vocabulary }));
+        if let Some(path) = &history {
+            // A first session has no history file yet.
+            let _ = editor.load_history(path);
+        }
+        Ok(Terminal { editor, history })
+    }
+}
+
+impl LineSource for Terminal {
+    fn read(&mut self, prompt: &str) -> Read {
+        match self.editor.readline(prompt) {
+            Ok(line) => {
+                if !line.trim().is_empty() {
+                    let _ = self.editor.add_history_entry(line.as_str());
+                    if let Some(path) = &self.history {
+                        if let Some(dir) = path.parent() {
+                            let _ = std::fs::create_dir_all(dir);
+                        }
+                        let _ = self.editor.append_history(path);
+                    }
+                }
+                Read::Line(line)
+            }
+            Err(rustyline::error::ReadlineError::Interrupted) => Read::Interrupted,
+            Err(_) => Read::End,
+        }
+    }
+}
+
+/// Where the history lives: `$TACTUS_HISTORY`, else `$XDG_STATE_HOME/tactus/history`,
+/// else `~/.local/state/tactus/history`.
+pub fn history_path() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("TACTUS_HISTORY") {
+        return Some(PathBuf::from(p));
+    }
+    let state = std::env::var_os("XDG_STATE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/state")))?;
+    Some(state.join("tactus").join("history"))
+}
+
+/// How many braces `text` leaves open (outside comments and strings): a block goes on
+/// while this is positive.
+pub fn open_braces(text: &str) -> i64 {
+    let mut depth = 0;
+    let mut chars = text.chars().peekable();
+    let mut in_string = false;
+    let mut in_block_comment = false;
+    while let Some(c) = chars.next() {
+        if in_block_comment {
+            if c == '*' && chars.peek() == Some(&'/') {
+                chars.next();
+                in_block_comment = false;
+            }
+            continue;
+        }
+        if in_string {
+            in_string = c != '"';
+            continue;
+        }
+        match c {
+            '"' => in_string = true,
+            '/' if chars.peek() == Some(&'/') => {
+                // A line comment runs to the end of the line.
+                for c in chars.by_ref() {
+                    if c == '\n' {
+                        break;
+                    }
+                }
+            }
+            '/' if chars.peek() == Some(&'*') => {
+                chars.next();
+                in_block_comment = true;
+            }
+            '{' => depth += 1,
+            '}' => depth -= 1,
+            _ => {}
+        }
+    }
+    depth
+}
+
+#[cfg(test)]
+mod tests {
+    use super::open_braces;
+
+    #[test]
+    fn braces_in_comments_and_strings_do_not_count() {
+        assert_eq!(open_braces("wipe in board {"), 1);
+        assert_eq!(open_braces("wipe in board { force z 10 N }"), 0);
+        assert_eq!(open_braces("move to home // {"), 0);
+        assert_eq!(open_braces("task \"{\""), 0);
+        assert_eq!(open_braces("/* { */ wipe {\n}"), 0);
+    }
+}

@@ -1,0 +1,455 @@
+//! The teaching session: the script taught so far and the simulated arm it has run on.
+//!
+//! The session keeps the script as text (the scene's declarations, then every taught pose,
+//! declaration and executed command in the order given) and the plan compiled from it.
+//! A statement typed at the prompt is appended to that text and the whole is compiled
+//! again by `plan::compile`, exactly as `tactus run` compiles a file; the plan's new steps
+//! are then executed by `runtime::Session` on the live arm, which the session suspends
+//! ([`crate::runtime::teach::Held`]) between commands. When a statement changes what has
+//! already run (a new workpiece, a `friction` declaration, an `undo`), the arm is rebuilt
+//! and the session replayed from the start, so that the arm is always where the script
+//! leaves it: what `save` writes runs exactly as the session ran.
+//!
+//! Simulated time advances only while a command runs; between commands the simulation is
+//! paused with the arm holding where the last command left it.
+
+use super::transcript::Transcript;
+use crate::diag::SourceFile;
+use crate::log::{live::Pacer, LogOptions, RunLog};
+use crate::plan::{self, Loader, Plan};
+use crate::runtime::teach::Held;
+use crate::runtime::{Fanout, Recorder, RunOptions, RunSummary, Session, Stop, StopReason};
+use crate::sim::World;
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// What a line of the session's script is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EntryKind {
+    /// The scene's declarations (the bundled default or a script's).
+    Scene,
+    /// A script loaded to step through.
+    Loaded,
+    /// A pose recorded by `teach`.
+    Taught,
+    /// A statement typed at the prompt (a jog is one: the move it runs as).
+    Typed,
+}
+
+#[derive(Clone, Debug)]
+pub struct Entry {
+    pub kind: EntryKind,
+    pub text: String,
+}
+
+/// Where the scene's files come from, and so where `save` must point the robot's URDF.
+pub enum SceneSource {
+    /// The bundled whiteboard (its URDF is inside the binary).
+    Bundled,
+    /// A script on disk: its folder.
+    File { script: PathBuf, dir: PathBuf },
+}
+
+/// How the session runs the arm and whom it tells.
+#[derive(Clone, Copy, Default)]
+pub struct SessionOptions {
+    pub run: RunOptions,
+    /// Set by Ctrl-C: the running command stops at the next tick ("interrupted").
+    pub interrupt: Option<&'static AtomicBool>,
+    /// Hold every command to the wall clock (to watch it live).
+    pub realtime: bool,
+}
+
+/// The arm between two commands.
+struct Arm {
+    world: World,
+    held: Held,
+}
+
+pub struct TeachSession {
+    pub entries: Vec<Entry>,
+    pub scene: SceneSource,
+    /// The plan of `entries`.
+    pub plan: Plan,
+    arm: Option<Arm>,
+    /// Steps of `plan` executed so far (fewer than all while stepping a loaded script).
+    pub executed: usize,
+    pub breakpoints: BTreeSet<usize>,
+    pub options: SessionOptions,
+    /// The live view (`--live`) and the MCAP file of `log start`.
+    pub live: Option<RunLog>,
+    pub log: Option<(PathBuf, RunLog)>,
+}
+
+/// The scene of `tactus repl` without a script: the bundled whiteboard's declarations
+/// (robot, eraser, board frame and workpiece, friction, the poses `home` and `start`), with
+/// the arm starting at `home`.
+pub fn bundled_scene() -> String {
+    let source = SourceFile::new(crate::bundled::WIPE_WHITEBOARD_NAME, crate::bundled::WIPE_WHITEBOARD);
+    let (program, _) = crate::syntax::parse(&source);
+    let mut text = String::from("// Scene: the bundled whiteboard (programs/wipe_whiteboard.tact), arm at `home`.\n");
+    for item in program.items.iter().filter(|i| is_declaration(&i.kind)) {
+        text.push_str(source.slice(item.span));
+        text.push('\n');
+    }
+    text.push_str("start home");
+    text
+}
+
+fn is_declaration(kind: &crate::syntax::ast::ItemKind) -> bool {
+    use crate::syntax::ast::ItemKind::*;
+    matches!(
+        kind,
+        Task(_) | Robot(_) | Tool(_) | Frame(_) | Workpiece(_) | Friction(_) | Pose(_) | Start(_)
+    )
+}
+
+/// A script's text as the session runs it: entries one per line group.
+fn script_text(entries: &[Entry]) -> String {
+    let texts: Vec<&str> = entries.iter().map(|e| e.text.as_str()).collect();
+    texts.join("\n")
+}
+
+impl TeachSession {
+    /// A session on `scene` (compiled with `loader`); `kind` is [`EntryKind::Scene`] for a
+    /// scene to teach in, [`EntryKind::Loaded`] for a script to step through.
+    pub fn open(
+        text: String,
+        kind: EntryKind,
+        scene: SceneSource,
+        options: SessionOptions,
+        t: &mut Transcript,
+    ) -> Option<TeachSession> {
+        let entries = vec![Entry { kind, text }];
+        let source = SourceFile::new(source_name(&scene, &entries), script_text(&entries));
+        let (plan, diags) = plan::compile(&source, loader(&scene).as_ref());
+        t.diagnostics(&diags, &source);
+        let plan = plan?;
+        let arm = match fresh_arm(&plan, options.run) {
+            Ok(a) => a,
+            Err(e) => {
+                t.line(format!("error: the simulated arm cannot be built: {e}"));
+                return None;
+            }
+        };
+        Some(TeachSession {
+            entries,
+            scene,
+            plan,
+            arm: Some(arm),
+            executed: 0,
+            breakpoints: BTreeSet::new(),
+            options,
+            live: None,
+            log: None,
+        })
+    }
+
+    pub fn text(&self) -> String {
+        script_text(&self.entries)
+    }
+
+    /// The session's script as a source file, under the name diagnostics show.
+    pub fn source(&self) -> SourceFile {
+        SourceFile::new(source_name(&self.scene, &self.entries), self.text())
+    }
+
+    /// Steps of a loaded script not run yet.
+    pub fn pending(&self) -> usize {
+        self.plan.steps.len() - self.executed
+    }
+
+    /// Read the arm (and the runtime's view of it) without moving it.
+    pub fn inspect<R>(&mut self, f: impl FnOnce(&Session<'_, World>) -> R) -> Option<R> {
+        let arm = self.arm.take()?;
+        let s = Session::resume(&self.plan, arm.world, arm.held, self.options.run);
+        let out = f(&s);
+        let (world, held) = s.suspend();
+        self.arm = Some(Arm { world, held });
+        Some(out)
+    }
+
+    /// The arm's joint positions now.
+    pub fn q(&mut self) -> Vec<f64> {
+        let dof = self.plan.robot.model.dof();
+        self.inspect(|s| crate::plant::Plant::reading(s.plant()).q.as_slice()[..dof].to_vec())
+            .unwrap_or_default()
+    }
+
+    /// Append `text` (kind `kind`) to the script, compile, and run what it adds. The
+    /// statement is kept when it compiles and what it runs ends without a protective stop.
+    pub fn statement(&mut self, text: &str, kind: EntryKind, t: &mut Transcript) -> bool {
+        let mut entries = self.entries.clone();
+        entries.push(Entry {
+            kind,
+            text: text.trim().to_string(),
+        });
+        let source = SourceFile::new(source_name(&self.scene, &entries), script_text(&entries));
+        let (plan, diags) = plan::compile(&source, loader(&self.scene).as_ref());
+        t.diagnostics(&diags, &source);
+        let Some(plan) = plan else {
+            return false;
+        };
+        let adds = plan.steps.len() > self.plan.steps.len();
+        if adds && self.pending() > 0 {
+            t.line(format!(
+                "refused: the loaded script has {} step{} to go; `next` or `continue` first (a command typed now would run after them)",
+                self.pending(),
+                plural(self.pending())
+            ));
+            return false;
+        }
+        let target = if self.pending() > 0 {
+            self.executed.min(plan.steps.len())
+        } else {
+            plan.steps.len()
+        };
+        if self.unchanged_prefix(&plan) {
+            let from = self.executed;
+            if self.run_steps(&plan, from..target, &source, t).is_err() {
+                t.line("not recorded: the command stopped; the arm rests where it stopped, and `save` leaves the command out");
+                return false;
+            }
+        } else if !self.replay(&plan, target, &source, t) {
+            return false;
+        }
+        self.entries = entries;
+        self.plan = plan;
+        self.executed = target;
+        true
+    }
+
+    /// Remove the last taught pose or typed statement; replay when it had moved the arm.
+    pub fn undo(&mut self, t: &mut Transcript) {
+        let Some(last) = self
+            .entries
+            .last()
+            .filter(|e| matches!(e.kind, EntryKind::Taught | EntryKind::Typed))
+        else {
+            t.line("nothing to undo (the scene and a loaded script stay)");
+            return;
+        };
+        let removed = last.text.clone();
+        let entries = self.entries[..self.entries.len() - 1].to_vec();
+        let source = SourceFile::new(source_name(&self.scene, &entries), script_text(&entries));
+        let (plan, diags) = plan::compile(&source, loader(&self.scene).as_ref());
+        let Some(plan) = plan else {
+            t.diagnostics(&diags, &source);
+            return;
+        };
+        let target = self.executed.min(plan.steps.len());
+        let moved = !self.unchanged_prefix(&plan) || target < self.executed;
+        if moved && !self.replay(&plan, target, &source, t) {
+            return;
+        }
+        self.entries = entries;
+        self.plan = plan;
+        self.executed = target;
+        t.line(format!("undone: {}", first_line(&removed)));
+    }
+
+    /// The scene and the executed steps of `plan` are those that have run.
+    fn unchanged_prefix(&self, plan: &Plan) -> bool {
+        let old = &self.plan;
+        old.robot == plan.robot
+            && old.tool == plan.tool
+            && old.workpieces == plan.workpieces
+            && old.start == plan.start
+            && plan.steps.len() >= self.executed
+            && old.steps[..self.executed] == plan.steps[..self.executed]
+    }
+
+    /// Rebuild the arm and run the first `count` steps of `plan` quietly.
+    fn replay(&mut self, plan: &Plan, count: usize, source: &SourceFile, t: &mut Transcript) -> bool {
+        let arm = match fresh_arm(plan, self.options.run) {
+            Ok(a) => a,
+            Err(e) => {
+                t.line(format!("error: the simulated arm cannot be built: {e}"));
+                return false;
+            }
+        };
+        if let Some((path, log)) = self.log.take() {
+            // Simulated time starts again at zero: the log ends here.
+            finish_log(&path, log, t);
+        }
+        let old = self.arm.replace(arm);
+        let result = self.drive(plan, |s| s.steps(&plan.steps[..count]));
+        match result {
+            Some(Ok(())) => {
+                let time = self.inspect(|s| crate::plant::Plant::time(s.plant())).unwrap_or(0.0);
+                t.line(format!(
+                    "replayed the session from the start: {count} step{}, {time:.3} s simulated",
+                    plural(count)
+                ));
+                true
+            }
+            Some(Err(stop)) => {
+                t.diagnostics(&[stop.diagnostic()], source);
+                t.line("refused: replaying the session with this change ends in a protective stop; nothing changed");
+                self.arm = old;
+                self.clear_interrupt();
+                false
+            }
+            None => false,
+        }
+    }
+
+    /// Execute `plan.steps[range]` one at a time on the arm, printing each step's line.
+    pub fn run_steps(
+        &mut self,
+        plan: &Plan,
+        range: std::ops::Range<usize>,
+        source: &SourceFile,
+        t: &mut Transcript,
+    ) -> Result<(), Stop> {
+        let flag = self.options.interrupt;
+        for i in range {
+            let outcome = self.drive(plan, |s| {
+                let result = s.steps(&plan.steps[i..=i]);
+                if result.is_err() {
+                    // A stop with Ctrl-C still set would stop the rest at once.
+                    if let Some(flag) = flag {
+                        flag.store(false, Ordering::SeqCst);
+                    }
+                    let _ = s.come_to_rest();
+                }
+                let stop = result.as_ref().err().cloned();
+                let summary = RunSummary::new(plan, s.reports().to_vec(), stop, 0.0, 0);
+                (result, summary.step_text(s.reports().len().saturating_sub(1)))
+            });
+            let Some((result, text)) = outcome else {
+                t.line("error: the arm is not available");
+                return Ok(());
+            };
+            t.line(text.trim_end());
+            if let Err(stop) = result {
+                t.diagnostics(&[stop.diagnostic()], source);
+                if stop.reason == StopReason::Interrupted {
+                    t.line("interrupted: the arm is at rest; the session goes on");
+                }
+                return Err(stop);
+            }
+        }
+        Ok(())
+    }
+
+    /// Run `f` on a session resumed on the arm, with the live view, the log and the
+    /// interrupt flag attached; `None` when there is no arm.
+    fn drive<R>(&mut self, plan: &Plan, f: impl FnOnce(&mut Session<'_, World>) -> R) -> Option<R> {
+        let arm = self.arm.take()?;
+        let mut pacer = Pacer::default();
+        let mut fanout = Fanout::default();
+        if let Some(live) = self.live.as_mut() {
+            fanout.0.push(live);
+        }
+        if let Some((_, log)) = self.log.as_mut() {
+            fanout.0.push(log);
+        }
+        if self.options.realtime {
+            fanout.0.push(&mut pacer);
+        }
+        let mut s = Session::resume(plan, arm.world, arm.held, self.options.run);
+        if !fanout.0.is_empty() {
+            s.record_to(&mut fanout as &mut dyn Recorder);
+        }
+        if let Some(flag) = self.options.interrupt {
+            s.interrupt_on(flag);
+        }
+        let out = f(&mut s);
+        let (world, held) = s.suspend();
+        self.arm = Some(Arm { world, held });
+        Some(out)
+    }
+
+    fn clear_interrupt(&self) {
+        if let Some(flag) = self.options.interrupt {
+            flag.store(false, Ordering::SeqCst);
+        }
+    }
+
+    /// Every step report so far, the simulated time and the ticks the effort limits clipped.
+    pub fn reports(&mut self) -> (Vec<crate::runtime::StepReport>, f64, usize) {
+        let held = self
+            .arm
+            .as_ref()
+            .map(|a| (a.held.reports().to_vec(), a.held.saturated_ticks()));
+        let time = self.inspect(|s| crate::plant::Plant::time(s.plant())).unwrap_or(0.0);
+        held.map_or((Vec::new(), time, 0), |(r, n)| (r, time, n))
+    }
+
+    /// Start recording the session to an MCAP file.
+    pub fn log_start(&mut self, path: &Path, t: &mut Transcript) {
+        if let Some((old, _)) = &self.log {
+            t.line(format!(
+                "refused: the session is being logged to `{}` (`log stop` first)",
+                old.display()
+            ));
+            return;
+        }
+        let options = LogOptions {
+            file: Some(path.to_path_buf()),
+            live_port: None,
+        };
+        match RunLog::start(&self.plan, &options) {
+            Ok(log) => {
+                t.line(format!("logging to `{}` from the next command on", path.display()));
+                self.log = Some((path.to_path_buf(), log));
+            }
+            Err(e) => t.line(format!("error: {e}")),
+        }
+    }
+
+    pub fn log_stop(&mut self, t: &mut Transcript) {
+        match self.log.take() {
+            Some((path, log)) => finish_log(&path, log, t),
+            None => t.line("no log is being written (`log start FILE.mcap`)"),
+        }
+    }
+}
+
+fn finish_log(path: &Path, log: RunLog, t: &mut Transcript) {
+    match log.finish() {
+        Ok(report) => t.line(format!(
+            "log: `{}`, {} messages, {:.1} MB",
+            path.display(),
+            report.stats.messages(),
+            report.bytes as f64 / 1e6
+        )),
+        Err(e) => t.line(format!("error: {e}")),
+    }
+}
+
+fn fresh_arm(plan: &Plan, options: RunOptions) -> Result<Arm, crate::sim::SimError> {
+    let (world, held) = Session::simulated(plan, options)?.suspend();
+    Ok(Arm { world, held })
+}
+
+/// The loader for the scene's files.
+pub fn loader(scene: &SceneSource) -> Box<dyn Loader> {
+    match scene {
+        SceneSource::Bundled => Box::new(crate::bundled::loader()),
+        SceneSource::File { dir, .. } => Box::new(plan::FsLoader::new(dir.clone())),
+    }
+}
+
+/// The name diagnostics give the session's script: the loaded file's while nothing was
+/// typed after it, else `<session>` (`list` shows its lines).
+fn source_name(scene: &SceneSource, entries: &[Entry]) -> String {
+    match (scene, entries) {
+        (SceneSource::File { script, .. }, [only]) if only.kind == EntryKind::Loaded => script.display().to_string(),
+        _ => "<session>".to_string(),
+    }
+}
+
+pub fn plural(n: usize) -> &'static str {
+    if n == 1 {
+        ""
+    } else {
+        "s"
+    }
+}
+
+pub fn first_line(text: &str) -> &str {
+    text.lines().next().unwrap_or("")
+}
