@@ -207,7 +207,7 @@ fn parse_jog(rest: &[&str]) -> Result<Jog, String> {
             };
             if dimension != wanted {
                 return Err(format!(
-                    "`jog {target}` takes {}, e.g. `jog {target} {}`",
+                    "`jog {target}` is a {}: e.g. `jog {target} {}`",
                     wanted.noun(),
                     if axis.is_rotation() { "-2 deg" } else { "+10 mm" }
                 ));
@@ -259,7 +259,7 @@ mod tests {
 
     #[test]
     fn malformed_commands_say_why() {
-        assert!(matches!(parse("jog x +5 deg"), Some(Err(e)) if e.contains("length")));
+        assert!(matches!(parse("jog x +5 deg"), Some(Err(e)) if e.contains("is a length")));
         assert!(matches!(parse("jog J2 5"), Some(Err(e)) if e.contains("unit")));
         assert!(matches!(parse("break zero"), Some(Err(_))));
         assert!(matches!(parse("jog x 3 N"), Some(Err(e)) if e.contains("force")));

@@ -1,0 +1,273 @@
+//! The teaching REPL (`tactus repl`): golden transcripts fed from command files, the saved
+//! script checked and run, stepping against `tactus run`, and a real terminal under tmux.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
+
+mod common;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use tactus::diag::SourceFile;
+use tactus::plan::{from_pose, FsLoader, StepKind};
+use tactus::runtime::{RunOptions, Session};
+
+fn tactus(args: &[&str], dir: &Path, stdin: &str) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args(args)
+        .current_dir(dir)
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start tactus");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(stdin.as_bytes())
+        .expect("write stdin");
+    child.wait_with_output().expect("run tactus")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tactus-repl-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn golden(name: &str) -> (String, PathBuf) {
+    let dir = common::root().join("tests/golden/repl");
+    let input = std::fs::read_to_string(dir.join(format!("{name}.in"))).expect("input");
+    (input, dir.join(format!("{name}.transcript")))
+}
+
+/// Jog, teach two poses, move between them, a refused jog, a malformed line, contact, a
+/// protective stop, undo, save: the transcript is pinned, the saved file checks and runs,
+/// and its run reaches the taught poses within 0.1 mm.
+#[test]
+fn teaching_transcript_and_the_saved_script() {
+    let (input, expected) = golden("teach");
+    let dir = scratch("teach");
+    let out = tactus(&["repl"], &dir, &input);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let transcript = String::from_utf8(out.stdout).expect("utf-8");
+    assert!(!transcript.contains('\x1b'), "escape codes in a plain transcript");
+    let mut g = common::Golden::new();
+    g.check(&expected, &transcript);
+    if let Some(report) = g.report() {
+        panic!("{report}");
+    }
+    // The malformed line was shown, and the session went on.
+    assert!(transcript.contains("error[E022]: unknown pose `abov`"), "{transcript}");
+    assert!(transcript.contains("protective stop"), "{transcript}");
+
+    let saved = dir.join("taught.tact");
+    let check = tactus(&["check", "taught.tact"], &dir, "");
+    assert_eq!(
+        check.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    let run = tactus(&["run", "taught.tact", "-q"], &dir, "");
+    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    let text = std::fs::read_to_string(&saved).expect("saved");
+    assert!(!text.contains("limit force 9 N"), "the stopped wipe was saved:\n{text}");
+    assert!(!text.contains("oops"), "the undone pose was saved:\n{text}");
+
+    // Run the saved script step by step: at the end of every move to a taught pose, the
+    // TCP is where it was taught.
+    let source = SourceFile::new("taught.tact", text.clone());
+    let plan = tactus::plan::compile(&source, &FsLoader::for_script(&saved))
+        .0
+        .expect("plan");
+    let taught = taught_poses(&text);
+    assert_eq!(taught.len(), 2, "two taught poses in:\n{text}");
+    let model = &plan.robot.model;
+    let tcp = from_pose(&plan.tool.tcp);
+    let mut session = Session::simulated(&plan, RunOptions::default()).expect("session");
+    let mut reached = 0;
+    let mut worst: f64 = 0.0;
+    for step in &plan.steps {
+        session.steps(std::slice::from_ref(step)).expect("no stop");
+        let StepKind::MoveJoint { target, .. } = &step.kind else {
+            continue;
+        };
+        for (name, q) in &taught {
+            if q.iter().zip(target).all(|(a, b)| (a - b).abs() < 1e-12) {
+                let err = (session.tcp_pose().translation.vector - (model.tip_pose(q) * tcp).translation.vector).norm();
+                assert!(
+                    err < 1e-4,
+                    "move to {name}: TCP {:.4} mm from the taught pose",
+                    err * 1e3
+                );
+                worst = worst.max(err);
+                reached += 1;
+            }
+        }
+    }
+    assert!(reached >= 3, "moves to taught poses: {reached}");
+    eprintln!("taught poses reached within {:.4} mm", worst * 1e3);
+}
+
+/// `NAME = joints (…) deg` declarations of a saved script, in rad.
+fn taught_poses(text: &str) -> Vec<(String, Vec<f64>)> {
+    text.lines()
+        .filter(|l| l.contains("// TCP"))
+        .filter_map(|l| {
+            let (name, rest) = l.split_once(" = joints (")?;
+            let (values, _) = rest.split_once(')')?;
+            let q = values
+                .split(',')
+                .map(|v| v.trim().parse::<f64>().map(f64::to_radians))
+                .collect::<Result<Vec<_>, _>>()
+                .ok()?;
+            Some((name.to_string(), q))
+        })
+        .collect()
+}
+
+/// Stepping the whiteboard program: breakpoints, `where`, commands refused while steps
+/// are left, the summary at the end; pinned, and each step's line is the one `tactus run`
+/// prints.
+#[test]
+fn stepping_the_whiteboard_gives_the_run_s_step_results() {
+    let (input, expected) = golden("step");
+    let root = common::root();
+    let out = tactus(&["repl", "programs/wipe_whiteboard.tact"], &root, &input);
+    assert_eq!(out.status.code(), Some(0));
+    let transcript = String::from_utf8(out.stdout).expect("utf-8");
+    let mut g = common::Golden::new();
+    g.check(&expected, &transcript);
+    if let Some(report) = g.report() {
+        panic!("{report}");
+    }
+    let run = tactus(&["run", "programs/wipe_whiteboard.tact"], &root, "");
+    let summary = String::from_utf8(run.stdout).expect("utf-8");
+    let is_step = |l: &&str| l.contains(". line ") && l.contains(" s  ");
+    let steps: Vec<&str> = summary.lines().filter(is_step).collect();
+    assert_eq!(steps.len(), 7, "{summary}");
+    // `next` and `continue` printed every step's line as the run did, in order, before
+    // the summary repeats them.
+    let stepped: Vec<&str> = transcript.lines().filter(is_step).take(steps.len()).collect();
+    assert_eq!(stepped, steps);
+    assert!(
+        transcript.contains(summary.trim_end()),
+        "the run's summary is not in the transcript"
+    );
+}
+
+/// The runtime's side of stepping: a session suspended and resumed after every step
+/// reports exactly what one uninterrupted run reports.
+#[test]
+fn suspend_and_resume_between_steps_changes_nothing() {
+    let plan = common::program_plan("wipe_whiteboard");
+    let whole = tactus::runtime::run(&plan, RunOptions::default()).expect("run");
+    let (mut world, mut held) = Session::simulated(&plan, RunOptions::default())
+        .expect("session")
+        .suspend();
+    for step in &plan.steps {
+        let mut s = Session::resume(&plan, world, held, RunOptions::default());
+        s.steps(std::slice::from_ref(step)).expect("no stop");
+        (world, held) = s.suspend();
+    }
+    assert_eq!(held.reports(), whole.steps.as_slice());
+}
+
+/// A line that is not a complete statement and a bad REPL command are diagnosed, and the
+/// session answers the next line.
+#[test]
+fn errors_never_end_the_session() {
+    let dir = scratch("errors");
+    let out = tactus(
+        &["repl"],
+        &dir,
+        "jog x +5 deg\nmove to\nwipe in board { force z 10 m }\nbreak zero\nload no/such.tact\nwhere\n",
+    );
+    assert_eq!(out.status.code(), Some(0));
+    let t = String::from_utf8(out.stdout).expect("utf-8");
+    assert!(t.contains("is a length"), "{t}");
+    assert!(t.contains("error[E"), "{t}");
+    assert!(t.contains("cannot read `no/such.tact`"), "{t}");
+    assert!(t.trim_end().ends_with("simulated"), "`where` did not answer last:\n{t}");
+}
+
+/// A real terminal: tab completion, history (Up), and Ctrl-C during a wipe stops the arm
+/// and returns the prompt. Skips when tmux is not installed.
+#[test]
+fn a_real_terminal_under_tmux() {
+    if Command::new("tmux").arg("-V").output().is_err() {
+        eprintln!("skipped: tmux is not installed");
+        return;
+    }
+    let dir = scratch("tmux");
+    let name = format!("tactus-repl-{}", std::process::id());
+    let tmux = |args: &[&str]| {
+        Command::new("tmux")
+            .args(["-L", &name])
+            .args(args)
+            .output()
+            .expect("tmux")
+    };
+    let command = format!(
+        "TACTUS_HISTORY={} {} repl --realtime",
+        dir.join("history").display(),
+        env!("CARGO_BIN_EXE_tactus")
+    );
+    let started = tmux(&["new-session", "-d", "-x", "160", "-y", "50", "-s", "t", &command]);
+    assert!(started.status.success(), "{}", String::from_utf8_lossy(&started.stderr));
+    let screen = || String::from_utf8_lossy(&tmux(&["capture-pane", "-p", "-t", "t"]).stdout).into_owned();
+    let wait_for = |what: &str, count: usize| {
+        for _ in 0..600 {
+            if screen().matches(what).count() >= count {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        let s = screen();
+        tmux(&["kill-server"]);
+        panic!("`{what}` (×{count}) never appeared:\n{s}");
+    };
+    let keys = |k: &[&str]| {
+        tmux(&[&["send-keys", "-t", "t"][..], k].concat());
+    };
+    wait_for("tactus>", 1);
+    // Completion: `wh` + Tab completes to `where`.
+    keys(&["wh", "Tab"]);
+    wait_for("tactus> where", 1);
+    keys(&["Enter"]);
+    wait_for("simulated", 1);
+    // History: Up brings `where` back.
+    keys(&["Up"]);
+    wait_for("tactus> where", 2);
+    keys(&["Enter"]);
+    wait_for("simulated", 2);
+    keys(&["move linear to start speed 0.25 m/s", "Enter"]);
+    wait_for("move linear ", 1);
+    keys(&[
+        "contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }",
+        "Enter",
+    ]);
+    wait_for("guard fired", 1);
+    keys(&[
+        "wipe in board { force z 10 N; path line to (0, 0.3, 0) m; speed 0.02 m/s }",
+        "Enter",
+    ]);
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    keys(&["C-c"]);
+    wait_for("interrupted: the arm is at rest", 1);
+    keys(&["where", "Enter"]);
+    wait_for("simulated", 3);
+    let s = screen();
+    keys(&["quit", "Enter"]);
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    tmux(&["kill-server"]);
+    assert!(s.contains("STOPPED"), "{s}");
+    let history = std::fs::read_to_string(dir.join("history")).expect("history file");
+    assert!(
+        history.contains("where") && history.contains("wipe in board"),
+        "{history}"
+    );
+}
