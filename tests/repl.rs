@@ -271,3 +271,37 @@ fn a_real_terminal_under_tmux() {
         "{history}"
     );
 }
+
+/// `log start` / `log stop` record the commands between them, and only those.
+#[test]
+fn log_start_and_stop_record_the_commands_between_them() {
+    let dir = scratch("log");
+    let out = tactus(
+        &["repl"],
+        &dir,
+        "jog J3 +5 deg\nlog start s.mcap\njog J2 -3 deg\nlog stop\n",
+    );
+    let t = String::from_utf8(out.stdout).expect("utf-8");
+    assert!(t.contains("log: `s.mcap`"), "{t}");
+    // The first jog's duration, as its step line gives it.
+    let first: f64 = t
+        .lines()
+        .find(|l| l.contains("1. line"))
+        .and_then(|l| l.split_whitespace().nth(4))
+        .and_then(|d| d.parse().ok())
+        .expect("first step line");
+    let bytes = std::fs::read(dir.join("s.mcap")).expect("log file");
+    // The tick-rate TCP poses (the plan is logged once, at time 0).
+    let times: Vec<u64> = mcap::MessageStream::new(&bytes)
+        .expect("mcap")
+        .map(|m| m.expect("message"))
+        .filter(|m| m.channel.topic == "/pose/tcp")
+        .map(|m| m.log_time)
+        .collect();
+    assert!(times.len() > 100, "{} messages", times.len());
+    let earliest = times.iter().min().copied().unwrap_or(0) as f64 * 1e-9;
+    assert!(
+        earliest >= first - 1e-9,
+        "a message at {earliest} s, before the log started at {first} s"
+    );
+}

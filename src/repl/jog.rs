@@ -20,6 +20,9 @@ const MAX_JOINT_STEP: f64 = 0.5;
 
 /// The statement a jog runs as.
 pub fn statement(plan: &Plan, q: &[f64], jog: &Jog) -> Result<String, String> {
+    if q.len() != plan.robot.model.dof() {
+        return Err("the arm's joint positions cannot be read".into());
+    }
     match jog {
         Jog::Joint { joint, delta, length } => joint_jog(plan, q, joint, *delta, *length),
         Jog::Cartesian { axis, delta, frame } => cartesian_jog(plan, q, *axis, *delta, frame.as_deref()),

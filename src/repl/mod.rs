@@ -33,6 +33,10 @@ pub fn run(
         if text.trim().is_empty() {
             continue;
         }
+        // A Ctrl-C that came while no command ran is not meant for the next one.
+        if let Some(flag) = session.options.interrupt {
+            flag.store(false, std::sync::atomic::Ordering::SeqCst);
+        }
         if !execute(&mut session, &text, t) {
             break;
         }

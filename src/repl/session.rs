@@ -187,6 +187,12 @@ impl TeachSession {
         });
         let source = SourceFile::new(source_name(&self.scene, &entries), script_text(&entries));
         let (plan, diags) = plan::compile(&source, loader(&self.scene).as_ref());
+        // Warnings about what is already in the script were shown when it was typed.
+        let typed_from = self.text().len() + 1;
+        let diags: Vec<_> = diags
+            .into_iter()
+            .filter(|d| d.is_error() || d.span.start >= typed_from)
+            .collect();
         t.diagnostics(&diags, &source);
         let Some(plan) = plan else {
             return false;
