@@ -305,3 +305,30 @@ fn log_start_and_stop_record_the_commands_between_them() {
         "a message at {earliest} s, before the log started at {first} s"
     );
 }
+
+/// A script loaded from another folder, run to its end, extended and saved elsewhere: the
+/// saved file finds the robot's URDF (its absolute path) and checks.
+#[test]
+fn a_loaded_script_saved_elsewhere_still_finds_its_robot() {
+    let dir = scratch("elsewhere");
+    let script = common::root().join("programs/wipe_whiteboard.tact");
+    let saved = dir.join("extended.tact");
+    let input = format!("continue\njog J1 -5 deg\nteach done\nsave {}\n", saved.display());
+    let out = tactus(&["repl", script.to_str().expect("path")], &dir, &input);
+    let t = String::from_utf8(out.stdout).expect("utf-8");
+    assert!(t.contains("it checks clean"), "{t}");
+    let text = std::fs::read_to_string(&saved).expect("saved");
+    let urdf = common::root()
+        .join("programs/robots/rpy6.urdf")
+        .canonicalize()
+        .expect("urdf");
+    assert!(text.contains(&format!("{:?}", urdf.display().to_string())), "{text}");
+    assert!(text.contains("done = joints ("), "{text}");
+    let check = tactus(&["check", saved.to_str().expect("path")], &dir, "");
+    assert_eq!(
+        check.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+}
