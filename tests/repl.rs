@@ -332,3 +332,86 @@ fn a_loaded_script_saved_elsewhere_still_finds_its_robot() {
         String::from_utf8_lossy(&check.stderr)
     );
 }
+
+/// `--live`: a Foxglove client connected to the REPL's live view receives the TCP pose
+/// while a jog typed at the prompt runs.
+#[test]
+fn the_live_view_streams_a_typed_command() {
+    use std::io::{BufRead, BufReader};
+    use tungstenite::client::IntoClientRequest;
+    use tungstenite::Message;
+    let dir = scratch("live");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args(["repl", "--live", "--port", "0"])
+        .current_dir(&dir)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start tactus");
+    let mut stdin = child.stdin.take().expect("stdin");
+    let mut stdout = BufReader::new(child.stdout.take().expect("stdout"));
+    let mut url = None;
+    for _ in 0..20 {
+        let mut line = String::new();
+        if stdout.read_line(&mut line).expect("read") == 0 {
+            break;
+        }
+        url = line
+            .split_whitespace()
+            .find(|w| w.starts_with("ws://127.0.0.1:"))
+            .map(str::to_string);
+        if url.is_some() {
+            break;
+        }
+    }
+    let url = url.expect("the live view's address");
+    std::thread::spawn(move || std::io::copy(&mut stdout, &mut std::io::sink()));
+    let mut request = url.as_str().into_client_request().expect("request");
+    request
+        .headers_mut()
+        .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().expect("header"));
+    let (mut socket, _) = tungstenite::connect(request).expect("connect");
+    if let tungstenite::stream::MaybeTlsStream::Plain(tcp) = socket.get_ref() {
+        tcp.set_read_timeout(Some(std::time::Duration::from_secs(5)))
+            .expect("timeout");
+    }
+    let mut tcp_channel = None;
+    let mut jogged = false;
+    let mut received = false;
+    for _ in 0..2000 {
+        let Ok(msg) = socket.read() else { break };
+        match msg {
+            Message::Text(text) => {
+                let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+                if v["op"] != "advertise" {
+                    continue;
+                }
+                for c in v["channels"].as_array().expect("channels") {
+                    if c["topic"] == "/pose/tcp" {
+                        tcp_channel = Some(c["id"].clone());
+                    }
+                }
+                if let (Some(id), false) = (&tcp_channel, jogged) {
+                    let subscribe =
+                        serde_json::json!({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": id}]});
+                    socket.send(Message::text(subscribe.to_string())).expect("subscribe");
+                    writeln!(stdin, "jog J3 +5 deg").expect("type");
+                    jogged = true;
+                }
+            }
+            Message::Binary(data) if data.first() == Some(&1) && data.len() >= 13 => {
+                received = u32::from_le_bytes(data[1..5].try_into().expect("id")) == 1;
+                if received {
+                    break;
+                }
+            }
+            _ => {}
+        }
+    }
+    writeln!(stdin, "quit").expect("quit");
+    let status = child.wait().expect("exit");
+    assert!(jogged, "the live view advertised no /pose/tcp");
+    assert!(received, "no TCP pose arrived while the jog ran");
+    assert_eq!(status.code(), Some(0));
+}
