@@ -184,13 +184,15 @@ fn errors_never_end_the_session() {
     let out = tactus(
         &["repl"],
         &dir,
-        "jog x +5 deg\nmove to\nwipe in board { force z 10 m }\nbreak zero\nload no/such.tact\nwhere\n",
+        "jog x +5 deg\nmove to\nwipe in board { force z 10 m }\nbreak zero\nload no/such.tact\njog x +2 m\njog J9 +1 deg\njog rz 1e308 deg\nwhere\n",
     );
     assert_eq!(out.status.code(), Some(0));
     let t = String::from_utf8(out.stdout).expect("utf-8");
     assert!(t.contains("is a length"), "{t}");
     assert!(t.contains("error[E"), "{t}");
     assert!(t.contains("cannot read `no/such.tact`"), "{t}");
+    assert!(t.contains("refused: the x jog leaves the arm's reach"), "{t}");
+    assert!(t.contains("no joint `J9`: the arm has J1 … J6"), "{t}");
     assert!(t.trim_end().ends_with("simulated"), "`where` did not answer last:\n{t}");
 }
 
@@ -414,4 +416,47 @@ fn the_live_view_streams_a_typed_command() {
     assert!(jogged, "the live view advertised no /pose/tcp");
     assert!(received, "no TCP pose arrived while the jog ran");
     assert_eq!(status.code(), Some(0));
+}
+
+/// Lines made of the REPL's and the language's words in any order never end the session
+/// with a panic, and the session answers `where` after them.
+#[test]
+fn random_lines_never_panic() {
+    use proptest::prelude::*;
+    use tactus::repl::session::{bundled_scene, EntryKind, SceneSource, SessionOptions, TeachSession};
+    use tactus::repl::transcript::Transcript;
+    const WORDS: &[&str] = &[
+        "jog", "J3", "J0", "x", "rz", "+5", "-1e308", "NaN", "deg", "mm", "N", "in", "board", "world", "where",
+        "teach", "p", "undo", "list", "break", "44", "next", "continue", "show", "plan", "policy", "case4", "move",
+        "to", "home", "start", "linear", "{", "}", "wipe", "force", "z", "10", "help", "set", "(", ")", ",",
+    ];
+    let mut sink = Vec::new();
+    let mut t = Transcript::new(&mut sink, false);
+    let mut session = TeachSession::open(
+        bundled_scene(),
+        EntryKind::Scene,
+        SceneSource::Bundled,
+        SessionOptions::default(),
+        &mut t,
+    )
+    .expect("the bundled scene");
+    let line = proptest::collection::vec(proptest::sample::select(WORDS), 1..8).prop_map(|w| w.join(" "));
+    // The runner's closure is `Fn`: the session and transcript are borrowed per case.
+    let state = std::cell::RefCell::new((&mut session, &mut t));
+    proptest!(ProptestConfig::with_cases(64), |(lines in proptest::collection::vec(line, 1..4))| {
+        let mut guard = state.borrow_mut();
+        let (session, t) = &mut *guard;
+        for l in &lines {
+            tactus::repl::execute(session, l, t);
+        }
+    });
+    drop(state);
+    assert!(tactus::repl::execute(&mut session, "where", &mut t));
+    drop(t);
+    let text = String::from_utf8(sink).expect("utf-8");
+    assert!(
+        text.trim_end().ends_with("simulated"),
+        "{}",
+        &text[text.len().saturating_sub(2000)..]
+    );
 }

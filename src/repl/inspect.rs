@@ -51,6 +51,15 @@ fn wrench_text(w: &Vector6<f64>) -> String {
     )
 }
 
+/// The applied wrench, or why there is none: the sensor reads from the first tick on.
+fn applied_text(r: &Reading, frame: &str) -> String {
+    if r.time > 0.0 {
+        format!("{} applied, {frame} axes", wrench_text(&r.wrench))
+    } else {
+        "no reading yet (the sensor reads from the first tick on)".to_string()
+    }
+}
+
 /// `where [in FRAME]`.
 pub fn where_text(session: &mut TeachSession, frame: Option<&str>) -> Result<String, String> {
     let f = frame_pose(&session.plan, frame)?;
@@ -68,10 +77,10 @@ pub fn where_text(session: &mut TeachSession, frame: Option<&str>) -> Result<Str
         None => "unknown (the plant has no observer)".to_string(),
     };
     Ok(format!(
-        "joints  ({}) deg\ntcp     {} in {name}\nwrench  {} applied, {name} axes\ncontact {contact}\ntime    {:.3} s simulated",
+        "joints  ({}) deg\ntcp     {} in {name}\nwrench  {}\ncontact {contact}\ntime    {:.3} s simulated",
         joints.join(", "),
         pose_text(&r.tcp),
-        wrench_text(&r.wrench),
+        applied_text(&r, name),
         r.time
     ))
 }
@@ -82,11 +91,11 @@ pub fn taught_pose(session: &mut TeachSession, name: &str, frame: Option<&str>) 
     let f = frame_pose(&session.plan, frame)?;
     let r = read(session, &f).ok_or("the arm is not available")?;
     let joints = joints_literal(&session.plan, &r.q)?;
+    let frame = frame.unwrap_or("world");
     Ok(format!(
-        "{name} = {joints}  // TCP {} in {}; {} applied",
+        "{name} = {joints}  // TCP {} in {frame}; {}",
         pose_text(&r.tcp),
-        frame.unwrap_or("world"),
-        wrench_text(&r.wrench)
+        applied_text(&r, frame)
     ))
 }
 
