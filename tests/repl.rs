@@ -157,6 +157,15 @@ fn stepping_the_whiteboard_gives_the_run_s_step_results() {
         transcript.contains(summary.trim_end()),
         "the run's summary is not in the transcript"
     );
+    // `next` alone, once per step: the same lines again.
+    let out = tactus(
+        &["repl", "programs/wipe_whiteboard.tact"],
+        &root,
+        &"next\n".repeat(steps.len()),
+    );
+    let nexted = String::from_utf8(out.stdout).expect("utf-8");
+    let stepped: Vec<&str> = nexted.lines().filter(is_step).take(steps.len()).collect();
+    assert_eq!(stepped, steps);
 }
 
 /// The runtime's side of stepping: a session suspended and resumed after every step
@@ -246,8 +255,15 @@ fn a_real_terminal_under_tmux() {
     wait_for("tactus> where", 2);
     keys(&["Enter"]);
     wait_for("simulated", 2);
+    // Names complete too: `ho` + Tab is the pose `home`.
+    keys(&["move to ho", "Tab"]);
+    wait_for("tactus> move to home", 1);
+    keys(&["Enter"]);
+    // (Lines typed while a command runs are dropped when the editor takes the terminal
+    // back, so each waits for the step before.)
+    wait_for("line  26 move", 1);
     keys(&["move linear to start speed 0.25 m/s", "Enter"]);
-    wait_for("move linear ", 1);
+    wait_for("line  27 move linear", 1);
     keys(&[
         "contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }",
         "Enter",
