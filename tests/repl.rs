@@ -457,22 +457,19 @@ fn random_lines_never_panic() {
     )
     .expect("the bundled scene");
     let line = proptest::collection::vec(proptest::sample::select(WORDS), 1..8).prop_map(|w| w.join(" "));
-    // The runner's closure is `Fn`: the session and transcript are borrowed per case.
-    let state = std::cell::RefCell::new((&mut session, &mut t));
-    proptest!(ProptestConfig::with_cases(64), |(lines in proptest::collection::vec(line, 1..4))| {
-        let mut guard = state.borrow_mut();
-        let (session, t) = &mut *guard;
-        for l in &lines {
-            tactus::repl::execute(session, l, t);
-        }
-    });
-    drop(state);
+    {
+        // The runner's closure is `Fn`: the session and transcript are borrowed per case.
+        let state = std::cell::RefCell::new((&mut session, &mut t));
+        proptest!(ProptestConfig::with_cases(64), |(lines in proptest::collection::vec(line, 1..4))| {
+            let mut guard = state.borrow_mut();
+            let (session, t) = &mut *guard;
+            for l in &lines {
+                tactus::repl::execute(session, l, t);
+            }
+        });
+    }
     assert!(tactus::repl::execute(&mut session, "where", &mut t));
-    drop(t);
     let text = String::from_utf8(sink).expect("utf-8");
-    assert!(
-        text.trim_end().ends_with("simulated"),
-        "{}",
-        &text[text.len().saturating_sub(2000)..]
-    );
+    let tail: Vec<&str> = text.lines().rev().take(40).collect();
+    assert!(text.trim_end().ends_with("simulated"), "{tail:?}");
 }
