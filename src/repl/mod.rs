@@ -121,6 +121,17 @@ pub fn execute(session: &mut TeachSession, text: &str, t: &mut Transcript) -> bo
         ReplCommand::Save(path) => files::save(session, &path, t),
         ReplCommand::Load(path) => {
             if let Some(mut loaded) = files::load(&path, session.options, t) {
+                let typed = session
+                    .entries
+                    .iter()
+                    .filter(|e| matches!(e.kind, EntryKind::Taught | EntryKind::Typed))
+                    .count();
+                if typed > 0 {
+                    t.line(format!(
+                        "note: what was taught and typed before ({typed} entr{}) is gone; `save` first keeps it",
+                        if typed == 1 { "y" } else { "ies" }
+                    ));
+                }
                 loaded.live = session.live.take();
                 loaded.log = session.log.take();
                 *session = loaded;
