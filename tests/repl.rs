@@ -473,3 +473,16 @@ fn random_lines_never_panic() {
     let tail: Vec<&str> = text.lines().rev().take(40).collect();
     assert!(text.trim_end().ends_with("simulated"), "{tail:?}");
 }
+
+/// `tactus repl SCRIPT` exits 2 for a file it cannot read and 1 for a script with errors
+/// (diagnostics printed), like `tactus check`.
+#[test]
+fn a_script_that_does_not_load_is_an_exit_status() {
+    let root = common::root();
+    let missing = tactus(&["repl", "no/such.tact"], &root, "");
+    assert_eq!(missing.status.code(), Some(2));
+    let bad = tactus(&["repl", "tests/golden/diag/four_mistakes.tact"], &root, "where\n");
+    assert_eq!(bad.status.code(), Some(1));
+    let t = String::from_utf8(bad.stdout).expect("utf-8");
+    assert!(t.contains("has 4 errors"), "{t}");
+}
