@@ -21,12 +21,8 @@ fn tactus(args: &[&str], dir: &Path, stdin: &str) -> std::process::Output {
         .stderr(Stdio::piped())
         .spawn()
         .expect("start tactus");
-    child
-        .stdin
-        .take()
-        .expect("stdin")
-        .write_all(stdin.as_bytes())
-        .expect("write stdin");
+    // A REPL that exits early (a script that does not load) reads none of it.
+    let _ = child.stdin.take().expect("stdin").write_all(stdin.as_bytes());
     child.wait_with_output().expect("run tactus")
 }
 
