@@ -69,9 +69,10 @@ fn duration(summary: &str) -> f64 {
     s.split(' ').next().unwrap().parse().unwrap()
 }
 
-const EXPECTED_SCHEMAS: [(&str, &str); 11] = [
+const EXPECTED_SCHEMAS: [(&str, &str); 12] = [
     ("/controller", "controller.Controller"),
     ("/events", "foxglove.Log"),
+    ("/hybrid/sample", "hybridsample.HybridSample"),
     ("/joints", "joints.Joints"),
     ("/plan", "tactus.Plan"),
     ("/pose/reference", "foxglove.PoseInFrame"),

@@ -2,6 +2,7 @@
 
 pub mod bench;
 mod outputs;
+mod plot;
 mod progress;
 mod robot;
 mod run;
@@ -76,6 +77,8 @@ enum Command {
     /// Run a script on the simulated arm (rapier, 1 kHz) and print the run summary.
     #[command(after_help = EXIT_CODES)]
     Run(run::RunArgs),
+    /// Draw the figures of `tactus run --plot` from a `tactus run --log` file.
+    Plot(plot::PlotArgs),
     /// Inspect a robot description (URDF): joints, kinematics, dynamics, inverse kinematics.
     Robot {
         #[command(subcommand)]
@@ -94,6 +97,7 @@ pub fn main() -> ExitCode {
         Command::Check { files } => check(&files),
         Command::Compile { file, output } => compile(&file, output.as_deref()),
         Command::Run(args) => run::run(&args),
+        Command::Plot(args) => plot::run(&args),
         Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };

@@ -8,13 +8,15 @@ pub mod live;
 pub mod mcap;
 /// Plots of each hybrid step (`tactus run --plot`); not part of the log's messages.
 pub mod plot;
+/// Reading a `tactus run --log` file back (`tactus plot LOG`).
+pub mod replay;
 mod scene;
 pub mod schema;
 pub mod series;
 mod writer;
 
 use crate::plan::Plan;
-use crate::runtime::{Recorder, RunEvent, TickRecord};
+use crate::runtime::{Recorder, RunEvent, StepSample, TickRecord};
 use foxglove::{Context, FoxgloveError};
 use std::path::PathBuf;
 use std::sync::mpsc::{channel, sync_channel, Receiver, SyncSender};
@@ -184,5 +186,9 @@ impl Recorder for RunLog {
 
     fn event(&mut self, event: &RunEvent) {
         self.push(writer::Record::Event(event.clone()));
+    }
+
+    fn sample(&mut self, sample: &StepSample) {
+        self.push(writer::Record::Sample(*sample));
     }
 }

@@ -7,7 +7,7 @@
 //! on a headless machine without fonts or fontconfig.
 
 use super::series::{Row, StepSeries};
-use crate::plan::Plan;
+use crate::plan::{Plan, Policy, SpeedUnit};
 use crate::runtime::RunSummary;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -55,9 +55,43 @@ pub fn prepare_dir(dir: &Path) -> Result<(), PlotError> {
     Ok(())
 }
 
+/// What a figure's header says of its step besides the series: the control law and the
+/// cruise speed in effect, and the normal force target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInfo {
+    pub policy: Policy,
+    /// m/s, shown in `speed_unit`.
+    pub speed: f64,
+    pub speed_unit: SpeedUnit,
+    /// Magnitude of the force target on the force-controlled axes, N.
+    pub target: f64,
+}
+
 /// Draw every recorded hybrid step into `dir` as `<script>-step<N>-<command>-line<L>.svg`
 /// and `.png`; returns the files written.
 pub fn write(dir: &Path, plan: &Plan, steps: &[StepSeries], summary: &RunSummary) -> Result<Vec<PathBuf>, PlotError> {
+    let info = |s: &StepSeries| {
+        let m = summary.steps.get(s.step).and_then(|r| r.metrics.as_ref())?;
+        Some(StepInfo {
+            policy: m.policy,
+            speed: m.speed,
+            speed_unit: m.speed_unit,
+            target: m.target(),
+        })
+    };
+    write_steps(dir, plan, steps.iter().map(|s| (s, info(s))))
+}
+
+/// The same figures from a log read back (`tactus plot LOG`).
+pub fn write_replay(dir: &Path, replay: &super::replay::Replay) -> Result<Vec<PathBuf>, PlotError> {
+    write_steps(dir, &replay.plan, replay.steps.iter().map(|(s, i)| (s, Some(*i))))
+}
+
+fn write_steps<'a>(
+    dir: &Path,
+    plan: &Plan,
+    steps: impl Iterator<Item = (&'a StepSeries, Option<StepInfo>)>,
+) -> Result<Vec<PathBuf>, PlotError> {
     register_fonts();
     let stem = Path::new(&plan.source)
         .file_stem()
@@ -65,8 +99,8 @@ pub fn write(dir: &Path, plan: &Plan, steps: &[StepSeries], summary: &RunSummary
         .unwrap_or("run")
         .to_string();
     let mut written = Vec::new();
-    for s in steps {
-        let figure = Figure::new(plan, s, summary);
+    for (s, info) in steps {
+        let figure = Figure::new(plan, s, info);
         let name = format!(
             "{stem}-step{}-{}-line{}",
             s.step + 1,
@@ -133,9 +167,9 @@ const AXIS_COLORS: [RGBColor; 3] = [RED_, GREEN_, PURPLE];
 const JOINT_COLORS: [RGBColor; 7] = [BLUE_, ORANGE, GREEN_, RED_, PURPLE, BROWN, RGBColor(227, 119, 194)];
 
 impl Figure {
-    fn new(plan: &Plan, s: &StepSeries, summary: &RunSummary) -> Figure {
+    fn new(plan: &Plan, s: &StepSeries, info: Option<StepInfo>) -> Figure {
         Figure {
-            header: header(plan, s, summary),
+            header: header(plan, s, info),
             time: time_axis(s),
             moving: s.moving_phase(),
             stop: s.stop.as_ref().map(|st| st.time),
@@ -159,7 +193,7 @@ fn time_axis(s: &StepSeries) -> (f64, f64) {
 
 /// Title, the step's settings, and the figures of its moving phase (which the run summary
 /// reports too).
-fn header(plan: &Plan, s: &StepSeries, summary: &RunSummary) -> Vec<String> {
+pub fn header(plan: &Plan, s: &StepSeries, info: Option<StepInfo>) -> Vec<String> {
     let mut lines = vec![format!(
         "{} — step {}: {} (line {})",
         plan.task,
@@ -167,19 +201,18 @@ fn header(plan: &Plan, s: &StepSeries, summary: &RunSummary) -> Vec<String> {
         s.command,
         s.source.line
     )];
-    let metrics = summary.steps.get(s.step).and_then(|r| r.metrics.as_ref());
-    if let Some(m) = metrics {
+    if let Some(m) = info {
         lines.push(format!(
-            "{} · policy {} · speed {:.2} m/s · normal force target {:.1} N",
+            "{} · policy {} · speed {} · normal force target {:.1} N",
             plan.source,
             m.policy.name(),
-            m.speed,
-            m.target()
+            m.speed_unit.show(m.speed),
+            m.target
         ));
     }
     match (s.moving_phase(), s.rms_force_error(), s.peak_tilt()) {
         (Some((a, b)), Some(rms), Some(tilt)) => {
-            let target = metrics.map_or(0.0, |m| m.target()).max(1e-9);
+            let target = info.map_or(0.0, |m| m.target).max(1e-9);
             lines.push(format!(
                 "moving phase (shaded, {:.3} s, {} ticks): RMS force error {rms:.3} N ({:.1} %), peak tilt {:.3}°",
                 b - a,
@@ -191,7 +224,7 @@ fn header(plan: &Plan, s: &StepSeries, summary: &RunSummary) -> Vec<String> {
         _ => lines.push("the step stopped before it moved: no moving phase".to_string()),
     }
     if let Some(stop) = &s.stop {
-        lines.push(format!("PROTECTIVE STOP (red line): {stop}"));
+        lines.push(format!("PROTECTIVE STOP (red line): {}", stop.text));
     }
     lines
 }

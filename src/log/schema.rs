@@ -7,7 +7,7 @@
 //! (`/wrench/measured.force.z`). The derived schema does not support evolution: reordering,
 //! inserting or removing a field silently breaks reading older logs (docs/log.md).
 
-use crate::runtime::TickRecord;
+use crate::runtime::{StepSample, TickRecord};
 use nalgebra::Vector6;
 
 /// A 3-vector (x, y, z).
@@ -130,6 +130,40 @@ impl Controller<'static> {
             ik_residual: r.ik_residual,
             contact_points: u32::try_from(contact.points).unwrap_or(u32::MAX),
             contact_corners: u32::from(contact.corners),
+        }
+    }
+}
+
+/// What a hybrid step measured at one tick (`/hybrid/sample`), after the plant moved: the
+/// very values its supervision and its metrics saw, so that `tactus plot LOG` reproduces
+/// the run summary's figures from the log alone.
+#[derive(foxglove::Encode, Clone, Copy, Debug, Default, PartialEq)]
+pub struct HybridSample {
+    /// Index of the step, as in `/controller`.
+    pub step: u32,
+    /// The wrench the tool applies after the tick, task frame.
+    pub applied: Wrench,
+    /// Tilt of the tool face against the (real) surface, rad.
+    pub tilt: f64,
+    pub touching: bool,
+    /// Distance of the TCP from the path on the position-controlled axes, m.
+    pub deviation: f64,
+    /// The step's metrics counted this tick (its moving phase).
+    pub counted: bool,
+    /// The step's cruise speed in effect, m/s.
+    pub speed: f64,
+}
+
+impl HybridSample {
+    pub fn new(s: &StepSample) -> HybridSample {
+        HybridSample {
+            step: u32::try_from(s.step).unwrap_or(u32::MAX),
+            applied: Wrench::of(&s.applied),
+            tilt: s.tilt,
+            touching: s.touching,
+            deviation: s.deviation,
+            counted: s.counted,
+            speed: s.speed,
         }
     }
 }

@@ -8,7 +8,7 @@
 
 use crate::plan::{Limits, Plan, SourceRef, StepKind, Switching};
 use crate::robot::dynamics::MAX_DOF;
-use crate::runtime::{Recorder, RunEvent, StepSample, Stop, TickRecord};
+use crate::runtime::{Recorder, RunEvent, StepSample, TickRecord};
 
 /// One tick of a hybrid step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,7 +45,18 @@ pub struct StepSeries {
     pub limits: Option<Limits>,
     pub rows: Vec<Row>,
     /// The protective stop that ended the step, if one did.
-    pub stop: Option<Stop>,
+    pub stop: Option<StopMark>,
+    /// The step's cruise speed in effect, m/s (0 before its first sample).
+    pub speed: f64,
+}
+
+/// A protective stop as a figure marks it: when, and the stop's text
+/// (`tilt limit 5.0° exceeded (5.03°) at t = 4.612 s`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StopMark {
+    /// Run time, s.
+    pub time: f64,
+    pub text: String,
 }
 
 impl StepSeries {
@@ -134,6 +145,7 @@ impl SeriesRecorder {
                 limits,
                 rows: Vec::new(),
                 stop: None,
+                speed: 0.0,
             });
         }
         self.steps.last_mut()
@@ -165,7 +177,10 @@ impl Recorder for SeriesRecorder {
                     .last_mut()
                     .filter(|s| Some(s.step) == self.current.map(|c| c.0))
                 {
-                    s.stop = Some(stop.clone());
+                    s.stop = Some(StopMark {
+                        time: stop.time,
+                        text: stop.to_string(),
+                    });
                 }
             }
         }
@@ -195,5 +210,6 @@ impl Recorder for SeriesRecorder {
             counted: sample.counted,
         });
         series.end = sample.time;
+        series.speed = sample.speed;
     }
 }

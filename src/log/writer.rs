@@ -3,9 +3,9 @@
 //! produced them, so two runs of one plan give the same messages, byte for byte.
 
 use super::scene::{nanos, pose, timestamp, Scene, WORLD};
-use super::schema::{Controller, Joints, Wrench};
+use super::schema::{Controller, HybridSample, Joints, Wrench};
 use crate::plan::Plan;
-use crate::runtime::{RunEvent, StepOutcome, TickRecord};
+use crate::runtime::{RunEvent, StepOutcome, StepSample, TickRecord};
 use foxglove::messages::log::Level;
 use foxglove::messages::{FrameTransforms, Log, PoseInFrame, SceneUpdate};
 use foxglove::{Channel, Context, FoxgloveError, PartialMetadata, RawChannel, Schema};
@@ -19,10 +19,12 @@ use std::sync::Arc;
 pub enum Record {
     Tick(TickRecord),
     Event(RunEvent),
+    /// A hybrid step's measurement, right after its tick.
+    Sample(StepSample),
 }
 
 /// Topics, in the order docs/log.md lists them (indexed by [`Topic`]).
-pub const TOPICS: [&str; 11] = [
+pub const TOPICS: [&str; 12] = [
     "/tf",
     "/scene",
     "/pose/tcp",
@@ -34,6 +36,7 @@ pub const TOPICS: [&str; 11] = [
     "/controller",
     "/events",
     "/plan",
+    "/hybrid/sample",
 ];
 
 /// Index of a topic in [`TOPICS`].
@@ -50,6 +53,7 @@ enum Topic {
     Controller,
     Events,
     Plan,
+    Sample,
 }
 
 /// The topics logged on every tick.
@@ -81,6 +85,7 @@ pub struct Channels {
     controller: Channel<Controller<'static>>,
     events: Channel<Log>,
     pub plan: Arc<RawChannel>,
+    sample: Channel<HybridSample>,
 }
 
 impl Channels {
@@ -102,6 +107,7 @@ impl Channels {
             controller: ctx.channel_builder("/controller").build(),
             events: ctx.channel_builder("/events").build(),
             plan,
+            sample: ctx.channel_builder("/hybrid/sample").build(),
         })
     }
 }
@@ -160,6 +166,11 @@ impl Writer {
                 match record {
                     Record::Tick(r) => self.tick(&r),
                     Record::Event(e) => self.event(&e),
+                    Record::Sample(s) => {
+                        let sample = HybridSample::new(&s);
+                        self.channels.sample.log_with_time(&sample, nanos(s.time));
+                        self.count(Topic::Sample);
+                    }
                 }
             }
             // The run may have finished and dropped its end: then the batch is just freed.
@@ -224,7 +235,7 @@ fn pose_in_world(time: f64, p: &Isometry3<f64>) -> PoseInFrame {
 }
 
 /// An event as a log line: time, level, text and the script line it points at.
-fn describe(e: &RunEvent) -> (f64, Level, String, usize) {
+pub(super) fn describe(e: &RunEvent) -> (f64, Level, String, usize) {
     match e {
         RunEvent::StepStarted {
             step,

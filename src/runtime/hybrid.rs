@@ -86,6 +86,7 @@ impl<P: Plant> Session<'_, P> {
                 touching: m.touching,
                 deviation,
                 counted,
+                speed,
             });
             verdict?;
             if !counted {

@@ -228,7 +228,13 @@ impl<'a, P: Plant> Session<'a, P> {
                 let f = self.frame(frame);
                 done(self.contact(&f, &Vector3::from(*direction), *speed, guard, *timeout, limits.force))
             }
-            StepKind::Hybrid(h) => self.hybrid(h),
+            StepKind::Hybrid(h) => {
+                let (outcome, mut metrics) = self.hybrid(h);
+                if let Some(m) = metrics.as_mut() {
+                    m.speed_unit = h.speed_unit;
+                }
+                (outcome, metrics)
+            }
             StepKind::Retreat {
                 direction,
                 distance,

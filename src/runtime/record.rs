@@ -86,6 +86,8 @@ pub struct StepSample {
     pub deviation: f64,
     /// The step's metrics counted this tick (the moving phase, within the limits).
     pub counted: bool,
+    /// The step's cruise speed in effect (the script's, or `--speed`), m/s.
+    pub speed: f64,
 }
 
 /// Receives a run as it happens.

@@ -1,7 +1,7 @@
 //! What a run reports: per step outcome, wipe metrics, expectations. Deterministic text.
 
 use super::stats::Stats;
-use crate::plan::{ExpectationSpec, Metric, Plan, Policy, Statistic, Switching};
+use crate::plan::{ExpectationSpec, Metric, Plan, Policy, SpeedUnit, Statistic, Switching};
 use nalgebra::Vector6;
 use std::fmt;
 
@@ -21,6 +21,8 @@ pub enum StepOutcome {
 pub struct HybridMetrics {
     pub policy: Policy,
     pub speed: f64,
+    /// The unit the script wrote the speed in, for the text summary.
+    pub speed_unit: SpeedUnit,
     pub force_ref: [f64; 3],
     pub switching: Switching,
     pub samples: usize,
@@ -57,6 +59,7 @@ impl HybridMetrics {
         HybridMetrics {
             policy,
             speed,
+            speed_unit: SpeedUnit::default(),
             force_ref,
             switching,
             samples: 0,
@@ -286,9 +289,9 @@ impl fmt::Display for RunSummary {
             if let Some(m) = s.metrics.as_ref().filter(|m| m.samples > 0) {
                 writeln!(
                     f,
-                    "      policy {} at {:.2} m/s: normal force mean {:.3} N (target {:.1} N), error mean {:.3} N, RMS {:.3} N ({:.1} %), max {:.3} N",
+                    "      policy {} at {}: normal force mean {:.3} N (target {:.1} N), error mean {:.3} N, RMS {:.3} N ({:.1} %), max {:.3} N",
                     m.policy.name(),
-                    m.speed,
+                    m.speed_unit.show(m.speed),
                     m.mean_force(),
                     m.target(),
                     m.mean_error(),

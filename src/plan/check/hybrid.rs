@@ -193,6 +193,12 @@ impl Checker<'_> {
             orientation: to_pose(&Isometry3::from_parts(Translation3::identity(), rot)).quaternion,
             path,
             speed,
+            speed_unit: c
+                .speed
+                .as_ref()
+                .and_then(|q| q.node.unit.as_ref()?.def)
+                .and_then(|u| SpeedUnit::from_si_factor(u.to_si))
+                .unwrap_or_default(),
             accel,
             policy,
             gains,

@@ -1,0 +1,438 @@
+//! Reading a `tactus run --log` file back: the plan from `/plan`, and each hybrid step's
+//! series from the per-tick topics (`/hybrid/sample` for what the step measured,
+//! `/controller` for the target and the force loop's command, `/joints` for the torques)
+//! and the step events (`/events`), so that `tactus plot LOG` draws the figures
+//! `tactus run --plot` draws, from the log alone (docs/log.md).
+//!
+//! The signal topics are decoded with `prost` messages that mirror the derived schemas of
+//! [`super::schema`] field by field (the derive numbers fields 1, 2, … in declaration
+//! order; a test encodes with the derive and decodes here).
+
+use super::plot::StepInfo;
+use super::series::{Row, StepSeries, StopMark};
+use crate::plan::{Plan, Policy, StepKind};
+use crate::robot::dynamics::MAX_DOF;
+use foxglove::Decode;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// What a log holds for the plots.
+#[derive(Clone, Debug)]
+pub struct Replay {
+    pub plan: Plan,
+    /// Each hybrid step that ran, in execution order, with what its header says.
+    pub steps: Vec<(StepSeries, StepInfo)>,
+}
+
+#[derive(Debug, Error)]
+pub enum ReplayError {
+    #[error("cannot read `{}`: {source}", path.display())]
+    Read { path: PathBuf, source: std::io::Error },
+    #[error("`{}` is not an MCAP file (it does not start with MCAP's magic bytes)", path.display())]
+    NotMcap { path: PathBuf },
+    #[error("`{}` is truncated or damaged: {source}", path.display())]
+    Mcap { path: PathBuf, source: ::mcap::McapError },
+    #[error("`{}` has no tactus channels (no `/plan` message): is it a `tactus run --log` file?", path.display())]
+    NotTactus { path: PathBuf },
+    #[error("`{}`: the `/plan` message is not a plan: {source}", path.display())]
+    Plan { path: PathBuf, source: serde_json::Error },
+    #[error("`{}`: a `{topic}` message at t = {time:.3} s cannot be decoded: {message}", path.display())]
+    Decode {
+        path: PathBuf,
+        topic: String,
+        time: f64,
+        message: String,
+    },
+    #[error("`{}`: a `{topic}` message names step {step}, which the plan does not have", path.display())]
+    UnknownStep { path: PathBuf, topic: String, step: usize },
+}
+
+/// `/wrench/*`'s `wrench.Wrench`, as decoded.
+#[derive(Clone, Copy, PartialEq, prost::Message)]
+struct Vec3Msg {
+    #[prost(double, tag = "1")]
+    x: f64,
+    #[prost(double, tag = "2")]
+    y: f64,
+    #[prost(double, tag = "3")]
+    z: f64,
+}
+
+#[derive(Clone, Copy, PartialEq, prost::Message)]
+struct WrenchMsg {
+    #[prost(message, optional, tag = "1")]
+    force: Option<Vec3Msg>,
+    #[prost(message, optional, tag = "2")]
+    moment: Option<Vec3Msg>,
+}
+
+impl WrenchMsg {
+    fn array(&self) -> [f64; 6] {
+        let (f, m) = (self.force.unwrap_or_default(), self.moment.unwrap_or_default());
+        [f.x, f.y, f.z, m.x, m.y, m.z]
+    }
+}
+
+/// `/joints`: only the torques are plotted.
+#[derive(Clone, PartialEq, prost::Message)]
+struct JointsMsg {
+    #[prost(double, repeated, tag = "3")]
+    torque: Vec<f64>,
+}
+
+/// `/controller`: the fields a figure shows.
+#[derive(Clone, PartialEq, prost::Message)]
+struct ControllerMsg {
+    #[prost(uint32, tag = "1")]
+    step: u32,
+    #[prost(string, tag = "2")]
+    policy: String,
+    #[prost(message, optional, tag = "4")]
+    wrench_ref: Option<WrenchMsg>,
+    #[prost(message, optional, tag = "5")]
+    force_command: Option<WrenchMsg>,
+}
+
+/// `/hybrid/sample`.
+#[derive(Clone, Copy, PartialEq, prost::Message)]
+struct SampleMsg {
+    #[prost(uint32, tag = "1")]
+    step: u32,
+    #[prost(message, optional, tag = "2")]
+    applied: Option<WrenchMsg>,
+    #[prost(double, tag = "3")]
+    tilt: f64,
+    #[prost(bool, tag = "4")]
+    touching: bool,
+    #[prost(double, tag = "5")]
+    deviation: f64,
+    #[prost(bool, tag = "6")]
+    counted: bool,
+    #[prost(double, tag = "7")]
+    speed: f64,
+}
+
+/// A step event, as `/events` words it (see `writer::describe`).
+#[derive(Debug, PartialEq)]
+enum Event {
+    Started {
+        step: usize,
+    },
+    Ended {
+        step: usize,
+    },
+    /// The stop's own text: `tilt limit 5.0° exceeded (5.03°) at t = 4.612 s`.
+    Stopped {
+        text: String,
+    },
+}
+
+/// Read an event back from its `/events` text; `None` for a line that is none of them.
+fn parse_event(message: &str) -> Option<Event> {
+    if let Some(rest) = message.strip_prefix("protective stop during ") {
+        let (_, text) = rest.split_once("): ")?;
+        return Some(Event::Stopped { text: text.to_string() });
+    }
+    let rest = message.strip_prefix("step ")?;
+    let (number, rest) = rest.split_once(": `")?;
+    let step = number.parse::<usize>().ok()?.checked_sub(1)?;
+    let (_, how) = rest.split_once("` ")?;
+    if how.starts_with("started (line ") {
+        Some(Event::Started { step })
+    } else {
+        Some(Event::Ended { step })
+    }
+}
+
+fn seconds(log_time: u64) -> f64 {
+    log_time as f64 * 1e-9
+}
+
+/// The series under construction and what the latest tick said.
+struct Reader<'a> {
+    path: &'a Path,
+    plan: Option<Plan>,
+    steps: Vec<(StepSeries, StepInfo)>,
+    /// The last `/controller` and `/joints` message, with their log time.
+    controller: Option<(u64, ControllerMsg)>,
+    joints: Option<(u64, JointsMsg)>,
+}
+
+impl Reader<'_> {
+    fn decode<M: prost::Message + Default>(&self, topic: &str, time: u64, data: &[u8]) -> Result<M, ReplayError> {
+        M::decode(data).map_err(|e| ReplayError::Decode {
+            path: self.path.to_path_buf(),
+            topic: topic.to_string(),
+            time: seconds(time),
+            message: e.to_string(),
+        })
+    }
+
+    fn plan(&self) -> Result<&Plan, ReplayError> {
+        self.plan.as_ref().ok_or_else(|| ReplayError::NotTactus {
+            path: self.path.to_path_buf(),
+        })
+    }
+
+    fn message(&mut self, topic: &str, time: u64, data: &[u8]) -> Result<(), ReplayError> {
+        match topic {
+            "/plan" => {
+                let plan = serde_json::from_slice(data).map_err(|source| ReplayError::Plan {
+                    path: self.path.to_path_buf(),
+                    source,
+                })?;
+                self.plan = Some(plan);
+            }
+            "/controller" => self.controller = Some((time, self.decode(topic, time, data)?)),
+            "/joints" => self.joints = Some((time, self.decode(topic, time, data)?)),
+            "/hybrid/sample" => {
+                let sample: SampleMsg = self.decode(topic, time, data)?;
+                self.sample(time, &sample);
+            }
+            "/events" => {
+                let log = foxglove::messages::Log::decode(data).map_err(|e| ReplayError::Decode {
+                    path: self.path.to_path_buf(),
+                    topic: topic.to_string(),
+                    time: seconds(time),
+                    message: e.to_string(),
+                })?;
+                if let Some(event) = parse_event(&log.message) {
+                    self.event(time, event)?;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn event(&mut self, time: u64, event: Event) -> Result<(), ReplayError> {
+        match event {
+            Event::Started { step } => {
+                let plan = self.plan()?;
+                let s = plan.steps.get(step).ok_or_else(|| ReplayError::UnknownStep {
+                    path: self.path.to_path_buf(),
+                    topic: "/events".into(),
+                    step,
+                })?;
+                if let StepKind::Hybrid(h) = &s.kind {
+                    let series = StepSeries {
+                        step,
+                        command: h.kind.command(),
+                        source: s.span,
+                        start: seconds(time),
+                        end: seconds(time),
+                        switching: h.switching,
+                        dof: plan.robot.joints.len().min(MAX_DOF),
+                        limits: Some(h.limits),
+                        rows: Vec::new(),
+                        stop: None,
+                        speed: h.speed,
+                    };
+                    let target = (0..3)
+                        .filter(|&i| h.switching.s_f[i] == 1)
+                        .map(|i| h.force_ref[i].powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                    let info = StepInfo {
+                        policy: h.policy,
+                        speed: h.speed,
+                        speed_unit: h.speed_unit,
+                        target,
+                    };
+                    self.steps.push((series, info));
+                }
+            }
+            Event::Ended { step } => {
+                if let Some((s, _)) = self.steps.last_mut().filter(|(s, _)| s.step == step) {
+                    s.end = seconds(time);
+                }
+            }
+            Event::Stopped { text } => {
+                // The stop comes after its step's end; it belongs to the step that ended there.
+                if let Some((s, _)) = self.steps.last_mut().filter(|(s, _)| s.end == seconds(time)) {
+                    s.stop = Some(StopMark {
+                        time: seconds(time),
+                        text,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A sample pairs with the tick logged at the same time (as in [`super::series`]).
+    fn sample(&mut self, time: u64, sample: &SampleMsg) {
+        let step = sample.step as usize;
+        let controller = self
+            .controller
+            .take()
+            .filter(|(t, c)| *t == time && c.step == sample.step);
+        let joints = self.joints.take().filter(|(t, _)| *t == time);
+        let (Some((_, c)), Some((_, j))) = (controller, joints) else {
+            return;
+        };
+        let Some((series, info)) = self.steps.last_mut().filter(|(s, _)| s.step == step) else {
+            return;
+        };
+        let mut tau = [0.0; MAX_DOF];
+        for (t, v) in tau.iter_mut().zip(&j.torque) {
+            *t = *v;
+        }
+        if let Some(p) = Policy::from_name(&c.policy) {
+            info.policy = p;
+        }
+        info.speed = sample.speed;
+        series.speed = sample.speed;
+        series.rows.push(Row {
+            time: seconds(time),
+            applied: sample.applied.unwrap_or_default().array(),
+            target: c.wrench_ref.unwrap_or_default().array(),
+            tilt: sample.tilt,
+            force_command: c.force_command.unwrap_or_default().array(),
+            tau,
+            counted: sample.counted,
+        });
+        series.end = seconds(time);
+    }
+}
+
+/// Read `path`, a `tactus run --log` file: its plan and every hybrid step's series.
+pub fn read(path: &Path) -> Result<Replay, ReplayError> {
+    let bytes = std::fs::read(path).map_err(|source| ReplayError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mcap_error = |source| ReplayError::Mcap {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut reader = Reader {
+        path,
+        plan: None,
+        steps: Vec::new(),
+        controller: None,
+        joints: None,
+    };
+    if !bytes.starts_with(::mcap::MAGIC) {
+        return Err(ReplayError::NotMcap {
+            path: path.to_path_buf(),
+        });
+    }
+    // A complete file ends with its summary section and magic; a truncated one does not.
+    ::mcap::Summary::read(&bytes).map_err(mcap_error)?;
+    for message in ::mcap::MessageStream::new(&bytes).map_err(mcap_error)? {
+        let m = message.map_err(mcap_error)?;
+        reader.message(&m.channel.topic, m.log_time, &m.data)?;
+    }
+    let plan = reader.plan.ok_or_else(|| ReplayError::NotTactus {
+        path: path.to_path_buf(),
+    })?;
+    Ok(Replay {
+        plan,
+        steps: reader.steps,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::log::schema::{Controller, HybridSample, Joints, Vec3, Wrench};
+    use crate::log::writer::describe;
+    use crate::plan::SourceRef;
+    use crate::runtime::{RunEvent, StepOutcome, StopReason};
+    use foxglove::Encode;
+    use prost::Message;
+
+    fn encoded(m: &impl Encode) -> Vec<u8> {
+        let mut buf = Vec::new();
+        m.encode(&mut buf).unwrap();
+        buf
+    }
+
+    fn wrench(a: f64) -> Wrench {
+        Wrench {
+            force: Vec3 {
+                x: a,
+                y: -2.0 * a,
+                z: 3.5,
+            },
+            moment: Vec3 {
+                x: 0.25,
+                y: -a,
+                z: 1e-9,
+            },
+        }
+    }
+
+    /// The mirrors decode what the derive encodes, field by field.
+    #[test]
+    fn mirrors_decode_the_derived_encoding() {
+        let sample = HybridSample {
+            step: 4,
+            applied: wrench(1.5),
+            tilt: 0.0123,
+            touching: true,
+            deviation: 2e-4,
+            counted: true,
+            speed: 0.05,
+        };
+        let d = SampleMsg::decode(&encoded(&sample)[..]).unwrap();
+        assert_eq!(
+            (d.step, d.tilt, d.touching, d.deviation, d.counted, d.speed),
+            (4, 0.0123, true, 2e-4, true, 0.05)
+        );
+        assert_eq!(d.applied.unwrap().array(), [1.5, -3.0, 3.5, 0.25, -1.5, 1e-9]);
+        let controller = Controller {
+            step: 7,
+            policy: "case3",
+            s: vec![0.0, 0.0, 1.0, 1.0, 1.0, 0.0],
+            wrench_ref: wrench(2.0),
+            force_command: wrench(-1.0),
+            condition: 12.5,
+            ..Default::default()
+        };
+        let c = ControllerMsg::decode(&encoded(&controller)[..]).unwrap();
+        assert_eq!((c.step, c.policy.as_str()), (7, "case3"));
+        assert_eq!(c.wrench_ref.unwrap().array()[1], -4.0);
+        assert_eq!(c.force_command.unwrap().array()[0], -1.0);
+        let joints = Joints {
+            position: vec![0.1; 6],
+            velocity: vec![0.2; 6],
+            torque: vec![1.0, -2.0, 3.0, 4.0, 5.0, 6.5],
+            saturated: vec![false; 6],
+        };
+        let j = JointsMsg::decode(&encoded(&joints)[..]).unwrap();
+        assert_eq!(j.torque, joints.torque);
+    }
+
+    /// Each step event reads back as the event it was written from.
+    #[test]
+    fn events_read_back() {
+        let source = SourceRef {
+            start: 10,
+            end: 20,
+            line: 56,
+            column: 1,
+        };
+        let started = RunEvent::StepStarted {
+            step: 4,
+            command: "follow edge",
+            source,
+            time: 1.0,
+        };
+        let ended = RunEvent::StepEnded {
+            step: 4,
+            command: "wipe",
+            source,
+            outcome: StepOutcome::Stopped(StopReason::ContactLost),
+            time: 2.0,
+        };
+        assert_eq!(parse_event(&describe(&started).2), Some(Event::Started { step: 4 }));
+        assert_eq!(parse_event(&describe(&ended).2), Some(Event::Ended { step: 4 }));
+        let text = "force limit 9 N exceeded (9.0 N) at t = 4.331 s";
+        let stopped = format!("protective stop during `wipe` (line 56): {text}");
+        assert_eq!(parse_event(&stopped), Some(Event::Stopped { text: text.into() }));
+        assert_eq!(parse_event("something else"), None);
+    }
+}
