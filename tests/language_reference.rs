@@ -58,6 +58,7 @@ fn every_reference_example_compiles_cleanly() {
         "spiral",
         "raster",
         "follow edge",
+        "hold in",
         "set policy",
         "set gains",
         "set friction",

@@ -92,7 +92,10 @@ fn a_stopped_step_is_plotted_up_to_the_stop() {
     let stop = summary.stop.as_ref().expect("case 2 tips over");
     assert_series_match_summary(&summary, &series);
     let s = &series.steps()[0];
-    assert_eq!(s.stop.as_ref().map(|m| (m.time, m.text.clone())), Some((stop.time, stop.to_string())));
+    assert_eq!(
+        s.stop.as_ref().map(|m| (m.time, m.text.clone())),
+        Some((stop.time, stop.to_string()))
+    );
     let last = s.rows.last().unwrap();
     assert_eq!(last.time, stop.time);
     assert!(!last.counted && last.tilt > s.limits.unwrap().tilt);

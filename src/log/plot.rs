@@ -203,18 +203,28 @@ pub fn header(plan: &Plan, s: &StepSeries, info: Option<StepInfo>) -> Vec<String
     )];
     if let Some(m) = info {
         lines.push(format!(
-            "{} · policy {} · speed {} · normal force target {:.1} N",
+            "{} · policy {} · {} · normal force target {:.1} N",
             plan.source,
             m.policy.name(),
-            m.speed_unit.show(m.speed),
+            if m.speed > 0.0 {
+                format!("speed {}", m.speed_unit.show(m.speed))
+            } else {
+                "holding still (no path)".to_string()
+            },
             m.target
         ));
     }
     match (s.moving_phase(), s.rms_force_error(), s.peak_tilt()) {
         (Some((a, b)), Some(rms), Some(tilt)) => {
             let target = info.map_or(0.0, |m| m.target).max(1e-9);
+            // A `hold` has no path: its measured phase is the holding.
+            let phase = if info.is_some_and(|m| m.speed == 0.0) {
+                "holding"
+            } else {
+                "moving"
+            };
             lines.push(format!(
-                "moving phase (shaded, {:.3} s, {} ticks): RMS force error {rms:.3} N ({:.1} %), peak tilt {:.3}°",
+                "{phase} phase (shaded, {:.3} s, {} ticks): RMS force error {rms:.3} N ({:.1} %), peak tilt {:.3}°",
                 b - a,
                 s.counted().count(),
                 100.0 * rms / target,

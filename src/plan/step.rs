@@ -470,6 +470,8 @@ pub enum OnContactLost {
 pub enum HybridKind {
     Wipe,
     FollowEdge,
+    /// `hold`: press where the tool is, without a path, for a time.
+    Hold,
 }
 
 impl HybridKind {
@@ -478,6 +480,7 @@ impl HybridKind {
         match self {
             HybridKind::Wipe => "wipe",
             HybridKind::FollowEdge => "follow edge",
+            HybridKind::Hold => "hold",
         }
     }
 }
@@ -486,10 +489,25 @@ impl HybridKind {
 #[serde(tag = "pattern", rename_all = "snake_case")]
 pub enum PathPattern {
     Line,
-    Zigzag { width: f64, pitch: f64 },
-    Spiral { radius: f64, pitch: f64 },
-    Raster { size: [f64; 2], pitch: f64, angle: f64 },
+    Zigzag {
+        width: f64,
+        pitch: f64,
+    },
+    Spiral {
+        radius: f64,
+        pitch: f64,
+    },
+    Raster {
+        size: [f64; 2],
+        pitch: f64,
+        angle: f64,
+    },
     Edge,
+    /// `hold`: no path; the tool stays where it is for `duration` s (one waypoint, where
+    /// the previous command left it).
+    Hold {
+        duration: f64,
+    },
 }
 
 /// A path in the step's frame, expanded to waypoints (frame coordinates, m) so that the

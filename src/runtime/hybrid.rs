@@ -5,7 +5,7 @@
 use super::profile::{Polyline, Profile};
 use super::{HybridMetrics, Session, StepOutcome, StepSample, StopReason, LOSS_DEBOUNCE, MOVE_SETTLE};
 use crate::control::{Command, Target};
-use crate::plan::{from_pose, FrictionModel, HybridStep, OnContactLost, Switching};
+use crate::plan::{from_pose, FrictionModel, HybridKind, HybridStep, OnContactLost, PathPattern, Switching};
 use crate::plant::Plant;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
 
@@ -59,7 +59,12 @@ impl<P: Plant> Session<'_, P> {
         let policy = self.options.policy.unwrap_or(h.policy);
         self.ctrl.set_policy(policy);
         self.ctrl.gains = h.gains;
-        let speed = self.options.speed.unwrap_or(h.speed);
+        // A hold does not move, whatever `--speed` says.
+        let speed = if h.kind == HybridKind::Hold {
+            0.0
+        } else {
+            self.options.speed.unwrap_or(h.speed)
+        };
         let layout = self.layout(h, speed);
         let dt = self.plant.period();
         let metrics = out.insert(HybridMetrics::new(policy, speed, h.force_ref, h.switching));
@@ -155,7 +160,10 @@ impl<P: Plant> Session<'_, P> {
         }
         let world_pts: Vec<Vector3<f64>> = points.iter().map(|p| (frame * Point3::from(*p)).coords).collect();
         let path = Polyline::new(&world_pts);
-        let profile = Profile::new(path.length(), speed, h.accel);
+        let profile = match h.path.pattern {
+            PathPattern::Hold { duration } => Profile::dwell(duration),
+            _ => Profile::new(path.length(), speed, h.accel),
+        };
         Layout {
             frame,
             surface,

@@ -181,9 +181,24 @@ impl<P: Plant> Session<'_, P> {
                 return Ok(StepOutcome::GuardFired(which));
             }
         }
-        Err(StopReason::NoContact { within: limit })
+        // In contact or not decides what the timeout means: the simulator knows, a real arm
+        // goes by the sensor.
+        let force = self.applied_wrench(&frame.rotation).fixed_rows::<3>(0).norm();
+        let touching = self
+            .plant
+            .observer()
+            .map_or(force > CONTACT_FORCE, |o| o.contact().touching());
+        Err(if touching {
+            StopReason::GuardTimeout { within: limit, force }
+        } else {
+            StopReason::NoContact { within: limit }
+        })
     }
 }
+
+/// Without a simulator's observer, a guarded approach counts as touching above this
+/// contact force, N (well above the tared sensor's noise).
+const CONTACT_FORCE: f64 = 1.0;
 
 /// Which guard fired, if any. Forces are those applied by the tool, in the frame.
 fn guard_fired(g: &GuardSpec, w: &Vector6<f64>, distance: f64, time: f64) -> Option<String> {

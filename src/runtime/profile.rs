@@ -36,6 +36,17 @@ impl Profile {
         }
     }
 
+    /// Standing still for `duration` s (a `hold`): distance, speed and acceleration 0.
+    pub fn dwell(duration: f64) -> Self {
+        Profile {
+            length: 0.0,
+            v: 0.0,
+            a: 0.0,
+            t_acc: 0.0,
+            t_total: duration.max(0.0),
+        }
+    }
+
     pub fn duration(&self) -> f64 {
         self.t_total
     }

@@ -29,6 +29,10 @@ pub enum StopReason {
     /// A guarded approach whose `until` never held within its time.
     #[error("no contact within {within:.1} s (the guard never held)")]
     NoContact { within: f64 },
+    /// A guarded approach that touched the part, but whose `until` never held within its
+    /// time: not "no contact". `force`: the contact force at the end, N.
+    #[error("the guard never held within {within:.1} s, though the tool was in contact ({force:.1} N)")]
+    GuardTimeout { within: f64, force: f64 },
     /// The controller refused to act (non-finite input, singular configuration, …).
     #[error("{0}")]
     Control(#[from] ControlError),
@@ -93,6 +97,9 @@ impl Stop {
             }
             StopReason::NoContact { .. } => {
                 "the surface is further than the approach went; check the frame or lengthen `within`".into()
+            }
+            StopReason::GuardTimeout { .. } => {
+                "the tool touched the part but the `until` condition did not hold; check its thresholds and `and` terms, or lengthen `within`".into()
             }
             StopReason::Control(_) | StopReason::Plant { .. } => "the controller cannot go on from this state".into(),
             StopReason::Interrupted => "the run was interrupted (Ctrl-C or SIGTERM)".into(),

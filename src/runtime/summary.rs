@@ -289,9 +289,13 @@ impl fmt::Display for RunSummary {
             if let Some(m) = s.metrics.as_ref().filter(|m| m.samples > 0) {
                 writeln!(
                     f,
-                    "      policy {} at {}: normal force mean {:.3} N (target {:.1} N), error mean {:.3} N, RMS {:.3} N ({:.1} %), max {:.3} N",
+                    "      policy {} {}: normal force mean {:.3} N (target {:.1} N), error mean {:.3} N, RMS {:.3} N ({:.1} %), max {:.3} N",
                     m.policy.name(),
-                    m.speed_unit.show(m.speed),
+                    if m.speed > 0.0 {
+                        format!("at {}", m.speed_unit.show(m.speed))
+                    } else {
+                        "holding still".to_string()
+                    },
                     m.mean_force(),
                     m.target(),
                     m.mean_error(),

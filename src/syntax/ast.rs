@@ -104,6 +104,8 @@ pub enum ItemKind {
     Contact(ContactCmd),
     Wipe(HybridCmd),
     FollowEdge(HybridCmd),
+    /// `hold in FRAME { force z 15 N; for 2 s }`: press and hold without a path.
+    Hold(HybridCmd),
     Retreat(RetreatCmd),
     Wait(Quantity),
     Set(SetCmd),
@@ -287,6 +289,8 @@ pub enum HybridClause {
     Ramp(Quantity),
     Settle(Quantity),
     OnContactLost(ContactLost),
+    /// `for 2 s`: how long a `hold` holds.
+    For(Quantity),
 }
 
 #[derive(Clone, Debug, PartialEq)]

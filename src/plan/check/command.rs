@@ -56,6 +56,7 @@ impl Checker<'_> {
             ItemKind::Contact(_) => Some("contact"),
             ItemKind::Wipe(_) => Some("wipe"),
             ItemKind::FollowEdge(_) => Some("follow"),
+            ItemKind::Hold(_) => Some("hold"),
             ItemKind::Retreat(_) => Some("retreat"),
             _ => return,
         };
@@ -175,12 +176,12 @@ impl Checker<'_> {
                 self.require_arm(span)?;
                 self.contact(c)?
             }
-            ItemKind::Wipe(h) | ItemKind::FollowEdge(h) => {
+            ItemKind::Wipe(h) | ItemKind::FollowEdge(h) | ItemKind::Hold(h) => {
                 self.require_arm(span)?;
-                let kind = if matches!(item.kind, ItemKind::Wipe(_)) {
-                    HybridKind::Wipe
-                } else {
-                    HybridKind::FollowEdge
+                let kind = match item.kind {
+                    ItemKind::Wipe(_) => HybridKind::Wipe,
+                    ItemKind::Hold(_) => HybridKind::Hold,
+                    _ => HybridKind::FollowEdge,
                 };
                 StepKind::Hybrid(Box::new(self.hybrid(h, kind)?))
             }

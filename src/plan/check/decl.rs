@@ -645,6 +645,7 @@ fn first_motion(items: &[Item]) -> Option<Span> {
         | ItemKind::Contact(_)
         | ItemKind::Wipe(_)
         | ItemKind::FollowEdge(_)
+        | ItemKind::Hold(_)
         | ItemKind::Retreat(_) => Some(item.span),
         ItemKind::Repeat { body, .. } => first_motion(body),
         _ => None,

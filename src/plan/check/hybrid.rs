@@ -21,6 +21,8 @@ const AXES: [char; 3] = ['x', 'y', 'z'];
 enum PathSource<'a> {
     Path(&'a PathSpec),
     Edge(&'a [Vector]),
+    /// A `hold`'s `for` duration: it stays where it is.
+    Hold(&'a Quantity),
 }
 
 /// A `wipe`/`follow edge` block's clauses, each at most once.
@@ -91,6 +93,16 @@ impl Checker<'_> {
                 HybridClause::Edge(points) if kind == HybridKind::FollowEdge => {
                     self.once(&mut c.path, "edge", PathSource::Edge(points), span)
                 }
+                HybridClause::For(q) if kind == HybridKind::Hold => {
+                    self.once(&mut c.path, "for", PathSource::Hold(q), span)
+                }
+                HybridClause::For(_) => c.misplaced = Some(self.misplaced(span, "`for` belongs to `hold`", kind)),
+                HybridClause::Path(_) | HybridClause::Edge(_) | HybridClause::Speed(_) | HybridClause::Accel(_)
+                    if kind == HybridKind::Hold =>
+                {
+                    c.misplaced =
+                        Some(self.misplaced(span, "`hold` stays where it is: it takes no path, speed or accel", kind))
+                }
                 HybridClause::Path(_) => {
                     c.misplaced = Some(
                         self.error(
@@ -125,6 +137,19 @@ impl Checker<'_> {
             }
         }
         c
+    }
+
+    /// E043 for a clause the command does not take.
+    fn misplaced(&mut self, span: Span, message: &str, kind: HybridKind) -> Reported {
+        let help = match kind {
+            HybridKind::Hold => "to move while pressing, write `wipe in FRAME { … path … }`",
+            _ => "to press without moving, write `hold in FRAME { force z 10 N; for 2 s }`",
+        };
+        self.error(
+            Diagnostic::error(Code::E043, span, message)
+                .label(format!("not allowed in `{}`", kind.command()))
+                .help(help),
+        )
     }
 
     pub(super) fn hybrid(&mut self, h: &HybridCmd, kind: HybridKind) -> Checked<HybridStep> {
@@ -264,6 +289,7 @@ impl Checker<'_> {
                 "edge",
                 "add e.g. `edge from (0, -0.1, 0) m to (0, 0.1, 0) m`",
             ),
+            HybridKind::Hold => ("hold", "for", "add how long to hold, e.g. `for 2 s`"),
         };
         let header = h.frame.span;
         let force = self.required(c.force.as_ref().map(|f| f.span), || {
@@ -276,6 +302,8 @@ impl Checker<'_> {
                 .label(format!("no `{path_key}`"))
                 .help(example)
         });
+        // A hold does not move: its speed is 0.
+        let speed = if kind == HybridKind::Hold { Some(Ok(0.0)) } else { speed };
         let speed = self.required(speed, || {
             Diagnostic::error(Code::E036, header, format!("`{cmd}` needs a `speed`"))
                 .label("how fast along the path?")
@@ -393,6 +421,14 @@ impl Checker<'_> {
                     pts.push(Vector3::from(t));
                 }
                 path::edge(start.map(|_| s), &pts)
+            }
+            PathSource::Hold(q) => {
+                let duration = self.positive(q, Dimension::Time, "a hold time")?;
+                Ok(PathPlan {
+                    pattern: PathPattern::Hold { duration },
+                    waypoints: vec![s.into()],
+                    length: 0.0,
+                })
             }
         };
         built.map_err(|e| self.path_error(e, clause))
@@ -644,6 +680,7 @@ fn point_name<'c>(clause: &'c Spanned<PathSource>, i: usize, n: usize) -> (Span,
         PathSource::Path(PathSpec::Zigzag { .. }) => "zigzag",
         PathSource::Path(PathSpec::Spiral { .. }) => "spiral",
         PathSource::Path(PathSpec::Raster { .. }) => "raster",
+        PathSource::Hold(_) => return (clause.span, Box::new(|| "where the `hold` presses".to_string())),
     };
     (
         clause.span,

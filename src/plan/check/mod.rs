@@ -344,7 +344,7 @@ impl Checker<'_> {
             return Err(self.error(
                 Diagnostic::error(Code::E032, q.span, format!("{what} must be positive"))
                     .label(format!("{what} of {}", self.source.slice(q.span)))
-                    .help(format!("give a {what} greater than zero")),
+                    .help(format!("give {what} greater than zero")),
             ));
         }
         Ok(v)

@@ -95,6 +95,7 @@ enum ReasonKind<'a> {
     ContactLost,
     ContactLostTooOften { losses: u64, retries: u64 },
     NoContact { within: f64 },
+    GuardTimeout { within: f64, force: f64 },
     Control,
     Interrupted,
     Plant { message: &'a str },
@@ -125,6 +126,10 @@ impl<'a> From<&'a StopReason> for ReasonJson<'a> {
                 retries: *retries,
             },
             StopReason::NoContact { within } => ReasonKind::NoContact { within: *within },
+            StopReason::GuardTimeout { within, force } => ReasonKind::GuardTimeout {
+                within: *within,
+                force: *force,
+            },
             StopReason::Control(_) => ReasonKind::Control,
             StopReason::Interrupted => ReasonKind::Interrupted,
             StopReason::Plant { message } => ReasonKind::Plant { message },

@@ -32,6 +32,7 @@ impl<'a> Builder<'a> {
             Rule::contact_cmd => ItemKind::Contact(self.contact(p)?),
             Rule::wipe_cmd => ItemKind::Wipe(self.hybrid(p, "wipe")?),
             Rule::follow_cmd => ItemKind::FollowEdge(self.hybrid(p, "follow edge")?),
+            Rule::hold_cmd => ItemKind::Hold(self.hybrid(p, "hold")?),
             Rule::retreat_cmd => ItemKind::Retreat(self.retreat(p)?),
             Rule::wait_cmd => ItemKind::Wait(self.quantity_of(p)?),
             Rule::set_cmd => {
@@ -165,6 +166,7 @@ impl<'a> Builder<'a> {
             Rule::limit_clause => HybridClause::Limit(self.limits(p)?),
             Rule::ramp_clause => HybridClause::Ramp(self.quantity_of(p)?),
             Rule::settle_clause => HybridClause::Settle(self.quantity_of(p)?),
+            Rule::for_clause => HybridClause::For(self.quantity_of(p)?),
             Rule::contact_lost_clause => {
                 HybridClause::OnContactLost(self.contact_lost(self.only_choice(p, "a `contact_lost_action`")?)?)
             }

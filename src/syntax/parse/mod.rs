@@ -54,6 +54,7 @@ const COMMANDS: &[&str] = &[
     "follow",
     "retreat",
     "wait",
+    "hold",
     "set",
     "zero",
     "repeat",

@@ -208,6 +208,7 @@ fn statement_rule(word: &str) -> Option<Rule> {
         "follow" => Rule::follow_cmd,
         "retreat" => Rule::retreat_cmd,
         "wait" => Rule::wait_cmd,
+        "hold" => Rule::hold_cmd,
         "set" => Rule::set_cmd,
         "zero" => Rule::zero_cmd,
         "repeat" => Rule::repeat_cmd,
@@ -239,6 +240,7 @@ pub(super) const CONTACT_CLAUSES: &[(&str, Rule)] = &[
     ("limit", Rule::limit_clause),
 ];
 pub(super) const HYBRID_CLAUSES: &[(&str, Rule)] = &[
+    ("for", Rule::for_clause),
     ("force", Rule::force_clause),
     ("moment", Rule::moment_clause),
     ("path", Rule::path_clause),

@@ -1,0 +1,179 @@
+//! Pressing without a path (`hold`), what `wait` does, and a guarded approach that runs out
+//! of time while touching the part (issue 12, item 7).
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
+
+mod common;
+
+use tactus::diag::{render_all, SourceFile};
+use tactus::plan::{HybridKind, PathPattern, Plan, StepKind};
+use tactus::runtime::{StepOutcome, StopReason};
+
+/// The bundled whiteboard's scene, the tool pressed on the board at (0, -0.30, 0) by 8 N.
+const PRELUDE: &str = r#"task "hold"
+robot rpy6 from "robots/rpy6.urdf"
+tool eraser { mass 0.15 kg; tcp (0, 0, 0.045) m; shape box (0.12, 0.05, 0.03) m; compliance stiffness 20000 N/m damping 200 Ns/m }
+frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg
+workpiece whiteboard box (0.9, 1.2, 0.02) m at board { friction 0.35 }
+home = joints (0, 40, 85, 0, -35, 0) deg
+start = pose in board (0, -0.30, -0.05) m
+move to home speed 30 deg/s
+move linear to start speed 0.25 m/s
+zero sensor
+"#;
+
+const CONTACT: &str = "contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }\n";
+
+fn compile(body: &str) -> (Option<Plan>, String) {
+    let src = SourceFile::new("hold.tact", format!("{PRELUDE}{body}"));
+    let (plan, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")));
+    (plan, render_all(&diags, &src))
+}
+
+fn plan(body: &str) -> Plan {
+    let (plan, diags) = compile(body);
+    assert!(diags.is_empty(), "{diags}");
+    plan.expect("plan")
+}
+
+/// `hold` compiles to a hybrid step without a path (one waypoint: where the contact left
+/// the tool) and runs as one: it presses with the force asked for, for the time asked for,
+/// and is measured like a wipe over its holding phase.
+#[test]
+fn hold_presses_where_the_tool_is_for_its_time() {
+    let p = plan(&format!(
+        "{CONTACT}hold in board {{ force z 15 N; moment x 0 Nm, y 0 Nm; for 2 s }}\nretreat 30 mm speed 0.05 m/s\n\
+         expect max force_error < 2 N, max path_error < 1 mm\n"
+    ));
+    let StepKind::Hybrid(h) = &p.steps[4].kind else {
+        panic!("a hybrid step: {:?}", p.steps[4].kind)
+    };
+    assert_eq!(h.kind, HybridKind::Hold);
+    assert_eq!(h.path.pattern, PathPattern::Hold { duration: 2.0 });
+    assert_eq!(h.path.waypoints.len(), 1);
+    assert_eq!((h.path.length, h.speed), (0.0, 0.0));
+    let json = serde_json::to_value(&p).unwrap();
+    assert_eq!(json["steps"][4]["path"]["pattern"], "hold");
+
+    let summary = tactus::runtime::run(&p, Default::default()).expect("run");
+    assert!(summary.ok(), "{summary}");
+    let step = &summary.steps[4];
+    assert_eq!(step.command, "hold");
+    assert!(step.duration >= 2.0 + h.settle.max(h.ramp), "{}", step.duration);
+    let m = step.metrics.as_ref().expect("measured like a wipe");
+    // 2 s at 1 kHz, give or take the tick at either end.
+    assert!((1999..=2001).contains(&m.samples), "{} ticks", m.samples);
+    assert!((m.mean_force() - 15.0).abs() < 0.5, "{}", m.mean_force());
+    assert!(m.rms_error() < 0.5 && m.max_deviation() < 1e-3, "{summary}");
+    assert_eq!(m.friction_ratio(), None, "no sliding, no sensed friction");
+    let text = summary.to_string();
+    assert!(text.contains("hold") && text.contains("holding still"), "{text}");
+    assert!(!text.contains("at 0.00 m/s"), "{text}");
+}
+
+/// `hold` takes the hybrid clauses but no path, speed or accel, and needs `for`; `for`
+/// belongs to `hold` only.
+#[test]
+fn hold_refuses_a_path_and_needs_a_time() {
+    for (body, code, text) in [
+        (
+            "hold in board { force z 15 N; path line to (0, 0.1, 0) m; for 2 s }",
+            "E043",
+            "takes no path",
+        ),
+        (
+            "hold in board { force z 15 N; speed 0.1 m/s; for 2 s }",
+            "E043",
+            "takes no path, speed",
+        ),
+        ("hold in board { force z 15 N }", "E036", "`hold` needs a `for` clause"),
+        (
+            "hold in board { moment x 0 Nm; for 2 s }",
+            "E036",
+            "`hold` needs a `force` clause",
+        ),
+        ("hold in board { force z 15 N; for 0 s }", "E032", "hold time"),
+        (
+            "wipe in board { force z 10 N; path line to (0, 0.1, 0) m; speed 0.1 m/s; for 1 s }",
+            "E043",
+            "`for` belongs to `hold`",
+        ),
+    ] {
+        let (plan, diags) = compile(&format!("{CONTACT}{body}\n"));
+        assert!(plan.is_none(), "{body}");
+        assert!(diags.contains(code) && diags.contains(text), "{body}:\n{diags}");
+    }
+}
+
+/// A guard that runs out of time while the tool presses on the part says so: it is not
+/// "no contact". An approach that never touches still says "no contact".
+#[test]
+fn a_guard_timeout_in_contact_is_not_no_contact() {
+    let touching = plan("contact in board { approach +z speed 0.02 m/s; until force z >= 8 N and time > 60 s within 2.7 s; limit force 100 N }\n");
+    let summary = tactus::runtime::run(&touching, Default::default()).expect("run");
+    let stop = summary.stop.as_ref().expect("the guard never held");
+    let StopReason::GuardTimeout { within, force } = stop.reason else {
+        panic!("{}", stop.reason)
+    };
+    assert_eq!(within, 2.7);
+    assert!(force > 8.0, "pressing: {force} N");
+    let text = stop.reason.to_string();
+    assert!(text.contains("in contact") && !text.contains("no contact"), "{text}");
+    assert!(matches!(
+        summary.steps[3].outcome,
+        StepOutcome::Stopped(StopReason::GuardTimeout { .. })
+    ));
+
+    let away = plan("contact in board { approach -z speed 0.02 m/s; until force z >= 8 N within 1 s }\n");
+    let summary = tactus::runtime::run(&away, Default::default()).expect("run");
+    assert_eq!(
+        summary.stop.as_ref().map(|s| s.reason.clone()),
+        Some(StopReason::NoContact { within: 1.0 })
+    );
+}
+
+/// The TCP and the measured force at the first and last tick of step `index`.
+#[derive(Default)]
+struct Ends {
+    index: usize,
+    first: Option<([f64; 3], f64)>,
+    last: Option<([f64; 3], f64)>,
+}
+
+impl tactus::runtime::Recorder for Ends {
+    fn tick(&mut self, r: &tactus::runtime::TickRecord) {
+        if r.step == self.index {
+            let here = (r.tcp.translation.vector.into(), r.measured.fixed_rows::<3>(0).norm());
+            self.first.get_or_insert(here);
+            self.last = Some(here);
+        }
+    }
+    fn event(&mut self, _: &tactus::runtime::RunEvent) {}
+}
+
+/// `wait` holds the pose where the previous command left the tool, as a position hold
+/// under the motion controller (no force control): pressed on the board after a contact,
+/// the tool stays where it is, still touching, but the force is not held (it relaxes as
+/// the felt pushes the TCP back a fraction of a millimetre); `hold` is for that. A wait is
+/// not measured.
+#[test]
+fn wait_holds_position_under_the_current_controller() {
+    let p = plan(&format!("{CONTACT}wait 0.5 s\n"));
+    let mut ends = Ends {
+        index: 4,
+        ..Default::default()
+    };
+    let summary = {
+        let mut session = tactus::runtime::Session::simulated(&p, Default::default()).unwrap();
+        session.record_to(&mut ends);
+        session.run()
+    };
+    assert!(summary.ok(), "{summary}");
+    assert_eq!(summary.steps[4].command, "wait");
+    assert!((summary.steps[4].duration - 0.5).abs() < 2e-3, "{summary}");
+    assert!(summary.steps[4].metrics.is_none(), "a wait is not measured");
+    let ((a, fa), (b, fb)) = (ends.first.unwrap(), ends.last.unwrap());
+    let moved = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    assert!(moved < 0.5e-3, "the TCP held still: {moved} m");
+    assert!(fb > 1.0, "still touching: {fa} N then {fb} N");
+    assert!(fb < fa - 1.0, "the force is not regulated: {fa} N then {fb} N");
+}
