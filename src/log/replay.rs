@@ -430,7 +430,7 @@ mod tests {
         };
         assert_eq!(parse_event(&describe(&started).2), Some(Event::Started { step: 4 }));
         assert_eq!(parse_event(&describe(&ended).2), Some(Event::Ended { step: 4 }));
-        let text = "force limit 9 N exceeded (9.0 N) at t = 4.331 s";
+        let text = "force limit 9 N exceeded (9.0 N, mostly along z) at t = 4.331 s";
         let stopped = format!("protective stop during `wipe` (line 56): {text}");
         assert_eq!(parse_event(&stopped), Some(Event::Stopped { text: text.into() }));
         assert_eq!(parse_event("something else"), None);

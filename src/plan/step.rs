@@ -319,6 +319,25 @@ impl Default for Gains {
     }
 }
 
+/// The moment loop's rotational damping `D_f` for a tool of this inertia on this felt
+/// (docs/method.md §11.13): the default 1 N·m·s/rad, scaled up by the tool's inertia
+/// about the TCP over [`MOMENT_DAMPING_INERTIA`] and by `√(k₀ / k)` for a felt softer
+/// than the default pad's `k₀`, never down. The bundled tools all stay at 1 N·m·s/rad.
+pub const MOMENT_DAMPING_INERTIA: f64 = 0.005; // kg·m²
+
+impl Gains {
+    /// The default gains for `tool`: [`Gains::default`] with the rotational `D_f` scaled
+    /// by [`ToolSpec::moment_damping_scale`].
+    pub fn for_tool(tool: &ToolSpec) -> Gains {
+        let mut g = Gains::default();
+        let scale = tool.moment_damping_scale();
+        for d in &mut g.force_damping[3..] {
+            *d *= scale;
+        }
+        g
+    }
+}
+
 /// `C = 2 √(K M)`: the damping that makes each impedance axis critically damped.
 pub fn critical_damping(k: [f64; 6], m: [f64; 6]) -> [f64; 6] {
     let mut c = [0.0; 6];
@@ -771,6 +790,28 @@ impl ShapeSpec {
 }
 
 impl ToolSpec {
+    /// The tool's rotational inertia about the TCP, about the face's x or y axis (the
+    /// larger), kg·m²: its shape's about the centre plus `m d²`, the centre half a depth
+    /// behind the TCP.
+    pub fn tilt_inertia(&self) -> f64 {
+        let [ix, iy, _] = self.shape.inertia(self.mass);
+        let d = 0.5 * self.shape.depth();
+        ix.max(iy) + self.mass * d * d
+    }
+
+    /// How much the default rotational `D_f` grows for this tool (≥ 1):
+    /// `J / J₀ · √(k₀ / k)` with `J₀` = [`MOMENT_DAMPING_INERTIA`] and `k₀` the default
+    /// felt's stiffness (docs/method.md §11.13).
+    pub fn moment_damping_scale(&self) -> f64 {
+        let softness = (DEFAULT_COMPLIANCE.stiffness / self.compliance.stiffness.max(1e-9)).sqrt();
+        let scale = self.tilt_inertia() / MOMENT_DAMPING_INERTIA * softness;
+        if scale.is_finite() {
+            scale.max(1.0)
+        } else {
+            1.0
+        }
+    }
+
     /// Pose of the tool's shape centre in the flange frame: the shape's +z face is centred on
     /// the TCP, so the centre lies half a depth behind it.
     pub fn shape_pose(&self) -> nalgebra::Isometry3<f64> {

@@ -170,7 +170,7 @@ impl<P: Plant> Session<'_, P> {
             orientation,
             s,
             wrench_ref,
-            f0: self.applied_wrench(&frame.rotation),
+            f0: ramp_start(&self.applied_wrench(&frame.rotation), &wrench_ref),
             path,
             profile,
             settle: h.settle.max(h.ramp),
@@ -287,6 +287,19 @@ impl<P: Plant> Session<'_, P> {
     }
 }
 
+/// Where the force ramp starts: the force the approach left, but on the force axes never
+/// beyond the target (nor past zero): a heavy tool's touchdown reads as an impact spike of
+/// about `m v / dt` on the sensor (40 N for 2 kg at 20 mm/s), which is no force to start
+/// pressing from (docs/method.md §10). Moments start where they are.
+fn ramp_start(applied: &Vector6<f64>, target: &Vector6<f64>) -> Vector6<f64> {
+    let mut f0 = *applied;
+    for i in 0..3 {
+        let (lo, hi) = (target[i].min(0.0), target[i].max(0.0));
+        f0[i] = f0[i].clamp(lo, hi);
+    }
+    f0
+}
+
 /// How far the TCP is from the path point on the position-controlled axes, m.
 fn path_deviation(frame: &Isometry3<f64>, s: &Switching, cmd: &Command, p: &Vector3<f64>) -> f64 {
     (frame.rotation.inverse() * (cmd.pose.translation.vector - p))
@@ -303,12 +316,14 @@ fn supervise(h: &HybridStep, m: &Measured, deviation: Option<f64>) -> Result<(),
         return Err(StopReason::ForceLimit {
             limit: h.limits.force,
             measured: force,
+            axis: super::stop::dominant_axis(&m.applied.fixed_rows::<3>(0).into()),
         });
     }
     if moment > h.limits.moment {
         return Err(StopReason::MomentLimit {
             limit: h.limits.moment,
             measured: moment,
+            axis: super::stop::dominant_axis(&m.applied.fixed_rows::<3>(3).into()),
         });
     }
     if m.tilt > h.limits.tilt {

@@ -174,6 +174,7 @@ impl<P: Plant> Session<'_, P> {
                 return Err(StopReason::ForceLimit {
                     limit: force_limit,
                     measured: w.fixed_rows::<3>(0).norm(),
+                    axis: super::stop::dominant_axis(&w.fixed_rows::<3>(0).into()),
                 });
             }
             if let Some(which) = guard_fired(guard, &w, travelled, t) {

@@ -10,10 +10,12 @@ use thiserror::Error;
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum StopReason {
     /// The contact force exceeded the step's `limit force` (or the always-on default).
-    #[error("force limit {limit:.0} N exceeded ({measured:.1} N)")]
-    ForceLimit { limit: f64, measured: f64 },
-    #[error("moment limit {limit:.1} Nm exceeded ({measured:.2} Nm)")]
-    MomentLimit { limit: f64, measured: f64 },
+    /// `axis`: the task-frame axis that carried most of it (`x`, `y`, `z`), so that a stop
+    /// from an oscillation says which axis oscillated.
+    #[error("force limit {limit:.0} N exceeded ({measured:.1} N, mostly along {axis})")]
+    ForceLimit { limit: f64, measured: f64, axis: char },
+    #[error("moment limit {limit:.1} Nm exceeded ({measured:.2} Nm, mostly about {axis})")]
+    MomentLimit { limit: f64, measured: f64, axis: char },
     /// Angles in rad; shown in degrees.
     #[error("tilt limit {:.1}° exceeded ({:.2}°)", .limit.to_degrees(), .measured.to_degrees())]
     TiltLimit { limit: f64, measured: f64 },
@@ -42,6 +44,11 @@ pub enum StopReason {
     /// The plant (simulator or arm driver) reported a failure.
     #[error("the arm reported: {message}")]
     Plant { message: String },
+}
+
+/// The axis (`x`, `y`, `z`) of the largest component of a force or moment.
+pub fn dominant_axis(v: &nalgebra::Vector3<f64>) -> char {
+    ['x', 'y', 'z'][v.iamax()]
 }
 
 /// A protective stop: the reason, when, and in which step of the script.

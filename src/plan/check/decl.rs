@@ -383,7 +383,12 @@ impl Checker<'_> {
             return;
         }
         match self.tool_spec(t) {
-            Ok(tool) => self.tool = Some(tool),
+            Ok(tool) => {
+                // The default gains follow the tool (docs/method.md §11.13); `set gains`
+                // and a step's `gains` apply over them.
+                self.gains = Gains::for_tool(&tool);
+                self.tool = Some(tool);
+            }
             Err(proof) => self.missing_arm = Some(proof),
         }
     }

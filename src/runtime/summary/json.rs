@@ -88,8 +88,8 @@ struct ReasonJson<'a> {
 #[derive(Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 enum ReasonKind<'a> {
-    ForceLimit { limit: f64, measured: f64 },
-    MomentLimit { limit: f64, measured: f64 },
+    ForceLimit { limit: f64, measured: f64, axis: char },
+    MomentLimit { limit: f64, measured: f64, axis: char },
     TiltLimit { limit: f64, measured: f64 },
     PathDeviation { limit: f64, measured: f64 },
     ContactLost,
@@ -104,13 +104,15 @@ enum ReasonKind<'a> {
 impl<'a> From<&'a StopReason> for ReasonJson<'a> {
     fn from(r: &'a StopReason) -> Self {
         let kind = match r {
-            StopReason::ForceLimit { limit, measured } => ReasonKind::ForceLimit {
+            StopReason::ForceLimit { limit, measured, axis } => ReasonKind::ForceLimit {
                 limit: *limit,
                 measured: *measured,
+                axis: *axis,
             },
-            StopReason::MomentLimit { limit, measured } => ReasonKind::MomentLimit {
+            StopReason::MomentLimit { limit, measured, axis } => ReasonKind::MomentLimit {
                 limit: *limit,
                 measured: *measured,
+                axis: *axis,
             },
             StopReason::TiltLimit { limit, measured } => ReasonKind::TiltLimit {
                 limit: *limit,
