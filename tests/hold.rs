@@ -1,5 +1,6 @@
-//! Pressing without a path (`hold`), what `wait` does, and a guarded approach that runs out
-//! of time while touching the part (issue 12, item 7).
+//! Pressing without a path (`hold`), what `wait` does, a guarded approach that runs out
+//! of time while touching the part (issue 12, item 7), and speeds reported in the unit the
+//! script wrote them in (item 6).
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
 mod common;
@@ -176,4 +177,34 @@ fn wait_holds_position_under_the_current_controller() {
     assert!(moved < 0.5e-3, "the TCP held still: {moved} m");
     assert!(fb > 1.0, "still touching: {fa} N then {fb} N");
     assert!(fb < fa - 1.0, "the force is not regulated: {fa} N then {fb} N");
+}
+
+/// The summary and the plan say `50.0 mm/s` where the script did; the numbers stay SI.
+#[test]
+fn speeds_are_reported_in_the_scripts_unit() {
+    for (written, shown) in [
+        ("50 mm/s", "at 50.0 mm/s"),
+        ("5 cm/s", "at 5.0 cm/s"),
+        ("0.05 m/s", "at 0.05 m/s"),
+    ] {
+        let p = plan(&format!(
+            "{CONTACT}wipe in board {{ force z 10 N; moment x 0 Nm, y 0 Nm; path line to (0, -0.2, 0) m; speed {written} }}\n"
+        ));
+        let StepKind::Hybrid(h) = &p.steps[4].kind else {
+            panic!()
+        };
+        assert!((h.speed - 0.05).abs() < 1e-12, "SI in the plan");
+        let json = serde_json::to_value(&p).unwrap();
+        let unit = &json["steps"][4]["speed_unit"];
+        if written.ends_with(" m/s") {
+            assert!(unit.is_null(), "m/s is the default: {unit}");
+        } else {
+            assert_eq!(unit, written.split(' ').nth(1).unwrap());
+        }
+        let summary = tactus::runtime::run(&p, Default::default()).expect("run");
+        let text = summary.to_string();
+        assert!(text.contains(&format!("policy case1 {shown}:")), "{text}");
+        let speed = serde_json::to_value(&summary).unwrap()["steps"][4]["metrics"]["speed"].clone();
+        assert_eq!(speed.as_f64(), Some(h.speed), "the JSON summary stays SI");
+    }
 }
