@@ -90,8 +90,8 @@ fn the_default_moment_damping_follows_the_tool() {
     }
 }
 
-/// A force-limit stop says which axis carried the force: the whiteboard wipe pressing 10 N
-/// along the board's normal z with `limit force 9 N`.
+/// A limit stop says which axis carried it: the whiteboard wipe pressing 10 N along the
+/// board's normal z with `limit force 9 N`, and the tilt of a tipping eraser.
 #[test]
 fn a_limit_stop_names_the_axis() {
     let mut plan = common::program_plan("wipe_whiteboard");
@@ -109,4 +109,19 @@ fn a_limit_stop_names_the_axis() {
     assert!(stop.reason.to_string().contains("mostly along z"), "{}", stop.reason);
     let json = serde_json::to_value(&summary).unwrap();
     assert_eq!(json["stop"]["reason"]["axis"], "z", "{json}");
+
+    // Case 2 tips the eraser over about the board's x: the wipe slides along y, and the
+    // friction's moment turns it about x.
+    let options = tactus::runtime::RunOptions {
+        policy: Some(tactus::plan::Policy::Case2),
+        ..Default::default()
+    };
+    let summary = tactus::runtime::run(&common::program_plan("wipe_whiteboard"), options).expect("run");
+    let stop = summary.stop.as_ref().expect("case 2 tips over");
+    assert!(
+        matches!(stop.reason, StopReason::TiltLimit { axis: 'x', .. }),
+        "{}",
+        stop.reason
+    );
+    assert!(stop.reason.to_string().contains("° about x)"), "{}", stop.reason);
 }

@@ -37,6 +37,8 @@ struct Layout {
 struct Measured {
     applied: Vector6<f64>,
     tilt: f64,
+    /// The axis the face is tilted about, task frame (its length: sin of the tilt).
+    tilt_about: Vector3<f64>,
     touching: bool,
     corners: Option<u32>,
     points: Option<usize>,
@@ -224,11 +226,12 @@ impl<P: Plant> Session<'_, P> {
         match self.plant.observer() {
             Some(o) => {
                 let contact = o.contact();
-                let tilt = (o.tool_face_pose().rotation * Vector3::z()).angle(&n);
+                let face = o.tool_face_pose().rotation * Vector3::z();
                 let (tangential, normal) = split(contact.force);
                 Measured {
                     applied,
-                    tilt,
+                    tilt: face.angle(&n),
+                    tilt_about: l.frame.rotation.inverse() * face.cross(&n),
                     touching: contact.touching(),
                     corners: Some(contact.corner_count()),
                     points: Some(contact.points),
@@ -237,7 +240,7 @@ impl<P: Plant> Session<'_, P> {
                 }
             }
             None => {
-                let tilt = (self.current_pose().rotation * Vector3::z()).angle(&n);
+                let face = self.current_pose().rotation * Vector3::z();
                 let force_world = l.frame.rotation * Vector3::new(applied[0], applied[1], applied[2]);
                 let (tangential, normal) = split(force_world);
                 let target: f64 = (0..3)
@@ -245,7 +248,8 @@ impl<P: Plant> Session<'_, P> {
                     .sum();
                 Measured {
                     applied,
-                    tilt,
+                    tilt: face.angle(&n),
+                    tilt_about: l.frame.rotation.inverse() * face.cross(&n),
                     touching: normal > CONTACT_FRACTION * target,
                     corners: None,
                     points: None,
@@ -330,6 +334,7 @@ fn supervise(h: &HybridStep, m: &Measured, deviation: Option<f64>) -> Result<(),
         return Err(StopReason::TiltLimit {
             limit: h.limits.tilt,
             measured: m.tilt,
+            axis: super::stop::dominant_axis(&m.tilt_about),
         });
     }
     match deviation {

@@ -17,8 +17,9 @@ pub enum StopReason {
     #[error("moment limit {limit:.1} Nm exceeded ({measured:.2} Nm, mostly about {axis})")]
     MomentLimit { limit: f64, measured: f64, axis: char },
     /// Angles in rad; shown in degrees.
-    #[error("tilt limit {:.1}° exceeded ({:.2}°)", .limit.to_degrees(), .measured.to_degrees())]
-    TiltLimit { limit: f64, measured: f64 },
+    /// `axis`: the task-frame axis the face tipped about.
+    #[error("tilt limit {:.1}° exceeded ({:.2}° about {})", .limit.to_degrees(), .measured.to_degrees(), .axis)]
+    TiltLimit { limit: f64, measured: f64, axis: char },
     /// Distances in m; shown in mm.
     #[error("path deviation {:.1} mm exceeds {:.1} mm", .measured * 1e3, .limit * 1e3)]
     PathDeviation { limit: f64, measured: f64 },

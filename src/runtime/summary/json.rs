@@ -90,7 +90,7 @@ struct ReasonJson<'a> {
 enum ReasonKind<'a> {
     ForceLimit { limit: f64, measured: f64, axis: char },
     MomentLimit { limit: f64, measured: f64, axis: char },
-    TiltLimit { limit: f64, measured: f64 },
+    TiltLimit { limit: f64, measured: f64, axis: char },
     PathDeviation { limit: f64, measured: f64 },
     ContactLost,
     ContactLostTooOften { losses: u64, retries: u64 },
@@ -114,9 +114,10 @@ impl<'a> From<&'a StopReason> for ReasonJson<'a> {
                 measured: *measured,
                 axis: *axis,
             },
-            StopReason::TiltLimit { limit, measured } => ReasonKind::TiltLimit {
+            StopReason::TiltLimit { limit, measured, axis } => ReasonKind::TiltLimit {
                 limit: *limit,
                 measured: *measured,
+                axis: *axis,
             },
             StopReason::PathDeviation { limit, measured } => ReasonKind::PathDeviation {
                 limit: *limit,
