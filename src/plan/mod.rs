@@ -3,6 +3,7 @@
 pub mod check;
 pub mod load;
 pub mod path;
+pub mod speed;
 pub mod step;
 
 pub use load::{FsLoader, LoadError, Loader, MemoryLoader};
