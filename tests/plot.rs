@@ -92,7 +92,10 @@ fn a_stopped_step_is_plotted_up_to_the_stop() {
     let stop = summary.stop.as_ref().expect("case 2 tips over");
     assert_series_match_summary(&summary, &series);
     let s = &series.steps()[0];
-    assert_eq!(s.stop.as_ref(), Some(stop));
+    assert_eq!(
+        s.stop.as_ref().map(|m| (m.time, m.text.clone())),
+        Some((stop.time, stop.to_string()))
+    );
     let last = s.rows.last().unwrap();
     assert_eq!(last.time, stop.time);
     assert!(!last.counted && last.tilt > s.limits.unwrap().tilt);
@@ -140,7 +143,7 @@ fn plots_are_written_as_svg_and_png() {
     for text in [
         "wipe whiteboard — step 5: wipe (line 56)",
         "policy case1 · speed 1.00 m/s",
-        "RMS force error 0.887 N (8.9 %), peak tilt 0.346°",
+        "RMS force error 0.854 N (8.5 %), peak tilt 0.373°",
         "run time t (s)",
         "tilt (°)",
     ] {

@@ -2,6 +2,7 @@
 
 pub mod bench;
 mod outputs;
+mod plot;
 mod policies;
 mod progress;
 mod repl;
@@ -80,6 +81,8 @@ enum Command {
     Run(run::RunArgs),
     /// Teach on the simulated arm: jog, teach poses, try statements live, step through a script, save it.
     Repl(repl::ReplArgs),
+    /// Draw the figures of `tactus run --plot` from a `tactus run --log` file.
+    Plot(plot::PlotArgs),
     /// Inspect a robot description (URDF): joints, kinematics, dynamics, inverse kinematics.
     Robot {
         #[command(subcommand)]
@@ -99,6 +102,7 @@ pub fn main() -> ExitCode {
         Command::Compile { file, output } => compile(&file, output.as_deref()),
         Command::Run(args) => run::run(&args),
         Command::Repl(args) => repl::run(&args),
+        Command::Plot(args) => plot::run(&args),
         Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };

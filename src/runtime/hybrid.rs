@@ -5,7 +5,7 @@
 use super::profile::{Polyline, Profile};
 use super::{HybridMetrics, Session, StepOutcome, StepSample, StopReason, LOSS_DEBOUNCE, MOVE_SETTLE};
 use crate::control::{Command, Target};
-use crate::plan::{from_pose, HybridStep, OnContactLost, Switching};
+use crate::plan::{from_pose, HybridKind, HybridStep, OnContactLost, PathPattern, Switching};
 use crate::plant::Plant;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
 
@@ -37,6 +37,8 @@ struct Layout {
 struct Measured {
     applied: Vector6<f64>,
     tilt: f64,
+    /// The axis the face is tilted about, task frame (its length: sin of the tilt).
+    tilt_about: Vector3<f64>,
     touching: bool,
     corners: Option<u32>,
     points: Option<usize>,
@@ -59,7 +61,12 @@ impl<P: Plant> Session<'_, P> {
         let policy = self.options.policy.unwrap_or(h.policy);
         self.ctrl.set_policy(policy);
         self.ctrl.gains = h.gains;
-        let speed = self.options.speed.unwrap_or(h.speed);
+        // A hold does not move, whatever `--speed` says.
+        let speed = if h.kind == HybridKind::Hold {
+            0.0
+        } else {
+            self.options.speed.unwrap_or(h.speed)
+        };
         let layout = self.layout(h, speed);
         let dt = self.plant.period();
         let metrics = out.insert(HybridMetrics::new(policy, speed, h.force_ref, h.switching));
@@ -86,6 +93,7 @@ impl<P: Plant> Session<'_, P> {
                 touching: m.touching,
                 deviation,
                 counted,
+                speed,
             });
             verdict?;
             if !counted {
@@ -154,14 +162,17 @@ impl<P: Plant> Session<'_, P> {
         }
         let world_pts: Vec<Vector3<f64>> = points.iter().map(|p| (frame * Point3::from(*p)).coords).collect();
         let path = Polyline::new(&world_pts);
-        let profile = Profile::new(path.length(), speed, h.accel);
+        let profile = match h.path.pattern {
+            PathPattern::Hold { duration } => Profile::dwell(duration),
+            _ => Profile::new(path.length(), speed, h.accel),
+        };
         Layout {
             frame,
             surface,
             orientation,
             s,
             wrench_ref,
-            f0: self.applied_wrench(&frame.rotation),
+            f0: ramp_start(&self.applied_wrench(&frame.rotation), &wrench_ref),
             path,
             profile,
             settle: h.settle.max(h.ramp),
@@ -210,11 +221,12 @@ impl<P: Plant> Session<'_, P> {
         match self.plant.observer() {
             Some(o) => {
                 let contact = o.contact();
-                let tilt = (o.tool_face_pose().rotation * Vector3::z()).angle(&n);
+                let face = o.tool_face_pose().rotation * Vector3::z();
                 let (tangential, normal) = split(contact.force);
                 Measured {
                     applied,
-                    tilt,
+                    tilt: face.angle(&n),
+                    tilt_about: l.frame.rotation.inverse() * face.cross(&n),
                     touching: contact.touching(),
                     corners: Some(contact.corner_count()),
                     points: Some(contact.points),
@@ -223,7 +235,7 @@ impl<P: Plant> Session<'_, P> {
                 }
             }
             None => {
-                let tilt = (self.current_pose().rotation * Vector3::z()).angle(&n);
+                let face = self.current_pose().rotation * Vector3::z();
                 let force_world = l.frame.rotation * Vector3::new(applied[0], applied[1], applied[2]);
                 let (tangential, normal) = split(force_world);
                 let target: f64 = (0..3)
@@ -231,7 +243,8 @@ impl<P: Plant> Session<'_, P> {
                     .sum();
                 Measured {
                     applied,
-                    tilt,
+                    tilt: face.angle(&n),
+                    tilt_about: l.frame.rotation.inverse() * face.cross(&n),
                     touching: normal > CONTACT_FRACTION * target,
                     corners: None,
                     points: None,
@@ -241,6 +254,19 @@ impl<P: Plant> Session<'_, P> {
             }
         }
     }
+}
+
+/// Where the force ramp starts: the force the approach left, but on the force axes never
+/// beyond the target (nor past zero): a heavy tool's touchdown reads as an impact spike of
+/// about `m v / dt` on the sensor (40 N for 2 kg at 20 mm/s), which is no force to start
+/// pressing from (docs/method.md §10). Moments start where they are.
+fn ramp_start(applied: &Vector6<f64>, target: &Vector6<f64>) -> Vector6<f64> {
+    let mut f0 = *applied;
+    for i in 0..3 {
+        let (lo, hi) = (target[i].min(0.0), target[i].max(0.0));
+        f0[i] = f0[i].clamp(lo, hi);
+    }
+    f0
 }
 
 /// How far the TCP is from the path point on the position-controlled axes, m.
@@ -259,18 +285,21 @@ fn supervise(h: &HybridStep, m: &Measured, deviation: Option<f64>) -> Result<(),
         return Err(StopReason::ForceLimit {
             limit: h.limits.force,
             measured: force,
+            axis: super::stop::dominant_axis(&m.applied.fixed_rows::<3>(0).into()),
         });
     }
     if moment > h.limits.moment {
         return Err(StopReason::MomentLimit {
             limit: h.limits.moment,
             measured: moment,
+            axis: super::stop::dominant_axis(&m.applied.fixed_rows::<3>(3).into()),
         });
     }
     if m.tilt > h.limits.tilt {
         return Err(StopReason::TiltLimit {
             limit: h.limits.tilt,
             measured: m.tilt,
+            axis: super::stop::dominant_axis(&m.tilt_about),
         });
     }
     match deviation {

@@ -260,7 +260,13 @@ impl<'a, P: Plant> Session<'a, P> {
                 let f = self.frame(frame);
                 done(self.contact(&f, &Vector3::from(*direction), *speed, guard, *timeout, limits.force))
             }
-            StepKind::Hybrid(h) => self.hybrid(h),
+            StepKind::Hybrid(h) => {
+                let (outcome, mut metrics) = self.hybrid(h);
+                if let Some(m) = metrics.as_mut() {
+                    m.speed_unit = h.speed_unit;
+                }
+                (outcome, metrics)
+            }
             StepKind::Retreat {
                 direction,
                 distance,
@@ -463,8 +469,7 @@ fn command_name(k: &StepKind) -> &'static str {
         StepKind::MoveLinear { .. } => "move linear",
         StepKind::ZeroSensor => "zero sensor",
         StepKind::Contact { .. } => "contact",
-        StepKind::Hybrid(h) if h.kind == crate::plan::HybridKind::Wipe => "wipe",
-        StepKind::Hybrid(_) => "follow edge",
+        StepKind::Hybrid(h) => h.kind.command(),
         StepKind::Retreat { .. } => "retreat",
         StepKind::Wait { .. } => "wait",
         StepKind::SetPolicy { .. } => "set policy",

@@ -10,13 +10,16 @@ use thiserror::Error;
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum StopReason {
     /// The contact force exceeded the step's `limit force` (or the always-on default).
-    #[error("force limit {limit:.0} N exceeded ({measured:.1} N)")]
-    ForceLimit { limit: f64, measured: f64 },
-    #[error("moment limit {limit:.1} Nm exceeded ({measured:.2} Nm)")]
-    MomentLimit { limit: f64, measured: f64 },
+    /// `axis`: the task-frame axis that carried most of it (`x`, `y`, `z`), so that a stop
+    /// from an oscillation says which axis oscillated.
+    #[error("force limit {limit:.0} N exceeded ({measured:.1} N, mostly along {axis})")]
+    ForceLimit { limit: f64, measured: f64, axis: char },
+    #[error("moment limit {limit:.1} Nm exceeded ({measured:.2} Nm, mostly about {axis})")]
+    MomentLimit { limit: f64, measured: f64, axis: char },
     /// Angles in rad; shown in degrees.
-    #[error("tilt limit {:.1}° exceeded ({:.2}°)", .limit.to_degrees(), .measured.to_degrees())]
-    TiltLimit { limit: f64, measured: f64 },
+    /// `axis`: the task-frame axis the face tipped about.
+    #[error("tilt limit {:.1}° exceeded ({:.2}° about {})", .limit.to_degrees(), .measured.to_degrees(), .axis)]
+    TiltLimit { limit: f64, measured: f64, axis: char },
     /// Distances in m; shown in mm.
     #[error("path deviation {:.1} mm exceeds {:.1} mm", .measured * 1e3, .limit * 1e3)]
     PathDeviation { limit: f64, measured: f64 },
@@ -29,6 +32,10 @@ pub enum StopReason {
     /// A guarded approach whose `until` never held within its time.
     #[error("no contact within {within:.1} s (the guard never held)")]
     NoContact { within: f64 },
+    /// A guarded approach that touched the part, but whose `until` never held within its
+    /// time: not "no contact". `force`: the contact force at the end, N.
+    #[error("the guard never held within {within:.1} s, though the tool was in contact ({force:.1} N)")]
+    GuardTimeout { within: f64, force: f64 },
     /// The controller refused to act (non-finite input, singular configuration, …).
     #[error("{0}")]
     Control(#[from] ControlError),
@@ -38,6 +45,11 @@ pub enum StopReason {
     /// The plant (simulator or arm driver) reported a failure.
     #[error("the arm reported: {message}")]
     Plant { message: String },
+}
+
+/// The axis (`x`, `y`, `z`) of the largest component of a force or moment.
+pub fn dominant_axis(v: &nalgebra::Vector3<f64>) -> char {
+    ['x', 'y', 'z'][v.iamax()]
 }
 
 /// A protective stop: the reason, when, and in which step of the script.
@@ -93,6 +105,9 @@ impl Stop {
             }
             StopReason::NoContact { .. } => {
                 "the surface is further than the approach went; check the frame or lengthen `within`".into()
+            }
+            StopReason::GuardTimeout { .. } => {
+                "the tool touched the part but the `until` condition did not hold; check its thresholds and `and` terms, or lengthen `within`".into()
             }
             StopReason::Control(_) | StopReason::Plant { .. } => "the controller cannot go on from this state".into(),
             StopReason::Interrupted => "the run was interrupted (Ctrl-C or SIGTERM)".into(),

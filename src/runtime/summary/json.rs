@@ -88,13 +88,14 @@ struct ReasonJson<'a> {
 #[derive(Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 enum ReasonKind<'a> {
-    ForceLimit { limit: f64, measured: f64 },
-    MomentLimit { limit: f64, measured: f64 },
-    TiltLimit { limit: f64, measured: f64 },
+    ForceLimit { limit: f64, measured: f64, axis: char },
+    MomentLimit { limit: f64, measured: f64, axis: char },
+    TiltLimit { limit: f64, measured: f64, axis: char },
     PathDeviation { limit: f64, measured: f64 },
     ContactLost,
     ContactLostTooOften { losses: u64, retries: u64 },
     NoContact { within: f64 },
+    GuardTimeout { within: f64, force: f64 },
     Control,
     Interrupted,
     Plant { message: &'a str },
@@ -103,17 +104,20 @@ enum ReasonKind<'a> {
 impl<'a> From<&'a StopReason> for ReasonJson<'a> {
     fn from(r: &'a StopReason) -> Self {
         let kind = match r {
-            StopReason::ForceLimit { limit, measured } => ReasonKind::ForceLimit {
+            StopReason::ForceLimit { limit, measured, axis } => ReasonKind::ForceLimit {
                 limit: *limit,
                 measured: *measured,
+                axis: *axis,
             },
-            StopReason::MomentLimit { limit, measured } => ReasonKind::MomentLimit {
+            StopReason::MomentLimit { limit, measured, axis } => ReasonKind::MomentLimit {
                 limit: *limit,
                 measured: *measured,
+                axis: *axis,
             },
-            StopReason::TiltLimit { limit, measured } => ReasonKind::TiltLimit {
+            StopReason::TiltLimit { limit, measured, axis } => ReasonKind::TiltLimit {
                 limit: *limit,
                 measured: *measured,
+                axis: *axis,
             },
             StopReason::PathDeviation { limit, measured } => ReasonKind::PathDeviation {
                 limit: *limit,
@@ -125,6 +129,10 @@ impl<'a> From<&'a StopReason> for ReasonJson<'a> {
                 retries: *retries,
             },
             StopReason::NoContact { within } => ReasonKind::NoContact { within: *within },
+            StopReason::GuardTimeout { within, force } => ReasonKind::GuardTimeout {
+                within: *within,
+                force: *force,
+            },
             StopReason::Control(_) => ReasonKind::Control,
             StopReason::Interrupted => ReasonKind::Interrupted,
             StopReason::Plant { message } => ReasonKind::Plant { message },
