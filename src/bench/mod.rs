@@ -138,3 +138,80 @@ fn figures(
     }
     Ok(written)
 }
+
+/// The equal-footing gains (docs/method.md §11.6) the baselines get on the seed's board,
+/// at the wipe's first point: the diagonals of `K_rc = Λ₀ M⁻¹ K`, `C_rc` (task frame:
+/// x, y, z, rx, ry, rz) and of `K_q = J₀ᵀ Λ₀ M⁻¹ K J₀`, `D_q` (joints), as printed text.
+pub fn equal_footing() -> Result<String, String> {
+    use crate::plan::{from_pose, StepKind};
+    let cell = Cell {
+        scene: Scene::Whiteboard,
+        policy: crate::plan::Policy::Case1,
+        speed: 0.2,
+        mismatch: Mismatch::Exact,
+        force_loop: crate::plan::ForceLoop::Damped,
+        friction: Friction::Fixed,
+        motion_hz: None,
+        realism: grid::Realism::REALISTIC,
+        seed: 0,
+    };
+    let source = crate::diag::SourceFile::new("footing.tact", scene::script(&cell));
+    let plan = crate::plan::compile(&source, &crate::bundled::loader())
+        .0
+        .ok_or("the seed's scene does not check")?;
+    let Some(h) = plan.steps.iter().find_map(|s| match &s.kind {
+        StepKind::Hybrid(h) => Some(h),
+        _ => None,
+    }) else {
+        return Err("the seed's scene has no wipe".into());
+    };
+    let frame = from_pose(&h.frame_pose);
+    let [x, y, z, w] = h.orientation;
+    let rotation = frame.rotation * nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+    let first = h.path.waypoints.first().copied().unwrap_or([0.0; 3]);
+    let point = frame * nalgebra::Point3::from(nalgebra::Vector3::from(first));
+    let target = nalgebra::Isometry3::from_parts(point.coords.into(), rotation);
+    let mut model = plan.robot.model.clone();
+    let (m, c, i) = crate::runtime::tool_payload(&plan);
+    model.attach_payload(m, c, i);
+    let tcp = from_pose(&plan.tool.tcp);
+    let ik = model
+        .inverse_kinematics(&target, &tcp, &plan.start, &crate::robot::ik::IkOptions::default())
+        .map_err(|e| format!("the wipe's first point: {e}"))?;
+    let armature: Vec<f64> = model.joints.iter().map(|j| j.armature).collect();
+    let damping: Vec<f64> = model.joints.iter().map(|j| j.damping).collect();
+    let n = model.dof();
+    let mut ctrl = crate::control::Controller::new(model, tcp, &armature, &damping);
+    ctrl.gains = h.gains;
+    let q = crate::robot::dynamics::JointVector::from_iterator(
+        ik.q.iter()
+            .copied()
+            .chain(std::iter::repeat(0.0))
+            .take(crate::robot::dynamics::MAX_DOF),
+    );
+    let f = ctrl.footing_at(&q, &frame.rotation).map_err(|e| e.to_string())?;
+    let diag6 = |m: &nalgebra::Matrix6<f64>| {
+        (0..6)
+            .map(|k| format!("{:.1}", m[(k, k)]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let diag_q = |m: &crate::robot::dynamics::JointMatrix| {
+        (0..n)
+            .map(|k| format!("{:.1}", m[(k, k)]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let g = &h.gains;
+    Ok(format!(
+        "equal footing at the wipe's first point (q = {} deg):\n  case 1 impedance: K = ({}) , C = ({}), M = ({})\n  raibert-craig K_rc = Λ₀M⁻¹K diagonal ({}) N/m, N·m/rad; C_rc diagonal ({})\n  joint-hybrid  K_q = J₀ᵀΛ₀M⁻¹KJ₀ diagonal ({}) N·m/rad; D_q diagonal ({}) N·m·s/rad",
+        ik.q.iter().map(|v| format!("{:.1}", v.to_degrees())).collect::<Vec<_>>().join(", "),
+        g.stiffness.map(|v| format!("{v:.0}")).join(", "),
+        g.damping.map(|v| format!("{v:.1}")).join(", "),
+        g.inertia.map(|v| format!("{v}")).join(", "),
+        diag6(&f.k_task),
+        diag6(&f.c_task),
+        diag_q(&f.k_joint),
+        diag_q(&f.d_joint),
+    ))
+}

@@ -170,7 +170,7 @@ impl Recorder for Probe {
             self.recent.pop_front();
         }
         if let Some(every) = self.keep_every {
-            if self.ticks_seen % every == 0 {
+            if self.ticks_seen.is_multiple_of(every) {
                 let mut tau = [0.0; 6];
                 for (i, t) in tau.iter_mut().enumerate().take(tick.dof) {
                     *t = tick.tau[i];

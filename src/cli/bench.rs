@@ -33,7 +33,7 @@ pub enum Bench {
     },
     /// The seed's Table 1: every control law × speed × surface mismatch × force loop on the
     /// whiteboard with a realistic plant; verdicts, CSV, JSON and figures (docs/results.md).
-    Policies(super::policies::PoliciesArgs),
+    Policies(Box<super::policies::PoliciesArgs>),
     /// One control tick (FK + Jacobian + Λ + IK step + policy) and its parts: median and p99 in µs.
     Tick {
         #[arg(long, default_value_t = 20_000)]

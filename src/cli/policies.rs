@@ -286,6 +286,10 @@ pub fn run(args: &PoliciesArgs) -> u8 {
         results.cells.len(),
         plant_text(grid.realism)
     );
+    match crate::bench::equal_footing() {
+        Ok(text) => println!("{text}"),
+        Err(e) => eprintln!("warning: the equal-footing gains could not be computed: {e}"),
+    }
     let Some(out) = &args.out else { return EXIT_OK };
     if args.cell.is_some() {
         return write_cell(out, &results, &traces);

@@ -149,3 +149,19 @@ impl Controller {
         })
     }
 }
+
+impl Controller {
+    /// The baselines' equal-footing gains for a step that starts at rest at joint angles
+    /// `q` in a task frame with axes `task_frame`: what their first tick would fix.
+    pub fn footing_at(
+        &self,
+        q: &JointVector,
+        task_frame: &nalgebra::UnitQuaternion<f64>,
+    ) -> Result<Footing, ControlError> {
+        let frames = self.model.frames(q.as_slice());
+        let at_rest = [0.0; MAX_DOF];
+        let task = self.task_dynamics(&frames, &at_rest[..self.model.dof()], task_frame)?;
+        let g = &self.gains;
+        Ok(Footing::at(&task, &g.stiffness, &g.damping, &g.inertia))
+    }
+}
