@@ -38,8 +38,13 @@ pub struct SourceFile {
 }
 
 impl SourceFile {
+    /// A lone carriage return (old Mac line endings) becomes a line feed: one byte for one,
+    /// so every span stays valid, and lines and columns are counted as an editor shows them.
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> Self {
-        let text = text.into();
+        let mut text = text.into();
+        if text.contains('\r') {
+            text = lone_cr_to_lf(&text);
+        }
         let line_starts = std::iter::once(0)
             .chain(text.match_indices('\n').map(|(i, _)| i + 1))
             .collect();
@@ -55,8 +60,27 @@ impl SourceFile {
         let offset = floor_char_boundary(&self.text, offset.min(self.text.len()));
         let line = self.line_starts.partition_point(|&s| s <= offset);
         let line_start = self.line_starts[line.saturating_sub(1)];
-        let col = self.text[line_start..offset].chars().count() + 1;
+        // A leading byte-order mark is invisible in an editor: it takes no column.
+        let from = if line_start == 0 && self.text.starts_with(BOM) {
+            BOM.len_utf8().min(offset)
+        } else {
+            line_start
+        };
+        let col = self.text[from..offset].chars().count() + 1;
         (line, col)
+    }
+
+    /// The whole lines holding bytes `start..end`: the 1-based number of the first and
+    /// their byte range, without the last line's newline.
+    pub fn line_window(&self, start: usize, end: usize) -> (usize, std::ops::Range<usize>) {
+        let (first, _) = self.line_col(start);
+        let (last, _) = self.line_col(end.max(start));
+        let from = self.line_starts[first - 1];
+        let to = self
+            .line_starts
+            .get(last)
+            .map_or(self.text.len(), |next| next.saturating_sub(1).max(from));
+        (first, from..to.max(end.min(self.text.len())))
     }
 
     /// The text of a span, clamped to the file.
@@ -65,6 +89,25 @@ impl SourceFile {
         let e = floor_char_boundary(&self.text, span.end.clamp(s, self.text.len()));
         &self.text[s..e]
     }
+}
+
+/// The byte-order mark an editor may put at the start of a UTF-8 file.
+pub const BOM: char = '\u{feff}';
+
+/// `\r` not followed by `\n` → `\n`; `\r\n` stays.
+fn lone_cr_to_lf(text: &str) -> String {
+    let bytes = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut last = 0;
+    for (i, _) in text.match_indices('\r') {
+        if bytes.get(i + 1) != Some(&b'\n') {
+            out.push_str(&text[last..i]);
+            out.push('\n');
+            last = i + 1;
+        }
+    }
+    out.push_str(&text[last..]);
+    out
 }
 
 pub(crate) fn floor_char_boundary(text: &str, mut i: usize) -> usize {
@@ -143,6 +186,10 @@ codes! {
     E044 => "the first motion is linear but where the arm starts is not declared",
     E045 => "motion near a singularity of the arm (a warning)",
     E046 => "expectation on a metric no step of the script measures",
+    // hardening: what the text itself cannot hold
+    E070 => "invisible, confusable or control character outside a string or comment",
+    E071 => "name too long",
+    E072 => "line too long",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",
@@ -296,15 +343,23 @@ impl Diagnostic {
         let labelled: Vec<_> = std::iter::once(primary.clone())
             .chain(secondary.iter().map(|(range, _)| range.clone()))
             .collect();
-        let mut snippet = Snippet::source(source.text.as_str())
+        // Only the lines from the first label to the last are handed to the renderer, so a
+        // diagnostic costs its own lines, not the whole file (many diagnostics stay linear).
+        let unfolded = unfolded_lines(source, &labelled);
+        let first = labelled.iter().map(|r| r.start).min().unwrap_or(0);
+        let last = labelled.iter().map(|r| r.end).max().unwrap_or(0);
+        let (first_line, window) = source.line_window(first, last);
+        let local = |r: std::ops::Range<usize>| r.start - window.start..r.end - window.start;
+        let mut snippet = Snippet::source(&source.text[window.clone()])
             .path(source.name.as_str())
+            .line_start(first_line)
             .fold(true)
-            .annotation(AnnotationKind::Primary.span(primary).label(self.label.as_str()));
+            .annotation(AnnotationKind::Primary.span(local(primary)).label(self.label.as_str()));
         for (range, text) in secondary {
-            snippet = snippet.annotation(AnnotationKind::Context.span(range).label(text));
+            snippet = snippet.annotation(AnnotationKind::Context.span(local(range)).label(text));
         }
-        for line in unfolded_lines(source, &labelled) {
-            snippet = snippet.annotation(AnnotationKind::Visible.span(line));
+        for line in unfolded {
+            snippet = snippet.annotation(AnnotationKind::Visible.span(local(line)));
         }
         let group = level
             .primary_title(self.message.as_str())
@@ -369,12 +424,36 @@ fn visible_range(text: &str, span: Span) -> std::ops::Range<usize> {
     start..end
 }
 
-/// Render a list of diagnostics followed by rustc's summary line.
+/// At most this many diagnostics are rendered for one file; the rest are counted in one
+/// closing note (a script with thousands of mistakes needs its first ones fixed first).
+pub const MAX_SHOWN: usize = 100;
+
+/// The diagnostics to render, and the note saying how many were left out.
+pub fn shown(diags: &[Diagnostic]) -> (&[Diagnostic], Option<String>) {
+    if diags.len() <= MAX_SHOWN {
+        return (diags, None);
+    }
+    let left = diags.len() - MAX_SHOWN;
+    let plural = if left == 1 { "" } else { "s" };
+    (
+        &diags[..MAX_SHOWN],
+        Some(format!(
+            "note: {left} more diagnostic{plural} not shown (only the first {MAX_SHOWN} are)"
+        )),
+    )
+}
+
+/// Render a list of diagnostics (at most [`MAX_SHOWN`]) followed by rustc's summary line.
 pub fn render_all(diags: &[Diagnostic], source: &SourceFile) -> String {
     let mut out = String::new();
-    for d in diags {
+    let (first, note) = shown(diags);
+    for d in first {
         out.push_str(&d.render(source));
         out.push_str("\n\n");
+    }
+    if let Some(note) = note {
+        out.push_str(&note);
+        out.push('\n');
     }
     if let Some(line) = summary_line(diags, source) {
         out.push_str(&line);
@@ -410,15 +489,32 @@ pub fn summary_line(diags: &[Diagnostic], source: &SourceFile) -> Option<String>
     }
 }
 
+/// Words longer than this get no "did you mean" (no name is that long: E071).
+pub const MAX_SUGGEST_LEN: usize = 64;
+/// Candidates compared for one suggestion.
+pub const MAX_SUGGEST_CANDIDATES: usize = 1000;
+
 /// "did you mean `board`?" — the closest candidate within a small edit distance: the
 /// Levenshtein distance over characters, ignoring case, at most a third of the longer word
 /// (at least 1). Of equally close candidates the first is taken.
+///
+/// The cost stays linear: words longer than [`MAX_SUGGEST_LEN`] get no suggestion, only
+/// the first [`MAX_SUGGEST_CANDIDATES`] candidates are compared, and a candidate whose
+/// length alone puts it out of reach is skipped before any distance is computed.
 pub fn did_you_mean<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let len = word.chars().take(MAX_SUGGEST_LEN + 1).count();
+    if len > MAX_SUGGEST_LEN {
+        return None;
+    }
     let lower = word.to_lowercase();
     let mut best: Option<(usize, &str)> = None;
-    for c in candidates {
+    for c in candidates.into_iter().take(MAX_SUGGEST_CANDIDATES) {
+        let clen = c.chars().take(MAX_SUGGEST_LEN + 1).count();
+        let limit = (clen.max(len) / 3).max(1);
+        if clen > MAX_SUGGEST_LEN || clen.abs_diff(len) > limit {
+            continue;
+        }
         let d = strsim::levenshtein(&lower, &c.to_lowercase());
-        let limit = (c.chars().count().max(word.chars().count()) / 3).max(1);
         if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
             best = Some((d, c));
         }

@@ -14,8 +14,12 @@ use crate::diag::{Code, Diagnostic, SourceFile};
 /// Returns the plan when there are no errors, and every diagnostic either way.
 pub fn compile(source: &SourceFile, loader: &dyn Loader) -> (Option<Plan>, Vec<Diagnostic>) {
     let (program, diags) = crate::syntax::parse(source);
-    // Input refused as a whole (too large, too deeply nested) has nothing to check.
-    if diags.iter().any(|d| matches!(d.code, Code::E009 | Code::E010)) {
+    // Input refused as a whole (too large, too deeply nested, characters or names or lines
+    // it cannot hold) has nothing to check.
+    if diags
+        .iter()
+        .any(|d| matches!(d.code, Code::E009 | Code::E010 | Code::E070 | Code::E071 | Code::E072))
+    {
         return (None, diags);
     }
     // The checker is told what the parser reported, so it does not report it again.

@@ -4,4 +4,4 @@ pub mod ast;
 pub mod parse;
 pub mod units;
 
-pub use parse::{parse, MAX_NESTING, MAX_SOURCE_BYTES};
+pub use parse::{parse, MAX_LINE_BYTES, MAX_NAME_LEN, MAX_NESTING, MAX_SOURCE_BYTES};

@@ -309,14 +309,22 @@ impl Checker<'_> {
                 DEFAULT_JOINT_ACCEL,
             )
         };
-        let speed = m
-            .speed
-            .as_ref()
-            .map_or(Ok(default_speed), |q| self.positive(q, speed_dim, "a speed"));
-        let accel = m
-            .accel
-            .as_ref()
-            .map_or(Ok(default_accel), |q| self.positive(q, accel_dim, "an acceleration"));
+        // A joint move's speed is that of the fastest joint: no faster than the slowest
+        // joint's URDF velocity limit allows.
+        let (max_speed, max_accel) = if m.linear {
+            (super::MAX_LINEAR_SPEED, super::MAX_LINEAR_ACCEL)
+        } else {
+            let slowest = self.robot.as_ref().map_or(f64::INFINITY, |r| {
+                r.model.joints.iter().map(|j| j.velocity).fold(f64::INFINITY, f64::min)
+            });
+            (slowest, super::MAX_JOINT_ACCEL)
+        };
+        let speed = m.speed.as_ref().map_or(Ok(default_speed), |q| {
+            self.positive_at_most(q, speed_dim, "a speed", max_speed)
+        });
+        let accel = m.accel.as_ref().map_or(Ok(default_accel), |q| {
+            self.positive_at_most(q, accel_dim, "an acceleration", max_accel)
+        });
         let (target, speed, accel) = (target?, speed?, accel?);
         let (Some(robot), Some(tool)) = (&self.robot, &self.tool) else {
             return Err(self.arm_missing(Some(span)));
@@ -403,7 +411,7 @@ impl Checker<'_> {
                     )),
             ));
         }
-        let names = sorted(self.poses.keys().map(String::as_str));
+        let names = self.suggestible(|c| sorted(c.poses.keys().map(String::as_str)));
         let d =
             Diagnostic::error(Code::E022, n.span, format!("unknown pose `{}`", n.node)).label("no pose of this name");
         let d = suggest(
@@ -441,7 +449,7 @@ impl Checker<'_> {
         let frame = self.frame(&cmd.frame);
         let c = self.contact_clauses(cmd);
         let speed = match c.approach.as_ref().and_then(|a| a.node.1) {
-            Some(q) => self.positive(q, Dimension::LinearSpeed, "an approach speed"),
+            Some(q) => self.positive_at_most(q, Dimension::LinearSpeed, "an approach speed", super::MAX_LINEAR_SPEED),
             None => Ok(DEFAULT_APPROACH_SPEED),
         };
         let guard = c.until.as_ref().map(|g| self.guard(g.node));
@@ -530,9 +538,9 @@ impl Checker<'_> {
     }
 
     fn retreat(&mut self, r: &RetreatCmd, span: Span) -> Checked<StepKind> {
-        let distance = self.positive(&r.distance, Dimension::Length, "a retreat distance");
+        let distance = self.positive_at_most(&r.distance, Dimension::Length, "a retreat distance", super::MAX_RETREAT);
         let speed = r.speed.as_ref().map_or(Ok(DEFAULT_RETREAT_SPEED), |q| {
-            self.positive(q, Dimension::LinearSpeed, "a speed")
+            self.positive_at_most(q, Dimension::LinearSpeed, "a speed", super::MAX_LINEAR_SPEED)
         });
         let direction = match (&r.along, self.last_approach) {
             (Some((d, f)), _) => {

@@ -4,6 +4,10 @@
 //! declared below it.
 
 use super::{rpy_rotation, sorted, Checker, Cursor, PoseValue, Robot};
+use super::{
+    MAX_ARMATURE, MAX_DEVIATION_OFFSET, MAX_DEVIATION_TILT, MAX_JOINT_DAMPING, MAX_TOOL_MASS, MAX_TOOL_SIZE,
+    MAX_WORKPIECE_SIZE,
+};
 use crate::diag::{did_you_mean, Checked, Code, Diagnostic, Span};
 use crate::plan::step::*;
 use crate::robot::{JointKind, RobotModel};
@@ -240,7 +244,11 @@ impl Checker<'_> {
                 // A parent whose declaration did not parse is reported there.
                 (None, Some(proof)) => Err(proof),
                 (None, None) => {
-                    let names = sorted(by_name.keys().copied().chain(["world"]));
+                    let names = if self.diags.len() < crate::diag::MAX_SHOWN {
+                        sorted(by_name.keys().copied().chain(["world"]))
+                    } else {
+                        Vec::new()
+                    };
                     let mut e = Diagnostic::error(Code::E022, p.span, format!("unknown frame `{}`", p.node))
                         .label("no frame of this name");
                     if let Some(s) = did_you_mean(&p.node, names) {
@@ -286,6 +294,7 @@ impl Checker<'_> {
             );
             return;
         }
+        self.arm_declared.push(("robot", span));
         match self.load_robot(r) {
             Ok(robot) => self.robot = Some(robot),
             Err(proof) => self.missing_arm = Some(proof),
@@ -326,7 +335,12 @@ impl Checker<'_> {
         // A wrong armature or damping is reported; the arm stays usable for the commands.
         if let Some(v) = c.armature {
             if let Ok(a) = self.vector(v.node, Dimension::Inertia, n, "armature (one value per joint)") {
-                armature = a;
+                if self
+                    .per_joint_in_range(&a, v.node.span, "armature", MAX_ARMATURE)
+                    .is_ok()
+                {
+                    armature = a;
+                }
             }
         }
         if let Some(v) = c.damping {
@@ -336,7 +350,12 @@ impl Checker<'_> {
                 n,
                 "joint damping (one value per joint)",
             ) {
-                damping = d;
+                if self
+                    .per_joint_in_range(&d, v.node.span, "joint damping", MAX_JOINT_DAMPING)
+                    .is_ok()
+                {
+                    damping = d;
+                }
             }
         }
         // The model as executed: the script's armature and damping replace the defaults, so
@@ -373,6 +392,28 @@ impl Checker<'_> {
         c
     }
 
+    /// Per-joint values (armature, damping): none negative (a negative one feeds energy
+    /// into the joint), none above `max`.
+    fn per_joint_in_range(&mut self, values: &[f64], span: Span, what: &str, max: f64) -> Checked<()> {
+        if let Some(i) = values.iter().position(|v| *v < 0.0) {
+            return Err(self.error(
+                Diagnostic::error(
+                    Code::E032,
+                    span,
+                    format!("{what} of joint {} is negative ({})", i + 1, values[i]),
+                )
+                .label("a negative value")
+                .help(format!(
+                    "{what} must be zero or more: a negative one adds energy to the joint"
+                )),
+            ));
+        }
+        match values.iter().copied().find(|v| *v > max) {
+            Some(v) => self.at_most(v, max, span, what).map(|_| ()),
+            None => Ok(()),
+        }
+    }
+
     fn tool_decl(&mut self, t: &ToolDecl, span: Span) {
         if self.tool.is_some() {
             self.error(
@@ -382,6 +423,7 @@ impl Checker<'_> {
             );
             return;
         }
+        self.arm_declared.push(("tool", span));
         match self.tool_spec(t) {
             Ok(tool) => self.tool = Some(tool),
             Err(proof) => self.missing_arm = Some(proof),
@@ -392,12 +434,25 @@ impl Checker<'_> {
     /// flange, `compliance` to the default pad.
     fn tool_spec(&mut self, t: &ToolDecl) -> Checked<ToolSpec> {
         let c = self.tool_clauses(t);
-        let mass = c.mass.map(|q| self.positive(q.node, Dimension::Mass, "mass"));
+        let mass = c
+            .mass
+            .map(|q| self.positive_at_most(q.node, Dimension::Mass, "a tool mass", MAX_TOOL_MASS));
         let tcp = c.tcp.map_or(Ok(Isometry3::identity()), |p| {
             let (position, rpy) = p.node;
-            self.placement(position, rpy, "a tool centre point")
+            let tcp = self.placement(position, rpy, "a tool centre point")?;
+            self.at_most(
+                tcp.translation.vector.norm(),
+                MAX_TOOL_SIZE,
+                position.span,
+                "a TCP offset",
+            )?;
+            Ok(tcp)
         });
-        let shape = c.shape.map(|s| self.shape(s.node));
+        let shape = c.shape.map(|s| {
+            let shape = self.shape(s.node)?;
+            self.shape_size(&shape, s.span, "a tool size", MAX_TOOL_SIZE)?;
+            Ok(shape)
+        });
         let compliance = c.compliance.map_or(Ok(DEFAULT_COMPLIANCE), |clause| {
             let (stiffness, damping) = clause.node;
             let k = self.positive(stiffness, Dimension::LinearStiffness, "stiffness");
@@ -418,6 +473,16 @@ impl Checker<'_> {
             shape: shape.and_then(|shape| shape)?,
             compliance: compliance?,
         })
+    }
+
+    /// Every dimension of a shape at most `max` (m).
+    fn shape_size(&mut self, shape: &ShapeSpec, span: Span, what: &str, max: f64) -> Checked<()> {
+        let largest = match shape {
+            ShapeSpec::Box { size } => size.iter().copied().fold(0.0, f64::max),
+            ShapeSpec::Cylinder { radius, length } => radius.max(*length),
+            ShapeSpec::Sphere { radius } => *radius,
+        };
+        self.at_most(largest, max, span, what).map(|_| ())
     }
 
     fn shape(&mut self, s: &Shape) -> Checked<ShapeSpec> {
@@ -468,7 +533,10 @@ impl Checker<'_> {
     }
 
     fn workpiece_decl(&mut self, w: &WorkpieceDecl) -> Checked<WorkpieceSpec> {
-        let shape = self.shape(&w.shape.node);
+        let shape = self.shape(&w.shape.node).and_then(|shape| {
+            self.shape_size(&shape, w.shape.span, "a workpiece size", MAX_WORKPIECE_SIZE)?;
+            Ok(shape)
+        });
         let frame = self.frame(&w.frame);
         let c = self.workpiece_clauses(w);
         // A workpiece's own friction overrides the script's (a sensed one has no number).
@@ -513,7 +581,14 @@ impl Checker<'_> {
                     &mut deviation.offset[along.index()],
                 ),
             };
+            let (max, what) = match &d.node {
+                Deviation::Tilt { .. } => (MAX_DEVIATION_TILT, "a deviation tilt"),
+                Deviation::Offset { .. } => (MAX_DEVIATION_OFFSET, "a deviation offset"),
+            };
             match value {
+                Ok(v) if (*slot + v).abs() > max => {
+                    checked = self.at_most(*slot + v, max, d.span, what).map(|_| ());
+                }
                 Ok(v) => *slot += v,
                 Err(proof) => checked = Err(proof),
             }

@@ -149,9 +149,14 @@ impl Checker<'_> {
         let speed = c
             .speed
             .as_ref()
-            .map(|q| self.positive(q.node, Dimension::LinearSpeed, "a speed"));
+            .map(|q| self.positive_at_most(q.node, Dimension::LinearSpeed, "a speed", super::MAX_LINEAR_SPEED));
         let accel = c.accel.as_ref().map_or(Ok(DEFAULT_PATH_ACCEL), |q| {
-            self.positive(q.node, Dimension::LinearAccel, "an acceleration")
+            self.positive_at_most(
+                q.node,
+                Dimension::LinearAccel,
+                "an acceleration",
+                super::MAX_LINEAR_ACCEL,
+            )
         });
         let policy = c.policy.as_ref().map_or(Ok(self.policy), |p| self.policy_name(p.node));
         let gains = match &c.gains {
@@ -384,7 +389,16 @@ impl Checker<'_> {
                 for v in points {
                     let t = self.vec3(v, Dimension::Length, "an edge point")?;
                     self.along_force_axis(v, t, (force, start), force_span)?;
-                    pts.push(Vector3::from(t));
+                    let t = Vector3::from(t);
+                    // A repeated point is a zero-length stretch with no direction to follow.
+                    if pts.last().is_some_and(|p: &Vector3<f64>| (p - t).norm() < 1e-6) {
+                        return Err(self.error(
+                            Diagnostic::error(Code::E033, v.span, "the edge repeats a point")
+                                .label("the same point as the one before")
+                                .help("an edge runs between distinct points; remove the repeated one"),
+                        ));
+                    }
+                    pts.push(t);
                 }
                 path::edge(start.map(|_| s), &pts)
             }

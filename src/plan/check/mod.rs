@@ -27,6 +27,29 @@ use crate::syntax::units::{Dimension, UnitDef};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::collections::{HashMap, HashSet};
 
+// Magnitudes beyond which a number is refused (E037, docs/errors.md): no contact task on
+// a 6-axis arm needs more, and each is a typo or a unit slip (`5 m` for `5 mm`) when given.
+/// Fastest TCP speed a script (or `tactus run --speed`) may ask for, m/s.
+pub const MAX_LINEAR_SPEED: f64 = 2.0;
+/// Largest TCP acceleration, m/s².
+pub const MAX_LINEAR_ACCEL: f64 = 50.0;
+/// Largest joint acceleration, rad/s².
+pub const MAX_JOINT_ACCEL: f64 = 100.0;
+/// Heaviest tool, kg.
+pub const MAX_TOOL_MASS: f64 = 50.0;
+/// Largest side, radius or length of a tool shape, and farthest TCP from the flange, m.
+pub const MAX_TOOL_SIZE: f64 = 1.0;
+/// Largest side of a workpiece, m.
+pub const MAX_WORKPIECE_SIZE: f64 = 10.0;
+/// Largest workpiece deviation: tilt (rad, 45°) and offset (m).
+pub const MAX_DEVIATION_TILT: f64 = std::f64::consts::FRAC_PI_4;
+pub const MAX_DEVIATION_OFFSET: f64 = 0.5;
+/// Longest retreat, m.
+pub const MAX_RETREAT: f64 = 2.0;
+/// Largest armature (kg·m²) and joint damping (N·m·s/rad) a script may set.
+pub const MAX_ARMATURE: f64 = 100.0;
+pub const MAX_JOINT_DAMPING: f64 = 1e4;
+
 /// Where the TCP nominally is between steps (world frame), for zero-length and reach checks,
 /// and the joint solution that puts it there: the warm start of the next IK.
 #[derive(Clone, Copy)]
@@ -80,6 +103,8 @@ pub struct Checker<'a> {
     /// Proof that a missing or unusable robot or tool is reported, so that commands do not
     /// each complain.
     missing_arm: Option<Reported>,
+    /// Where the `robot` and the `tool` are declared: no motion may come before.
+    arm_declared: Vec<(&'static str, Span)>,
     /// Names whose declaration did not parse or check: reported there, so their uses are
     /// not reported again as unknown.
     failed: HashSet<String>,
@@ -229,6 +254,7 @@ impl<'a> Checker<'a> {
             size: PlanSize::default(),
             last_approach: None,
             missing_arm: None,
+            arm_declared: Vec::new(),
             failed: HashSet::new(),
             expectations: Vec::new(),
         }
@@ -350,6 +376,31 @@ impl Checker<'_> {
         Ok(v)
     }
 
+    /// A positive value no larger than `max` (SI): beyond it the number is a typo or a unit
+    /// slip (`500 m` for `500 mm`), not a task (E037).
+    fn positive_at_most(&mut self, q: &Quantity, dim: Dimension, what: &str, max: f64) -> Checked<f64> {
+        let v = self.positive(q, dim, what)?;
+        self.at_most(v, max, q.span, what)
+    }
+
+    /// `v` (SI) no larger than `max`, or E037 at `span`.
+    fn at_most(&mut self, v: f64, max: f64, span: Span, what: &str) -> Checked<f64> {
+        if v.abs() <= max {
+            return Ok(v);
+        }
+        Err(self.error(
+            Diagnostic::error(
+                Code::E037,
+                span,
+                format!("{what} of {} is beyond what Tactus accepts", self.source.slice(span)),
+            )
+            .label(format!("more than {max} (SI units)"))
+            .help(format!(
+                "{what} is at most {max} in SI units (m, kg, s, rad); check the number and its unit"
+            )),
+        ))
+    }
+
     fn non_negative(&mut self, q: &Quantity, dim: Dimension, what: &str) -> Checked<f64> {
         let v = self.quantity(q, dim)?;
         if v < 0.0 {
@@ -452,7 +503,7 @@ impl Checker<'_> {
                     .help("declare a frame with `frame NAME at (x, y, z) m rpy (r, p, y) deg`"),
             ));
         }
-        let names = sorted(self.frames.keys().map(String::as_str).chain(["world"]));
+        let names = self.suggestible(|c| sorted(c.frames.keys().map(String::as_str).chain(["world"])));
         let d = Diagnostic::error(Code::E022, name.span, format!("unknown frame `{}`", name.node))
             .label("no frame of this name");
         let d = suggest(
@@ -464,9 +515,34 @@ impl Checker<'_> {
         Err(self.error(d))
     }
 
+    /// The names to suggest from, while diagnostics are still shown ([`crate::diag::MAX_SHOWN`]):
+    /// a script with thousands of unknown names costs no sorting and comparing per name.
+    fn suggestible<'s>(&'s self, names: impl FnOnce(&'s Self) -> Vec<&'s str>) -> Vec<&'s str> {
+        if self.diags.len() < crate::diag::MAX_SHOWN {
+            names(self)
+        } else {
+            Vec::new()
+        }
+    }
+
     /// Motion needs the robot and the tool.
     fn require_arm(&mut self, span: Span) -> Checked<()> {
         if self.robot.is_some() && self.tool.is_some() {
+            // Declarations are read first, but a script is read top to bottom: motion
+            // written above the `robot` or `tool` line is refused, not quietly reordered.
+            if let Some((what, at)) = self.arm_declared.iter().find(|(_, at)| at.start > span.start) {
+                let (what, at) = (*what, *at);
+                return Err(self.error(
+                    Diagnostic::error(
+                        Code::E024,
+                        span,
+                        format!("motion command before the `{what}` is declared"),
+                    )
+                    .label(format!("needs the {what}"))
+                    .with_secondary(at, format!("the {what} is declared only here"))
+                    .help(format!("move the `{what}` declaration to the top of the script")),
+                ));
+            }
             return Ok(());
         }
         Err(self.arm_missing(Some(span)))

@@ -3,7 +3,7 @@
 use super::builder::Builder;
 use super::recovery::{Block, CONTACT_CLAUSES, HYBRID_CLAUSES};
 use super::Rule;
-use crate::diag::Checked;
+use crate::diag::{Checked, Code, Diagnostic, Span};
 use crate::syntax::ast::*;
 use pest::iterators::Pair;
 
@@ -56,10 +56,17 @@ impl<'a> Builder<'a> {
         let linear = c.optional(Rule::linear).is_some();
         let target = self.target(c.choice("a `target`")?)?;
         let (mut speed, mut accel) = (None, None);
+        let mut seen = Seen::default();
         for clause in c.rest() {
             match clause.as_rule() {
-                Rule::speed_clause => speed = Some(self.quantity_of(clause)?),
-                Rule::accel_clause => accel = Some(self.quantity_of(clause)?),
+                Rule::speed_clause => {
+                    seen.once(self, "speed", self.span(&clause))?;
+                    speed = Some(self.quantity_of(clause)?);
+                }
+                Rule::accel_clause => {
+                    seen.once(self, "accel", self.span(&clause))?;
+                    accel = Some(self.quantity_of(clause)?);
+                }
                 _ => return Err(self.unexpected(&clause, "a `speed_clause` or `accel_clause`")),
             }
         }
@@ -255,10 +262,17 @@ impl<'a> Builder<'a> {
         let mut c = self.children(p);
         let distance = self.quantity(c.expect(Rule::quantity)?)?;
         let (mut speed, mut along) = (None, None);
+        let mut seen = Seen::default();
         for clause in c.rest() {
             match clause.as_rule() {
-                Rule::speed_clause => speed = Some(self.quantity_of(clause)?),
-                Rule::retreat_along => along = Some(self.retreat_along(clause)?),
+                Rule::speed_clause => {
+                    seen.once(self, "speed", self.span(&clause))?;
+                    speed = Some(self.quantity_of(clause)?);
+                }
+                Rule::retreat_along => {
+                    seen.once(self, "along", self.span(&clause))?;
+                    along = Some(self.retreat_along(clause)?);
+                }
                 _ => return Err(self.unexpected(&clause, "a `speed_clause` or `retreat_along`")),
             }
         }
@@ -318,5 +332,25 @@ impl<'a> Builder<'a> {
             value,
             span,
         })
+    }
+}
+
+/// The clauses of a one-line command seen so far: one given twice is E035, never the later
+/// value winning quietly (`move … speed 0.1 m/s speed 5 m/s`).
+#[derive(Default)]
+struct Seen(Vec<(&'static str, Span)>);
+
+impl Seen {
+    fn once(&mut self, b: &Builder<'_>, key: &'static str, span: Span) -> Checked<()> {
+        if let Some((_, first)) = self.0.iter().find(|(k, _)| *k == key) {
+            return Err(b.error(
+                Diagnostic::error(Code::E035, span, format!("`{key}` is given twice"))
+                    .label("second time")
+                    .with_secondary(*first, "first given here")
+                    .help("keep one of them"),
+            ));
+        }
+        self.0.push((key, span));
+        Ok(())
     }
 }

@@ -5,9 +5,9 @@
 //! statement that fails outright is reported and skipped up to the next line that starts
 //! a statement at the same or a shallower indentation, so one run reports every mistake.
 //!
-//! This file holds the entry point, the checks made before pest sees the text (size,
-//! nesting) and the recovery loop. The AST is built by one function per grammar rule:
-//! `builder` has the machinery (spans, children, internal errors), `decl` the
+//! This file holds the entry point, the size check and the recovery loop; `lexical` has the
+//! checks on the raw text (nesting, invisible characters, long names and lines). The AST is
+//! built by one function per grammar rule: `builder` has the machinery (spans, children, internal errors), `decl` the
 //! declarations, `command` the commands, `expr` the values (quantities, vectors,
 //! guards) and `recovery` turns pest errors and error rules into diagnostics.
 //! (Invalid UTF-8 never reaches here: a `SourceFile` holds a `String`; the CLI reports E011.)
@@ -16,6 +16,7 @@ mod builder;
 mod command;
 mod decl;
 mod expr;
+mod lexical;
 mod recovery;
 #[cfg(test)]
 mod tests;
@@ -36,8 +37,7 @@ struct TactusParser;
 
 /// Scripts larger than this are refused before parsing (a task script is a few kB).
 pub const MAX_SOURCE_BYTES: usize = 1 << 20;
-/// Deepest nesting of `{ }` and `( )` accepted; deeper input is refused before parsing.
-pub const MAX_NESTING: usize = 32;
+pub use lexical::{MAX_LINE_BYTES, MAX_NAME_LEN, MAX_NESTING};
 
 /// Words that start a statement, for "did you mean" on misspelt commands.
 const COMMANDS: &[&str] = &[
@@ -71,8 +71,12 @@ pub fn parse(source: &SourceFile) -> (Program, Vec<Diagnostic>) {
     configure_pest();
     let text = source.text.as_str();
     let mut diags = Diagnostics::new();
-    if let Some(refused) = too_large(text).or_else(|| check_nesting(text)) {
-        diags.error(refused);
+    let refused: Vec<Diagnostic> = match too_large(text) {
+        Some(d) => vec![d],
+        None => lexical::scan(text),
+    };
+    if !refused.is_empty() {
+        diags.extend(refused);
         return (
             Program {
                 items: Vec::new(),
@@ -91,7 +95,12 @@ pub fn parse(source: &SourceFile) -> (Program, Vec<Diagnostic>) {
 /// does not parse, report it and start again at the next statement.
 fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>) -> Vec<super::ast::Item> {
     let mut items = Vec::new();
-    let mut pos = skip_trivia(text, 0, diags);
+    let bom = if text.starts_with(crate::diag::BOM) {
+        crate::diag::BOM.len_utf8()
+    } else {
+        0
+    };
+    let mut pos = skip_trivia(text, bom, diags);
     while pos < text.len() {
         match TactusParser::parse(Rule::item, &text[pos..]) {
             Ok(mut pairs) => {
@@ -239,46 +248,4 @@ fn resync(text: &str, item_start: usize, from: usize) -> usize {
         };
     }
     text.len()
-}
-
-/// Refuse input nested deeper than [`MAX_NESTING`] before the recursive parser sees it.
-fn check_nesting(text: &str) -> Option<Diagnostic> {
-    let mut depth = 0usize;
-    let mut in_string = false;
-    let mut chars = text.char_indices().peekable();
-    while let Some((i, c)) = chars.next() {
-        if in_string {
-            if c == '"' || c == '\n' {
-                in_string = false;
-            }
-            continue;
-        }
-        match c {
-            '"' => in_string = true,
-            '/' if chars.peek().map(|p| p.1) == Some('/') => {
-                for (_, c) in chars.by_ref() {
-                    if c == '\n' {
-                        break;
-                    }
-                }
-            }
-            '{' | '(' => {
-                depth += 1;
-                if depth > MAX_NESTING {
-                    return Some(
-                        Diagnostic::error(
-                            Code::E010,
-                            Span::new(i, i + 1),
-                            format!("nesting deeper than {MAX_NESTING} levels"),
-                        )
-                        .label("too deep here")
-                        .help("flatten the blocks; no task needs this much nesting"),
-                    );
-                }
-            }
-            '}' | ')' => depth = depth.saturating_sub(1),
-            _ => {}
-        }
-    }
-    None
 }
