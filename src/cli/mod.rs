@@ -1,5 +1,15 @@
 //! The `tactus` command line: thin wrappers over the library stages.
 
+/// `println!` that never panics: a closed or full standard output is remembered and ends
+/// the command with exit status 2 ([`output_failed`]).
+macro_rules! say {
+    ($($arg:tt)*) => { $crate::cli::write_line(false, format_args!($($arg)*)) };
+}
+/// `eprintln!` that never panics (see [`say`]).
+macro_rules! tell {
+    ($($arg:tt)*) => { $crate::cli::write_line(true, format_args!($($arg)*)) };
+}
+
 pub mod bench;
 mod outputs;
 mod progress;
@@ -11,9 +21,10 @@ use crate::diag::{summary_line, Code, Diagnostic, SourceFile, Span};
 use crate::plan;
 use annotate_snippets::Renderer;
 use clap::{Parser, Subcommand};
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Exit status: the task ran to the end and every `expect` holds, or the script is clean.
 pub const EXIT_OK: u8 = 0;
@@ -88,8 +99,57 @@ enum Command {
     },
 }
 
+/// Set once writing to standard output or standard error failed (a closed pipe, a full
+/// disk): the command then ends with [`EXIT_USAGE`] whatever it did.
+static OUTPUT_FAILED: AtomicBool = AtomicBool::new(false);
+
+/// One line to standard output (`to_stderr` false) or standard error, flushed; a failure is
+/// remembered, never a panic. The first failure of standard output is reported on
+/// standard error, if that still works.
+pub(crate) fn write_line(to_stderr: bool, args: std::fmt::Arguments) {
+    let written = if to_stderr {
+        let mut e = std::io::stderr().lock();
+        writeln!(e, "{args}").and_then(|()| e.flush())
+    } else {
+        let mut o = std::io::stdout().lock();
+        writeln!(o, "{args}").and_then(|()| o.flush())
+    };
+    if let Err(e) = written {
+        if !OUTPUT_FAILED.swap(true, Ordering::Relaxed) && !to_stderr {
+            let _ = writeln!(std::io::stderr(), "error: cannot write to standard output: {e}");
+        }
+    }
+}
+
+fn set_sigpipe(disposition: libc::sighandler_t) {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition, at start-up before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, disposition);
+    }
+}
+
+/// Whether any output of this command was lost.
+pub fn output_failed() -> bool {
+    OUTPUT_FAILED.load(Ordering::Relaxed)
+}
+
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // Rust ignores SIGPIPE and main.rs restores the default, which ends the process
+    // silently; here a closed pipe is instead an error on the write (exit status 2). `bench`
+    // keeps the default: it prints with `println!`.
+    set_sigpipe(libc::SIG_IGN);
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // `--help`, `--version` and usage errors: clap prints them; if that fails, exit 2.
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_USAGE } else { EXIT_OK };
+            return ExitCode::from(if e.print().is_err() { EXIT_USAGE } else { code });
+        }
+    };
+    if matches!(cli.command, Command::Bench { .. }) {
+        set_sigpipe(libc::SIG_DFL);
+    }
     let code = match cli.command {
         Command::Check { files } => check(&files),
         Command::Compile { file, output } => compile(&file, output.as_deref()),
@@ -97,7 +157,7 @@ pub fn main() -> ExitCode {
         Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };
-    ExitCode::from(code)
+    ExitCode::from(if output_failed() { EXIT_USAGE } else { code })
 }
 
 fn renderer() -> Renderer {
@@ -110,11 +170,15 @@ fn renderer() -> Renderer {
 
 fn print_diags(diags: &[Diagnostic], source: &SourceFile) {
     let r = renderer();
-    for d in diags {
-        eprintln!("{}\n", d.render_with(source, &r));
+    let (first, note) = crate::diag::shown(diags);
+    for d in first {
+        tell!("{}\n", d.render_with(source, &r));
+    }
+    if let Some(note) = note {
+        tell!("{note}");
     }
     if let Some(line) = summary_line(diags, source) {
-        eprintln!("{line}");
+        tell!("{line}");
     }
 }
 
@@ -124,6 +188,11 @@ pub fn load_source(path: &Path) -> Result<SourceFile, LoadError> {
     let meta = std::fs::metadata(path).map_err(|e| LoadError::Io(format!("cannot read `{name}`: {e}")))?;
     if meta.is_dir() {
         return Err(LoadError::Io(format!("`{name}` is a directory, not a script")));
+    }
+    if !meta.is_file() {
+        return Err(LoadError::Io(format!(
+            "cannot read `{name}`: it is not a regular file (a device, FIFO or socket)"
+        )));
     }
     if meta.len() > crate::syntax::MAX_SOURCE_BYTES as u64 {
         let d = Diagnostic::error(
@@ -138,7 +207,10 @@ pub fn load_source(path: &Path) -> Result<SourceFile, LoadError> {
         .help("split the task into several scripts");
         return Err(LoadError::Invalid(Box::new((SourceFile::new(name, ""), d))));
     }
-    let bytes = std::fs::read(path).map_err(|e| LoadError::Io(format!("cannot read `{name}`: {e}")))?;
+    // The cap holds even for a file that grew since its size was read: a larger one is read
+    // no further than one byte past the limit, and the parser refuses it (E009).
+    let bytes = crate::plan::load::read_capped(path, crate::syntax::MAX_SOURCE_BYTES + 1)
+        .map_err(|e| LoadError::Io(format!("cannot read `{name}`: {e}")))?;
     source_from_bytes(name, bytes)
 }
 
@@ -176,7 +248,7 @@ pub(crate) fn load(file: &Path) -> Result<(SourceFile, plan::Plan), u8> {
     let source = match load_source(file) {
         Ok(s) => s,
         Err(LoadError::Io(msg)) => {
-            eprintln!("error: {msg}");
+            tell!("error: {msg}");
             return Err(EXIT_USAGE);
         }
         Err(LoadError::Invalid(invalid)) => {
@@ -194,7 +266,7 @@ fn check(files: &[PathBuf]) -> u8 {
     let mut worst = EXIT_OK;
     for f in files {
         match load_plan(f) {
-            Ok(p) => eprintln!("ok: `{}` ({} steps)", f.display(), p.steps.len()),
+            Ok(p) => tell!("ok: `{}` ({} steps)", f.display(), p.steps.len()),
             Err(code) => worst = worst.max(code),
         }
     }
@@ -209,7 +281,7 @@ fn compile(file: &Path, output: Option<&Path>) -> u8 {
     let json = match serde_json::to_string_pretty(&plan) {
         Ok(j) => j + "\n",
         Err(e) => {
-            eprintln!("error: cannot serialise the plan: {e}");
+            tell!("error: cannot serialise the plan: {e}");
             return EXIT_FAILED;
         }
     };
@@ -217,12 +289,12 @@ fn compile(file: &Path, output: Option<&Path>) -> u8 {
         Some(out) => match std::fs::write(out, json) {
             Ok(()) => EXIT_OK,
             Err(e) => {
-                eprintln!("error: cannot write `{}`: {e}", out.display());
+                tell!("error: cannot write `{}`: {e}", out.display());
                 EXIT_USAGE
             }
         },
         None => {
-            print!("{json}");
+            say!("{}", json.trim_end_matches('\n'));
             EXIT_OK
         }
     }

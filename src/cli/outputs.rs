@@ -25,7 +25,7 @@ impl Outputs {
             Some(path) => match OpenOptions::new().write(true).create(true).truncate(false).open(path) {
                 Ok(f) => Some((path.to_path_buf(), f)),
                 Err(e) => {
-                    eprintln!("error: cannot write `{}`: {e}", path.display());
+                    tell!("error: cannot write `{}`: {e}", path.display());
                     return Err(EXIT_USAGE);
                 }
             },
@@ -35,7 +35,7 @@ impl Outputs {
             Some(dir) => match plot::prepare_dir(dir) {
                 Ok(()) => Some((dir.to_path_buf(), SeriesRecorder::new(plan))),
                 Err(e) => {
-                    eprintln!("error: {e}");
+                    tell!("error: {e}");
                     return Err(EXIT_USAGE);
                 }
             },
@@ -61,7 +61,7 @@ impl Outputs {
                     file.write_all(format!("{json}\n").as_bytes())
                 });
             if let Err(e) = written {
-                eprintln!("error: cannot write `{}`: {e}", path.display());
+                tell!("error: cannot write `{}`: {e}", path.display());
                 failed = true;
             }
         }
@@ -69,15 +69,15 @@ impl Outputs {
             match plot::write(&dir, plan, series.steps(), summary) {
                 Ok(files) if !quiet => {
                     for f in files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")) {
-                        eprintln!("plot: `{}` (and .svg)", f.display());
+                        tell!("plot: `{}` (and .svg)", f.display());
                     }
                     if files.is_empty() {
-                        eprintln!("plot: no hybrid step ran, nothing to plot");
+                        tell!("plot: no hybrid step ran, nothing to plot");
                     }
                 }
                 Ok(_) => {}
                 Err(e) => {
-                    eprintln!("error: {e}");
+                    tell!("error: {e}");
                     failed = true;
                 }
             }

@@ -88,9 +88,15 @@ struct Info {
 }
 
 fn load(urdf: &std::path::Path, tip: Option<&str>) -> Result<RobotModel, u8> {
-    RobotModel::from_urdf_file(urdf, tip).map_err(|e| {
-        eprintln!("error: {}: {e}", urdf.display());
-        super::EXIT_FAILED
+    RobotModel::from_urdf_file(urdf, tip).map_err(|e| match e {
+        crate::robot::ModelError::Read { .. } => {
+            tell!("error: {e}");
+            super::EXIT_USAGE
+        }
+        e => {
+            tell!("error: {}: {e}", urdf.display());
+            super::EXIT_FAILED
+        }
     })
 }
 
@@ -134,13 +140,17 @@ pub fn run(cmd: RobotCmd) -> u8 {
                 Err(c) => return c,
             };
             let q = q.unwrap_or_else(|| vec![0.0; model.dof()]);
-            if q.len() != model.dof() || q.iter().any(|v| !v.is_finite()) {
-                eprintln!("error: --q needs {} finite joint angles, got {}", model.dof(), q.len());
+            if q.len() != model.dof() || !plausible(&q, MAX_ANGLE) {
+                tell!(
+                    "error: --q needs {} finite joint angles (|q| ≤ {MAX_ANGLE} rad), got {}",
+                    model.dof(),
+                    q.len()
+                );
                 return super::EXIT_USAGE;
             }
             let i = info(&model, &q);
             if json {
-                println!("{}", serde_json::to_string(&i).unwrap_or_default());
+                say!("{}", serde_json::to_string(&i).unwrap_or_default());
             } else {
                 print_info(&model, &i);
             }
@@ -155,9 +165,10 @@ pub fn run(cmd: RobotCmd) -> u8 {
             seed_q,
             json,
         } => {
-            if pose.len() != 6 || pose.iter().any(|v| !v.is_finite()) {
-                eprintln!(
-                    "error: --pose needs x,y,z,roll,pitch,yaw (6 finite numbers), got {}",
+            if pose.len() != 6 || !plausible(&pose[..3], MAX_POSITION) || !plausible(&pose[3..], MAX_ANGLE) {
+                tell!(
+                    "error: --pose needs x,y,z,roll,pitch,yaw (6 finite numbers, |x|, |y|, |z| ≤ {MAX_POSITION} m, \
+                     angles ≤ {MAX_ANGLE}), got {}",
                     pose.len()
                 );
                 return super::EXIT_USAGE;
@@ -174,7 +185,7 @@ pub fn run(cmd: RobotCmd) -> u8 {
                     }
                 }),
                 (None, None) => {
-                    eprintln!("error: give a URDF or --script FILE --frame NAME");
+                    tell!("error: give a URDF or --script FILE --frame NAME");
                     Err(super::EXIT_USAGE)
                 }
             };
@@ -184,6 +195,17 @@ pub fn run(cmd: RobotCmd) -> u8 {
             }
         }
     }
+}
+
+/// Largest joint angle (rad) or pose angle accepted on the command line: beyond it a
+/// number is a typo, and the trigonometry loses all precision.
+const MAX_ANGLE: f64 = 1e4;
+/// Largest position (m) accepted on the command line.
+const MAX_POSITION: f64 = 1e3;
+
+/// Every value finite and at most `max` in magnitude (NaN and ±inf are refused).
+fn plausible(values: &[f64], max: f64) -> bool {
+    values.iter().all(|v| v.is_finite() && v.abs() <= max)
 }
 
 /// One IK query: the model, the target of `tool` (relative to the tip link) and the seed.
@@ -212,7 +234,7 @@ fn script_problem(script: &std::path::Path, frame: &str, pose: &[f64]) -> Result
     };
     let Some(in_frame) = in_frame else {
         let names: Vec<&str> = plan.frames.iter().map(|f| f.name.as_str()).collect();
-        eprintln!(
+        tell!(
             "error: `{}` declares no frame `{frame}`; its frames: world, {}",
             script.display(),
             names.join(", ")
@@ -229,8 +251,12 @@ fn script_problem(script: &std::path::Path, frame: &str, pose: &[f64]) -> Result
 
 fn solve(p: IkProblem, seed_q: Option<Vec<f64>>, json: bool) -> u8 {
     let seed = seed_q.unwrap_or(p.seed);
-    if seed.len() != p.model.dof() {
-        eprintln!("error: --seed-q needs {} joint angles", p.model.dof());
+    if seed.len() != p.model.dof() || !plausible(&seed, MAX_ANGLE) {
+        tell!(
+            "error: --seed-q needs {} finite joint angles (|q| ≤ {MAX_ANGLE} rad), got {}",
+            p.model.dof(),
+            seed.len()
+        );
         return super::EXIT_USAGE;
     }
     match p
@@ -239,22 +265,22 @@ fn solve(p: IkProblem, seed_q: Option<Vec<f64>>, json: bool) -> u8 {
     {
         Ok(sol) => {
             if json {
-                println!(
+                say!(
                     "{}",
                     serde_json::json!({"q": sol.q, "iterations": sol.iterations, "residual": sol.residual})
                 );
             } else {
-                println!("q (rad): {}", fmt_list(&sol.q));
-                println!(
+                say!("q (rad): {}", fmt_list(&sol.q));
+                say!(
                     "q (deg): {}",
                     fmt_list(&sol.q.iter().map(|v| v.to_degrees()).collect::<Vec<_>>())
                 );
-                println!("residual {:.2e} after {} iterations", sol.residual, sol.iterations);
+                say!("residual {:.2e} after {} iterations", sol.residual, sol.iterations);
             }
             super::EXIT_OK
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            tell!("error: {e}");
             super::EXIT_FAILED
         }
     }
@@ -265,19 +291,25 @@ fn fmt_list(v: &[f64]) -> String {
 }
 
 fn print_info(model: &RobotModel, i: &Info) {
-    println!(
+    say!(
         "robot `{}`: {} joints from `{}` to `{}`",
         model.name,
         model.dof(),
         model.root,
         model.tip
     );
-    println!(
+    say!(
         "{:<24} {:<11} {:>10} {:>10} {:>9} {:>9} {:>9}",
-        "joint", "type", "lower°", "upper°", "vel rad/s", "effort", "armature"
+        "joint",
+        "type",
+        "lower°",
+        "upper°",
+        "vel rad/s",
+        "effort",
+        "armature"
     );
     for j in &model.joints {
-        println!(
+        say!(
             "{:<24} {:<11} {:>10.1} {:>10.1} {:>9.2} {:>9.1} {:>9.3}",
             j.name,
             j.kind.urdf_name(),
@@ -288,16 +320,16 @@ fn print_info(model: &RobotModel, i: &Info) {
             j.armature
         );
     }
-    println!("\nq (rad): {}", fmt_list(&i.q));
-    println!("tip position (m): {}", fmt_list(&i.pose.position));
-    println!("tip quaternion (x, y, z, w): {}", fmt_list(&i.pose.quaternion));
-    println!("\nJacobian (rows vx vy vz wx wy wz):");
+    say!("\nq (rad): {}", fmt_list(&i.q));
+    say!("tip position (m): {}", fmt_list(&i.pose.position));
+    say!("tip quaternion (x, y, z, w): {}", fmt_list(&i.pose.quaternion));
+    say!("\nJacobian (rows vx vy vz wx wy wz):");
     for r in &i.jacobian {
-        println!("  {}", r.iter().map(|x| format!("{x:>9.4}")).collect::<String>());
+        say!("  {}", r.iter().map(|x| format!("{x:>9.4}")).collect::<String>());
     }
-    println!("\nmass matrix (rigid bodies, kg·m²):");
+    say!("\nmass matrix (rigid bodies, kg·m²):");
     for r in &i.mass_matrix {
-        println!("  {}", r.iter().map(|x| format!("{x:>9.4}")).collect::<String>());
+        say!("  {}", r.iter().map(|x| format!("{x:>9.4}")).collect::<String>());
     }
-    println!("\ngravity torques (N·m): {}", fmt_list(&i.gravity));
+    say!("\ngravity torques (N·m): {}", fmt_list(&i.gravity));
 }

@@ -49,8 +49,11 @@ pub struct RunArgs {
 
 pub fn run(args: &RunArgs) -> u8 {
     if let Some(v) = args.speed {
-        if !(v.is_finite() && v > 0.0) {
-            eprintln!("error: --speed must be a positive number of m/s");
+        if !(v.is_finite() && v > 0.0 && v <= crate::plan::check::MAX_LINEAR_SPEED) {
+            tell!(
+                "error: --speed must be a positive number of m/s, at most {} m/s",
+                crate::plan::check::MAX_LINEAR_SPEED
+            );
             return EXIT_USAGE;
         }
     }
@@ -72,7 +75,7 @@ pub fn run(args: &RunArgs) -> u8 {
         Ok(s) => s,
         Err(e) => {
             // The scene could not be built: the plan is fine, the simulator refused it.
-            eprintln!("error: the simulated arm cannot be built: {e}");
+            tell!("error: the simulated arm cannot be built: {e}");
             return EXIT_STOPPED;
         }
     };
@@ -97,15 +100,15 @@ pub fn run(args: &RunArgs) -> u8 {
     session.record_to(&mut recorders);
     match signals::install() {
         Ok(flag) => session.interrupt_on(flag),
-        Err(e) => eprintln!("warning: Ctrl-C cannot stop the run cleanly: {e}"),
+        Err(e) => tell!("warning: Ctrl-C cannot stop the run cleanly: {e}"),
     }
     let summary = session.run();
     drop(recorders);
     progress.finish();
     if args.quiet {
-        println!("{}", summary.status_text());
+        say!("{}", summary.status_text());
     } else {
-        println!("{summary}");
+        say!("{summary}");
     }
     let written = outputs.write(&plan, &summary, args.quiet);
     if let Some(code) = finish_log(log, args) {
@@ -132,11 +135,11 @@ fn open_log(args: &RunArgs, plan: &plan::Plan) -> Result<Option<crate::log::RunL
         return Ok(None);
     }
     let log = crate::log::RunLog::start(plan, &options).map_err(|e| {
-        eprintln!("error: {e}");
+        tell!("error: {e}");
         EXIT_USAGE
     })?;
     if let Some(port) = log.live_port() {
-        eprintln!(
+        tell!(
             "live view: ws://{}:{port} (Foxglove: Open connection ▸ Foxglove WebSocket)",
             crate::log::live::HOST
         );
@@ -149,7 +152,7 @@ fn finish_log(log: Option<crate::log::RunLog>, args: &RunArgs) -> Option<u8> {
     match log?.finish() {
         Ok(report) => {
             if let (Some(path), false) = (&args.log, args.quiet) {
-                eprintln!(
+                tell!(
                     "log: `{}`, {} messages, {:.1} MB",
                     path.display(),
                     report.stats.messages(),
@@ -159,7 +162,7 @@ fn finish_log(log: Option<crate::log::RunLog>, args: &RunArgs) -> Option<u8> {
             None
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            tell!("error: {e}");
             Some(EXIT_USAGE)
         }
     }

@@ -5,5 +5,6 @@ pub mod dynamics;
 pub mod ik;
 pub mod kinematics;
 pub mod model;
+pub mod urdf_guard;
 
 pub use model::{Joint, JointKind, ModelError, RobotModel};

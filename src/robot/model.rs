@@ -110,6 +110,9 @@ pub struct RobotModel {
 pub enum ModelError {
     #[error("cannot read the URDF: {0}")]
     Xml(String),
+    /// The file itself: missing, not a regular file, too large.
+    #[error("cannot read `{path}`: {why}")]
+    Read { path: String, why: String },
     #[error("joint `{joint}` names parent link `{link}`, which does not exist")]
     MissingParent { joint: String, link: String },
     #[error("joint `{joint}` names child link `{link}`, which does not exist")]
@@ -146,6 +149,11 @@ pub enum ModelError {
     TooManyJoints { tip: String, dof: usize, max: usize },
     #[error("the chain from `{root}` to `{tip}` has no movable joint")]
     NoJoints { root: String, tip: String },
+    /// A limit of `urdf_guard` (size, depth, origins, joint limits), in words.
+    #[error("{0}")]
+    Limit(String),
+    #[error("two {what}s are named `{name}`")]
+    Duplicate { what: &'static str, name: String },
 }
 
 pub fn isometry(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
@@ -171,12 +179,19 @@ impl RobotModel {
     /// Parse URDF text and extract the chain from the root to `tip` (or to the default tip:
     /// the leaf with the most movable joints above it, first in file order on a tie).
     pub fn from_urdf_str(text: &str, tip: Option<&str>) -> Result<Self, ModelError> {
+        super::urdf_guard::check_text(text)?;
         let urdf = urdf_rs::read_from_string(text).map_err(|e| ModelError::Xml(e.to_string()))?;
+        super::urdf_guard::check_robot(&urdf)?;
         Self::from_urdf(&urdf, tip)
     }
 
+    /// A URDF file: a regular file of at most [`super::urdf_guard::MAX_URDF_BYTES`].
     pub fn from_urdf_file(path: &std::path::Path, tip: Option<&str>) -> Result<Self, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Xml(format!("{}: {e}", path.display())))?;
+        let text =
+            crate::plan::load::read_text(path, super::urdf_guard::MAX_URDF_BYTES).map_err(|e| ModelError::Read {
+                path: path.display().to_string(),
+                why: e.to_string(),
+            })?;
         Self::from_urdf_str(&text, tip)
     }
 
