@@ -109,3 +109,69 @@ fn sigterm_exits_143_and_finishes_the_outputs() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// SIGKILL cannot be caught: the log is cut wherever the writer was. Every chunk written
+/// before the kill is readable: the messages of the complete chunks come back, in time
+/// order, and chunks are closed at most [`MAX_CHUNK_SPAN_S`] of simulated time apart
+/// (docs/log.md), so the kill loses at most that much.
+#[test]
+fn a_sigkilled_run_leaves_a_log_readable_up_to_its_last_complete_chunk() {
+    use mcap::read::{LinearReader, MessageStream, Options};
+    use mcap::records::Record;
+    const MAX_CHUNK_SPAN_S: f64 = 1.0;
+    let script = long_script("kill");
+    let log = script.parent().unwrap().join("killed.mcap");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args(["run", script.to_str().unwrap(), "-q", "--log", log.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait for a few chunks to reach the disk, then kill.
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while std::fs::metadata(&log).map_or(0, |m| m.len()) < 600_000 {
+        assert!(Instant::now() < deadline, "the log did not grow");
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before the kill");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let bytes = std::fs::read(&log).unwrap();
+    // Not a finished file: no footer, so a strict reader refuses it ...
+    assert!(MessageStream::new(&bytes).is_err() || mcap::Summary::read(&bytes).map_or(true, |s| s.is_none()));
+    // ... but every complete chunk reads back.
+    let mut chunks = Vec::new();
+    for record in LinearReader::new_with_options(&bytes, Options::IgnoreEndMagic.into()).unwrap() {
+        match record {
+            Ok(Record::Chunk { header, .. }) => chunks.push((header.message_start_time, header.message_end_time)),
+            Ok(_) => {}
+            Err(_) => break, // the record the kill cut short
+        }
+    }
+    assert!(chunks.len() >= 2, "only {} complete chunks", chunks.len());
+    let mut times = Vec::new();
+    for m in MessageStream::new_with_options(&bytes, Options::IgnoreEndMagic.into()).unwrap() {
+        match m {
+            Ok(m) => times.push(m.log_time),
+            Err(_) => break,
+        }
+    }
+    let last_chunk_end = chunks.iter().map(|c| c.1).max().unwrap();
+    assert!(!times.is_empty());
+    assert!(
+        times.iter().max().copied() >= Some(last_chunk_end),
+        "messages of the last complete chunk are missing"
+    );
+    for pair in chunks.windows(2) {
+        let span = (pair[1].0 as f64 - pair[0].0 as f64) / 1e9;
+        assert!(span <= MAX_CHUNK_SPAN_S, "chunks {span} s of simulated time apart");
+    }
+    eprintln!(
+        "{} complete chunks, {} messages, up to t = {:.3} s; chunk starts {:?}",
+        chunks.len(),
+        times.len(),
+        last_chunk_end as f64 / 1e9,
+        chunks.iter().map(|c| c.0 as f64 / 1e9).collect::<Vec<_>>()
+    );
+    let _ = std::fs::remove_dir_all(script.parent().unwrap());
+}
