@@ -102,7 +102,8 @@ fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>
     };
     let mut pos = skip_trivia(text, bom, diags);
     while pos < text.len() {
-        match TactusParser::parse(Rule::item, &text[pos..]) {
+        let end = statement_end(text, pos);
+        match TactusParser::parse(Rule::item, &text[pos..end]) {
             Ok(mut pairs) => {
                 let builder = Builder::new(pos, text, diags);
                 let Some(item) = pairs.next() else {
@@ -124,7 +125,7 @@ fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>
                 };
             }
             Err(e) => {
-                let e = parse_detailed(Rule::item, &text[pos..]).err().unwrap_or(e);
+                let e = parse_detailed(Rule::item, &text[pos..end]).err().unwrap_or(e);
                 let d = not_a_statement(pest_error(&e, text, pos), text, pos);
                 let at = d.span.start;
                 failed.extend(declared_name(&text[pos..]));
@@ -209,6 +210,60 @@ fn skip_trivia(text: &str, mut pos: usize, diags: &RefCell<Diagnostics>) -> usiz
             return pos;
         }
     }
+}
+
+/// Where the statement starting at `start` ends at the latest: the next line that starts
+/// with a statement keyword, indented no deeper, outside every `{ }` opened since `start`
+/// (strings and comments skipped as the grammar does); else the end of the text.
+///
+/// pest is handed only that much. Its errors find their line by scanning back from the end
+/// of the input they were given, so handing it the rest of the file would make each failed
+/// statement cost the rest of the file: quadratic in a file of many mistakes. A block left
+/// open keeps the bound at the end of the file, but at most [`MAX_NESTING`] can be open.
+pub(super) fn statement_end(text: &str, start: usize) -> usize {
+    let b = text.as_bytes();
+    let indent_of = |line: usize| b[line..].iter().take_while(|c| **c == b' ' || **c == b'\t').count();
+    let item_line = text[..start].rfind('\n').map_or(0, |i| i + 1);
+    let item_indent = indent_of(item_line);
+    let (mut depth, mut i) = (0usize, start);
+    while i < b.len() {
+        match b[i] {
+            b'"' => {
+                // To the closing quote, or to just before the newline that ends the string.
+                i = b[i + 1..]
+                    .iter()
+                    .position(|c| *c == b'"' || *c == b'\n')
+                    .map_or(b.len(), |k| i + 1 + k);
+                if b.get(i) == Some(&b'\n') {
+                    i -= 1;
+                }
+            }
+            b'/' if b.get(i + 1) == Some(&b'/') => {
+                i += b[i..].iter().position(|c| *c == b'\n').map_or(b.len() - i, |k| k) - 1;
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                i = text[i + 2..].find("*/").map_or(b.len(), |k| i + 2 + k + 1);
+            }
+            b'{' => depth += 1,
+            b'}' => depth = depth.saturating_sub(1),
+            b'\n' if depth == 0 => {
+                let line = i + 1;
+                let indent = indent_of(line);
+                let word: &[u8] = &b[line + indent..];
+                let len = word
+                    .iter()
+                    .take_while(|c| c.is_ascii_alphanumeric() || **c == b'_')
+                    .count();
+                let is_keyword = std::str::from_utf8(&word[..len]).is_ok_and(|w| COMMANDS.contains(&w));
+                if indent <= item_indent && is_keyword {
+                    return line;
+                }
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    b.len()
 }
 
 /// After a failed statement that started at `item_start`, find where to start again: the

@@ -376,7 +376,8 @@ impl<'a> Builder<'a> {
         let rest = &self.text[word_span.end..];
         let rule = statement_rule(word).or_else(|| rest.trim_start().starts_with('=').then_some(Rule::pose_decl));
         if let Some(rule) = rule {
-            return self.error(match parse_detailed(rule, &self.text[span.start..]) {
+            let end = super::statement_end(self.text, span.start);
+            return self.error(match parse_detailed(rule, &self.text[span.start..end]) {
                 Err(e) => pest_error(&e, self.text, span.start),
                 Ok(_) => {
                     Diagnostic::error(Code::E001, span, format!("malformed `{word}` statement")).label("cannot be read")

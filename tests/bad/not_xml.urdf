@@ -1,0 +1,2 @@
+<!-- expect: E040: cannot read the URDF -->
+this is not a robot description
