@@ -193,11 +193,11 @@ fn cost_is_linear_in_input_size() {
             let (_, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(root().join("tests/bad")));
             std::hint::black_box(render_all(&diags, &src));
         };
-        // The machine is shared: a ratio above the bound is measured again (up to three
+        // The machine is shared: a ratio above the bound is measured again (up to five
         // times) and the best kept. A quadratic cost is ~100× every time; noise is not.
         let mut best = f64::INFINITY;
         let (mut t1, mut t10) = (Duration::ZERO, Duration::ZERO);
-        for _ in 0..3 {
+        for _ in 0..5 {
             (t1, t10) = (best_time(&|| run(&small)), best_time(&|| run(&large)));
             best = best.min(t10.as_secs_f64() / t1.as_secs_f64().max(1e-6));
             if best <= 15.0 {
@@ -245,6 +245,19 @@ fn devices_fifos_and_directories_are_refused_without_reading_them() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The writing end of a pipe whose reading end is already closed: every write fails.
+fn closed_pipe() -> Stdio {
+    use std::os::fd::FromRawFd;
+    let mut fds = [0; 2];
+    // SAFETY: `pipe` fills two new descriptors; the reading one is closed at once and the
+    // writing one is owned by the returned `Stdio`.
+    unsafe {
+        assert_eq!(libc::pipe(fds.as_mut_ptr()), 0);
+        libc::close(fds[0]);
+        Stdio::from(std::os::fd::OwnedFd::from_raw_fd(fds[1]))
+    }
+}
+
 /// Every subcommand that prints: a full device (`/dev/full`) or a pipe nobody reads ends
 /// it with exit status 2 and no panic, on standard output and on standard error.
 #[test]
@@ -275,14 +288,13 @@ fn closed_or_full_output_is_exit_2_in_every_subcommand() {
             let out = tactus(args, full(), Stdio::piped());
             no_panic(&out, &format!("{args:?} > /dev/full"));
             assert_eq!(out.status.code(), Some(2), "{args:?} > /dev/full");
-            let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+            let child = Command::new(env!("CARGO_BIN_EXE_tactus"))
                 .args(args)
                 .current_dir(root())
-                .stdout(Stdio::piped())
+                .stdout(closed_pipe())
                 .stderr(Stdio::piped())
                 .spawn()
                 .unwrap();
-            drop(child.stdout.take()); // nobody reads
             let out = wait_bounded(child, Duration::from_secs(60));
             no_panic(&out, &format!("{args:?} | (closed)"));
             assert_eq!(out.status.code(), Some(2), "{args:?} | (closed)");
@@ -292,4 +304,26 @@ fn closed_or_full_output_is_exit_2_in_every_subcommand() {
             assert_eq!(out.status.code(), Some(2), "{args:?} 2> /dev/full");
         }
     }
+}
+
+/// A script with 500 mistakes prints the first 100 diagnostics and says how many more there
+/// are, like rustc; the summary line still counts them all.
+#[test]
+fn at_most_100_diagnostics_are_printed() {
+    let _serial = serial();
+    let dir = std::env::temp_dir().join(format!("tactus-many-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = dir.join("many.tact");
+    std::fs::write(&script, "wait 1 m\n".repeat(500)).unwrap();
+    let out = tactus(&["check", script.to_str().unwrap()], Stdio::null(), Stdio::piped());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    // 500 wrong units and the missing robot.
+    assert_eq!(err.matches("error[E0").count(), 100, "{err}");
+    assert!(
+        err.contains("note: 401 more diagnostics not shown (only the first 100 are)"),
+        "{err}"
+    );
+    assert!(err.contains("has 501 errors"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

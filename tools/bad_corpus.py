@@ -127,6 +127,9 @@ cases = [
   ("motion_before_tool", H.replace("move linear to s0 speed 0.1 m/s\n", "").replace("tool eraser", "move to joints (0, 40, 85, 0, -35, 0) deg\ntool eraser"), "E024", "move to joints", "motion command before the `tool` is declared"),
   ("repeat_product_overflows", H + "repeat 1000000 { repeat 1000000 { repeat 1000000 { repeat 1000000 { zero sensor } } } }\n", "E037", "1000000", "makes the plan too long", 4),
   ("zero_time_steps_repeated", H + "repeat 1000000 { repeat 1000000 { wait 0 s } }\n", "E037", "1000000", "makes the plan too long", 2),
+  ("raster_too_many_waypoints", H + W.replace("path line to (0, 0.3, 0) m", "path raster size (0.3, 0.3) m pitch 1e-9 m"), "E033", "path raster", "more than 100000 waypoints"),
+  ("spiral_too_many_waypoints", H + W.replace("path line to (0, 0.3, 0) m", "path spiral radius 1e12 m pitch 1e-12 m"), "E033", "path spiral", "more than 100000 waypoints"),
+  ("count_out_of_range", H + "repeat 99999999999999999999 { wait 1 s }\n", "E008", "99999999999999999999", "is out of range"),
   ("robot_from_bad_urdf", H.replace("../../programs/robots/rpy6.urdf", "revolute_without_limit.urdf"), "E040", '"revolute_without_limit.urdf"', "has no `<limit>`"),
   ("robot_from_a_directory", H.replace("../../programs/robots/rpy6.urdf", "."), "E040", '"."', "it is a directory"),
 ]
