@@ -535,6 +535,35 @@ mod tests {
     }
 
     #[test]
+    fn lone_carriage_returns_end_lines_and_a_bom_takes_no_column() {
+        let s = SourceFile::new("t", "a\rbc\r\nd\re");
+        assert_eq!(s.text, "a\nbc\r\nd\ne", "one byte for one: spans stay valid");
+        assert_eq!(s.line_col(2), (2, 1));
+        assert_eq!(s.line_col(6), (3, 1));
+        assert_eq!(s.line_col(8), (4, 1));
+        let s = SourceFile::new("t", "\u{feff}ab\ncd");
+        assert_eq!(s.line_col(4), (1, 2));
+        assert_eq!(s.line_col(7), (2, 2));
+    }
+
+    #[test]
+    fn at_most_max_shown_are_rendered() {
+        let src = SourceFile::new("t", "x\n");
+        let d = Diagnostic::error(Code::E001, Span::new(0, 1), "bad");
+        let out = render_all(&vec![d; MAX_SHOWN + 5], &src);
+        assert_eq!(out.matches("error[E001]").count(), MAX_SHOWN);
+        assert!(out.contains("note: 5 more diagnostics not shown"));
+        assert!(out.contains(&format!("has {} errors", MAX_SHOWN + 5)));
+    }
+
+    #[test]
+    fn suggestions_skip_words_too_long_or_too_different_in_length() {
+        assert_eq!(did_you_mean(&"b".repeat(MAX_SUGGEST_LEN + 1), ["board"]), None);
+        assert_eq!(did_you_mean("boardboardboard", ["board"]), None);
+        assert_eq!(did_you_mean("boarx", ["board"]), Some("board"));
+    }
+
+    #[test]
     fn suggestions_are_close_words_only() {
         assert_eq!(did_you_mean("bord", ["board", "home"]), Some("board"));
         assert_eq!(did_you_mean("xyz", ["board", "home"]), None);

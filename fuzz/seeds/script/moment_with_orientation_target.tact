@@ -1,0 +1,15 @@
+// golden: moment with orientation target
+task "moment_with_orientation_target"
+robot rpy6 from "../../../programs/robots/rpy6.urdf"
+tool eraser { mass 0.15 kg; tcp (0, 0, 0.045) m; shape box (0.12, 0.05, 0.03) m }
+start joints (0, 40, 85, 0, -35, 0) deg
+frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg
+start = pose in board (0, -0.3, -0.05) m
+move linear to start speed 0.25 m/s
+wipe in board {
+    force z 10 N
+    path line to (0, 0.3, 0) m
+    moment x 0 Nm
+    orientation rpy (5, 0, 0) deg
+    speed 0.2 m/s
+}
