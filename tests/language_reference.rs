@@ -81,9 +81,17 @@ fn every_reference_example_compiles_cleanly() {
         if !declares("tool ") {
             text.push_str(TOOL);
         }
+        // The arm is declared before any motion (E024): an example that declares the robot
+        // or the tool comes before the approach, the others after it.
+        let declares_arm = declares("robot ") || declares("tool ");
+        if declares_arm {
+            text.push_str(ex);
+        }
         text.push_str(SCENE);
         text.push_str(APPROACH);
-        text.push_str(ex);
+        if !declares_arm {
+            text.push_str(ex);
+        }
         let src = SourceFile::new(format!("README example {}", i + 1), text);
         let (plan, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")));
         assert!(
