@@ -15,7 +15,7 @@ pub struct RunArgs {
     /// Control law for every hybrid step, overriding the script.
     #[arg(long, value_enum)]
     pub policy: Option<plan::Policy>,
-    /// Cruise speed of every hybrid step in m/s, overriding the script.
+    /// Cruise speed of every hybrid step in m/s (0 < V ≤ 2), overriding the script.
     #[arg(long)]
     pub speed: Option<f64>,
     /// Also model the felt's tilt compliance (more faithful, about 35 % slower).
