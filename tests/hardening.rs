@@ -264,7 +264,7 @@ fn closed_pipe() -> Stdio {
 fn closed_or_full_output_is_exit_2_in_every_subcommand() {
     let _serial = serial();
     let bad = "tests/bad/cyrillic_o.tact";
-    let commands: [&[&str]; 7] = [
+    let commands: [&[&str]; 8] = [
         &["check", "programs/wipe_whiteboard.tact"],
         &["check", bad],
         &["compile", "programs/wipe_whiteboard.tact"],
@@ -278,6 +278,7 @@ fn closed_or_full_output_is_exit_2_in_every_subcommand() {
             "--json",
         ],
         &["run", "programs/deburr_edge.tact", "-q"],
+        &["run", "programs/deburr_edge.tact"], // progress lines on standard error
         &["--help"],
     ];
     let full = || Stdio::from(std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap());

@@ -4,7 +4,7 @@
 
 use crate::runtime::{Recorder, RunEvent, TickRecord};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle, TermLike};
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::time::Instant;
 
 /// How progress is shown.
@@ -123,8 +123,8 @@ impl Recorder for Progress {
                 }
                 if self.mode == Mode::Lines {
                     // A closed standard error must not end the run: the summary still matters.
-                    let _ = writeln!(
-                        std::io::stderr(),
+                    // It is remembered, and the run then exits with status 2.
+                    tell!(
                         "step {}/{}: line {} {command}: {} (t = {time:.3} s, {:.0}× real time)",
                         step + 1,
                         self.total,
