@@ -47,7 +47,14 @@ impl Loader for FsLoader {
 /// memory.
 pub fn read_capped(path: &Path, cap: usize) -> Result<Vec<u8>, LoadError> {
     use std::io::Read;
-    let meta = std::fs::metadata(path).map_err(|e| LoadError(e.to_string()))?;
+    // Opened without blocking (a FIFO would wait for a writer) and checked on the open file
+    // itself, so a path swapped for a device or a FIFO after a check cannot slip through.
+    let mut open = std::fs::OpenOptions::new();
+    open.read(true);
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::custom_flags(&mut open, libc::O_NONBLOCK);
+    let file = open.open(path).map_err(|e| LoadError(e.to_string()))?;
+    let meta = file.metadata().map_err(|e| LoadError(e.to_string()))?;
     if meta.is_dir() {
         return Err(LoadError("it is a directory, not a file".into()));
     }
@@ -58,7 +65,6 @@ pub fn read_capped(path: &Path, cap: usize) -> Result<Vec<u8>, LoadError> {
     if meta.len() > cap as u64 {
         return Err(too_large(meta.len()));
     }
-    let file = std::fs::File::open(path).map_err(|e| LoadError(e.to_string()))?;
     let mut bytes = Vec::with_capacity(meta.len() as usize);
     file.take(cap as u64 + 1)
         .read_to_end(&mut bytes)
