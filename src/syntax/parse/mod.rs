@@ -5,9 +5,9 @@
 //! statement that fails outright is reported and skipped up to the next line that starts
 //! a statement at the same or a shallower indentation, so one run reports every mistake.
 //!
-//! This file holds the entry point, the checks made before pest sees the text (size,
-//! nesting) and the recovery loop. The AST is built by one function per grammar rule:
-//! `builder` has the machinery (spans, children, internal errors), `decl` the
+//! This file holds the entry point, the size check and the recovery loop; `lexical` has the
+//! checks on the raw text (nesting, invisible characters, long names and lines). The AST is
+//! built by one function per grammar rule: `builder` has the machinery (spans, children, internal errors), `decl` the
 //! declarations, `command` the commands, `expr` the values (quantities, vectors,
 //! guards) and `recovery` turns pest errors and error rules into diagnostics.
 //! (Invalid UTF-8 never reaches here: a `SourceFile` holds a `String`; the CLI reports E011.)
@@ -16,6 +16,7 @@ mod builder;
 mod command;
 mod decl;
 mod expr;
+mod lexical;
 mod recovery;
 #[cfg(test)]
 mod tests;
@@ -36,8 +37,7 @@ struct TactusParser;
 
 /// Scripts larger than this are refused before parsing (a task script is a few kB).
 pub const MAX_SOURCE_BYTES: usize = 1 << 20;
-/// Deepest nesting of `{ }` and `( )` accepted; deeper input is refused before parsing.
-pub const MAX_NESTING: usize = 32;
+pub use lexical::{MAX_LINE_BYTES, MAX_NAME_LEN, MAX_NESTING};
 
 /// Words that start a statement, for "did you mean" on misspelt commands.
 const COMMANDS: &[&str] = &[
@@ -72,8 +72,12 @@ pub fn parse(source: &SourceFile) -> (Program, Vec<Diagnostic>) {
     configure_pest();
     let text = source.text.as_str();
     let mut diags = Diagnostics::new();
-    if let Some(refused) = too_large(text).or_else(|| check_nesting(text)) {
-        diags.error(refused);
+    let refused: Vec<Diagnostic> = match too_large(text) {
+        Some(d) => vec![d],
+        None => lexical::scan(text),
+    };
+    if !refused.is_empty() {
+        diags.extend(refused);
         return (
             Program {
                 items: Vec::new(),
@@ -92,9 +96,15 @@ pub fn parse(source: &SourceFile) -> (Program, Vec<Diagnostic>) {
 /// does not parse, report it and start again at the next statement.
 fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>) -> Vec<super::ast::Item> {
     let mut items = Vec::new();
-    let mut pos = skip_trivia(text, 0, diags);
+    let bom = if text.starts_with(crate::diag::BOM) {
+        crate::diag::BOM.len_utf8()
+    } else {
+        0
+    };
+    let mut pos = skip_trivia(text, bom, diags);
     while pos < text.len() {
-        match TactusParser::parse(Rule::item, &text[pos..]) {
+        let end = statement_end(text, pos);
+        match TactusParser::parse(Rule::item, &text[pos..end]) {
             Ok(mut pairs) => {
                 let builder = Builder::new(pos, text, diags);
                 let Some(item) = pairs.next() else {
@@ -116,7 +126,7 @@ fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>
                 };
             }
             Err(e) => {
-                let e = parse_detailed(Rule::item, &text[pos..]).err().unwrap_or(e);
+                let e = parse_detailed(Rule::item, &text[pos..end]).err().unwrap_or(e);
                 let d = not_a_statement(pest_error(&e, text, pos), text, pos);
                 let at = d.span.start;
                 failed.extend(declared_name(&text[pos..]));
@@ -203,6 +213,60 @@ fn skip_trivia(text: &str, mut pos: usize, diags: &RefCell<Diagnostics>) -> usiz
     }
 }
 
+/// Where the statement starting at `start` ends at the latest: the next line that starts
+/// with a statement keyword, indented no deeper, outside every `{ }` opened since `start`
+/// (strings and comments skipped as the grammar does); else the end of the text.
+///
+/// pest is handed only that much. Its errors find their line by scanning back from the end
+/// of the input they were given, so handing it the rest of the file would make each failed
+/// statement cost the rest of the file: quadratic in a file of many mistakes. A block left
+/// open keeps the bound at the end of the file, but at most [`MAX_NESTING`] can be open.
+pub(super) fn statement_end(text: &str, start: usize) -> usize {
+    let b = text.as_bytes();
+    let indent_of = |line: usize| b[line..].iter().take_while(|c| **c == b' ' || **c == b'\t').count();
+    let item_line = text[..start].rfind('\n').map_or(0, |i| i + 1);
+    let item_indent = indent_of(item_line);
+    let (mut depth, mut i) = (0usize, start);
+    while i < b.len() {
+        match b[i] {
+            b'"' => {
+                // To the closing quote, or to just before the newline that ends the string.
+                i = b[i + 1..]
+                    .iter()
+                    .position(|c| *c == b'"' || *c == b'\n')
+                    .map_or(b.len(), |k| i + 1 + k);
+                if b.get(i) == Some(&b'\n') {
+                    i -= 1;
+                }
+            }
+            b'/' if b.get(i + 1) == Some(&b'/') => {
+                i += b[i..].iter().position(|c| *c == b'\n').map_or(b.len() - i, |k| k) - 1;
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                i = text[i + 2..].find("*/").map_or(b.len(), |k| i + 2 + k + 1);
+            }
+            b'{' => depth += 1,
+            b'}' => depth = depth.saturating_sub(1),
+            b'\n' if depth == 0 => {
+                let line = i + 1;
+                let indent = indent_of(line);
+                let word: &[u8] = &b[line + indent..];
+                let len = word
+                    .iter()
+                    .take_while(|c| c.is_ascii_alphanumeric() || **c == b'_')
+                    .count();
+                let is_keyword = std::str::from_utf8(&word[..len]).is_ok_and(|w| COMMANDS.contains(&w));
+                if indent <= item_indent && is_keyword {
+                    return line;
+                }
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    b.len()
+}
+
 /// After a failed statement that started at `item_start`, find where to start again: the
 /// next line (at or after `from`) that begins with a statement keyword and is indented no
 /// deeper than the failed statement.
@@ -240,46 +304,4 @@ fn resync(text: &str, item_start: usize, from: usize) -> usize {
         };
     }
     text.len()
-}
-
-/// Refuse input nested deeper than [`MAX_NESTING`] before the recursive parser sees it.
-fn check_nesting(text: &str) -> Option<Diagnostic> {
-    let mut depth = 0usize;
-    let mut in_string = false;
-    let mut chars = text.char_indices().peekable();
-    while let Some((i, c)) = chars.next() {
-        if in_string {
-            if c == '"' || c == '\n' {
-                in_string = false;
-            }
-            continue;
-        }
-        match c {
-            '"' => in_string = true,
-            '/' if chars.peek().map(|p| p.1) == Some('/') => {
-                for (_, c) in chars.by_ref() {
-                    if c == '\n' {
-                        break;
-                    }
-                }
-            }
-            '{' | '(' => {
-                depth += 1;
-                if depth > MAX_NESTING {
-                    return Some(
-                        Diagnostic::error(
-                            Code::E010,
-                            Span::new(i, i + 1),
-                            format!("nesting deeper than {MAX_NESTING} levels"),
-                        )
-                        .label("too deep here")
-                        .help("flatten the blocks; no task needs this much nesting"),
-                    );
-                }
-            }
-            '}' | ')' => depth = depth.saturating_sub(1),
-            _ => {}
-        }
-    }
-    None
 }
