@@ -210,3 +210,30 @@ fn bad_bench_arguments_are_usage_errors() {
         );
     }
 }
+
+/// A full standard output is an I/O error (exit 2), not a panic.
+#[test]
+fn a_full_stdout_is_exit_2() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        eprintln!("skipped: no /dev/full on this machine");
+        return;
+    };
+    let out = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args([
+            "bench",
+            "policies",
+            "--policies",
+            "case1",
+            "--speeds",
+            "1.0",
+            "--mismatch",
+            "exact",
+            "--loops",
+            "damped",
+        ])
+        .stdout(full)
+        .output()
+        .expect("tactus runs");
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot write to standard output"));
+}

@@ -45,7 +45,7 @@ pub fn run(b: Bench) -> u8 {
     match b {
         Bench::Parse { lines, runs } => {
             let r = parse_bench(lines, runs.max(1));
-            println!("{r}");
+            say!("{r}");
             0
         }
         Bench::Ik { urdf, tip, poses } => {
@@ -61,7 +61,7 @@ pub fn run(b: Bench) -> u8 {
                     0
                 }
                 Err(e) => {
-                    eprintln!("error: {e}");
+                    tell!("error: {e}");
                     1
                 }
             }
@@ -105,18 +105,18 @@ pub fn ik_bench(m: &crate::robot::RobotModel, poses: usize) {
     }
     times.sort_by(f64::total_cmp);
     let mean = times.iter().sum::<f64>() / times.len() as f64;
-    println!(
+    say!(
         "IK on `{}` ({} joints): {poses} random reachable poses, tolerance {:e}",
         m.name,
         m.dof(),
         opts.tolerance
     );
-    println!(
+    say!(
         "  success {:.2}% ({ok}/{poses}), mean {:.1} iterations",
         100.0 * ok as f64 / poses as f64,
         iters as f64 / ok.max(1) as f64
     );
-    println!(
+    say!(
         "  time mean {mean:.1} µs   median {:.1} µs   p99 {:.1} µs",
         percentile(&times, 0.5),
         percentile(&times, 0.99)
@@ -141,7 +141,7 @@ pub fn tick_bench(ticks: usize) {
     use crate::robot::dynamics::{JointVector, GRAVITY};
     use nalgebra::{Isometry3, UnitQuaternion, Vector6};
     let Ok(model) = crate::robot::RobotModel::from_urdf_str(crate::bundled::RPY6_URDF, None) else {
-        eprintln!("error: the bundled rpy6 URDF does not load");
+        tell!("error: the bundled rpy6 URDF does not load");
         return;
     };
     let arm: Vec<f64> = model.joints.iter().map(|j| j.armature).collect();
@@ -163,34 +163,34 @@ pub fn tick_bench(ticks: usize) {
         friction: Vector6::zeros(),
     };
     let measured = Vector6::new(0.1, -0.2, 9.8, 0.01, -0.02, 0.0);
-    println!("rpy6, 6 DOF, {ticks} calls each (median / p99, µs):");
+    say!("rpy6, 6 DOF, {ticks} calls each (median / p99, µs):");
     for policy in crate::plan::Policy::ALL {
         c.set_policy(policy);
         let (med, p99) = time_us(ticks, || {
             let r = c.tick(&st, &measured, &target, 1e-3);
             std::hint::black_box(&r);
         });
-        println!("  tick {:<13} {med:>6.2} / {p99:>6.2}", policy.name());
+        say!("  tick {:<13} {med:>6.2} / {p99:>6.2}", policy.name());
     }
     let qs = q.as_slice();
     let (med, p99) = time_us(ticks, || {
         std::hint::black_box(model.frames(std::hint::black_box(qs)));
     });
-    println!("  forward kinematics  {med:>6.2} / {p99:>6.2}");
+    say!("  forward kinematics  {med:>6.2} / {p99:>6.2}");
     let f = model.frames(qs);
     let (med, p99) = time_us(ticks, || {
         std::hint::black_box(model.jacobian(&f, &c.tool));
     });
-    println!("  Jacobian            {med:>6.2} / {p99:>6.2}");
+    say!("  Jacobian            {med:>6.2} / {p99:>6.2}");
     let (med, p99) = time_us(ticks, || {
         std::hint::black_box(model.crba(std::hint::black_box(&f)));
     });
-    println!("  CRBA (mass matrix)  {med:>6.2} / {p99:>6.2}");
+    say!("  CRBA (mass matrix)  {med:>6.2} / {p99:>6.2}");
     let qd = st.qd.as_slice();
     let (med, p99) = time_us(ticks, || {
         std::hint::black_box(model.rnea(&f, qd, qd, &GRAVITY));
     });
-    println!("  RNEA                {med:>6.2} / {p99:>6.2}");
+    say!("  RNEA                {med:>6.2} / {p99:>6.2}");
 }
 
 /// A realistic script of about `lines` lines: the usual declarations, then blocks of
@@ -278,7 +278,7 @@ pub fn sim_bench(runs: usize) {
     use crate::plant::Plant;
     let src = SourceFile::new(crate::bundled::WIPE_WHITEBOARD_NAME, crate::bundled::WIPE_WHITEBOARD);
     let Some(plan) = crate::plan::compile(&src, &crate::bundled::loader()).0 else {
-        eprintln!("error: the bundled program does not compile");
+        tell!("error: the bundled program does not compile");
         return;
     };
     let model = plan.robot.model.clone();
@@ -290,7 +290,7 @@ pub fn sim_bench(runs: usize) {
             world.command(&zero);
             let _ = world.next_tick();
         });
-        println!(
+        say!(
             "physics step (rapier, {} links + compliant tool, tilt compliance {}, {} solver iteration(s)): median {med:.1} µs, p99 {p99:.1} µs",
             model.dof(),
             if config.tilt_compliance { "on" } else { "off" },
@@ -308,14 +308,14 @@ pub fn sim_bench(runs: usize) {
                 rtf.push(summary.duration / wall);
             }
             Err(e) => {
-                eprintln!("error: {e}");
+                tell!("error: {e}");
                 return;
             }
         }
     }
     rtf.sort_by(f64::total_cmp);
     let ticks = (simulated / config.dt).round();
-    println!(
+    say!(
         "closed loop, wipe_whiteboard.tact: {simulated:.2} s simulated ({ticks} ticks), real-time factor median {:.1}× (best {:.1}×), {:.1} µs per tick",
         percentile(&rtf, 0.5),
         rtf[rtf.len() - 1],
@@ -357,7 +357,7 @@ fn log_bench(plan: &crate::plan::Plan, runs: usize) {
                 size = report.bytes as f64 / 1e6 / duration;
             }
             Err(e) => {
-                eprintln!("error: {e}");
+                tell!("error: {e}");
                 return;
             }
         }
@@ -374,7 +374,7 @@ fn log_bench(plan: &crate::plan::Plan, runs: usize) {
     }
     let median = |v: &[f64]| if v.is_empty() { f64::NAN } else { percentile(v, 0.5) };
     let (p, l) = (median(&plain), median(&logged));
-    println!(
+    say!(
         "closed loop with full logging (MCAP, zstd, {} topics): real-time factor median {:.1}× (best {:.1}×), \
          run time +{:.1} %; control thread CPU +{:.1} %, writer thread {:.1} µs CPU per tick; \
          {:.0} messages/s, {size:.2} MB per simulated second",

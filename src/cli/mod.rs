@@ -143,8 +143,7 @@ pub fn output_failed() -> bool {
 
 pub fn main() -> ExitCode {
     // Rust ignores SIGPIPE and main.rs restores the default, which ends the process
-    // silently; here a closed pipe is instead an error on the write (exit status 2). `bench`
-    // keeps the default: it prints with `println!`.
+    // silently; here a closed pipe is instead an error on the write (exit status 2).
     set_sigpipe(libc::SIG_IGN);
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -154,9 +153,6 @@ pub fn main() -> ExitCode {
             return ExitCode::from(if e.print().is_err() { EXIT_USAGE } else { code });
         }
     };
-    if matches!(cli.command, Command::Bench { .. }) {
-        set_sigpipe(libc::SIG_DFL);
-    }
     let code = match cli.command {
         Command::Check { files } => check(&files),
         Command::Compile { file, output } => compile(&file, output.as_deref()),

@@ -231,7 +231,7 @@ pub fn run(args: &PoliciesArgs) -> u8 {
         let out = args.out.as_deref().unwrap_or(Path::new("bench-policies"));
         let flags = grid_flags(&grid);
         for c in &cells {
-            println!(
+            say!(
                 "tactus bench policies {flags} --cell {} --out {}",
                 c.id(),
                 out.display()
@@ -242,12 +242,12 @@ pub fn run(args: &PoliciesArgs) -> u8 {
     if let Some(id) = &args.cell {
         cells.retain(|c| c.id() == *id);
         if cells.is_empty() {
-            eprintln!("error: no cell `{id}` in this grid (`--list-cells` prints the ids)");
+            tell!("error: no cell `{id}` in this grid (`--list-cells` prints the ids)");
             return EXIT_USAGE;
         }
     }
     if cells.is_empty() {
-        eprintln!("error: the grid is empty");
+        tell!("error: the grid is empty");
         return EXIT_USAGE;
     }
     let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
@@ -264,7 +264,7 @@ pub fn run(args: &PoliciesArgs) -> u8 {
     let done = match outcome {
         Ok(d) => d,
         Err(e) => {
-            eprintln!("error: {e}");
+            tell!("error: {e}");
             return EXIT_FAILED;
         }
     };
@@ -280,15 +280,15 @@ pub fn run(args: &PoliciesArgs) -> u8 {
         wall_time: wall,
         cells: done.into_iter().map(|(r, _)| r).collect(),
     };
-    print!("{}", report::table(&results.cells));
-    println!(
+    say!("{}", report::table(&results.cells).trim_end());
+    say!(
         "\n{} cells in {wall:.1} s wall on {threads} thread(s); plant: {}",
         results.cells.len(),
         plant_text(grid.realism)
     );
     match crate::bench::equal_footing() {
-        Ok(text) => println!("{text}"),
-        Err(e) => eprintln!("warning: the equal-footing gains could not be computed: {e}"),
+        Ok(text) => say!("{text}"),
+        Err(e) => tell!("warning: the equal-footing gains could not be computed: {e}"),
     }
     let Some(out) = &args.out else { return EXIT_OK };
     if args.cell.is_some() {
@@ -296,7 +296,7 @@ pub fn run(args: &PoliciesArgs) -> u8 {
     }
     match crate::bench::write_outputs(out, &results, &traces) {
         Ok(files) => {
-            eprintln!(
+            tell!(
                 "wrote {} files into `{}`",
                 files.len() + results.cells.len(),
                 out.display()
@@ -304,7 +304,7 @@ pub fn run(args: &PoliciesArgs) -> u8 {
             EXIT_OK
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            tell!("error: {e}");
             EXIT_USAGE
         }
     }
@@ -342,18 +342,18 @@ fn progress_bar(n: usize) -> Option<indicatif::ProgressBar> {
 fn write_cell(out: &Path, results: &report::Results, traces: &[(Cell, Vec<crate::bench::probe::Trace>)]) -> u8 {
     let dir = out.join("cells");
     if let Err(e) = std::fs::create_dir_all(&dir) {
-        eprintln!("error: cannot create `{}`: {e}", dir.display());
+        tell!("error: cannot create `{}`: {e}", dir.display());
         return EXIT_USAGE;
     }
     for r in &results.cells {
         if let Err(e) = report::write_json(&dir.join(format!("{}.json", r.id)), r) {
-            eprintln!("error: {e}");
+            tell!("error: {e}");
             return EXIT_USAGE;
         }
     }
     for (c, t) in traces {
         if let Err(e) = report::write_json(&dir.join(format!("{}.trace", c.id())), t) {
-            eprintln!("error: {e}");
+            tell!("error: {e}");
             return EXIT_USAGE;
         }
     }
@@ -365,7 +365,7 @@ fn collect(dir: &Path) -> u8 {
     let cells = match report::collect(dir) {
         Ok(c) => c,
         Err(e) => {
-            eprintln!("error: {e}");
+            tell!("error: {e}");
             return EXIT_USAGE;
         }
     };
@@ -376,7 +376,7 @@ fn collect(dir: &Path) -> u8 {
             match serde_json::from_str(&text) {
                 Ok(t) => traces.push((r.cell, t)),
                 Err(e) => {
-                    eprintln!("error: `{}` is not a cell trace: {e}", path.display());
+                    tell!("error: `{}` is not a cell trace: {e}", path.display());
                     return EXIT_USAGE;
                 }
             }
@@ -388,12 +388,12 @@ fn collect(dir: &Path) -> u8 {
         wall_time: 0.0,
         cells,
     };
-    print!("{}", report::table(&results.cells));
-    println!("\n{} cells collected from `{}`", results.cells.len(), dir.display());
+    say!("{}", report::table(&results.cells).trim_end());
+    say!("\n{} cells collected from `{}`", results.cells.len(), dir.display());
     match crate::bench::write_outputs(dir, &results, &traces) {
         Ok(_) => EXIT_OK,
         Err(e) => {
-            eprintln!("error: {e}");
+            tell!("error: {e}");
             EXIT_USAGE
         }
     }
