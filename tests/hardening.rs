@@ -139,14 +139,19 @@ fn every_bad_urdf_is_refused_with_its_reason() {
     }
 }
 
-/// The best of several timings of `f` (the machine is shared: the minimum is the cost).
+/// The best of several timings of `f`, in this thread's CPU time (the machine is shared:
+/// other processes and test threads do not count; the minimum is the cost). Wall time
+/// where the platform has no thread clock.
 fn best_time(f: &dyn Fn()) -> Duration {
     f(); // warm up
     (0..9)
         .map(|_| {
-            let t = Instant::now();
+            let (t, cpu) = (Instant::now(), tactus::log::thread_cpu_time());
             f();
-            t.elapsed()
+            match (cpu, tactus::log::thread_cpu_time()) {
+                (Some(a), Some(b)) => Duration::from_secs_f64((b - a).max(0.0)),
+                _ => t.elapsed(),
+            }
         })
         .min()
         .unwrap()
