@@ -25,7 +25,9 @@ workpiece block box (0.10, 0.30, 0.10) m at part {
 
 friction 0.25
 
-ready = joints (0, 30, 95, 0, 40, 0) deg
+// Wrist bent down (joint 5 negative): with +40° the path to `above` turns joint 4
+// through its −180° limit, which is a protective stop.
+ready = joints (0, 30, 95, 0, -40, 0) deg
 above = pose in edge (0, -0.10, -0.03) m
 
 move to ready speed 30 deg/s

@@ -42,6 +42,19 @@ pub trait Plant {
     fn observer(&self) -> Option<&dyn Observer> {
         None
     }
+    /// The wrist sensor's sequence counter (readings delivered so far), if the arm reports
+    /// one: a counter that stops means stale readings (the runtime's sensor watchdog).
+    fn sensor_sequence(&self) -> Option<u64> {
+        None
+    }
+    /// How long the last control cycle took to compute, s, if the plant can tell: longer
+    /// than [`Plant::period`] is a missed deadline (the runtime's deadline monitor).
+    fn cycle_time(&self) -> Option<f64> {
+        None
+    }
+    /// Hold the arm where it is (a protective stop's last act). A plant without brakes
+    /// does nothing.
+    fn engage_brakes(&mut self) {}
 }
 
 /// Contact with the workpieces during the last tick, as the simulator's solver resolved it.

@@ -57,6 +57,16 @@ pub struct RunArgs {
     /// Print only errors and the final status: no progress, no summary table.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Bound on the run's simulated time in seconds, overriding the bound estimated from
+    /// the plan (twice its estimated duration plus 10 s); passing it is a protective stop.
+    #[arg(long, value_name = "SECONDS")]
+    pub max_time: Option<f64>,
+    /// Inject a fault into the simulated arm (repeatable, for testing the protective
+    /// stops): KIND@SECONDS with KIND one of sensor-nan, sensor-frozen, spike[=N],
+    /// drift[=N/s], joint-load[=JOINT:NM:RISE_S], vanish, overrun[=S], unreachable[=M]
+    /// (docs/errors.md, E060).
+    #[arg(long, value_name = "KIND@T")]
+    pub inject: Vec<crate::sim::fault::Fault>,
 }
 
 /// The wrist sensor's model (`--sensor`).
@@ -77,6 +87,19 @@ pub fn run(args: &RunArgs) -> u8 {
             return EXIT_USAGE;
         }
     }
+    if let Some(t) = args.max_time {
+        if !(t.is_finite() && t > 0.0) {
+            eprintln!("error: --max-time must be a positive number of seconds");
+            return EXIT_USAGE;
+        }
+    }
+    let mut faults = crate::sim::fault::FaultPlan::default();
+    for f in &args.inject {
+        if !faults.push(*f) {
+            eprintln!("error: at most {} --inject faults", crate::sim::fault::MAX_FAULTS);
+            return EXIT_USAGE;
+        }
+    }
     let (source, plan) = match load(&args.file) {
         Ok(p) => p,
         Err(code) => return code,
@@ -88,9 +111,11 @@ pub fn run(args: &RunArgs) -> u8 {
     let mut options = crate::runtime::RunOptions {
         policy: args.policy,
         speed: args.speed,
+        max_time: args.max_time,
         ..Default::default()
     };
     options.sim.tilt_compliance = args.tilt_compliance;
+    options.sim.faults = faults;
     options.sim.sensor = match args.sensor {
         SensorKind::Ideal => crate::sim::SensorConfig {
             seed: args.seed,

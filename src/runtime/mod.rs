@@ -3,6 +3,7 @@
 //! command alone; a simulator's ground truth ([`crate::plant::Observer`]) is read only for
 //! the run's metrics. Nothing here reads a file: the plan carries the robot model.
 
+mod guard;
 mod hybrid;
 mod motion;
 mod profile;
@@ -18,6 +19,7 @@ use crate::plant::Plant;
 use crate::robot::dynamics::{JointVector, GRAVITY};
 use crate::robot::RobotModel;
 use crate::sim::{SimConfig, SimError, World};
+pub use guard::{estimate_duration, time_bound, SensorFault, DEFAULT_FORCE_LIMIT};
 pub use motion::PressSample;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6};
 pub use record::{Fanout, Recorder, RunEvent, StepSample, TickRecord};
@@ -47,6 +49,9 @@ pub struct RunOptions {
     pub sim: SimConfig,
     /// How far the controller's dynamic model is from the arm it drives.
     pub model_error: ModelError,
+    /// The bound on simulated time, s (`tactus run --max-time`); `None`: estimated from
+    /// the plan ([`time_bound`]).
+    pub max_time: Option<f64>,
 }
 
 /// The controller's model error, as fractions (0.05 = 5 %): a real controller never has
@@ -82,6 +87,11 @@ const JOINT_KD: f64 = 40.0;
 const MOVE_SETTLE: f64 = 0.2;
 /// Contact lost for longer than this counts as a loss event, s.
 const LOSS_DEBOUNCE: f64 = 0.05;
+/// After a protective stop the arm is decelerated in joint space for at most this long,
+/// then its brakes hold it (a category-1 stop), s.
+const BRAKE_TIME: f64 = 0.3;
+/// Joint speed below which the arm counts as at rest, rad/s.
+const REST_SPEED: f64 = 1e-3;
 
 /// Run a plan on the simulated arm from its start.
 pub fn run(plan: &Plan, options: RunOptions) -> Result<RunSummary, SimError> {
@@ -114,6 +124,10 @@ pub struct Session<'a, P: Plant> {
     interrupt: Option<&'a AtomicBool>,
     /// Steps started so far.
     step_index: usize,
+    /// The always-on protective limits.
+    guard: guard::Guard,
+    /// The sensor offset at the last `zero sensor` (for the drift check).
+    last_tare: Option<Vector6<f64>>,
 }
 
 impl<'a> Session<'a, World> {
@@ -159,6 +173,8 @@ impl<'a, P: Plant> Session<'a, P> {
             recorder: None,
             interrupt: None,
             step_index: 0,
+            guard: guard::Guard::new(plan, time_bound(plan, options.speed, options.max_time)),
+            last_tare: None,
         }
     }
 
@@ -201,6 +217,10 @@ impl<'a, P: Plant> Session<'a, P> {
                 time: start,
             });
             let (outcome, metrics) = self.step(step);
+            let stopped_at = self.plant.time();
+            if matches!(outcome, StepOutcome::Stopped(_)) {
+                self.brake();
+            }
             self.event(RunEvent::StepEnded {
                 step: index,
                 command,
@@ -211,7 +231,7 @@ impl<'a, P: Plant> Session<'a, P> {
             let stop = match &outcome {
                 StepOutcome::Stopped(reason) => Some(Stop {
                     reason: reason.clone(),
-                    time: self.plant.time(),
+                    time: stopped_at,
                     command,
                     source: step.span,
                     arm: Box::new(stop::ArmAtStop {
@@ -244,6 +264,11 @@ impl<'a, P: Plant> Session<'a, P> {
         self.ctrl.reset();
         self.ctrl.gains = self.gains;
         self.ctrl.set_policy(self.policy);
+        self.guard.limit_force(match &step.kind {
+            StepKind::Contact { limits, .. } => Some(limits.force),
+            StepKind::Hybrid(h) => Some(h.limits.force),
+            _ => None,
+        });
         let done = |r: Result<StepOutcome, StopReason>| (r.unwrap_or_else(StepOutcome::Stopped), None);
         match &step.kind {
             StepKind::MoveJoint { target, speed, accel } => done(self.move_joint(target, *speed, *accel)),
@@ -291,6 +316,18 @@ impl<'a, P: Plant> Session<'a, P> {
     fn zero_sensor(&mut self) -> Result<StepOutcome, StopReason> {
         self.hold_for(0.05)?;
         self.tare += self.contact_wrench_tool_frame();
+        // A real sensor's offset changes little between two tares: much more is drift.
+        if let Some(last) = self.last_tare.replace(self.tare) {
+            let change = (self.tare - last).fixed_rows::<3>(0).norm();
+            if change > guard::SENSOR_DRIFT_LIMIT {
+                return Err(StopReason::SensorFault {
+                    fault: SensorFault::Drift {
+                        change,
+                        limit: guard::SENSOR_DRIFT_LIMIT,
+                    },
+                });
+            }
+        }
         Ok(StepOutcome::Done)
     }
 
@@ -315,8 +352,12 @@ impl<'a, P: Plant> Session<'a, P> {
     /// The contact wrench on the tool (tool frame, about the TCP): the sensor's reading
     /// with the tool's modelled weight and the tare removed.
     fn contact_wrench_tool_frame(&self) -> Vector6<f64> {
+        self.contact_wrench_at(&self.current_pose())
+    }
+
+    /// [`Session::contact_wrench_tool_frame`] with the TCP at `pose`.
+    fn contact_wrench_at(&self, pose: &Isometry3<f64>) -> Vector6<f64> {
         let reading = self.plant.reading().wrench;
-        let pose = self.current_pose();
         let (mass, com) = self.payload;
         let flange = pose * self.tcp.inverse();
         let com_w = (flange * nalgebra::Point3::from(com)).coords;
@@ -374,7 +415,54 @@ impl<'a, P: Plant> Session<'a, P> {
                 r.tick(&record);
             }
         }
-        Ok(())
+        self.supervise(cmd)
+    }
+
+    /// The always-on limits after a tick ([`guard`]).
+    fn supervise(&mut self, cmd: &Command) -> Result<(), StopReason> {
+        let reading = self.plant.reading();
+        self.guard.sensor(&reading, self.plant.sensor_sequence())?;
+        let pose = self.current_pose();
+        let force = self.contact_wrench_at(&pose).fixed_rows::<3>(0).norm();
+        let facts = guard::TickFacts {
+            time: self.plant.time(),
+            period: self.plant.period(),
+            cycle: self.plant.cycle_time(),
+            force,
+            tcp: pose.translation.vector,
+            reading: &reading,
+            cmd,
+            model: &self.ctrl.model,
+        };
+        self.guard.tick(&facts)
+    }
+
+    /// After a protective stop: decelerate the joints (gravity held, velocity damped) for
+    /// at most [`BRAKE_TIME`], then let the plant's brakes hold the arm. The ticks are
+    /// recorded like any other; a failure here ends the braking, never the stop.
+    fn brake(&mut self) {
+        let ticks = (BRAKE_TIME / self.plant.period()).ceil() as usize;
+        let zero = JointVector::zeros();
+        for _ in 0..ticks {
+            let state = self.state();
+            if state.qd.amax() < REST_SPEED {
+                break;
+            }
+            let Ok(cmd) = self.ctrl.joint_tick(&state, &state.q, &zero, &zero, 0.0, JOINT_KD) else {
+                break;
+            };
+            self.plant.command(&cmd.tau);
+            if self.plant.next_tick().is_err() {
+                break;
+            }
+            if self.recorder.is_some() {
+                let record = self.tick_record(&cmd, &state, &Vector6::zeros(), None);
+                if let Some(r) = self.recorder.as_mut() {
+                    r.tick(&record);
+                }
+            }
+        }
+        self.plant.engage_brakes();
     }
 
     fn tick_record(
@@ -416,6 +504,11 @@ impl<'a, P: Plant> Session<'a, P> {
     fn task_tick(&mut self, target: &Target) -> Result<Command, StopReason> {
         let state = self.state();
         let measured = self.applied_wrench(&target.task_frame);
+        // An injected corrupt reference (crate::sim::fault::FaultKind::Unreachable).
+        let jump = self.options.sim.faults.reference_offset(self.plant.time());
+        let mut target = *target;
+        target.pose.translation.vector.x += jump;
+        let target = &target;
         let cmd = self.ctrl.tick(&state, &measured, target, self.plant.period())?;
         self.apply(&cmd, &state, &measured, Some(target))?;
         Ok(cmd)

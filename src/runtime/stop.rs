@@ -32,6 +32,41 @@ pub enum StopReason {
     /// The controller refused to act (non-finite input, singular configuration, …).
     #[error("{0}")]
     Control(#[from] ControlError),
+    /// A joint left its URDF position range.
+    #[error("joint `{joint}` passed its limit ({:.2}°; range {:.1}°..{:.1}°)", .position.to_degrees(), .lower.to_degrees(), .upper.to_degrees())]
+    JointLimit {
+        joint: String,
+        position: f64,
+        lower: f64,
+        upper: f64,
+    },
+    /// A joint moved faster than its URDF velocity limit allows (rad/s or m/s).
+    #[error("joint `{joint}` too fast: {measured:.2} /s, limit {limit:.2} /s")]
+    JointVelocity { joint: String, measured: f64, limit: f64 },
+    /// A joint's torque sat at its URDF effort limit for `held` s: the arm cannot carry or
+    /// resist the load (a payload too heavy, a collision, a blocked joint).
+    #[error("joint `{joint}` saturated at its effort limit {effort:.0} for {held:.2} s (load too heavy or blocked)")]
+    EffortSaturated { joint: String, effort: f64, held: f64 },
+    /// The TCP left the box around every place the plan goes (grown by `margin` m).
+    #[error("the tool left the workspace at ({:.3}, {:.3}, {:.3}) m", .tcp[0], .tcp[1], .tcp[2])]
+    Workspace { tcp: [f64; 3], margin: f64 },
+    /// The controller's inverse kinematics kept missing the target: it is out of reach.
+    #[error("the target is out of reach (inverse kinematics misses it by {residual:.3})")]
+    OutOfReach { residual: f64 },
+    /// The wrist sensor cannot be trusted.
+    #[error("{fault}")]
+    SensorFault { fault: super::guard::SensorFault },
+    /// Control cycles missed their deadline `consecutive` times in a row (`late` in all).
+    #[error("{consecutive} control cycles in a row missed their deadline ({:.2} ms > {:.2} ms; {late} late in all)", .cycle * 1e3, .period * 1e3)]
+    DeadlineMissed {
+        consecutive: usize,
+        late: u64,
+        cycle: f64,
+        period: f64,
+    },
+    /// The run's simulated time passed its bound (estimated from the plan, or `--max-time`).
+    #[error("the run passed its time bound of {limit:.1} s")]
+    RunTooLong { limit: f64 },
     /// Ctrl-C or SIGTERM: the run was asked to stop.
     #[error("interrupted")]
     Interrupted,
@@ -96,6 +131,22 @@ impl Stop {
             }
             StopReason::Control(_) | StopReason::Plant { .. } => "the controller cannot go on from this state".into(),
             StopReason::Interrupted => "the run was interrupted (Ctrl-C or SIGTERM)".into(),
+            StopReason::JointLimit { .. } => {
+                "move the task away from the joint's range limit or choose another start".into()
+            }
+            StopReason::JointVelocity { .. } => "lower the speed or the acceleration of the motion".into(),
+            StopReason::EffortSaturated { .. } => {
+                "check the tool mass and what the arm touches; lower the acceleration or the force target".into()
+            }
+            StopReason::Workspace { .. } => {
+                "the arm left the region the script works in; check frames and targets".into()
+            }
+            StopReason::OutOfReach { .. } => "bring the path within the arm's reach".into(),
+            StopReason::SensorFault { .. } => "check the force sensor and its connection before running again".into(),
+            StopReason::DeadlineMissed { .. } => {
+                "the controller could not keep its 1 kHz cycle; reduce the load on the computer".into()
+            }
+            StopReason::RunTooLong { .. } => "raise the bound with `tactus run --max-time SECONDS`".into(),
         }
     }
 }

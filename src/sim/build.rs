@@ -80,6 +80,9 @@ impl World {
             contact: ContactReading::default(),
             tool_inertia: Vector3::from(plan.tool.shape.inertia(plan.tool.mass)),
             tool_velocity: None,
+            faults: config.faults,
+            sensor_faults: super::fault::SensorFaults::default(),
+            wrench: nalgebra::Vector6::zeros(),
         };
         world.set_armature_and_damping();
         world.teleport(q0);

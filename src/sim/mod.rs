@@ -8,6 +8,7 @@
 
 mod build;
 mod convert;
+pub mod fault;
 pub mod sensor;
 
 pub use crate::plant::ContactReading;
@@ -39,6 +40,8 @@ pub struct SimConfig {
     /// Solve friction in the penetration-correcting pass too (rapier's default: no).
     pub friction_in_bias_pass: bool,
     pub sensor: SensorConfig,
+    /// Faults to inject (none by default): see [`fault`].
+    pub faults: fault::FaultPlan,
 }
 
 impl Default for SimConfig {
@@ -52,6 +55,7 @@ impl Default for SimConfig {
             contact_damping_ratio: 1.0,
             tilt_compliance: false,
             sensor: SensorConfig::default(),
+            faults: fault::FaultPlan::default(),
         }
     }
 }
@@ -95,6 +99,10 @@ pub struct World {
     /// velocity (centre of mass, world) after the last step: for the transmitted wrench.
     tool_inertia: Vector3<f64>,
     tool_velocity: Option<(Vector3<f64>, Vector3<f64>)>,
+    faults: fault::FaultPlan,
+    sensor_faults: fault::SensorFaults,
+    /// The reading delivered to the controller (the sensor's, after any fault).
+    wrench: nalgebra::Vector6<f64>,
 }
 
 impl World {
@@ -194,6 +202,21 @@ impl World {
 }
 
 impl World {
+    /// Faults on the scene itself: a vanished workpiece stops colliding.
+    fn apply_scene_faults(&mut self) {
+        let vanished = self
+            .faults
+            .active(self.time)
+            .any(|f| matches!(f.kind, fault::FaultKind::WorkpieceVanishes));
+        if vanished {
+            for (wp, _, _) in &self.workpieces {
+                if let Some(c) = self.physics.colliders.get_mut(*wp) {
+                    c.set_enabled(false);
+                }
+            }
+        }
+    }
+
     /// The tool body's `(m a, I α + ω × I ω)` over the last step (world, about its centre
     /// of mass), from its velocity change; `None` on the first step. rapier integrates
     /// `m Δv = (ΣF) dt`, so this is exactly the wrench its solver applied to the body.
@@ -244,12 +267,26 @@ impl Plant for World {
         Some(self)
     }
 
+    fn sensor_sequence(&self) -> Option<u64> {
+        Some(self.sensor_faults.sequence())
+    }
+
+    fn cycle_time(&self) -> Option<f64> {
+        Some(fault::compute_time(&self.faults, self.time))
+    }
+
+    /// The brakes: the arm stops dead where it is.
+    fn engage_brakes(&mut self) {
+        let (q, _) = self.joint_state();
+        self.teleport(&q.as_slice()[..self.model.dof()]);
+    }
+
     fn reading(&self) -> ArmReading {
         let (q, qd) = self.joint_state();
         ArmReading {
             q,
             qd,
-            wrench: self.sensor.output(),
+            wrench: self.wrench,
             time: self.time,
         }
     }
@@ -269,17 +306,19 @@ impl Plant for World {
         }
         let (q, _) = self.joint_state();
         let frames = self.model.frames(q.as_slice());
+        self.apply_scene_faults();
         for i in 0..self.model.dof() {
             let a = frames.axis[i];
+            let tau = self.tau[i] + fault::joint_load(&self.faults, i, self.time);
             let (child, parent) = (self.links[i], if i == 0 { self.base } else { self.links[i - 1] });
             match self.model.joints[i].kind {
                 JointKind::Prismatic => {
-                    self.physics.bodies[child].add_force(vec_to_glam(&(a * self.tau[i])), true);
-                    self.physics.bodies[parent].add_force(vec_to_glam(&(-a * self.tau[i])), true);
+                    self.physics.bodies[child].add_force(vec_to_glam(&(a * tau)), true);
+                    self.physics.bodies[parent].add_force(vec_to_glam(&(-a * tau)), true);
                 }
                 _ => {
-                    self.physics.bodies[child].add_torque(vec_to_glam(&(a * self.tau[i])), true);
-                    self.physics.bodies[parent].add_torque(vec_to_glam(&(-a * self.tau[i])), true);
+                    self.physics.bodies[child].add_torque(vec_to_glam(&(a * tau)), true);
+                    self.physics.bodies[parent].add_torque(vec_to_glam(&(-a * tau)), true);
                 }
             }
         }
@@ -301,6 +340,10 @@ impl Plant for World {
             inertial.filter(|_| self.sensor_transmission),
         );
         self.sensor.measure(&load, &tcp_pose);
+        let dt = self.physics.integration_parameters.dt;
+        self.wrench = self
+            .sensor_faults
+            .apply(&self.faults, self.time, dt, self.sensor.output());
         Ok(())
     }
 }

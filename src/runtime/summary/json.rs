@@ -88,16 +88,69 @@ struct ReasonJson<'a> {
 #[derive(Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 enum ReasonKind<'a> {
-    ForceLimit { limit: f64, measured: f64 },
-    MomentLimit { limit: f64, measured: f64 },
-    TiltLimit { limit: f64, measured: f64 },
-    PathDeviation { limit: f64, measured: f64 },
+    ForceLimit {
+        limit: f64,
+        measured: f64,
+    },
+    MomentLimit {
+        limit: f64,
+        measured: f64,
+    },
+    TiltLimit {
+        limit: f64,
+        measured: f64,
+    },
+    PathDeviation {
+        limit: f64,
+        measured: f64,
+    },
     ContactLost,
-    ContactLostTooOften { losses: u64, retries: u64 },
-    NoContact { within: f64 },
+    ContactLostTooOften {
+        losses: u64,
+        retries: u64,
+    },
+    NoContact {
+        within: f64,
+    },
     Control,
     Interrupted,
-    Plant { message: &'a str },
+    Plant {
+        message: &'a str,
+    },
+    JointLimit {
+        joint: &'a str,
+        position: f64,
+        lower: f64,
+        upper: f64,
+    },
+    JointVelocity {
+        joint: &'a str,
+        measured: f64,
+        limit: f64,
+    },
+    EffortSaturated {
+        joint: &'a str,
+        effort: f64,
+        held: f64,
+    },
+    Workspace {
+        tcp: [f64; 3],
+        margin: f64,
+    },
+    OutOfReach {
+        residual: f64,
+    },
+    /// `fault`: `non_finite`, `stale` or `drift`.
+    SensorFault {
+        fault: &'static str,
+    },
+    DeadlineMissed {
+        consecutive: usize,
+        late: u64,
+    },
+    RunTooLong {
+        limit: f64,
+    },
 }
 
 impl<'a> From<&'a StopReason> for ReasonJson<'a> {
@@ -128,6 +181,44 @@ impl<'a> From<&'a StopReason> for ReasonJson<'a> {
             StopReason::Control(_) => ReasonKind::Control,
             StopReason::Interrupted => ReasonKind::Interrupted,
             StopReason::Plant { message } => ReasonKind::Plant { message },
+            StopReason::JointLimit {
+                joint,
+                position,
+                lower,
+                upper,
+            } => ReasonKind::JointLimit {
+                joint,
+                position: *position,
+                lower: *lower,
+                upper: *upper,
+            },
+            StopReason::JointVelocity { joint, measured, limit } => ReasonKind::JointVelocity {
+                joint,
+                measured: *measured,
+                limit: *limit,
+            },
+            StopReason::EffortSaturated { joint, effort, held } => ReasonKind::EffortSaturated {
+                joint,
+                effort: *effort,
+                held: *held,
+            },
+            StopReason::Workspace { tcp, margin } => ReasonKind::Workspace {
+                tcp: *tcp,
+                margin: *margin,
+            },
+            StopReason::OutOfReach { residual } => ReasonKind::OutOfReach { residual: *residual },
+            StopReason::SensorFault { fault } => ReasonKind::SensorFault {
+                fault: match fault {
+                    crate::runtime::SensorFault::NonFinite => "non_finite",
+                    crate::runtime::SensorFault::Stale { .. } => "stale",
+                    crate::runtime::SensorFault::Drift { .. } => "drift",
+                },
+            },
+            StopReason::DeadlineMissed { consecutive, late, .. } => ReasonKind::DeadlineMissed {
+                consecutive: *consecutive,
+                late: *late,
+            },
+            StopReason::RunTooLong { limit } => ReasonKind::RunTooLong { limit: *limit },
         };
         ReasonJson {
             kind,
