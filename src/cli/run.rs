@@ -104,6 +104,15 @@ pub fn run(args: &RunArgs) -> u8 {
         Ok(p) => p,
         Err(code) => return code,
     };
+    let dof = plan.robot.model.dof();
+    let joint_fault = faults.iter().find_map(|f| match f.kind {
+        crate::sim::fault::FaultKind::JointLoad { joint, .. } if joint >= dof => Some(joint + 1),
+        _ => None,
+    });
+    if let Some(j) = joint_fault {
+        eprintln!("error: --inject joint-load: the arm has joints 1 to {dof}, not {j}");
+        return EXIT_USAGE;
+    }
     let mut outputs = match Outputs::open(args.summary.as_deref(), args.plot.as_deref(), &plan) {
         Ok(o) => o,
         Err(code) => return code,

@@ -30,7 +30,7 @@ pub const WORKSPACE_MARGIN: f64 = 0.3;
 /// The controller's inverse kinematics may miss its virtual target by this much (largest
 /// component, m or rad) for [`IK_HOLD`] s before the target counts as out of reach.
 pub const IK_RESIDUAL_LIMIT: f64 = 0.05;
-pub const IK_HOLD: f64 = 0.02;
+pub const IK_HOLD: f64 = 0.005;
 /// Most the sensor's offset may change between two `zero sensor`s, N (drift).
 pub const SENSOR_DRIFT_LIMIT: f64 = 10.0;
 /// The run's simulated-time bound is this multiple of the plan's estimate plus
