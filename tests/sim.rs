@@ -196,7 +196,7 @@ fn the_whiteboard_task_completes_with_the_eraser_on_the_board() {
 
 #[test]
 fn nan_in_the_sensor_stops_the_arm_with_a_reason() {
-    // A sensor offset of NaN poisons every reading: the controller refuses to act on it.
+    // A sensor offset of NaN poisons every reading: the sensor check stops the arm.
     let p = plan("wipe_whiteboard");
     let mut options = tactus::runtime::RunOptions::default();
     options.sim.sensor.offset[2] = f64::NAN;
@@ -205,7 +205,9 @@ fn nan_in_the_sensor_stops_the_arm_with_a_reason() {
     assert!(
         matches!(
             stop.reason,
-            tactus::runtime::StopReason::Control(tactus::control::ControlError::NonFinite { what }) if what.contains("sensor")
+            tactus::runtime::StopReason::SensorFault {
+                fault: tactus::runtime::SensorFault::NonFinite
+            }
         ),
         "{}",
         stop.reason
