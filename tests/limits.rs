@@ -34,7 +34,7 @@ fn a_move_or_retreat_into_a_surface_is_a_protective_stop() {
         let stop = summary.stop.as_ref().expect("a protective stop");
         assert_eq!(stop.command, command, "{script}");
         assert!(
-            matches!(stop.reason, StopReason::ForceLimit { limit, measured } if limit == DEFAULT_FORCE_LIMIT && measured > limit),
+            matches!(stop.reason, StopReason::ForceLimit { limit, measured, .. } if limit == DEFAULT_FORCE_LIMIT && measured > limit),
             "{script}: {}",
             stop.reason
         );

@@ -129,7 +129,7 @@ fn scene_body(cell: &Cell) -> String {
             "frame part at (0.72, 0, 0.20) m rpy (180, 0, 0) deg\n\
              frame edge at (-0.05, 0, 0) m rpy (0, 45, 0) deg in part\n\
              workpiece block box (0.10, 0.30, 0.10) m at part {{\n    friction {BOARD_MU}{dev}\n}}\n{fr}\
-             start joints (0, 30, 95, 0, 40, 0) deg\n\
+             start joints (0, 30, 95, 0, -40, 0) deg\n\
              above = pose in edge (0, -0.12, -0.01) m\n\
              move linear to above speed 0.1 m/s\nzero sensor\n\
              contact in edge {{\n    approach +z speed 0.01 m/s\n    until force z >= 10 N within 3 s\n}}\n\
