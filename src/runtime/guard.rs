@@ -42,8 +42,10 @@ pub const TIME_BOUND_SLACK: f64 = 10.0;
 pub(super) struct Guard {
     /// The contact-force limit of the step running now, N.
     pub force_limit: f64,
-    /// Simulated time after which the run stops, s.
+    /// Simulated time the session may run, s, counted from `start` (a REPL resumes a
+    /// session on a plant whose clock already runs).
     pub max_time: f64,
+    start: f64,
     saturated_for: [usize; MAX_DOF],
     late_in_row: usize,
     late_total: u64,
@@ -54,10 +56,11 @@ pub(super) struct Guard {
 }
 
 impl Guard {
-    pub fn new(plan: &Plan, max_time: f64) -> Self {
+    pub fn new(plan: &Plan, max_time: f64, start: f64) -> Self {
         Guard {
             force_limit: DEFAULT_FORCE_LIMIT,
             max_time,
+            start,
             saturated_for: [0; MAX_DOF],
             late_in_row: 0,
             late_total: 0,
@@ -100,7 +103,7 @@ impl Guard {
     /// the sensor measures now (N), `tcp` the TCP position (world), `cycle` the last cycle's
     /// compute time if the plant tells it.
     pub fn tick(&mut self, t: &TickFacts<'_>) -> Result<(), StopReason> {
-        if t.time > self.max_time {
+        if t.time - self.start > self.max_time {
             return Err(StopReason::RunTooLong { limit: self.max_time });
         }
         if let Some(cycle) = t.cycle {

@@ -156,6 +156,7 @@ impl<'a, P: Plant> Session<'a, P> {
         let damping: Vec<f64> = model.joints.iter().map(|j| j.damping).collect();
         let ctrl = Controller::new(ctrl_model, tcp, &armature, &damping);
         let q = plant.reading().q;
+        let started = plant.time();
         let hold = model.tip_pose(&q.as_slice()[..model.dof()]) * tcp;
         Session {
             plan,
@@ -173,7 +174,7 @@ impl<'a, P: Plant> Session<'a, P> {
             recorder: None,
             interrupt: None,
             step_index: 0,
-            guard: guard::Guard::new(plan, time_bound(plan, options.speed, options.max_time)),
+            guard: guard::Guard::new(plan, time_bound(plan, options.speed, options.max_time), started),
             last_tare: None,
         }
     }

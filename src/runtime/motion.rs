@@ -34,7 +34,8 @@ impl<P: Plant> Session<'_, P> {
         self.ctrl.reset();
         self.ctrl.set_policy(self.policy);
         let s = crate::control::switching::s_vector(&switching);
-        let start = self.current_pose().translation.vector;
+        let here = self.current_pose();
+        let start = here.translation.vector;
         let f0 = self.applied_wrench(frame);
         let dt = self.plant.period();
         let ticks = self.ticks(duration);
@@ -43,7 +44,9 @@ impl<P: Plant> Session<'_, P> {
             let ramp = (k as f64 * dt / 0.2).min(1.0);
             let target = Target {
                 task_frame: *frame,
-                pose: Isometry3::from_parts(Translation3::from(start), *orientation),
+                // The orientation turns over the ramp too: a step would whip the wrist
+                // past its velocity limit.
+                pose: Isometry3::from_parts(Translation3::from(start), here.rotation.slerp(orientation, ramp)),
                 velocity: Vector6::zeros(),
                 acceleration: Vector6::zeros(),
                 switching,
