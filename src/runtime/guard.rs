@@ -307,3 +307,28 @@ pub fn estimate_duration(plan: &Plan, speed: Option<f64>) -> f64 {
 pub fn time_bound(plan: &Plan, speed: Option<f64>, max_time: Option<f64>) -> f64 {
     max_time.unwrap_or_else(|| TIME_BOUND_FACTOR * estimate_duration(plan, speed) + TIME_BOUND_SLACK)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_step_limit_lowers_the_default_force_limit_never_raises_it() {
+        let mut g = Guard {
+            force_limit: 0.0,
+            max_time: 1.0,
+            start: 0.0,
+            saturated_for: [0; MAX_DOF],
+            late_in_row: 0,
+            late_total: 0,
+            last_sequence: None,
+            stale_for: 0,
+            unreachable_for: 0,
+            workspace: (Vector3::zeros(), Vector3::zeros()),
+        };
+        for (step, effective) in [(None, 100.0), (Some(40.0), 40.0), (Some(150.0), 100.0)] {
+            g.limit_force(step);
+            assert_eq!(g.force_limit, effective, "{step:?}");
+        }
+    }
+}
