@@ -274,16 +274,99 @@ fn a_real_terminal_under_tmux() {
     wait_for("interrupted: the arm is at rest", 1);
     keys(&["where", "Enter"]);
     wait_for("simulated", 3);
+    // Between commands the arm stays simulated on a terminal: a second later, `where`
+    // shows more simulated time.
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    keys(&["where", "Enter"]);
+    wait_for("simulated", 4);
     let s = screen();
     keys(&["quit", "Enter"]);
     std::thread::sleep(std::time::Duration::from_millis(300));
     tmux(&["kill-server"]);
     assert!(s.contains("STOPPED"), "{s}");
+    let times: Vec<f64> = s
+        .lines()
+        .filter_map(|l| l.strip_prefix("time    "))
+        .filter_map(|l| l.trim_end_matches(" s simulated").trim().parse().ok())
+        .collect();
+    let last = &times[times.len() - 2..];
+    assert!(
+        last[1] - last[0] > 0.5,
+        "simulated time between the last two `where`s: {times:?}"
+    );
     let history = std::fs::read_to_string(dir.join("history")).expect("history file");
     assert!(
         history.contains("where") && history.contains("wipe in board"),
         "{history}"
     );
+}
+
+/// The TCP position (mm) and the simulated time (s) of every `where` in a transcript.
+fn where_readings(transcript: &str) -> Vec<([f64; 3], f64)> {
+    let number = |s: &str| s.trim().parse::<f64>().expect("a number");
+    let mut tcp = None;
+    let mut out = Vec::new();
+    for line in transcript.lines() {
+        if let Some(rest) = line.strip_prefix("tcp     (") {
+            let xyz: Vec<f64> = rest.split(')').next().expect("tcp").split(',').map(number).collect();
+            tcp = Some([xyz[0], xyz[1], xyz[2]]);
+        }
+        if let Some(rest) = line.strip_prefix("time    ") {
+            let time = number(rest.trim_end_matches(" s simulated"));
+            out.push((tcp.take().expect("tcp before time"), time));
+        }
+    }
+    out
+}
+
+/// Two `where`s half a second apart on a pipe: with `--hold-between-commands` the arm was
+/// simulated in between (time advanced by about the pause, never more than the wall time
+/// the process lived) and held its pose under gravity within 0.1 mm; without it the
+/// transcript shows no time passing, as a golden transcript needs.
+#[test]
+fn between_commands_the_arm_holds_or_pauses() {
+    let dir = scratch("hold");
+    let pause = std::time::Duration::from_millis(500);
+    let run = |args: &[&str]| {
+        let began = std::time::Instant::now();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+            .args(args)
+            .current_dir(&dir)
+            .env("NO_COLOR", "1")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("start tactus");
+        let mut stdin = child.stdin.take().expect("stdin");
+        writeln!(stdin, "where").expect("first where");
+        std::thread::sleep(pause);
+        writeln!(stdin, "where").expect("second where");
+        drop(stdin);
+        let out = child.wait_with_output().expect("run tactus");
+        assert_eq!(out.status.code(), Some(0));
+        let transcript = String::from_utf8(out.stdout).expect("utf-8");
+        let readings = where_readings(&transcript);
+        assert_eq!(readings.len(), 2, "{transcript}");
+        (readings, began.elapsed().as_secs_f64())
+    };
+    let (held, lived) = run(&["repl", "--hold-between-commands"]);
+    let advanced = held[1].1 - held[0].1;
+    assert!(
+        advanced > 0.5 * pause.as_secs_f64(),
+        "only {advanced:.3} s simulated over a {pause:?} pause"
+    );
+    assert!(
+        advanced <= lived + 0.01,
+        "{advanced:.3} s simulated in {lived:.3} s of wall time"
+    );
+    let drift = (0..3)
+        .map(|i| (held[1].0[i] - held[0].0[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(drift < 0.1, "the TCP drifted {drift:.3} mm while holding");
+
+    let (paused, _) = run(&["repl"]);
+    assert_eq!(paused[0], paused[1], "time passed between commands on a pipe");
 }
 
 /// `log start` / `log stop` record the commands between them, and only those.

@@ -25,6 +25,12 @@ pub struct ReplArgs {
     /// Hold every command to the wall clock (to watch it; implied by --live).
     #[arg(long)]
     pub realtime: bool,
+    /// Keep the arm simulated, holding its pose, while the prompt waits [default on a terminal].
+    #[arg(long, conflicts_with = "pause_between_commands")]
+    pub hold_between_commands: bool,
+    /// Pause the simulation between commands [default when standard input is not a terminal].
+    #[arg(long)]
+    pub pause_between_commands: bool,
 }
 
 const REPL_HELP: &str = "\
@@ -34,7 +40,8 @@ Commands at the prompt: any statement of the language (run at once), and
   save FILE · load FILE · next · continue · break LINE · show plan
   log start FILE.mcap · log stop · help [TOPIC] · quit (or Ctrl-D)
 Ctrl-C stops the running command (protective stop, \"interrupted\") and the session goes on.
-Simulated time advances only while a command runs. On a terminal: history in
+Between commands the arm holds its pose: on a terminal the simulation goes on at the
+wall clock's pace, from a pipe it is paused (the flags above choose). On a terminal: history in
 $TACTUS_HISTORY or $XDG_STATE_HOME/tactus/history, tab completion, hints. With standard
 input not a terminal, the lines are read and a plain transcript is printed.
 Exit status: 0 after `quit` or the end of the input, 1 when SCRIPT does not check, 2 when
@@ -55,6 +62,7 @@ pub fn run(args: &ReplArgs) -> u8 {
     let options = SessionOptions {
         interrupt,
         realtime: args.realtime || args.live,
+        hold_between: args.hold_between_commands || (terminal && !args.pause_between_commands),
         ..Default::default()
     };
     if let Some(script) = &args.script {

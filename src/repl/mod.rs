@@ -16,6 +16,7 @@ use line::{LineSource, Read, Vocabulary, CONTINUATION, PROMPT};
 use session::{EntryKind, SessionOptions, TeachSession};
 use std::cell::RefCell;
 use std::rc::Rc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use transcript::Transcript;
 
 /// Read lines from `input` until `quit` or the end, each executed on `session`.
@@ -27,7 +28,15 @@ pub fn run(
 ) {
     *vocabulary.borrow_mut() = names(&session);
     while !t.broken {
-        let Some(text) = read_statement(input, t) else {
+        let (text, stop) = if session.options.hold_between {
+            read_holding(&mut session, input, t)
+        } else {
+            (read_statement(input, t), None)
+        };
+        if let Some(stop) = stop {
+            report_idle_stop(&session, &stop, t);
+        }
+        let Some(text) = text else {
             break;
         };
         if text.trim().is_empty() {
@@ -48,6 +57,38 @@ pub fn run(
     if let Some(live) = session.live.take() {
         let _ = live.finish();
     }
+}
+
+/// [`read_statement`] while a scoped worker keeps the arm holding at the wall clock's pace
+/// (the line editor blocks this thread). A line, Ctrl-C or the end stops the worker before
+/// the command runs on the same session; a protective stop of the hold is returned.
+fn read_holding(
+    session: &mut TeachSession,
+    input: &mut dyn LineSource,
+    t: &mut Transcript,
+) -> (Option<String>, Option<crate::runtime::Stop>) {
+    let done = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let worker = scope.spawn(|| session.hold_idle(&done));
+        let text = read_statement(input, t);
+        done.store(true, Ordering::SeqCst);
+        match worker.join() {
+            Ok(stop) => (text, stop),
+            Err(_) => {
+                t.line("error: the simulation stopped while holding between commands");
+                (text, None)
+            }
+        }
+    })
+}
+
+/// The E060 of a hold between commands, shown when the next line arrives.
+fn report_idle_stop(session: &TeachSession, stop: &crate::runtime::Stop, t: &mut Transcript) {
+    let diagnostic = stop
+        .diagnostic()
+        .label("protective stop while the arm held here, between commands");
+    t.diagnostics(&[diagnostic], &session.source());
+    t.line("the arm is at rest where the hold stopped; the session goes on");
 }
 
 /// One statement: a line, and more lines while a block's braces are open. `None`: the end.

@@ -10,8 +10,10 @@
 //! and the session replayed from the start, so that the arm is always where the script
 //! leaves it: what `save` writes runs exactly as the session ran.
 //!
-//! Simulated time advances only while a command runs; between commands the simulation is
-//! paused with the arm holding where the last command left it.
+//! Between commands the arm is held where the last command left it: on a terminal (or
+//! with `--hold-between-commands`) the simulation goes on at the wall clock's pace while
+//! the prompt waits ([`TeachSession::hold_idle`]); fed from a pipe it is paused, so that a
+//! transcript is the same at every run.
 
 use super::transcript::Transcript;
 use crate::diag::SourceFile;
@@ -59,6 +61,8 @@ pub struct SessionOptions {
     pub interrupt: Option<&'static AtomicBool>,
     /// Hold every command to the wall clock (to watch it live).
     pub realtime: bool,
+    /// Keep the arm simulated (holding, at the wall clock's pace) while the prompt waits.
+    pub hold_between: bool,
 }
 
 /// The arm between two commands.
@@ -340,9 +344,57 @@ impl TeachSession {
         Ok(())
     }
 
+    /// Hold the arm where the last command left it, simulated at the wall clock's pace,
+    /// until `done` is set (by the prompt, when a line arrives). The live view and the log
+    /// see every tick. A protective stop brings the arm to rest, as after a stopped
+    /// command, and is returned for the next prompt to show; Ctrl-C ends the hold quietly.
+    pub fn hold_idle(&mut self, done: &AtomicBool) -> Option<Stop> {
+        let plan = self.plan.clone();
+        let after = match self.executed.checked_sub(1) {
+            Some(i) => plan.steps[i].span,
+            None => self.last_entry_span(),
+        };
+        let flag = self.options.interrupt;
+        let outcome = self.drive_paced(&plan, false, |s| match s.hold_until(done, after, "hold") {
+            Ok(()) => None,
+            Err(stop) if stop.reason == StopReason::Interrupted => None,
+            Err(stop) => {
+                if let Some(flag) = flag {
+                    flag.store(false, Ordering::SeqCst);
+                }
+                let _ = s.come_to_rest();
+                Some(stop)
+            }
+        });
+        outcome.flatten()
+    }
+
+    /// The script's last entry, for a stop while holding before any step ran.
+    fn last_entry_span(&self) -> crate::plan::SourceRef {
+        let text = self.text();
+        let last = self.entries.last().map_or(0, |e| e.text.len());
+        let start = text.len() - last;
+        crate::plan::SourceRef {
+            start,
+            end: text.len(),
+            line: text[..start].matches('\n').count() + 1,
+            column: 1,
+        }
+    }
+
     /// Run `f` on a session resumed on the arm, with the live view, the log and the
     /// interrupt flag attached; `None` when there is no arm.
     fn drive<R>(&mut self, plan: &Plan, f: impl FnOnce(&mut Session<'_, World>) -> R) -> Option<R> {
+        self.drive_paced(plan, self.options.realtime, f)
+    }
+
+    /// [`Self::drive`], held to the wall clock by the live view's pacer when `realtime`.
+    fn drive_paced<R>(
+        &mut self,
+        plan: &Plan,
+        realtime: bool,
+        f: impl FnOnce(&mut Session<'_, World>) -> R,
+    ) -> Option<R> {
         let arm = self.arm.take()?;
         let mut pacer = Pacer::default();
         let mut fanout = Fanout::default();
@@ -352,7 +404,7 @@ impl TeachSession {
         if let Some((_, log)) = self.log.as_mut() {
             fanout.0.push(log);
         }
-        if self.options.realtime {
+        if realtime {
             fanout.0.push(&mut pacer);
         }
         let mut s = Session::resume(plan, arm.world, arm.held, self.options.run);
