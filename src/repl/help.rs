@@ -60,9 +60,14 @@ are refused; declarations and `teach` are fine."
         }
         Some("time" | "simulation") => {
             "\
-Simulated time advances only while a command runs. Between commands the simulation is
-paused with the arm where the last command left it, held by its controller, so a session
-is deterministic: the same lines give the same transcript."
+Between commands the arm holds where the last command left it, with the controller
+`wait` uses. On a terminal the simulation goes on while the prompt waits, at the wall
+clock's pace (1 kHz), so `where` shows the time that passed and the live view and
+`log start` see it; a protective stop while holding is shown when the next line arrives.
+With standard input not a terminal (a transcript fed from a file) the simulation is
+paused between commands, so the same lines give the same transcript.
+`--hold-between-commands` / `--pause-between-commands` choose either way. The hold is
+not a statement: `save` does not write it (`wait 2 s` is the statement to keep)."
         }
         Some("stop" | "ctrl-c") => {
             "\
