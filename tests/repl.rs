@@ -369,6 +369,54 @@ fn between_commands_the_arm_holds_or_pauses() {
     assert_eq!(paused[0], paused[1], "time passed between commands on a pipe");
 }
 
+/// A move that pushes the tool into the board (a move has no force limit) leaves the arm
+/// pressing past the always-on 100 N while it holds: the hold stops, the E060 shows when
+/// the next line arrives, pointing at that move, and the session goes on: `where` answers,
+/// and a `retreat` runs from where the arm rests.
+#[test]
+fn a_stop_while_holding_is_shown_at_the_next_line() {
+    let dir = scratch("hold-stop");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args(["repl", "--hold-between-commands"])
+        .current_dir(&dir)
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("start tactus");
+    let mut stdin = child.stdin.take().expect("stdin");
+    writeln!(
+        stdin,
+        "move linear to start speed 0.25 m/s\n\
+         contact in board {{ approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }}\n\
+         deep = pose in board (0, -0.30, 0.03) m\n\
+         move linear to deep speed 0.02 m/s"
+    )
+    .expect("commands");
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    writeln!(stdin, "where in board\nretreat 40 mm speed 0.05 m/s\nwhere").expect("more commands");
+    drop(stdin);
+    let out = child.wait_with_output().expect("run tactus");
+    assert_eq!(out.status.code(), Some(0));
+    let t = String::from_utf8(out.stdout).expect("utf-8");
+    let stop = t
+        .find("error[E060]: force limit 100 N exceeded")
+        .expect("no stop while holding");
+    assert!(t[stop..].contains("between commands"), "{t}");
+    assert!(
+        t[stop..].contains("move linear to deep"),
+        "the stop points elsewhere:\n{t}"
+    );
+    assert_eq!(
+        t.matches("error[E060]").count(),
+        1,
+        "the resting arm stopped again:\n{t}"
+    );
+    let after = &t[stop..];
+    assert!(after.contains("retreat") && after.contains("done"), "{t}");
+    assert_eq!(where_readings(after).len(), 2, "{t}");
+}
+
 /// `log start` / `log stop` record the commands between them, and only those.
 #[test]
 fn log_start_and_stop_record_the_commands_between_them() {

@@ -63,7 +63,8 @@ are refused; declarations and `teach` are fine."
 Between commands the arm holds where the last command left it, with the controller
 `wait` uses. On a terminal the simulation goes on while the prompt waits, at the wall
 clock's pace (1 kHz), so `where` shows the time that passed and the live view and
-`log start` see it; a protective stop while holding is shown when the next line arrives.
+`log start` see it; a protective stop while holding is shown when the next line arrives
+and the arm rests, paused, until a command moves it.
 With standard input not a terminal (a transcript fed from a file) the simulation is
 paused between commands, so the same lines give the same transcript.
 `--hold-between-commands` / `--pause-between-commands` choose either way. The hold is

@@ -27,14 +27,18 @@ pub fn run(
     vocabulary: &Rc<RefCell<Vocabulary>>,
 ) {
     *vocabulary.borrow_mut() = names(&session);
+    // After a hold that stopped, the arm rests until a command moves it (holding again
+    // where it stopped would stop again at once).
+    let mut rests = false;
     while !t.broken {
-        let (text, stop) = if session.options.hold_between {
+        let (text, stop) = if session.options.hold_between && !rests {
             read_holding(&mut session, input, t)
         } else {
             (read_statement(input, t), None)
         };
         if let Some(stop) = stop {
             report_idle_stop(&session, &stop, t);
+            rests = true;
         }
         let Some(text) = text else {
             break;
@@ -46,9 +50,11 @@ pub fn run(
         if let Some(flag) = session.options.interrupt {
             flag.store(false, std::sync::atomic::Ordering::SeqCst);
         }
+        let before = session.time();
         if !execute(&mut session, &text, t) {
             break;
         }
+        rests = rests && session.time() == before;
         *vocabulary.borrow_mut() = names(&session);
     }
     if let Some((path, log)) = session.log.take() {
@@ -84,11 +90,18 @@ fn read_holding(
 
 /// The E060 of a hold between commands, shown when the next line arrives.
 fn report_idle_stop(session: &TeachSession, stop: &crate::runtime::Stop, t: &mut Transcript) {
-    let diagnostic = stop
+    let mut diagnostic = stop
         .diagnostic()
         .label("protective stop while the arm held here, between commands");
+    if matches!(
+        stop.reason,
+        crate::runtime::StopReason::ForceLimit { .. } | crate::runtime::StopReason::MomentLimit { .. }
+    ) {
+        diagnostic = diagnostic
+            .help("the arm pressed past the always-on contact limit while holding; `retreat` or move it clear");
+    }
     t.diagnostics(&[diagnostic], &session.source());
-    t.line("the arm is at rest where the hold stopped; the session goes on");
+    t.line("the arm is at rest where the hold stopped, paused until a command moves it; the session goes on");
 }
 
 /// One statement: a line, and more lines while a block's braces are open. `None`: the end.

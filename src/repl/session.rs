@@ -174,6 +174,11 @@ impl TeachSession {
         Some(out)
     }
 
+    /// Simulated time on the arm, s.
+    pub fn time(&mut self) -> f64 {
+        self.inspect(|s| crate::plant::Plant::time(s.plant())).unwrap_or(0.0)
+    }
+
     /// The arm's joint positions now.
     pub fn q(&mut self) -> Vec<f64> {
         let dof = self.plan.robot.model.dof();
