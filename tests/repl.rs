@@ -417,6 +417,42 @@ fn a_stop_while_holding_is_shown_at_the_next_line() {
     assert_eq!(where_readings(after).len(), 2, "{t}");
 }
 
+/// With the hold on, `log start` records the time the arm held between commands: the
+/// log fills while nobody types.
+#[test]
+fn the_log_records_the_hold_between_commands() {
+    let dir = scratch("hold-log");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args(["repl", "--hold-between-commands"])
+        .current_dir(&dir)
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("start tactus");
+    let mut stdin = child.stdin.take().expect("stdin");
+    writeln!(stdin, "log start h.mcap").expect("log start");
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    writeln!(stdin, "log stop").expect("log stop");
+    drop(stdin);
+    let out = child.wait_with_output().expect("run tactus");
+    let t = String::from_utf8(out.stdout).expect("utf-8");
+    assert!(t.contains("log: `h.mcap`"), "{t}");
+    let bytes = std::fs::read(dir.join("h.mcap")).expect("log file");
+    let times: Vec<f64> = mcap::MessageStream::new(&bytes)
+        .expect("mcap")
+        .map(|m| m.expect("message"))
+        .filter(|m| m.channel.topic == "/pose/tcp")
+        .map(|m| m.log_time as f64 * 1e-9)
+        .collect();
+    let span = times.iter().copied().fold(f64::MIN, f64::max) - times.iter().copied().fold(f64::MAX, f64::min);
+    assert!(
+        times.len() > 100 && span > 0.2,
+        "{} poses over {span:.3} s",
+        times.len()
+    );
+}
+
 /// `log start` / `log stop` record the commands between them, and only those.
 #[test]
 fn log_start_and_stop_record_the_commands_between_them() {
