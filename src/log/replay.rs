@@ -248,8 +248,10 @@ impl Reader<'_> {
                 }
             }
             Event::Stopped { text } => {
-                // The stop comes after its step's end; it belongs to the step that ended there.
-                if let Some((s, _)) = self.steps.last_mut().filter(|(s, _)| s.end == seconds(time)) {
+                // The stop is logged at the time the limit was hit, within its step (whose end
+                // comes after the arm has been braked to rest).
+                let t = seconds(time);
+                if let Some((s, _)) = self.steps.last_mut().filter(|(s, _)| s.start <= t && t <= s.end) {
                     s.stop = Some(StopMark {
                         time: seconds(time),
                         text,

@@ -160,6 +160,11 @@ impl Guard {
                     joint: j.name.clone(),
                     measured: qd.abs(),
                     limit: j.velocity,
+                    unit: if j.kind == crate::robot::JointKind::Prismatic {
+                        "m/s"
+                    } else {
+                        "rad/s"
+                    },
                 });
             }
             self.saturated_for[i] = if t.cmd.saturated[i] {

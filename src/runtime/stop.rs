@@ -48,8 +48,14 @@ pub enum StopReason {
         upper: f64,
     },
     /// A joint moved faster than its URDF velocity limit allows (rad/s or m/s).
-    #[error("joint `{joint}` too fast: {measured:.2} /s, limit {limit:.2} /s")]
-    JointVelocity { joint: String, measured: f64, limit: f64 },
+    /// `unit` is `rad/s` for a revolute joint, `m/s` for a prismatic one.
+    #[error("joint `{joint}` too fast: {measured:.2} {unit}, limit {limit:.2} {unit}")]
+    JointVelocity {
+        joint: String,
+        measured: f64,
+        limit: f64,
+        unit: &'static str,
+    },
     /// A joint's torque sat at its URDF effort limit for `held` s: the arm cannot carry or
     /// resist the load (a payload too heavy, a collision, a blocked joint).
     #[error("joint `{joint}` saturated at its effort limit {effort:.0} for {held:.2} s (load too heavy or blocked)")]

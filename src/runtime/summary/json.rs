@@ -88,14 +88,37 @@ struct ReasonJson<'a> {
 #[derive(Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 enum ReasonKind<'a> {
-    ForceLimit { limit: f64, measured: f64, axis: char },
-    MomentLimit { limit: f64, measured: f64, axis: char },
-    TiltLimit { limit: f64, measured: f64, axis: char },
-    PathDeviation { limit: f64, measured: f64 },
+    ForceLimit {
+        limit: f64,
+        measured: f64,
+        axis: char,
+    },
+    MomentLimit {
+        limit: f64,
+        measured: f64,
+        axis: char,
+    },
+    TiltLimit {
+        limit: f64,
+        measured: f64,
+        axis: char,
+    },
+    PathDeviation {
+        limit: f64,
+        measured: f64,
+    },
     ContactLost,
-    ContactLostTooOften { losses: u64, retries: u64 },
-    NoContact { within: f64 },
-    GuardTimeout { within: f64, force: f64 },
+    ContactLostTooOften {
+        losses: u64,
+        retries: u64,
+    },
+    NoContact {
+        within: f64,
+    },
+    GuardTimeout {
+        within: f64,
+        force: f64,
+    },
     Control,
     Interrupted,
     Plant {
@@ -111,6 +134,7 @@ enum ReasonKind<'a> {
         joint: &'a str,
         measured: f64,
         limit: f64,
+        unit: &'a str,
     },
     EffortSaturated {
         joint: &'a str,
@@ -183,10 +207,16 @@ impl<'a> From<&'a StopReason> for ReasonJson<'a> {
                 lower: *lower,
                 upper: *upper,
             },
-            StopReason::JointVelocity { joint, measured, limit } => ReasonKind::JointVelocity {
+            StopReason::JointVelocity {
+                joint,
+                measured,
+                limit,
+                unit,
+            } => ReasonKind::JointVelocity {
                 joint,
                 measured: *measured,
                 limit: *limit,
+                unit,
             },
             StopReason::EffortSaturated { joint, effort, held } => ReasonKind::EffortSaturated {
                 joint,
