@@ -369,12 +369,13 @@ fn between_commands_the_arm_holds_or_pauses() {
     assert_eq!(paused[0], paused[1], "time passed between commands on a pipe");
 }
 
-/// A move that pushes the tool into the board (a move has no force limit) leaves the arm
-/// pressing past the always-on 100 N while it holds: the hold stops, the E060 shows when
-/// the next line arrives, pointing at that move, and the session goes on: `where` answers,
-/// and a `retreat` runs from where the arm rests.
+/// A move that pushes the tool into the board is stopped by the always-on 100 N contact
+/// limit while it runs (issue 11), with the hold on between commands: exactly one E060,
+/// pointing at that move, and the session goes on: `where` answers, and a `retreat` runs
+/// from where the arm rests. (A stop *while holding* goes through the same path; no
+/// script provokes one now that every command runs under the contact limit.)
 #[test]
-fn a_stop_while_holding_is_shown_at_the_next_line() {
+fn a_move_into_the_board_stops_and_the_session_goes_on_while_holding() {
     let dir = scratch("hold-stop");
     let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
         .args(["repl", "--hold-between-commands"])
@@ -401,8 +402,7 @@ fn a_stop_while_holding_is_shown_at_the_next_line() {
     let t = String::from_utf8(out.stdout).expect("utf-8");
     let stop = t
         .find("error[E060]: force limit 100 N exceeded")
-        .expect("no stop while holding");
-    assert!(t[stop..].contains("between commands"), "{t}");
+        .expect("no stop on the move into the board");
     assert!(
         t[stop..].contains("move linear to deep"),
         "the stop points elsewhere:\n{t}"
