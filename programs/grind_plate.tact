@@ -46,7 +46,7 @@ wipe in plate {
     policy case1
     limit force 60 N, tilt 8 deg
     ramp 0.5 s
-    on contact_lost retry 1
+    on contact_lost abort
 }
 
 retreat 30 mm speed 0.05 m/s

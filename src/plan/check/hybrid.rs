@@ -197,16 +197,29 @@ impl Checker<'_> {
         let settle = c.settle.as_ref().map_or(Ok(DEFAULT_SETTLE), |q| {
             self.non_negative(q.node, Dimension::Time, "a settle time")
         });
-        let on_contact_lost = match c.on_contact_lost.as_ref().map(|a| a.node) {
-            None | Some(ContactLost::Abort) => OnContactLost::Abort,
-            Some(ContactLost::Skip) => OnContactLost::Skip,
-            Some(ContactLost::Retry(n)) => OnContactLost::Retry { times: n },
+        // `retry N` would have to re-approach and resume the path; the runtime cannot do
+        // that safely yet (a lost tool plunges towards where the surface was), so the
+        // language refuses it rather than promising it (docs/errors.md, E073).
+        let on_contact_lost = match c.on_contact_lost.as_ref() {
+            None => Ok(OnContactLost::Abort),
+            Some(a) => match a.node {
+                ContactLost::Abort => Ok(OnContactLost::Abort),
+                ContactLost::Skip => Ok(OnContactLost::Skip),
+                ContactLost::Retry(_) => Err(self.error(
+                    Diagnostic::error(Code::E073, a.span, "`on contact_lost retry` is not available")
+                        .label("re-approaching and resuming the path is not implemented")
+                        .help(
+                            "write `on contact_lost skip` to end the step and go on, or `abort` (the default) to stop",
+                        ),
+                )),
+            },
         };
         let (force_clause, path_clause, speed) = self.hybrid_required(h, kind, &c, speed);
         let free_rotations = self.moments_free_of_orientation(orientation.as_ref().ok().copied().flatten(), &moment);
 
         let frame = frame?;
         let (speed, accel, policy, gains, ramp, settle) = (speed?, accel?, policy?, gains?, ramp?, settle?);
+        let on_contact_lost = on_contact_lost?;
         let (path_clause, force_span, orientation, limits) = (path_clause?, force_clause?, orientation?, limits?);
         force.checked()?;
         moment.checked()?;
