@@ -87,6 +87,44 @@ fn gains(cell: &Cell) -> String {
     g
 }
 
+/// A flat part wiped along its y axis through its centre: the whiteboard, the table-top
+/// board and the ball's plate differ only in these.
+struct Board {
+    /// `NAME at … rpy …`: the frame's name is the first word.
+    frame: &'static str,
+    /// `NAME box (…) m`.
+    workpiece: &'static str,
+    /// Joint angles, deg.
+    start: &'static str,
+    /// The wipe runs from y = −half to +half, m (as written).
+    half_length: &'static str,
+    /// The moment clause (empty for a tool without a face).
+    moments: &'static str,
+    tilt_limit: u32,
+}
+
+fn board_wipe(cell: &Cell, b: &Board) -> String {
+    let (policy, speed, dev, fr, gains) = (
+        cell.policy.name(),
+        cell.speed,
+        deviation(cell.mismatch),
+        friction_line(cell),
+        gains(cell),
+    );
+    let name = b.frame.split_whitespace().next().unwrap_or("board");
+    let (frame, workpiece, start, half, moments, tilt) =
+        (b.frame, b.workpiece, b.start, b.half_length, b.moments, b.tilt_limit);
+    format!(
+        "frame {frame}\n\
+         workpiece {workpiece} at {name} {{\n    friction {BOARD_MU}{dev}\n}}\n{fr}\
+         start joints {start} deg\n\
+         first = pose in {name} (0, -{half}, -0.01) m\n\
+         move linear to first speed 0.25 m/s\nzero sensor\n\
+         contact in {name} {{\n    approach +z speed 0.02 m/s\n    until force z >= 8 N within 3 s\n}}\n\
+         wipe in {name} {{\n    force z 10 N{moments}\n    path line to (0, {half}, 0) m\n    speed {speed} m/s\n    accel 5 m/s^2\n    policy {policy}\n    {gains}\n    limit force 40 N, tilt {tilt} deg\n    ramp 0.2 s\n    settle 0.5 s\n    on contact_lost abort\n}}\n"
+    )
+}
+
 fn scene_body(cell: &Cell) -> String {
     let policy = cell.policy.name();
     let speed = cell.speed;
@@ -95,34 +133,40 @@ fn scene_body(cell: &Cell) -> String {
     let gains = gains(cell);
     match cell.scene {
         // The seed's board (programs/wipe_whiteboard.tact): upright in front of the arm.
-        Scene::Whiteboard => format!(
-            "frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg\n\
-             workpiece whiteboard box (0.9, 1.2, 0.02) m at board {{\n    friction {BOARD_MU}{dev}\n}}\n{fr}\
-             start joints (0, 40, 85, 0, -35, 0) deg\n\
-             first = pose in board (0, -0.30, -0.01) m\n\
-             move linear to first speed 0.25 m/s\nzero sensor\n\
-             contact in board {{\n    approach +z speed 0.02 m/s\n    until force z >= 8 N within 3 s\n}}\n\
-             wipe in board {{\n    force z 10 N\n    moment x 0 Nm, y 0 Nm\n    path line to (0, 0.30, 0) m\n    speed {speed} m/s\n    accel 5 m/s^2\n    policy {policy}\n    {gains}\n    limit force 40 N, tilt 5 deg\n    ramp 0.2 s\n    settle 0.5 s\n    on contact_lost abort\n}}\n"
+        Scene::Whiteboard => board_wipe(
+            cell,
+            &Board {
+                frame: "board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg",
+                workpiece: "whiteboard box (0.9, 1.2, 0.02) m",
+                start: "(0, 40, 85, 0, -35, 0)",
+                half_length: "0.30",
+                moments: "\n    moment x 0 Nm, y 0 Nm",
+                tilt_limit: 5,
+            },
         ),
         // The same eraser on a table-top board, z pointing down into it.
-        Scene::Horizontal => format!(
-            "frame board at (0.60, 0, 0.15) m rpy (180, 0, 0) deg\n\
-             workpiece whiteboard box (0.6, 0.9, 0.02) m at board {{\n    friction {BOARD_MU}{dev}\n}}\n{fr}\
-             start joints (0, 35, 95, 0, 50, 0) deg\n\
-             first = pose in board (0, -0.25, -0.01) m\n\
-             move linear to first speed 0.25 m/s\nzero sensor\n\
-             contact in board {{\n    approach +z speed 0.02 m/s\n    until force z >= 8 N within 3 s\n}}\n\
-             wipe in board {{\n    force z 10 N\n    moment x 0 Nm, y 0 Nm\n    path line to (0, 0.25, 0) m\n    speed {speed} m/s\n    accel 5 m/s^2\n    policy {policy}\n    {gains}\n    limit force 40 N, tilt 5 deg\n    ramp 0.2 s\n    settle 0.5 s\n    on contact_lost abort\n}}\n"
+        Scene::Horizontal => board_wipe(
+            cell,
+            &Board {
+                frame: "board at (0.60, 0, 0.15) m rpy (180, 0, 0) deg",
+                workpiece: "whiteboard box (0.6, 0.9, 0.02) m",
+                start: "(0, 35, 95, 0, 50, 0)",
+                half_length: "0.25",
+                moments: "\n    moment x 0 Nm, y 0 Nm",
+                tilt_limit: 5,
+            },
         ),
         // A ball rolling-sliding on a plate: only the normal force is controlled.
-        Scene::Ball => format!(
-            "frame plate at (0.60, 0, 0.15) m rpy (180, 0, 0) deg\n\
-             workpiece plate box (0.6, 0.9, 0.02) m at plate {{\n    friction {BOARD_MU}{dev}\n}}\n{fr}\
-             start joints (0, 35, 95, 0, 50, 0) deg\n\
-             first = pose in plate (0, -0.25, -0.01) m\n\
-             move linear to first speed 0.25 m/s\nzero sensor\n\
-             contact in plate {{\n    approach +z speed 0.02 m/s\n    until force z >= 8 N within 3 s\n}}\n\
-             wipe in plate {{\n    force z 10 N\n    path line to (0, 0.25, 0) m\n    speed {speed} m/s\n    accel 5 m/s^2\n    policy {policy}\n    {gains}\n    limit force 40 N, tilt 45 deg\n    ramp 0.2 s\n    settle 0.5 s\n    on contact_lost abort\n}}\n"
+        Scene::Ball => board_wipe(
+            cell,
+            &Board {
+                frame: "plate at (0.60, 0, 0.15) m rpy (180, 0, 0) deg",
+                workpiece: "plate box (0.6, 0.9, 0.02) m",
+                start: "(0, 35, 95, 0, 50, 0)",
+                half_length: "0.25",
+                moments: "",
+                tilt_limit: 45,
+            },
         ),
         // programs/deburr_edge.tact's block, the file fed along its edge.
         Scene::Edge => format!(
