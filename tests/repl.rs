@@ -11,6 +11,19 @@ use tactus::diag::SourceFile;
 use tactus::plan::{from_pose, FsLoader, StepKind};
 use tactus::runtime::{RunOptions, Session};
 
+/// A REPL in `dir` reading piped commands, its transcript on a piped stdout (stderr
+/// inherited), no colours: for tests that type with pauses in between.
+fn spawn_repl(args: &[&str], dir: &Path) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args(args)
+        .current_dir(dir)
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("start tactus")
+}
+
 fn tactus(args: &[&str], dir: &Path, stdin: &str) -> std::process::Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
         .args(args)
@@ -329,14 +342,7 @@ fn between_commands_the_arm_holds_or_pauses() {
     let pause = std::time::Duration::from_millis(500);
     let run = |args: &[&str]| {
         let began = std::time::Instant::now();
-        let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
-            .args(args)
-            .current_dir(&dir)
-            .env("NO_COLOR", "1")
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .spawn()
-            .expect("start tactus");
+        let mut child = spawn_repl(args, &dir);
         let mut stdin = child.stdin.take().expect("stdin");
         writeln!(stdin, "where").expect("first where");
         std::thread::sleep(pause);
@@ -377,14 +383,7 @@ fn between_commands_the_arm_holds_or_pauses() {
 #[test]
 fn a_move_into_the_board_stops_and_the_session_goes_on_while_holding() {
     let dir = scratch("hold-stop");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
-        .args(["repl", "--hold-between-commands"])
-        .current_dir(&dir)
-        .env("NO_COLOR", "1")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("start tactus");
+    let mut child = spawn_repl(&["repl", "--hold-between-commands"], &dir);
     let mut stdin = child.stdin.take().expect("stdin");
     writeln!(
         stdin,
@@ -422,14 +421,7 @@ fn a_move_into_the_board_stops_and_the_session_goes_on_while_holding() {
 #[test]
 fn the_log_records_the_hold_between_commands() {
     let dir = scratch("hold-log");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
-        .args(["repl", "--hold-between-commands"])
-        .current_dir(&dir)
-        .env("NO_COLOR", "1")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("start tactus");
+    let mut child = spawn_repl(&["repl", "--hold-between-commands"], &dir);
     let mut stdin = child.stdin.take().expect("stdin");
     writeln!(stdin, "log start h.mcap").expect("log start");
     std::thread::sleep(std::time::Duration::from_millis(400));
