@@ -232,6 +232,14 @@ impl Checker<'_> {
         c.misplaced.map_or(Ok(()), Err)?;
 
         let rot = rpy_rotation(&orientation.map_or([0.0; 3], |(o, _)| o));
+        let switching = Switching::from_selected(force.selected(), moment.selected());
+        let (at, has_clause) = c.orientation.as_ref().map_or((h.frame.span, false), |o| (o.span, true));
+        let arrival = self.arrival_turn(
+            &frame,
+            frame.rotation * rot,
+            &switching,
+            (at, has_clause, kind.command()),
+        );
         let speed_span = c.speed.as_ref().map_or(h.frame.span, |q| q.span);
         let path = self.hybrid_path(
             (&h.frame.node, &frame),
@@ -241,11 +249,12 @@ impl Checker<'_> {
             rot,
             (speed, accel, speed_span),
         )?;
+        arrival?;
         Ok(HybridStep {
             kind,
             frame: h.frame.node.clone(),
             frame_pose: to_pose(&frame),
-            switching: Switching::from_selected(force.selected(), moment.selected()),
+            switching,
             force_ref: force.values(),
             moment_ref: moment.values(),
             orientation: to_pose(&Isometry3::from_parts(Translation3::identity(), rot)).quaternion,
