@@ -374,7 +374,18 @@ impl Checker<'_> {
         let accel = m.accel.as_ref().map_or(Ok(default_accel), |q| {
             self.positive_at_most(q, accel_dim, "an acceleration", max_accel)
         });
-        let (target, speed, accel) = (target?, speed?, accel?);
+        // A wrong speed or acceleration does not make the target unknown: the motion is
+        // still walked (at the default pace) and the cursor moved, so the commands after it
+        // are checked from where it ends, not from a position the arm never leaves.
+        let refused = speed.err().or(accel.err());
+        let target = target?;
+        let (speed, accel) = (speed.unwrap_or(default_speed), accel.unwrap_or(default_accel));
+        let step = self.move_to(m, target, (speed, accel), span)?;
+        refused.map_or(Ok(step), Err)
+    }
+
+    /// The checked `move` of [`Self::move_cmd`]: walked from the cursor, which it moves.
+    fn move_to(&mut self, m: &MoveCmd, target: PoseValue, (speed, accel): (f64, f64), span: Span) -> Checked<StepKind> {
         let (Some(robot), Some(tool)) = (&self.robot, &self.tool) else {
             return Err(self.arm_missing(Some(span)));
         };

@@ -457,3 +457,48 @@ fn a_straight_way_into_a_joint_range_names_the_joint() {
     assert!(diags[0].message.contains("`joint3`"), "{}", diags[0].message);
     assert!(diags[0].label.contains("its limit 150.0°"), "{}", diags[0].label);
 }
+
+/// A `move` whose speed has the wrong unit still has a known target: the commands after it
+/// are checked from there. (From where the arm was before it, the sanding job below got a
+/// second, false E048 on its raster.)
+#[test]
+fn a_move_with_a_wrong_speed_still_moves_the_cursor() {
+    let text = r#"task "sand a table top"
+robot rpy6 from "robots/rpy6.urdf"
+tool sander {
+    mass 0.8 kg
+    tcp (0, 0, 0.08) m
+    shape cylinder radius 0.04 m length 0.02 m
+}
+frame table at (0.55, 0.15, 0.20) m rpy (180, 0, 0) deg
+workpiece top box (0.4, 0.3, 0.03) m at table { friction 0.5 }
+friction 0.5
+home = joints (0, 40, 85, 0, -35, 0) deg
+above = pose in table (-0.08, -0.05, -0.04) m rpy (0, 0, 180) deg
+move to home speed 30 deg/s
+move to above speed 0.2 m/s
+zero sensor
+contact in table {
+    approach +z speed 0.01 m/s
+    until force z >= 5 N within 8 s
+}
+wipe in table {
+    force z 15 N
+    moment x 0 Nm, y 0 Nm
+    path raster size (0.16, 0.10) m pitch 0.03 m
+    speed 0.1 m/s
+    limit force 40 N, tilt 5 deg
+    orientation rpy (0, 0, 180) deg
+    ramp 0.3 s
+    settle 0.3 s
+}
+retreat 0.05 m speed 0.1 m/s
+move to home speed 30 deg/s
+expect rms force_error < 2 N
+"#;
+    let (plan, diags) = compiled(text);
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E020], "{diags:?}");
+    let fixed = compiled(&text.replace("speed 0.2 m/s", "speed 30 deg/s"));
+    assert!(fixed.1.is_empty(), "{:?}", fixed.1);
+}
