@@ -8,6 +8,7 @@
 //!   fuzz_stable -- --ignored --nocapture` runs one target (or all, without FUZZ_TARGET)
 //!   for that long; a panicking input is written to `fuzz/out/stable-TARGET/` and fails
 //!   the test; so is a slow one (over 2 s). fuzz/README.md has the runs.
+//! - `replay` (ignored): `FUZZ_TARGET=T FUZZ_REPLAY=PATH` times saved inputs again.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
 #[path = "../fuzz/src/targets.rs"]
@@ -251,4 +252,38 @@ fn fuzz() {
     }
     let _ = std::panic::take_hook();
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// `FUZZ_TARGET=repl FUZZ_REPLAY=fuzz/out/stable-repl/slow-15 cargo test --release --test
+/// fuzz_stable -- --ignored replay --nocapture`: one saved input (or every file of a
+/// folder) through its target again, timed, to tell a real finding from a starved machine.
+#[test]
+#[ignore = "a tool: FUZZ_TARGET=T FUZZ_REPLAY=PATH"]
+fn replay() {
+    let (Ok(name), Ok(path)) = (std::env::var("FUZZ_TARGET"), std::env::var("FUZZ_REPLAY")) else {
+        panic!("set FUZZ_TARGET and FUZZ_REPLAY");
+    };
+    let target = targets::ALL
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+        .unwrap_or_else(|| panic!("no target {name}"));
+    let path = PathBuf::from(path);
+    let mut files: Vec<PathBuf> = if path.is_dir() {
+        std::fs::read_dir(&path).unwrap().map(|e| e.unwrap().path()).collect()
+    } else {
+        vec![path]
+    };
+    files.sort();
+    for f in files {
+        let input = std::fs::read(&f).unwrap();
+        let t = Instant::now();
+        let result = std::panic::catch_unwind(|| target(&input));
+        eprintln!(
+            "{}: {} in {:?}",
+            f.display(),
+            if result.is_ok() { "ok" } else { "PANIC" },
+            t.elapsed()
+        );
+    }
 }
