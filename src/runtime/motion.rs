@@ -20,6 +20,12 @@ pub struct PressSample {
     pub command: Vector6<f64>,
 }
 
+/// How far from its goal a free motion may end (its profile and [`MOVE_SETTLE`] spent), m.
+/// The bundled programs' moves end within 0.1 mm; a stall against a part is centimetres.
+const ARRIVAL_POSITION: f64 = 0.003;
+/// The same for the TCP's orientation, rad (1°).
+const ARRIVAL_ROTATION: f64 = std::f64::consts::PI / 180.0;
+
 impl<P: Plant> Session<'_, P> {
     /// Hold the TCP where it is (orientation `orientation` in the world) and control the
     /// selected axes of `frame` to `wrench_ref` (ramped over 0.2 s) for `duration` seconds.
@@ -94,8 +100,28 @@ impl<P: Plant> Session<'_, P> {
                 .joint_tick(&state, &q_ref, &qd_ref, &qdd_ref, JOINT_KP, JOINT_KD)?;
             self.apply(&tau, &state, None)?;
         }
+        let goal_pose = self.ctrl.model.tip_pose(target) * self.tcp;
+        self.arrived(&goal_pose)?;
         self.hold = self.current_pose();
         Ok(StepOutcome::Done)
+    }
+
+    /// A free motion is done only where it was sent: after its profile and settling, the
+    /// TCP within [`ARRIVAL_POSITION`] and [`ARRIVAL_ROTATION`] of the goal. A move that
+    /// the tool or arm ran into something on (a workpiece the script placed in its way)
+    /// stalls there pressing below the force limit; without this it was reported done.
+    fn arrived(&mut self, goal: &Isometry3<f64>) -> Result<(), StopReason> {
+        let here = self.current_pose();
+        let distance = (here.translation.vector - goal.translation.vector).norm();
+        let turn = here.rotation.angle_to(&goal.rotation);
+        if distance <= ARRIVAL_POSITION && turn <= ARRIVAL_ROTATION {
+            return Ok(());
+        }
+        let force = self.applied_wrench(&UnitQuaternion::identity()).fixed_rows::<3>(0).norm();
+        Err(StopReason::TargetNotReached {
+            distance: distance.max(turn * ROTATION_LENGTH),
+            force,
+        })
     }
 
     /// Straight-line TCP move (position interpolated, orientation slerped).
@@ -130,6 +156,7 @@ impl<P: Plant> Session<'_, P> {
             let target = self.motion_target(pose, vel, acc);
             self.task_tick(&target)?;
         }
+        self.arrived(goal)?;
         self.hold = *goal;
         Ok(StepOutcome::Done)
     }

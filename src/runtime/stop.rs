@@ -42,6 +42,11 @@ pub enum StopReason {
     /// to the declared surface plus 20 mm, or its own `distance`. `force`: at the end, N.
     #[error("the approach went {:.1} mm, its bound, and the guard never held ({force:.1} N)", .distance * 1e3)]
     ApproachTooFar { distance: f64, force: f64 },
+    /// A free motion (`move`, `move linear`, `retreat`) ended, its time and settling
+    /// spent, this far (m) from its target, with `force` (N) on the tool: something is in
+    /// the way. A move is done only where it was sent.
+    #[error("the move ended {:.1} mm from its target ({force:.1} N on the tool): something is in its way", Num(.distance * 1e3))]
+    TargetNotReached { distance: f64, force: f64 },
     /// The controller refused to act (non-finite input, singular configuration, …).
     #[error("{0}")]
     Control(#[from] ControlError),
@@ -170,6 +175,9 @@ impl Stop {
             }
             StopReason::ApproachTooFar { .. } => {
                 "the surface is not where the frame declares it (an approach goes at most 20 mm past it); check the frame, or give `until … or distance >= D`".into()
+            }
+            StopReason::TargetNotReached { .. } => {
+                "the tool or the arm ran into something on the way (a workpiece?): go round it, e.g. `move linear` to a pose clear of the part first, or check the frames and the workpiece's size and placement".into()
             }
             StopReason::GuardTimeout { .. } => {
                 "the tool touched the part but the `until` condition did not hold; check its thresholds and `and` terms, or lengthen `within`".into()

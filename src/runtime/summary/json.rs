@@ -123,6 +123,10 @@ enum ReasonKind<'a> {
         distance: f64,
         force: f64,
     },
+    TargetNotReached {
+        distance: f64,
+        force: f64,
+    },
     Control,
     Interrupted,
     Plant {
@@ -198,6 +202,10 @@ impl<'a> From<&'a StopReason> for ReasonJson<'a> {
                 force: *force,
             },
             StopReason::ApproachTooFar { distance, force } => ReasonKind::ApproachTooFar {
+                distance: *distance,
+                force: *force,
+            },
+            StopReason::TargetNotReached { distance, force } => ReasonKind::TargetNotReached {
                 distance: *distance,
                 force: *force,
             },
