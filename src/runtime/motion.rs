@@ -117,7 +117,10 @@ impl<P: Plant> Session<'_, P> {
         if distance <= ARRIVAL_POSITION && turn <= ARRIVAL_ROTATION {
             return Ok(());
         }
-        let force = self.applied_wrench(&UnitQuaternion::identity()).fixed_rows::<3>(0).norm();
+        let force = self
+            .applied_wrench(&UnitQuaternion::identity())
+            .fixed_rows::<3>(0)
+            .norm();
         Err(StopReason::TargetNotReached {
             distance: distance.max(turn * ROTATION_LENGTH),
             force,
