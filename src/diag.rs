@@ -200,6 +200,7 @@ codes! {
     // supervision that the text can foresee
     E074 => "`zero sensor` while the tool is in contact",
     E075 => "a hybrid step would turn the tool in contact: it arrives turned from the step's orientation",
+    E076 => "a free motion would sweep the tool through a workpiece",
     // hardening: work bounded by design
     E090 => "a step would take longer than a step may",
     E091 => "the task would take longer than a run may",

@@ -284,17 +284,18 @@ fn a_hybrid_step_begun_in_the_air_searches_no_further_than_an_approach() {
     );
 }
 
-/// A free motion is done only where it was sent. A joint move whose tool runs into a
-/// plate's top face (the plate's box stands on its frame, up to 0.30 m, where the script's
-/// author thought it ended at 0.25 m) stalls about 49 mm short, pressing under the 100 N
-/// limit; it was reported done, and the next step's contact "fired" on the plate's top.
-/// Now the move stops with `target_not_reached`, naming the force on the tool.
+/// A free motion is done only where it was sent. The plate really stands 50 mm higher
+/// than the script declares (which the checker cannot know: the plan is edited after
+/// `check`), so the joint move to the edge runs the tool into its top face and stalls about
+/// 49 mm short, pressing under the 100 N limit: it was reported done, and the next step's
+/// contact "fired" on the plate's top. Now the move stops with `target_not_reached`, naming
+/// the force on the tool. (Declared where it really is, the checker refuses the move: E076.)
 #[test]
 fn a_move_that_runs_into_a_part_is_not_done() {
     let text = r#"task "deburr a plate edge at 45 deg"
 robot rpy6 from "robots/rpy6.urdf"
 tool burr { mass 0.5 kg; tcp (0, 0, 0.12) m; shape cylinder radius 0.004 m length 0.03 m }
-frame plate at (0.55, 0, 0.20) m
+frame plate at (0.55, 0, 0.25) m rpy (180, 0, 0) deg
 workpiece part box (0.2, 0.4, 0.1) m at plate { friction 0.3 }
 frame edge at (0.45, -0.15, 0.25) m rpy (0, 135, 0) deg
 home = joints (0, 40, 85, 0, -35, 0) deg
@@ -304,7 +305,11 @@ move to pose in edge (0, 0, -0.02) m speed 30 deg/s
     let src = SourceFile::new("plate_edge.tact", text);
     let (plan, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")));
     assert!(diags.iter().all(|d| !d.is_error()), "{}", render_all(&diags, &src));
-    let summary = tactus::runtime::run(&plan.unwrap(), RunOptions::default()).unwrap();
+    let mut plan = plan.unwrap();
+    let clear = tactus::runtime::run(&plan, RunOptions::default()).unwrap();
+    assert!(clear.stop.is_none(), "where declared, the part is not in the way");
+    plan.workpieces[0].actual.position[2] += 0.05;
+    let summary = tactus::runtime::run(&plan, RunOptions::default()).unwrap();
     let stop = summary.stop.as_ref().expect("the stalled move stops the run");
     let StopReason::TargetNotReached { distance, force } = stop.reason else {
         panic!("stopped on {}", stop.reason);

@@ -339,7 +339,7 @@ fn face_tilt_stiffness(shape: &ShapeSpec) -> (f64, f64) {
 }
 
 /// A workpiece as a fixed collider at its actual pose; returns it with that pose.
-fn workpiece_collider(w: &WorkpieceSpec) -> (Collider, Isometry3<f64>) {
+pub(super) fn workpiece_collider(w: &WorkpieceSpec) -> (Collider, Isometry3<f64>) {
     let actual = crate::plan::from_pose(&w.actual);
     if let ShapeSpec::Mesh(m) = &w.shape {
         return (mesh_collider(m, &actual, w.friction), actual);

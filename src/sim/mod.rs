@@ -7,6 +7,7 @@
 //! Joint torques are the only command. The F/T sensor sums the solver's contact impulses.
 
 mod build;
+pub mod clearance;
 mod convert;
 pub mod fault;
 mod inspect;

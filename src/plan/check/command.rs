@@ -3,6 +3,7 @@
 //! have moved stays, so later commands are checked from the last good position. `repeat`
 //! is unrolled: the plan holds every pass.
 
+use super::clearance::FreeMotion;
 use super::reach::{joint_vector, Asked, Leg, Place};
 use super::walk::Pace;
 use super::{cmp, sorted, suggest, Checker, Cursor, PoseValue};
@@ -400,12 +401,18 @@ impl Checker<'_> {
             span: m.speed.as_ref().map_or(m.target.span, |q| q.span),
             straight_move: true,
         };
+        let before = self.cursor;
+        let command = if m.linear { "move linear" } else { "move" };
+        let span = m.target.span;
         match (m.linear, target) {
             (false, PoseValue::Joints(q)) => {
+                let pose = robot.model.tip_pose(&q) * tcp;
+                let clear = self.joint_move_clear(before, &q, span);
                 self.cursor = Some(Cursor {
-                    pose: robot.model.tip_pose(&q) * tcp,
+                    pose,
                     q: Some(joint_vector(&q)),
                 });
+                clear?;
                 Ok(StepKind::MoveJoint {
                     target: q,
                     speed,
@@ -418,10 +425,14 @@ impl Checker<'_> {
                 // The way there is a straight line; the end is the given joints.
                 let leg = self.linear_leg(pose, place, speed, accel);
                 self.reach_motion(&[leg], Some(asked))?;
+                let clear = before.map_or(Ok(()), |b| {
+                    self.free_motion_clear(FreeMotion::Line { from: b.pose, to: pose }, span, command)
+                });
                 self.cursor = Some(Cursor {
                     pose,
                     q: Some(joint_vector(&q)),
                 });
+                clear?;
                 Ok(StepKind::MoveLinear {
                     target: to_pose(&pose),
                     speed,
@@ -431,6 +442,9 @@ impl Checker<'_> {
             (true, PoseValue::World(pose)) => {
                 let leg = self.linear_leg(pose, place, speed, accel);
                 self.reach_motion(&[leg], Some(asked))?;
+                if let Some(b) = before {
+                    self.free_motion_clear(FreeMotion::Line { from: b.pose, to: pose }, span, command)?;
+                }
                 Ok(StepKind::MoveLinear {
                     target: to_pose(&pose),
                     speed,
@@ -440,10 +454,12 @@ impl Checker<'_> {
             (false, PoseValue::World(pose)) => {
                 // `move to pose …`: the joints that put the tool there, then a joint move.
                 let q = self.joints_at(&pose, place)?;
+                let clear = self.joint_move_clear(before, &q, span);
                 self.cursor = Some(Cursor {
                     pose,
                     q: Some(joint_vector(&q)),
                 });
+                clear?;
                 Ok(StepKind::MoveJoint {
                     target: q,
                     speed,
@@ -452,6 +468,15 @@ impl Checker<'_> {
                 })
             }
         }
+    }
+
+    /// E076 for a joint move from the cursor's joints (when known) to `q`.
+    fn joint_move_clear(&mut self, before: Option<Cursor>, q: &[f64], span: Span) -> Checked<()> {
+        let Some(from) = before.and_then(|c| c.q) else {
+            return Ok(());
+        };
+        let from = &from.as_slice()[..q.len().min(from.len())];
+        self.free_motion_clear(FreeMotion::Joints { from, to: q }, span, "move")
     }
 
     /// A straight move from the cursor to `to`, timed as the runtime's `move linear` is.

@@ -11,6 +11,7 @@
 //! - [`crate::plan::path`]: the path geometry itself.
 
 mod arrival;
+mod clearance;
 mod command;
 mod decl;
 pub mod duration;
@@ -96,6 +97,8 @@ pub struct Checker<'a> {
     edge_frames: HashMap<String, f64>,
     poses: HashMap<String, (PoseValue, Span)>,
     workpieces: Vec<WorkpieceSpec>,
+    /// The tool and the parts as colliders, made at the first free motion (E076).
+    clearance: Option<crate::sim::clearance::Clearance>,
     friction: FrictionModel,
     policy: Policy,
     gains: Gains,
@@ -310,6 +313,7 @@ impl<'a> Checker<'a> {
             edge_frames: HashMap::new(),
             poses: HashMap::new(),
             workpieces: Vec::new(),
+            clearance: None,
             friction: FrictionModel::Fixed { mu: DEFAULT_FRICTION },
             policy: Policy::Case1,
             gains: Gains::default(),

@@ -502,3 +502,51 @@ expect rms force_error < 2 N
     let fixed = compiled(&text.replace("speed 0.2 m/s", "speed 30 deg/s"));
     assert!(fixed.1.is_empty(), "{:?}", fixed.1);
 }
+
+/// A joint move whose arc sweeps the tool through a workpiece is refused (E076): the
+/// plate's box stands on its frame up to 0.30 m, where the script's author thought its top
+/// was at 0.25 m; in the run the move stalled on it 49 mm short of its target. With the
+/// frame turned so the box hangs below its top face the script checks clean.
+#[test]
+fn a_free_motion_through_a_part_is_refused() {
+    let text = r#"task "deburr a plate edge at 45 deg"
+robot rpy6 from "robots/rpy6.urdf"
+tool burr {
+    mass 0.5 kg
+    tcp (0, 0, 0.12) m
+    shape cylinder radius 0.004 m length 0.03 m
+}
+// A plate on the table; its near top edge runs along y at x = 0.45, z = 0.25.
+frame plate at (0.55, 0, 0.20) m
+workpiece part box (0.2, 0.4, 0.1) m at plate { friction 0.3 }
+// The edge frame: origin on the edge, z into the part at 45 deg (down and forward).
+frame edge at (0.45, -0.15, 0.25) m rpy (0, 135, 0) deg
+home = joints (0, 40, 85, 0, -35, 0) deg
+move to home speed 30 deg/s
+move to pose in edge (0, 0, -0.02) m speed 30 deg/s
+zero sensor
+contact in edge {
+    approach +z speed 5 mm/s
+    until force z >= 4 N within 10 s
+}
+follow edge in edge {
+    edge from (0, 0, 0) m to (0, 0.3, 0) m
+    force z 10 N
+    speed 20 mm/s
+    limit force 30 N
+}
+retreat 30 mm speed 0.05 m/s
+move to home speed 30 deg/s
+expect rms force_error < 2 N
+"#;
+    let (plan, diags) = compiled(text);
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E076, Code::E076], "{diags:?}");
+    let fixed = text.replace(
+        "frame plate at (0.55, 0, 0.20) m",
+        "frame plate at (0.55, 0, 0.25) m rpy (180, 0, 0) deg",
+    );
+    let (plan, diags) = compiled(&fixed);
+    assert!(diags.is_empty(), "{diags:?}");
+    assert!(plan.is_some());
+}

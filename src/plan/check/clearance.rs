@@ -1,0 +1,106 @@
+//! Free motions clear of the parts (E076). A `move` or `move linear` that sweeps the tool
+//! through a declared workpiece cannot be run: the tool meets the part, the move stalls
+//! short of its target pressing on it, and the run stops (`target_not_reached`). The
+//! checker samples the tool along the motion — a joint move's arc (the joints interpolated
+//! as the runtime does), a linear move's straight line — against the parts as the
+//! simulator builds them ([`crate::sim::clearance`]).
+
+use super::walk::{interpolate, joint_vector};
+use super::Checker;
+use crate::diag::{Checked, Code, Diagnostic, Span};
+use crate::sim::clearance::Clearance;
+use nalgebra::Isometry3;
+
+/// How deep the tool may reach into a part on a free motion before it counts, m: contact
+/// at a motion's start (leaving a surface) and numerical touching are not collisions.
+const OVERLAP_TOLERANCE: f64 = 0.001;
+/// Largest joint step between two samples of a joint move, rad (1°).
+const JOINT_SAMPLE: f64 = std::f64::consts::PI / 180.0;
+/// Largest TCP step between two samples of a linear move, m.
+const LINE_SAMPLE: f64 = 0.002;
+/// Samples per motion at most (a 2 m line at 2 mm, a 180° joint move at 1° fit).
+const MAX_SAMPLES: usize = 1000;
+
+/// A free motion as the runtime interpolates it.
+pub(super) enum FreeMotion<'a> {
+    /// Joint space, from the cursor's joints to `to` (rad).
+    Joints { from: &'a [f64], to: &'a [f64] },
+    /// A straight TCP line (position interpolated, orientation slerped).
+    Line { from: Isometry3<f64>, to: Isometry3<f64> },
+}
+
+impl Checker<'_> {
+    /// E076 at `span` when the tool would pass through a workpiece on `motion`.
+    pub(super) fn free_motion_clear(&mut self, motion: FreeMotion<'_>, span: Span, command: &str) -> Checked<()> {
+        let Some((part, depth, at)) = self.first_overlap(motion) else {
+            return Ok(());
+        };
+        let name = self.workpieces[part].name.clone();
+        let p = at.translation.vector;
+        let arc = matches!(command, "move");
+        Err(self.error(
+            Diagnostic::error(Code::E076, span, format!("the tool passes through workpiece `{name}` on this `{command}`"))
+                .label(format!(
+                    "the TCP at ({:.3}, {:.3}, {:.3}) m in `world`, the tool {:.1} mm inside `{name}`",
+                    p.x,
+                    p.y,
+                    p.z,
+                    depth * 1e3
+                ))
+                .help(if arc {
+                    format!(
+                        "a joint move sweeps the tool along an arc, not a line: go round `{name}` (a `move linear` to a pose clear above it first), \
+                         or check where it stands — a workpiece's frame is on its surface, the part behind it along the frame's +z"
+                    )
+                } else {
+                    format!(
+                        "go round `{name}` (a pose clear of it first), or check where it stands — a workpiece's frame is on its surface, \
+                         the part behind it along the frame's +z"
+                    )
+                }),
+        ))
+    }
+
+    /// The first sample of `motion` (after its start) where the tool overlaps a part: the
+    /// part, the depth (m) and the TCP pose there.
+    fn first_overlap(&mut self, motion: FreeMotion<'_>) -> Option<(usize, f64, Isometry3<f64>)> {
+        let (Some(robot), Some(tool)) = (&self.robot, &self.tool) else {
+            return None;
+        };
+        if self.workpieces.is_empty() {
+            return None;
+        }
+        let tcp = crate::plan::from_pose(&tool.tcp);
+        let clearance = self
+            .clearance
+            .get_or_insert_with(|| Clearance::new(tool, &self.workpieces));
+        let (count, pose_at): (usize, Box<dyn Fn(f64) -> Isometry3<f64> + '_>) = match motion {
+            FreeMotion::Joints { from, to } => {
+                let span = from.iter().zip(to).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
+                let (a, b) = (joint_vector(from), joint_vector(to));
+                let n = robot.model.dof();
+                let model = &robot.model;
+                let pose = move |t: f64| {
+                    let q = a + (b - a) * t;
+                    model.tip_pose(&q.as_slice()[..n]) * tcp
+                };
+                ((span / JOINT_SAMPLE).ceil() as usize, Box::new(pose))
+            }
+            FreeMotion::Line { from, to } => {
+                let length = (to.translation.vector - from.translation.vector).norm();
+                let turn = from.rotation.angle_to(&to.rotation);
+                let steps = (length / LINE_SAMPLE).max(turn / JOINT_SAMPLE).ceil() as usize;
+                (steps, Box::new(move |t: f64| interpolate(&from, &to, t)))
+            }
+        };
+        let count = count.clamp(1, MAX_SAMPLES);
+        // The first sample is where the motion starts: leaving a surface is not a collision.
+        let hit = (1..=count).find_map(|k| {
+            let at = pose_at(k as f64 / count as f64);
+            clearance
+                .overlap(&at, OVERLAP_TOLERANCE)
+                .map(|(part, depth)| (part, depth, at))
+        });
+        hit
+    }
+}
