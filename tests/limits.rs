@@ -15,13 +15,42 @@ fn tactus(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-fn plan_of(script: &str) -> tactus::plan::Plan {
+fn compiled(script: &str, text: &str) -> (Option<tactus::plan::Plan>, Vec<tactus::diag::Diagnostic>) {
     let path = common::root().join(script);
-    let src = tactus::diag::SourceFile::new(script.to_string(), std::fs::read_to_string(&path).unwrap());
+    let src = tactus::diag::SourceFile::new(script.to_string(), text.to_string());
     let dir = path.parent().unwrap().to_path_buf();
     tactus::plan::compile(&src, &tactus::plan::FsLoader::new(dir))
+}
+
+/// The plan of `script`. One the checker refuses because its last command sweeps the tool
+/// through the board (E076: the run-time limit is the second line of defence, for a part
+/// that is not where the script says) is put together as the runtime would meet it: the
+/// commands compiled without the board, the board from the script without that command.
+fn plan_of(script: &str) -> tactus::plan::Plan {
+    let text = std::fs::read_to_string(common::root().join(script)).unwrap();
+    let (plan, diags) = compiled(script, &text);
+    if let Some(plan) = plan {
+        return plan;
+    }
+    assert!(diags.iter().all(|d| d.code == tactus::diag::Code::E076), "{diags:?}");
+    let lines: Vec<&str> = text.lines().collect();
+    let last = lines.iter().rposition(|l| l.starts_with("move")).unwrap();
+    let without_part: String = lines
+        .iter()
+        .filter(|l| !l.starts_with("workpiece"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let without_move: String = lines
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != last)
+        .map(|(_, l)| format!("{l}\n"))
+        .collect();
+    let mut plan = compiled(script, &without_part)
         .0
-        .expect("plan")
+        .expect("the commands without the board");
+    plan.workpieces = compiled(script, &without_move).0.expect("the board").workpieces;
+    plan
 }
 
 #[test]
@@ -40,7 +69,8 @@ fn a_move_or_retreat_into_a_surface_is_a_protective_stop() {
         );
         let out = tactus(&["run", script, "-q"]);
         let stdout = String::from_utf8_lossy(&out.stdout);
-        assert_eq!(out.status.code(), Some(3), "{script}: {stdout}");
+        let code = if command == "move linear" { 1 } else { 3 };
+        assert_eq!(out.status.code(), Some(code), "{script}: {stdout}");
         assert!(!stdout.contains("completed"), "{script}: {stdout}");
     }
 }

@@ -558,8 +558,8 @@ fn save_after_a_stopped_command_does_not_claim_a_clean_run() {
     let dir = scratch("save-stop");
     let session = "move linear to start speed 0.25 m/s\n\
          contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }\n\
-         deep = pose in board (0, -0.30, 0.03) m\n\
-         move linear to deep speed 0.02 m/s\n\
+         retreat 30 mm speed 0.05 m/s\n\
+         hold in board { force z 10 N; for 1 s }\n\
          retreat 40 mm speed 0.05 m/s\n\
          save after.tact\n\
          quit\n";
@@ -570,7 +570,7 @@ fn save_after_a_stopped_command_does_not_claim_a_clean_run() {
     let saved = t.lines().find(|l| l.starts_with("saved `after.tact`")).expect(&t);
     assert!(!saved.contains("checks clean"), "{saved}");
     assert!(saved.contains("may not run as the session did"), "{saved}");
-    assert!(saved.contains("move linear to deep"), "{saved}");
+    assert!(saved.contains("hold in board"), "{saved}");
     let out = tactus_in(&dir, &["repl"], "where\nsave clean.tact\nquit\n", Limits::default());
     assert!(text(&out.stdout).contains("it checks clean"), "{}", text(&out.stdout));
     let _ = std::fs::remove_dir_all(&dir);

@@ -375,13 +375,13 @@ fn between_commands_the_arm_holds_or_pauses() {
     assert_eq!(paused[0], paused[1], "time passed between commands on a pipe");
 }
 
-/// A move that pushes the tool into the board is stopped by the always-on 100 N contact
-/// limit while it runs (issue 11), with the hold on between commands: exactly one E060,
-/// pointing at that move, and the session goes on: `where` answers, and a `retreat` runs
-/// from where the arm rests. (A stop *while holding* goes through the same path; no
-/// script provokes one now that every command runs under the contact limit.)
+/// A command that stops the arm (a `hold` taken 30 mm off the board, where the contact it
+/// presses is lost at once), with the hold on between commands: exactly one E060, pointing
+/// at that command, and the session goes on: `where` answers, and a `retreat` runs from
+/// where the arm rests. (A move pushed into the board, which this test used, is refused by
+/// the checker now: E076.)
 #[test]
-fn a_move_into_the_board_stops_and_the_session_goes_on_while_holding() {
+fn a_stopped_command_and_the_session_goes_on_while_holding() {
     let dir = scratch("hold-stop");
     let mut child = spawn_repl(&["repl", "--hold-between-commands"], &dir);
     let mut stdin = child.stdin.take().expect("stdin");
@@ -389,8 +389,8 @@ fn a_move_into_the_board_stops_and_the_session_goes_on_while_holding() {
         stdin,
         "move linear to start speed 0.25 m/s\n\
          contact in board {{ approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }}\n\
-         deep = pose in board (0, -0.30, 0.03) m\n\
-         move linear to deep speed 0.02 m/s"
+         retreat 30 mm speed 0.05 m/s\n\
+         hold in board {{ force z 10 N; for 1 s }}"
     )
     .expect("commands");
     std::thread::sleep(std::time::Duration::from_millis(500));
@@ -400,12 +400,9 @@ fn a_move_into_the_board_stops_and_the_session_goes_on_while_holding() {
     assert_eq!(out.status.code(), Some(0));
     let t = String::from_utf8(out.stdout).expect("utf-8");
     let stop = t
-        .find("error[E060]: force limit 100 N exceeded")
-        .expect("no stop on the move into the board");
-    assert!(
-        t[stop..].contains("move linear to deep"),
-        "the stop points elsewhere:\n{t}"
-    );
+        .find("error[E060]: contact lost")
+        .expect("no stop on the hold in the air");
+    assert!(t[stop..].contains("hold in board"), "the stop points elsewhere:\n{t}");
     assert_eq!(
         t.matches("error[E060]").count(),
         1,

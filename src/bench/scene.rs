@@ -316,14 +316,22 @@ mod tests {
         // The scene before the stand-off was derived: 1 cm off the declared board. On the 2°
         // board without the offset the eraser's far edge was 1.3 mm inside the real board,
         // and with the 2 mm offset it cleared it by 0.7 mm, under the margin.
+        // The checker now refuses the first: its move to the stand-off sweeps the eraser
+        // into the board (E076).
         let old = |m| {
             let s = script(&cell(Scene::Whiteboard, m));
             let new = format!("(0, -0.30, -{:.4}) m", stand_off(0.30 + ERASER_HALF_WIDTH, 1.0));
             assert!(s.contains(&new));
-            tare_clearance(&s.replace(&new, "(0, -0.30, -0.01) m")).0
+            s.replace(&new, "(0, -0.30, -0.01) m")
         };
-        let (tilt2, tilt2off2) = (old(Mismatch::Tilt2), old(Mismatch::Tilt2Offset2));
-        assert!((tilt2 + 1.3e-3).abs() < 0.1e-3, "{tilt2}");
+        let source = crate::diag::SourceFile::new("scene.tact", old(Mismatch::Tilt2));
+        let (plan, diags) = crate::plan::compile(&source, &crate::bundled::loader());
+        assert!(plan.is_none());
+        assert!(
+            diags.iter().all(|d| d.code == crate::diag::Code::E076) && format!("{diags:?}").contains("1.3 mm inside"),
+            "{diags:?}"
+        );
+        let tilt2off2 = tare_clearance(&old(Mismatch::Tilt2Offset2)).0;
         assert!(tilt2off2 > 0.0 && tilt2off2 < MARGIN, "{tilt2off2}");
     }
 }

@@ -61,7 +61,7 @@ impl Checker<'_> {
         ))
     }
 
-    /// The first sample of `motion` (after its start) where the tool overlaps a part: the
+    /// The sample of `motion` (after its start) where the tool overlaps a part deepest: the
     /// part, the depth (m) and the TCP pose there.
     fn first_overlap(&mut self, motion: FreeMotion<'_>) -> Option<(usize, f64, Isometry3<f64>)> {
         let (Some(robot), Some(tool)) = (&self.robot, &self.tool) else {
@@ -95,12 +95,15 @@ impl Checker<'_> {
         };
         let count = count.clamp(1, MAX_SAMPLES);
         // The first sample is where the motion starts: leaving a surface is not a collision.
-        let hit = (1..=count).find_map(|k| {
-            let at = pose_at(k as f64 / count as f64);
-            clearance
-                .overlap(&at, OVERLAP_TOLERANCE)
-                .map(|(part, depth)| (part, depth, at))
-        });
+        // The deepest point of the sweep, so the message says how far into the part it goes.
+        let hit = (1..=count)
+            .filter_map(|k| {
+                let at = pose_at(k as f64 / count as f64);
+                clearance
+                    .overlap(&at, OVERLAP_TOLERANCE)
+                    .map(|(part, depth)| (part, depth, at))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
         hit
     }
 }
