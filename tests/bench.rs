@@ -359,6 +359,50 @@ fn one_cell_with_a_window_draws_its_mechanism() {
         t.windows(2).all(|w| (w[1] - w[0] - 1e-3).abs() < 1e-9),
         "every tick is kept"
     );
+    // Raibert–Craig's (I−S) filter strips the motion term's rows on the moment axes, and it
+    // has no model: it commands nothing of its own about x and y (docs/results.md §6).
+    let law_moment = |trace: &Value| -> f64 {
+        trace
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|s| {
+                s["law_moment"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|m| m.as_f64().unwrap().abs())
+            })
+            .fold(0.0, f64::max)
+    };
+    assert!(law_moment(&trace) < 1e-12, "{}", law_moment(&trace));
+    // The same law without the filter keeps Λ₀'s coupling rows there.
+    let coupled = "whiteboard-law_task_frozen_noff_coupled_vt_int-1.00-tilt1off2-damped-fixed-default";
+    let out = tactus(&[
+        "bench",
+        "policies",
+        "--policies",
+        "law_task_frozen_noff_coupled_vt_int",
+        "--speeds",
+        "1.0",
+        "--mismatch",
+        "tilt1off2",
+        "--loops",
+        "damped",
+        "--seeds",
+        "1",
+        "--cell",
+        coupled,
+        "--window",
+        "0.4,0.8",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let trace: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("cells").join(format!("{coupled}.trace"))).unwrap())
+            .unwrap();
+    assert!(law_moment(&trace) > 0.01, "{}", law_moment(&trace));
     let bad = tactus(&[
         "bench",
         "policies",

@@ -78,17 +78,39 @@ fn range(charts: &[&Chart], pick: impl Fn(&(f64, f64)) -> f64) -> (f64, f64) {
     crate::number::axis_range(values, false, 0.05)
 }
 
+/// `text` in lines of at most `width` characters, broken at spaces (a longer word stands alone).
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split(' ') {
+        match lines.last_mut() {
+            Some(line) if line.chars().count() + 1 + word.chars().count() <= width => {
+                line.push(' ');
+                line.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
+
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 fn draw<DB: DrawingBackend>(f: &Figure, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
     root.fill(&WHITE)?;
-    let (header, body) = root.split_vertically(70);
+    // A subtitle wider than the figure (a one-panel figure is 600 px) is wrapped, not cut.
+    let lines = wrap(
+        &f.subtitle,
+        (root.dim_in_pixel().0.saturating_sub(40) / 8).max(20) as usize,
+    );
+    let (header, body) = root.split_vertically(53 + 17 * lines.len().max(1) as u32);
     header.draw_text(
         &f.title,
         &(FONT, 24, FontStyle::Bold).into_font().color(&BLACK),
         (20, 8),
     )?;
-    header.draw_text(&f.subtitle, &(FONT, 15).into_font().color(&BLACK), (20, 42))?;
+    for (i, line) in lines.iter().enumerate() {
+        header.draw_text(line, &(FONT, 15).into_font().color(&BLACK), (20, 42 + 17 * i as i32))?;
+    }
     let rows = f.charts.len().div_ceil(f.columns);
     let areas = body.split_evenly((rows, f.columns));
     for (c, area) in f.charts.iter().zip(&areas) {
@@ -339,7 +361,8 @@ pub fn figs_8_9(dir: &Path, speed: f64, subtitle: &str, traces: &[(Policy, &[Tra
 
 /// One cell's mechanism around an event (`tactus bench policies --cell ID --window A,B`):
 /// the six joint torques, the tilting moments Mx, My against the face's capacity, the
-/// normal force and the tilt, over `window` (s since the hybrid step's first tick).
+/// moment the law itself commands on those axes (the term a filter removes), the normal
+/// force and the tilt, over `window` (s since the hybrid step's first tick).
 pub fn mechanism(
     dir: &Path,
     id: &str,
@@ -395,6 +418,14 @@ pub fn mechanism(
             ],
         ),
         chart(
+            "the law's own moment command besides the moment loop (F − S F_fm about x, y; Λ's coupling rows)",
+            "N·m",
+            vec![
+                signal("law Mx".into(), 0, series(&|t: &Trace| t.law_moment[0])),
+                signal("law My".into(), 1, series(&|t: &Trace| t.law_moment[1])),
+            ],
+        ),
+        chart(
             "normal force",
             "N",
             vec![signal("F_z".into(), 2, series(&|t: &Trace| t.force))],
@@ -411,5 +442,19 @@ pub fn mechanism(
         charts,
         columns: 1,
     };
-    render(dir, &format!("mechanism-{id}"), &figure, (1500, 1900))
+    render(dir, &format!("mechanism-{id}"), &figure, (1500, 2200))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_long_subtitle_wraps_at_spaces_and_keeps_every_word() {
+        assert_eq!(super::wrap("a bb ccc", 4), ["a bb", "ccc"]);
+        assert_eq!(super::wrap("tiny", 80), ["tiny"]);
+        // A word longer than the line stands alone rather than being cut.
+        assert_eq!(
+            super::wrap("x --cell=a-very-long-id y", 6),
+            ["x", "--cell=a-very-long-id", "y"]
+        );
+    }
 }

@@ -72,6 +72,14 @@ pub struct Trace {
     pub ref_speed: f64,
     /// The control input: joint torques, N·m.
     pub tau: [f64; 6],
+    /// The control wrench's rows about x and y (task frame) less the moment loop's own
+    /// command `S F_fm`: what the law itself commands on the moment axes, N·m. For a
+    /// task-space law without the `(I−S)` filter that is `Λ`'s coupling rows of its motion
+    /// term (plus `H` and `F̂_d` with the model); the filter makes it `H` alone (or zero
+    /// without the model), which is how a figure shows the term Raibert–Craig lacks. For a
+    /// joint-space law only the feed-forward is a task wrench (its joint PD is not).
+    #[serde(default)]
+    pub law_moment: [f64; 2],
 }
 
 #[derive(Default)]
@@ -192,6 +200,10 @@ impl Recorder for Probe {
                     tilt_deg: s.tilt.to_degrees(),
                     ref_speed,
                     tau,
+                    law_moment: [
+                        tick.control_wrench[3] - tick.force_command[3],
+                        tick.control_wrench[4] - tick.force_command[4],
+                    ],
                 });
             }
         }
