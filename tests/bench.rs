@@ -361,21 +361,17 @@ fn one_cell_with_a_window_draws_its_mechanism() {
     );
     // Raibert–Craig's (I−S) filter strips the motion term's rows on the moment axes, and it
     // has no model: it commands nothing of its own about x and y (docs/results.md §6).
-    let law_moment = |trace: &Value| -> f64 {
+    let law_moment = |trace: &Value, axis: usize| -> f64 {
         trace
             .as_array()
             .unwrap()
             .iter()
-            .flat_map(|s| {
-                s["law_moment"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|m| m.as_f64().unwrap().abs())
-            })
+            .map(|s| s["law_moment"][axis].as_f64().unwrap().abs())
             .fold(0.0, f64::max)
     };
-    assert!(law_moment(&trace) < 1e-12, "{}", law_moment(&trace));
+    for axis in 0..2 {
+        assert!(law_moment(&trace, axis) < 1e-12, "{}", law_moment(&trace, axis));
+    }
     // The same law without the filter keeps Λ₀'s coupling rows there.
     let coupled = "whiteboard-law_task_frozen_noff_coupled_vt_int-1.00-tilt1off2-damped-fixed-default";
     let out = tactus(&[
@@ -402,7 +398,9 @@ fn one_cell_with_a_window_draws_its_mechanism() {
     let trace: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("cells").join(format!("{coupled}.trace"))).unwrap())
             .unwrap();
-    assert!(law_moment(&trace) > 0.01, "{}", law_moment(&trace));
+    // About x, the eraser's narrow axis: Λ₀'s row coupling it to the wipe's acceleration
+    // (docs/results.md §6 measures up to 8 N·m at 0.2 m/s).
+    assert!(law_moment(&trace, 0) > 1.0, "{}", law_moment(&trace, 0));
     let bad = tactus(&[
         "bench",
         "policies",

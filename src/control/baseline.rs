@@ -493,6 +493,27 @@ mod tests {
         assert!((filtered.k_joint - expected).amax() < 1e-9 * expected.amax());
         assert!((filtered.k_joint - full.k_joint).amax() > 1e-3);
         assert_eq!(filtered.k_task, full.k_task);
+        // And the joint-space laws use them: the torques with and without the filter differ
+        // by `Jᵀ S X` alone — seen through `J⁻ᵀ`, nothing on the motion axes, something on
+        // the force and moment axes (the joint PD's coupling rows, and `S Λ Ẍ_r` with the
+        // model). Without this a law could ignore the switch and the gains test still pass.
+        let jt_inv = task.jc.fixed_view::<6, 6>(0, 0).transpose().try_inverse().unwrap();
+        for law in Law::all()
+            .into_iter()
+            .filter(|l| !l.filter && l.space == Space::Joint && !l.diagonal)
+        {
+            let on = Law { filter: true, ..law };
+            let (a, b) = (first_tick(law, &st), first_tick(on, &st));
+            assert_eq!(a.virtual_q, b.virtual_q, "{}: the same IK", law.systematic_name());
+            let w = jt_inv * (a.tau - b.tau).fixed_rows::<6>(0);
+            assert!(
+                motion.component_mul(&w).amax() < 1e-9 * (1.0 + w.amax()),
+                "{}: {w}",
+                law.systematic_name()
+            );
+            assert!(s.component_mul(&w).amax() > 1e-3, "{}: {w}", law.systematic_name());
+            assert_eq!(a.force_command, b.force_command);
+        }
     }
 
     #[test]
@@ -552,6 +573,21 @@ mod tests {
             );
             assert_eq!(a.force_command, b.force_command);
             assert!(!close(&a.tau, &b.tau, 1e-6));
+            // The motion loop on the force axis z: with them, nothing (the target moves with
+            // the tool: no error, the tool's own speed, no reference acceleration); without,
+            // the impedance towards the raw reference, `Ẍ_r + M⁻¹(C(Ẋ_r − Ẋ) + K(X_r − X))`.
+            let (_, _, jc, _, rt) = model_terms(&st);
+            let (xd, vel, acc) = (jc * st.qd, rt * t.velocity, rt * t.acceleration);
+            let g = &c.gains;
+            let expected =
+                acc[2] + (g.damping[2] * (vel[2] - xd[2]) + g.stiffness[2] * (z(&t.pose) - z(&b.pose))) / g.inertia[2];
+            assert!(a.xdd_po[2].abs() < 1e-9, "{}: {}", law.systematic_name(), a.xdd_po[2]);
+            assert!(
+                (b.xdd_po[2] - expected).abs() < 1e-9 * (1.0 + expected.abs()),
+                "{}: {} vs {expected}",
+                law.systematic_name(),
+                b.xdd_po[2]
+            );
         }
     }
 
