@@ -5,6 +5,7 @@ pub mod law;
 pub mod load;
 pub mod path;
 pub mod profile;
+pub mod shape;
 pub mod speed;
 pub mod step;
 

@@ -15,6 +15,7 @@ mod decl;
 pub mod duration;
 mod hybrid;
 mod mesh;
+mod parts;
 mod reach;
 #[cfg(test)]
 mod tests;
