@@ -184,7 +184,7 @@ codes! {
     E042 => "unknown gain, limit or metric",
     E043 => "clause not allowed in this command",
     E044 => "the first motion is linear but where the arm starts is not declared",
-    E045 => "motion near a singularity of the arm (a warning)",
+    E045 => "retired: motion near a singularity of the arm (E053 refuses it; never emitted)",
     E046 => "expectation on a metric no step of the script measures",
     E047 => "the arm would have to turn over to another branch on the way (a joint range or a jump)",
     E048 => "a motion takes a joint too close to its range",
@@ -193,6 +193,7 @@ codes! {
     E051 => "contradictory limits or an expectation that can never hold",
     E052 => "a tool centre point or shape far from any real tool (a warning: a unit slip?)",
     E053 => "a motion passes through a singularity of the arm",
+    E054 => "a motion needs more torque than a joint's effort limit leaves",
     // hardening: what the text itself cannot hold
     E070 => "invisible, confusable or control character outside a string or comment",
     E071 => "name too long",

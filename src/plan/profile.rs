@@ -73,6 +73,37 @@ impl Profile {
         Profile::new(length, self.asked, self.a)
     }
 
+    /// The same distance at another cruise speed and acceleration.
+    pub fn with_pace(&self, v: f64, a: f64) -> Self {
+        Profile::new(self.length, v, a)
+    }
+
+    /// The acceleration the profile is built with, m/s² (or rad/s²).
+    pub fn accel(&self) -> f64 {
+        self.a
+    }
+
+    /// The cruise speed asked for, m/s (or rad/s): reached only on a way long enough.
+    pub fn asked_speed(&self) -> f64 {
+        self.asked
+    }
+
+    /// Acceleration along the way when the distance `s` is covered: `a` while speeding up,
+    /// 0 at cruise, `−a` while braking ([`Profile::at`] read by distance). At the switch
+    /// points it takes the phase being entered.
+    pub fn accel_at_distance(&self, s: f64) -> f64 {
+        let ramp = 0.5 * self.a * self.t_acc * self.t_acc;
+        if s < 0.0 || s > self.length || self.length <= 0.0 {
+            0.0
+        } else if s < ramp {
+            self.a
+        } else if s >= self.length - ramp {
+            -self.a
+        } else {
+            0.0
+        }
+    }
+
     /// The distance the profile covers, m (or rad).
     pub fn length(&self) -> f64 {
         self.length

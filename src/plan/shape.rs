@@ -145,6 +145,20 @@ impl ToolSpec {
         }
     }
 
+    /// The tool as a payload of the flange: its mass, its centre and its inertia about the
+    /// centre (a solid of its shape), both in the flange frame. The runtime's controller and
+    /// the checker's torques carry the same tool.
+    pub fn payload(&self) -> (f64, nalgebra::Vector3<f64>, nalgebra::Matrix3<f64>) {
+        let pose = self.shape_pose();
+        let principal = self.shape.inertia(self.mass);
+        let r = pose.rotation.to_rotation_matrix().into_inner();
+        (
+            self.mass,
+            pose.translation.vector,
+            r * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::from(principal)) * r.transpose(),
+        )
+    }
+
     /// Pose of the tool's shape centre in the flange frame: the shape's +z face is centred on
     /// the TCP, so the centre lies half a depth behind it.
     pub fn shape_pose(&self) -> nalgebra::Isometry3<f64> {

@@ -33,14 +33,7 @@ pub use summary::{HybridMetrics, RunSummary, StepOutcome, StepReport};
 
 /// The tool as a payload of the tip link: mass, centre of mass and inertia about it.
 pub fn tool_payload(plan: &Plan) -> (f64, Vector3<f64>, Matrix3<f64>) {
-    let pose = plan.tool.shape_pose();
-    let principal = plan.tool.shape.inertia(plan.tool.mass);
-    let r = pose.rotation.to_rotation_matrix().into_inner();
-    (
-        plan.tool.mass,
-        pose.translation.vector,
-        r * Matrix3::from_diagonal(&Vector3::from(principal)) * r.transpose(),
-    )
+    plan.tool.payload()
 }
 
 #[derive(Clone, Copy, Debug, Default)]

@@ -3,6 +3,7 @@
 //! have moved stays, so later commands are checked from the last good position. `repeat`
 //! is unrolled: the plan holds every pass.
 
+use super::effort::{AccelKnob, MotionContext};
 use super::reach::{joint_vector, Asked, Leg, Place};
 use super::walk::Pace;
 use super::{cmp, sorted, suggest, Checker, Cursor, PoseValue};
@@ -185,7 +186,11 @@ impl Checker<'_> {
                     ItemKind::Hold(_) => HybridKind::Hold,
                     _ => HybridKind::FollowEdge,
                 };
-                StepKind::Hybrid(Box::new(self.hybrid(h, kind, span)?))
+                // The path is walked in `hybrid`; what the step presses with is read here.
+                self.memo.context = Some(self.hybrid_context(h));
+                let step = self.hybrid(h, kind, span);
+                self.memo.context = None;
+                StepKind::Hybrid(Box::new(step?))
             }
             ItemKind::Retreat(r) => {
                 self.require_arm(span)?;
@@ -391,8 +396,10 @@ impl Checker<'_> {
         };
         match (m.linear, target) {
             (false, PoseValue::Joints(q)) => {
+                let pose = robot.model.tip_pose(&q) * tcp;
+                self.joint_move_effort(&q, (speed, accel), (m.target.span, asked.span))?;
                 self.cursor = Some(Cursor {
-                    pose: robot.model.tip_pose(&q) * tcp,
+                    pose,
                     q: Some(joint_vector(&q)),
                 });
                 Ok(StepKind::MoveJoint {
@@ -406,6 +413,7 @@ impl Checker<'_> {
                 let pose = robot.model.tip_pose(&q) * tcp;
                 // The way there is a straight line; the end is the given joints.
                 let leg = self.linear_leg(pose, place, speed, accel);
+                self.memo.context = Some(MotionContext::free(AccelKnob::Clause));
                 self.reach_motion(&[leg], Some(asked))?;
                 self.cursor = Some(Cursor {
                     pose,
@@ -419,6 +427,7 @@ impl Checker<'_> {
             }
             (true, PoseValue::World(pose)) => {
                 let leg = self.linear_leg(pose, place, speed, accel);
+                self.memo.context = Some(MotionContext::free(AccelKnob::Clause));
                 self.reach_motion(&[leg], Some(asked))?;
                 Ok(StepKind::MoveLinear {
                     target: to_pose(&pose),
@@ -429,6 +438,7 @@ impl Checker<'_> {
             (false, PoseValue::World(pose)) => {
                 // `move to pose …`: the joints that put the tool there, then a joint move.
                 let q = self.joints_at(&pose, place)?;
+                self.joint_move_effort(&q, (speed, accel), (m.target.span, asked.span))?;
                 self.cursor = Some(Cursor {
                     pose,
                     q: Some(joint_vector(&q)),
@@ -587,6 +597,7 @@ impl Checker<'_> {
                 span: c.approach.as_ref().map_or(cmd.frame.span, |a| a.span),
                 straight_move: false,
             };
+            self.memo.context = Some(MotionContext::free(AccelKnob::WithSpeed));
             self.reach_motion(&[leg], Some(asked))?;
         }
         Ok(StepKind::Contact {
@@ -677,6 +688,7 @@ impl Checker<'_> {
                 span: r.speed.as_ref().map_or(r.distance.span, |q| q.span),
                 straight_move: false,
             };
+            self.memo.context = Some(MotionContext::free(AccelKnob::Fixed));
             self.reach_motion(&[leg], Some(asked))?;
         }
         Ok(StepKind::Retreat {

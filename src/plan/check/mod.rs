@@ -13,6 +13,7 @@
 mod command;
 mod decl;
 pub mod duration;
+mod effort;
 mod hybrid;
 mod mesh;
 mod parts;

@@ -3,7 +3,9 @@
 //! the start), which calls them in its order of declarations.
 
 use super::{rpy_rotation, Checker};
-use super::{MAX_DEVIATION_OFFSET, MAX_DEVIATION_TILT, MAX_TOOL_MASS, MAX_TOOL_SIZE, MAX_WORKPIECE_SIZE, MIN_PLAUSIBLE_TOOL};
+use super::{
+    MAX_DEVIATION_OFFSET, MAX_DEVIATION_TILT, MAX_TOOL_MASS, MAX_TOOL_SIZE, MAX_WORKPIECE_SIZE, MIN_PLAUSIBLE_TOOL,
+};
 use crate::diag::{Checked, Code, Diagnostic, Span};
 use crate::plan::step::*;
 use crate::syntax::ast::*;

@@ -10,15 +10,19 @@
 //! - E049: a joint faster than [`walk::VELOCITY_SHARE`] of its URDF limit at the
 //!   programmed speed, with the speed that passes;
 //! - E053: a motion through a singularity (det J changes sign), or too close to one;
-//! - E045 (warning): a solution near a singularity.
+//! - E054: a joint asked for more than [`super::effort::EFFORT_SHARE`] of its effort limit
+//!   (`effort`: the torque along the walk, and along a joint move's own profile).
+//!
+//! E045 (a warning near a singularity) is retired: at its threshold E053 refuses the motion.
 //!
 //! A fix is offered only after the checker has walked the motion with it: another start
-//! configuration (`move to joints (…) deg`), or the lower speed.
+//! configuration (`move to joints (…) deg`), or the lower speed or acceleration.
 //!
 //! The work is bounded by design: a motion walked before from the same joints and pose is
 //! not walked again (a `repeat` of the same moves costs one pass), and a plan may take at
 //! most [`MAX_REACH_SAMPLES`] IK samples (E050).
 
+use super::effort::{AccelKnob, Load, MotionContext};
 use super::walk::{self, Arm, Failure, Fastest, Pace, Sampled, Stretch, Walked};
 use super::{Checker, Cursor};
 use crate::diag::{Checked, Code, Diagnostic, Span};
@@ -77,6 +81,13 @@ pub(super) struct ReachMemo {
     pub exhausted: bool,
     /// Where the last motion that was refused was to end.
     failed_at: Option<Isometry3<f64>>,
+    /// The arm with the tool attached, for the torques (`Checker::loaded`).
+    pub loaded: Option<std::rc::Rc<RobotModel>>,
+    /// Joint moves whose torques were found clean (start, target, pace).
+    pub joint_moves: std::collections::HashSet<Vec<u64>>,
+    /// What the command about to hand over its motion knows of it (taken by the next
+    /// [`Checker::reach_motion`]).
+    pub context: Option<MotionContext>,
 }
 
 /// The same pose to within a micrometre and a microradian.
@@ -84,8 +95,13 @@ fn same_pose(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
     (a.translation.vector - b.translation.vector).norm() < 1e-6 && a.rotation.angle_to(&b.rotation) < 1e-6
 }
 
-/// The memo's key: every bit the walk depends on.
-fn key(from: &Isometry3<f64>, q: Option<&JointVector>, stretches: &[Stretch]) -> Vec<u64> {
+/// The memo's key: every bit the walk depends on (the wrench pressed with included).
+fn key(
+    from: &Isometry3<f64>,
+    q: Option<&JointVector>,
+    stretches: &[Stretch],
+    wrench: &nalgebra::Vector6<f64>,
+) -> Vec<u64> {
     let pose = |p: &Isometry3<f64>| {
         let (t, r) = (p.translation.vector, p.rotation.coords);
         [t.x, t.y, t.z, r.x, r.y, r.z, r.w]
@@ -107,6 +123,7 @@ fn key(from: &Isometry3<f64>, q: Option<&JointVector>, stretches: &[Stretch]) ->
         });
         k.extend(p.map(f64::to_bits));
     }
+    k.extend(wrench.iter().map(|v| v.to_bits()));
     k
 }
 
@@ -114,13 +131,19 @@ impl Checker<'_> {
     /// Walk a command's motion from the cursor, report what would stop it, and move the
     /// cursor (with its joint solution) to its end.
     pub(super) fn reach_motion(&mut self, legs: &[Leg], asked: Option<Asked>) -> Checked<()> {
-        let (Some(robot), Some(tool)) = (&self.robot, &self.tool) else {
+        let context = self.memo.context.take().unwrap_or_default();
+        let loaded = self.loaded();
+        let (Some(robot), Some(tool), Some(loaded)) = (&self.robot, &self.tool, loaded) else {
             return Err(self.arm_missing(legs.first().map(|l| l.place.span)));
         };
         let Some(last) = legs.last() else { return Ok(()) };
         let arm = Arm {
             model: &robot.model,
             tcp: from_pose(&tool.tcp),
+            load: Some(Load {
+                model: &loaded,
+                wrench: context.wrench,
+            }),
         };
         // After a motion that was refused, the arm never gets to where it was to end, so
         // the way from there is unknown: this motion is walked from its first point away
@@ -148,7 +171,7 @@ impl Checker<'_> {
             _ => (legs[0].to, None),
         };
         let stretches: Vec<Stretch> = legs.iter().map(|l| Stretch { to: l.to, pace: l.pace }).collect();
-        let memo_key = key(&from, q.as_ref(), &stretches);
+        let memo_key = key(&from, q.as_ref(), &stretches, &context.wrench);
         if let Some(end) = self.memo.clean.get(&memo_key) {
             self.cursor = Some(Cursor {
                 pose: last.to,
@@ -162,17 +185,11 @@ impl Checker<'_> {
             }
         }
         let budget = MAX_REACH_SAMPLES.saturating_sub(self.memo.samples);
-        let walked = walk::walk(arm, (from, q), &stretches, budget, true);
+        let walked = walk::walk(arm, (from, q), &stretches, budget);
         let failing = (!walked.clean()).then(|| (arm.model.clone(), arm.tcp));
         self.memo.samples += walked.samples;
-        if let Some((condition, at)) = walked.singular {
-            let leg = &legs[at.stretch];
-            self.singular(&leg.place, &at.at, condition, at.t < 1.0, &*leg.name);
-        }
         if walked.clean() {
-            if walked.singular.is_none() {
-                self.memo.clean.insert(memo_key, walked.end);
-            }
+            self.memo.clean.insert(memo_key, walked.end);
             self.cursor = Some(Cursor {
                 pose: last.to,
                 q: Some(walked.end),
@@ -183,11 +200,19 @@ impl Checker<'_> {
             return Ok(());
         };
         let fix = Fix {
-            arm: Arm { model: &model, tcp },
+            arm: Arm {
+                model: &model,
+                tcp,
+                load: Some(Load {
+                    model: &loaded,
+                    wrench: context.wrench,
+                }),
+            },
             from,
             q,
             stretches: &stretches,
             straight_move: asked.is_some_and(|a| a.straight_move),
+            accel: context.accel,
         };
         let proof = self.report_walk(&walked, legs, asked, &fix);
         self.memo.failed_at = Some(last.to);
@@ -201,11 +226,14 @@ impl Checker<'_> {
         let robot = self.robot.as_ref().map_or_else(String::new, |r| r.spec.name.clone());
         let joint_name = |i: usize| fix.arm.model.joints.get(i).map_or_else(String::new, |j| j.name.clone());
         let fastest = walked.fastest.filter(|f| f.ratio < 1.0);
-        let (failure, at, fastest) = match (&walked.failure, fastest) {
-            (Some((f, at)), _) => (Some(f), *at, None),
-            (None, Some(f)) => (None, f.at, Some(f)),
+        let heaviest = walked.heaviest.filter(|h| h.ratio < 1.0);
+        // A joint too fast first: its fix (a lower speed) lowers the torques too.
+        let (failure, at, fastest, heaviest) = match (&walked.failure, fastest, heaviest) {
+            (Some((f, at)), _, _) => (Some(f), *at, None, None),
+            (None, Some(f), _) => (None, f.at, Some(f), None),
+            (None, None, Some(h)) => (None, h.at, None, Some(h)),
             // Not reached: only a walk that is not clean is reported.
-            (None, None) => (Some(&Failure::Budget), walk_start(legs), None),
+            (None, None, None) => (Some(&Failure::Budget), walk_start(legs), None, None),
         };
         let leg = &legs[at.stretch];
         // Stopped by a joint on the way to a point no configuration reaches: the point is
@@ -292,9 +320,16 @@ impl Checker<'_> {
                 ))
                 .help(self.branch_help(fix, "the run would stop on the joint's range"))
             }
-            None => match fastest {
-                Some(f) => self.too_fast(&f, fix, asked, leg, (&what, &way, &point), &joint_name(f.joint)),
-                None => Diagnostic::error(Code::E039, leg.place.span, format!("{what} cannot be checked")),
+            None => match (fastest, heaviest) {
+                (Some(f), _) => self.too_fast(&f, fix, asked, leg, (&what, &way, &point), &joint_name(f.joint)),
+                (None, Some(h)) => self.too_heavy(
+                    &h,
+                    fix,
+                    leg,
+                    (&what, &way, &point),
+                    asked.map_or(leg.place.span, |a| a.span),
+                ),
+                (None, None) => Diagnostic::error(Code::E039, leg.place.span, format!("{what} cannot be checked")),
             },
         };
         self.error(d)
@@ -409,38 +444,6 @@ impl Checker<'_> {
             ),
         }
     }
-
-    /// The warning for a motion that passes near a singularity (E045).
-    fn singular(
-        &mut self,
-        place: &Place,
-        at: &Isometry3<f64>,
-        condition: f64,
-        on_the_way: bool,
-        name: &dyn Fn() -> String,
-    ) {
-        let robot = self.robot.as_ref().map_or_else(String::new, |r| r.spec.name.clone());
-        let what = if on_the_way {
-            format!("the way to {}", name())
-        } else {
-            name()
-        };
-        self.diags.warn(
-            Diagnostic::warning(
-                Code::E045,
-                place.span,
-                format!("{what} passes near a singularity of `{robot}`"),
-            )
-            .label(format!(
-                "at {}: Jacobian condition number {condition:.1e}",
-                coordinates(place, at)
-            ))
-            .help(
-                "near a singularity the arm loses stiffness and accuracy in some directions and its joints \
-                 move fast; keep the work away from where the arm is stretched out or two joint axes line up",
-            ),
-        );
-    }
 }
 
 /// The first sample of a motion, for a diagnostic that has no sample of its own.
@@ -453,13 +456,15 @@ fn walk_start(legs: &[Leg]) -> Sampled {
 }
 
 /// The motion a fix is tried on.
-struct Fix<'a> {
-    arm: Arm<'a>,
-    from: Isometry3<f64>,
-    q: Option<JointVector>,
-    stretches: &'a [Stretch],
+pub(super) struct Fix<'a> {
+    pub arm: Arm<'a>,
+    pub from: Isometry3<f64>,
+    pub q: Option<JointVector>,
+    pub stretches: &'a [Stretch],
     /// A `move linear`: a joint move to its end is a fix too.
-    straight_move: bool,
+    pub straight_move: bool,
+    /// How the motion's acceleration follows from the script (a fix's lower pace).
+    pub accel: AccelKnob,
 }
 
 impl Fix<'_> {
@@ -510,18 +515,16 @@ impl Fix<'_> {
             if v <= 0.0 {
                 return None;
             }
-            let slower: Vec<Stretch> = self
+            // The acceleration stays, but for an approach's, which follows its speed.
+            let a = self
                 .stretches
                 .iter()
-                .map(|s| Stretch {
-                    to: s.to,
-                    pace: s.pace.map(|p| Pace {
-                        profile: p.profile.with_speed(v),
-                        from: p.from,
-                    }),
-                })
-                .collect();
-            let w = walk::walk(self.arm, (self.from, self.q), &slower, MAX_REACH_SAMPLES, false);
+                .find_map(|s| s.pace)
+                .map_or(0.0, |p| match self.accel {
+                    AccelKnob::WithSpeed => v / crate::plan::profile::APPROACH_RAMP,
+                    _ => p.profile.accel(),
+                });
+            let w = walk::walk(self.arm, (self.from, self.q), &self.paced(v, a), MAX_REACH_SAMPLES);
             if w.clean() {
                 return Some(v);
             }
@@ -559,7 +562,7 @@ impl Fix<'_> {
                     Stretch { to, pace }
                 })
                 .collect();
-            walk::walk(self.arm, (self.from, self.q), &turned, MAX_REACH_SAMPLES, false).clean()
+            walk::walk(self.arm, (self.from, self.q), &turned, MAX_REACH_SAMPLES).clean()
         })
     }
 
@@ -587,7 +590,7 @@ impl Fix<'_> {
                 continue;
             }
             seen.push(q);
-            let w = walk::walk(self.arm, (self.from, Some(q)), self.stretches, MAX_REACH_SAMPLES, false);
+            let w = walk::walk(self.arm, (self.from, Some(q)), self.stretches, MAX_REACH_SAMPLES);
             if w.clean() {
                 return Some(q);
             }

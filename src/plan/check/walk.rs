@@ -9,10 +9,15 @@
 //! wrist that turns over between them is not missed. A pose the warm-started IK cannot
 //! hold but a cold one can is on another branch: the arm would have to turn over to get
 //! there ([`Failure::TurnOver`]), which is not the same fix as a pose out of reach.
+//!
+//! With the arm's dynamics ([`Arm::load`]) it also computes, at every sample, the joint
+//! accelerations `q̈ = J⁻¹ (Ẍ − J̇ q̇)` of the profile and the torque the motion needs
+//! (`super::effort`), which the run would stop on when a joint stays at its effort limit.
 
 // Joint-indexed loops read several per-joint vectors at once (q, q̇, the step, the limits).
 #![allow(clippy::needless_range_loop)]
 
+use super::effort::{self, Heaviest, Load};
 use crate::plan::profile::Profile;
 use crate::robot::dynamics::{manipulability, Jacobian, JointVector, MAX_DOF};
 use crate::robot::ik::{dls_step, pose_error, IkError, IkOptions};
@@ -23,7 +28,8 @@ use nalgebra::{Isometry3, Vector6};
 pub(super) const REACH_STEP: f64 = 0.02;
 /// Largest turn of the tool between two IK samples, rad (about 6°).
 pub(super) const REACH_TURN: f64 = 0.1;
-/// Jacobian condition number above which a solution counts as near a singularity (E045).
+/// Jacobian condition number up to which the walk takes the cheap bound of
+/// [`condition_number`] and above which it computes the exact one (an SVD).
 pub(super) const SINGULAR_CONDITION: f64 = 1e4;
 /// How close to its URDF range a planned motion may take a joint, rad (2°: four times
 /// the run's [`crate::robot::limits::JOINT_LIMIT_TOLERANCE`], room for the tracking error).
@@ -61,6 +67,8 @@ pub(super) struct Stretch {
 pub(super) struct Arm<'m> {
     pub model: &'m RobotModel,
     pub tcp: Isometry3<f64>,
+    /// What it carries and presses with, for the torques (`None`: kinematics only).
+    pub load: Option<Load<'m>>,
 }
 
 /// Where on the motion a sample is: its stretch, the fraction of it, the pose.
@@ -110,27 +118,28 @@ pub(super) struct Walked {
     pub failure: Option<(Failure, Sampled)>,
     /// The sample where a joint comes closest to (or goes beyond) its speed limit.
     pub fastest: Option<Fastest>,
-    /// The worst Jacobian condition number above [`SINGULAR_CONDITION`], when asked for.
-    pub singular: Option<(f64, Sampled)>,
+    /// The sample where a joint's torque comes closest to (or goes beyond) its share of
+    /// the effort limit (with [`Arm::load`]).
+    pub heaviest: Option<Heaviest>,
     pub samples: usize,
 }
 
 impl Walked {
-    /// Runs as planned: no failure, no joint too fast.
+    /// Runs as planned: no failure, no joint too fast, none short of torque.
     pub fn clean(&self) -> bool {
-        self.failure.is_none() && self.fastest.is_none_or(|f| f.ratio >= 1.0)
+        self.failure.is_none()
+            && self.fastest.is_none_or(|f| f.ratio >= 1.0)
+            && self.heaviest.is_none_or(|h| h.ratio >= 1.0)
     }
 }
 
 /// Walk `stretches` from the pose `from` with the joints at `q` (`None`: not known, the
-/// first sample is solved cold). At most `budget` samples; `condition`: look for
-/// singularities too.
+/// first sample is solved cold). At most `budget` samples.
 pub(super) fn walk(
     arm: Arm,
     (from, q): (Isometry3<f64>, Option<JointVector>),
     stretches: &[Stretch],
     budget: usize,
-    condition: bool,
 ) -> Walked {
     let model = arm.model;
     let n = model.dof().min(MAX_DOF);
@@ -138,7 +147,7 @@ pub(super) fn walk(
         end: q.unwrap_or_else(|| neutral(model)),
         failure: None,
         fastest: None,
-        singular: None,
+        heaviest: None,
         samples: 0,
     };
     let mut cold = q.is_none();
@@ -218,14 +227,14 @@ pub(super) fn walk(
                 out.failure = Some((Failure::Singular { condition: c, crossed }, sampled));
                 return out;
             }
-            if condition && c > SINGULAR_CONDITION && out.singular.is_none_or(|w| c > w.0) {
-                out.singular = Some((c, sampled));
-            }
+            // Not timed (the landing before a path, a hold): at rest, the static torque.
+            let (mut qd, mut xdd) = (JointVector::zeros(), Vector6::zeros());
             if let Some(pace) = stretch.pace {
                 let s = pace.from + t * length;
                 let v = pace.profile.speed_at_distance(s);
+                xdd = per_metre * pace.profile.accel_at_distance(s);
                 // At the sample: q̇ = J⁻¹ Ẋ; between samples: the secant Δq / Δt.
-                let qd = dls_step(&jac, &(per_metre * v), 1e-12).unwrap_or_else(JointVector::zeros);
+                qd = dls_step(&jac, &(per_metre * v), 1e-12).unwrap_or_else(JointVector::zeros);
                 let mean = 0.5 * (v + last_speed);
                 let dt = if mean > 1e-9 {
                     length / samples as f64 / mean
@@ -248,6 +257,20 @@ pub(super) fn walk(
                             at: sampled,
                         });
                     }
+                }
+            }
+            if let Some(load) = arm.load {
+                let mut worst = effort::at_sample(&load, (&next, &qd, &xdd), (&jac, &at), sampled);
+                // Where the motion starts or comes to rest the arm holds there, with no
+                // acceleration helping or hindering: the torque at rest too.
+                if qd.amax() == 0.0 && xdd.amax() > 0.0 {
+                    let rest = effort::at_sample(&load, (&next, &qd, &Vector6::zeros()), (&jac, &at), sampled);
+                    if rest.is_some_and(|r| worst.is_none_or(|w| r.ratio < w.ratio)) {
+                        worst = rest;
+                    }
+                }
+                if let Some(w) = worst.filter(|w| out.heaviest.is_none_or(|h| w.ratio < h.ratio)) {
+                    out.heaviest = Some(w);
                 }
             }
         }
@@ -404,6 +427,7 @@ mod tests {
         let arm = Arm {
             model: &model,
             tcp: Isometry3::translation(0.0, 0.0, 0.045),
+            load: None,
         };
         let q0 = joint_vector(&[0.3, 0.6, 1.2, 0.0, 0.05, 0.0]);
         let q1 = joint_vector(&[-0.3, 0.6, 1.2, 0.0, -0.05, 0.0]);
@@ -422,7 +446,6 @@ mod tests {
                 pace: Some(pace(0.25)),
             }],
             usize::MAX,
-            false,
         );
         let slow = walk(
             arm,
@@ -432,7 +455,6 @@ mod tests {
                 pace: Some(pace(0.001)),
             }],
             usize::MAX,
-            false,
         );
         // Joint 4 swings round (to its range, where the walk stops): at 0.25 m/s far
         // beyond its speed limit, at 1 mm/s not.
