@@ -115,6 +115,26 @@ fn a_violent_joint_move_is_refused_with_an_acceleration_that_runs() {
     assert_eq!(runs_to_the_end(&fixed), 0, "clipped with the suggested acceleration");
 }
 
+/// A hybrid step's torque includes what it presses with (`Jᵀ F`): a `hold` whose twisting
+/// moment target is 19.5 N·m needs `joint6`'s 20 N·m (beyond its 95 %) and is refused, with
+/// no speed to lower; at 5 N·m it checks clean. On main both checked clean.
+#[test]
+fn a_hold_that_twists_with_the_wrists_whole_torque_is_refused() {
+    let hold = |moment: f64| {
+        common::whiteboard_prelude("twist")
+            + &format!(
+                "contact in board {{ approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }}\n\
+                 hold in board {{ force z 10 N; moment x 0 Nm, y 0 Nm, z {moment} Nm; for 1 s }}\n"
+            )
+    };
+    let (d, shown) = effort_error(&hold(19.5));
+    assert!(d.message.contains("joint6"), "{shown}");
+    assert!(d.label.contains("press with the step's force"), "{shown}");
+    assert!(d.help.as_deref().unwrap_or("").contains("no speed helps"), "{shown}");
+    let (plan, diags, src) = compile(&hold(5.0));
+    assert!(plan.is_some(), "{}", render_all(&diags, &src));
+}
+
 /// E045 is documented as retired, and no script — the bundled programs, the new-user jobs,
 /// the hostile corpus — gets it; nothing in the source constructs it.
 #[test]

@@ -2,8 +2,9 @@
 //! tilted panels, a far-edge deburr, box lids, a window, three whiteboard strips, spiral
 //! sanding, each with and without `move to pose`): what `check` passes, the run can do.
 //! Every script either gets a kinematic diagnostic from the checker (reach, branch, joint
-//! range, joint speed, singularity, a turn in contact: E039, E047, E048, E049, E053, E075), or it runs in the
-//! simulator without stopping on a joint range, a joint speed, the reach or a singularity.
+//! range, joint speed, singularity, joint torque, a turn in contact: E039, E047, E048, E049, E053,
+//! E054, E075), or it runs in the simulator without stopping on a joint range, a joint speed,
+//! a joint's effort, the reach or a singularity.
 //! Several of these checked clean and then stopped on `joint4` before the checker walked
 //! each motion at its programmed speed.
 
@@ -12,7 +13,15 @@ mod common;
 use tactus::diag::{render_all, Code, SourceFile};
 use tactus::runtime::StopReason;
 
-const KINEMATIC: [Code; 6] = [Code::E039, Code::E047, Code::E048, Code::E049, Code::E053, Code::E075];
+const KINEMATIC: [Code; 7] = [
+    Code::E039,
+    Code::E047,
+    Code::E048,
+    Code::E049,
+    Code::E053,
+    Code::E054,
+    Code::E075,
+];
 
 #[test]
 fn what_check_passes_the_run_can_do() {
@@ -47,6 +56,7 @@ fn what_check_passes_the_run_can_do() {
                 stop.reason,
                 StopReason::JointLimit { .. }
                     | StopReason::JointVelocity { .. }
+                    | StopReason::EffortSaturated { .. }
                     | StopReason::OutOfReach { .. }
                     | StopReason::Control(_)
             );

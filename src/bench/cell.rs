@@ -86,7 +86,7 @@ pub fn run(cell: &Cell, trace_every: Option<usize>) -> Result<(CellResult, Vec<T
     let source = SourceFile::new(format!("{}.tact", cell.id()), scene::script(cell));
     let (plan, diags) = crate::plan::compile(&source, &crate::bundled::loader());
     let Some(plan) = plan else {
-        // The checker's kinematic walk (E047-E049, E053) refusing the scene at this speed is
+        // The checker's kinematic walk (E047-E049, E053, E054) refusing the scene at this speed is
         // a result: the arm cannot run the wipe that fast within its margins, which the run
         // would end in a joint limit. Any other error is the bench's own bug.
         if let Some(d) = diags.iter().find(|d| KINEMATIC.contains(&d.code)) {
@@ -150,12 +150,14 @@ pub fn run(cell: &Cell, trace_every: Option<usize>) -> Result<(CellResult, Vec<T
     ))
 }
 
-/// The checker's diagnostics that say the arm cannot run a motion (docs/errors.md).
-const KINEMATIC: [crate::diag::Code; 4] = [
+/// The checker's diagnostics that say the arm cannot run a motion (docs/errors.md): its
+/// joint ranges, speeds, singularities and (E054) torques.
+const KINEMATIC: [crate::diag::Code; 5] = [
     crate::diag::Code::E047,
     crate::diag::Code::E048,
     crate::diag::Code::E049,
     crate::diag::Code::E053,
+    crate::diag::Code::E054,
 ];
 
 /// A cell whose scene `check` refuses on a kinematic ground: stopped before it moved, the

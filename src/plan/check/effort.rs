@@ -420,8 +420,12 @@ impl Checker<'_> {
             } else {
                 ""
             }
-        ))
-        .with_secondary(speed_span, "the motion's speed");
+        ));
+        // A motion at rest (a `hold`, the landing before a path) has no speed to point at.
+        let d = match fix.pace() {
+            Some(_) => d.with_secondary(speed_span, "the motion's speed"),
+            None => d,
+        };
         let stop = "the run stops when a joint's torque stays at its limit for 0.25 s";
         let help = match fix.passing_pace(h) {
             Ok((v, a)) => {
@@ -454,9 +458,13 @@ impl Checker<'_> {
                 }
             }
             Err(true) => format!(
-                "no speed helps: the weight{} alone asks too much of `{}` here; use a lighter tool{}, or bring \
-                 the work nearer the robot's base or its shoulder; {stop}",
-                if pressing { " and the force" } else { "" },
+                "no speed helps: {} too much of `{}` here; use a lighter tool{}, or bring the work nearer the \
+                 robot's base or its shoulder; {stop}",
+                if pressing {
+                    "the weight and the force alone ask"
+                } else {
+                    "the weight alone asks"
+                },
                 j.name,
                 if pressing { ", press with less force" } else { "" }
             ),
