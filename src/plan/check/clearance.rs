@@ -95,12 +95,11 @@ impl Checker<'_> {
         };
         let count = count.clamp(1, MAX_SAMPLES);
         // The first sample is where the motion starts: leaving a surface is not a collision.
-        let hit = (1..=count).find_map(|k| {
+        (1..=count).find_map(|k| {
             let at = pose_at(k as f64 / count as f64);
             clearance
                 .overlap(&at, OVERLAP_TOLERANCE)
                 .map(|(part, depth)| (part, depth, at))
-        });
-        hit
+        })
     }
 }
