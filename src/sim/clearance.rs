@@ -25,6 +25,19 @@ impl Clearance {
         }
     }
 
+    /// How far the tool, its TCP at `tcp_pose` (world), is from the nearest part, m (0 where
+    /// they touch or overlap).
+    pub fn gap(&self, tcp_pose: &Isometry3<f64>) -> f64 {
+        let tool_pose = pose_to_glam(&(tcp_pose * pose_from_glam(self.tool.position())));
+        self.parts
+            .iter()
+            .map(|part| {
+                rapier3d_f64::parry::query::distance(&tool_pose, self.tool.shape(), part.position(), part.shape())
+                    .map_or(0.0, |d| d.distance)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// The part the tool, its TCP at `tcp_pose` (world), overlaps deepest, and by how much
     /// (m, > `tolerance`); `None` when it is clear of every part within `tolerance`.
     pub fn overlap(&self, tcp_pose: &Isometry3<f64>, tolerance: f64) -> Option<(usize, f64)> {

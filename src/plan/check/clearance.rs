@@ -74,7 +74,19 @@ impl Checker<'_> {
         let clearance = self
             .clearance
             .get_or_insert_with(|| Clearance::new(tool, &self.workpieces));
-        let (count, pose_at): (usize, Box<dyn Fn(f64) -> Isometry3<f64> + '_>) = match motion {
+        // The farthest a point of the tool is from the TCP (its +z face is centred on it).
+        let tool_size = tool.shape.largest() + tool.shape.depth();
+        // The farthest a point of the tool can be from any joint axis: the links' lengths,
+        // the TCP offset and the tool's size.
+        let reach = robot
+            .model
+            .joints
+            .iter()
+            .map(|j| j.origin.translation.vector.norm())
+            .sum::<f64>()
+            + tcp.translation.vector.norm()
+            + tool_size;
+        let (count, per_sample, pose_at): (usize, f64, Box<dyn Fn(f64) -> Isometry3<f64> + '_>) = match motion {
             FreeMotion::Joints { from, to } => {
                 let span = from.iter().zip(to).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
                 let (a, b) = (joint_vector(from), joint_vector(to));
@@ -84,26 +96,40 @@ impl Checker<'_> {
                     let q = a + (b - a) * t;
                     model.tip_pose(&q.as_slice()[..n]) * tcp
                 };
-                ((span / JOINT_SAMPLE).ceil() as usize, Box::new(pose))
+                let steps = ((span / JOINT_SAMPLE).ceil() as usize).clamp(1, MAX_SAMPLES);
+                // A point of the tool moves at most `reach` per radian of each joint.
+                let turned: f64 = from.iter().zip(to).map(|(a, b)| (b - a).abs()).sum();
+                (steps, turned * reach / steps as f64, Box::new(pose))
             }
             FreeMotion::Line { from, to } => {
                 let length = (to.translation.vector - from.translation.vector).norm();
                 let turn = from.rotation.angle_to(&to.rotation);
-                let steps = (length / LINE_SAMPLE).max(turn / JOINT_SAMPLE).ceil() as usize;
-                (steps, Box::new(move |t: f64| interpolate(&from, &to, t)))
+                let steps = ((length / LINE_SAMPLE).max(turn / JOINT_SAMPLE).ceil() as usize).clamp(1, MAX_SAMPLES);
+                // The TCP's step, and the tool's points turning about it.
+                let per_sample = (length + turn * tool_size) / steps as f64;
+                (steps, per_sample, Box::new(move |t: f64| interpolate(&from, &to, t)))
             }
         };
-        let count = count.clamp(1, MAX_SAMPLES);
         // The first sample is where the motion starts: leaving a surface is not a collision.
-        // The deepest point of the sweep, so the message says how far into the part it goes.
-        let hit = (1..=count)
-            .filter_map(|k| {
-                let at = pose_at(k as f64 / count as f64);
-                clearance
-                    .overlap(&at, OVERLAP_TOLERANCE)
-                    .map(|(part, depth)| (part, depth, at))
-            })
-            .max_by(|a, b| a.1.total_cmp(&b.1));
-        hit
+        // Conservative advancement: where the tool is `d` clear of every part, no sample
+        // closer than `d` along the sweep can touch one, so those are skipped. The deepest
+        // point of the sweep is kept, so the message says how far into the part it goes.
+        let mut deepest: Option<(usize, f64, Isometry3<f64>)> = None;
+        let mut k = 1;
+        while k <= count {
+            let at = pose_at(k as f64 / count as f64);
+            let gap = clearance.gap(&at);
+            if gap > OVERLAP_TOLERANCE {
+                k += ((gap / per_sample).floor() as usize).max(1);
+                continue;
+            }
+            if let Some((part, depth)) = clearance.overlap(&at, OVERLAP_TOLERANCE) {
+                if deepest.is_none_or(|d| depth > d.1) {
+                    deepest = Some((part, depth, at));
+                }
+            }
+            k += 1;
+        }
+        deepest
     }
 }

@@ -4,6 +4,7 @@
 //! is unrolled: the plan holds every pass.
 
 use super::clearance::FreeMotion;
+use super::effort::{AccelKnob, MotionContext};
 use super::reach::{joint_vector, Asked, Leg, Place};
 use super::walk::Pace;
 use super::{cmp, sorted, suggest, Checker, Cursor, PoseValue};
@@ -186,7 +187,11 @@ impl Checker<'_> {
                     ItemKind::Hold(_) => HybridKind::Hold,
                     _ => HybridKind::FollowEdge,
                 };
-                StepKind::Hybrid(Box::new(self.hybrid(h, kind, span)?))
+                // The path is walked in `hybrid`; what the step presses with is read here.
+                self.memo.context = Some(self.hybrid_context(h));
+                let step = self.hybrid(h, kind, span);
+                self.memo.context = None;
+                StepKind::Hybrid(Box::new(step?))
             }
             ItemKind::Retreat(r) => {
                 self.require_arm(span)?;
@@ -408,11 +413,14 @@ impl Checker<'_> {
             (false, PoseValue::Joints(q)) => {
                 let pose = robot.model.tip_pose(&q) * tcp;
                 let clear = self.joint_move_clear(before, &q, span);
+                // From the joints the cursor has, before it moves.
+                let effort = self.joint_move_effort(&q, (speed, accel), (span, asked.span));
                 self.cursor = Some(Cursor {
                     pose,
                     q: Some(joint_vector(&q)),
                 });
                 clear?;
+                effort?;
                 Ok(StepKind::MoveJoint {
                     target: q,
                     speed,
@@ -424,6 +432,7 @@ impl Checker<'_> {
                 let pose = robot.model.tip_pose(&q) * tcp;
                 // The way there is a straight line; the end is the given joints.
                 let leg = self.linear_leg(pose, place, speed, accel);
+                self.memo.context = Some(MotionContext::free(AccelKnob::Clause));
                 self.reach_motion(&[leg], Some(asked))?;
                 let clear = before.map_or(Ok(()), |b| {
                     self.free_motion_clear(FreeMotion::Line { from: b.pose, to: pose }, span, command)
@@ -441,6 +450,7 @@ impl Checker<'_> {
             }
             (true, PoseValue::World(pose)) => {
                 let leg = self.linear_leg(pose, place, speed, accel);
+                self.memo.context = Some(MotionContext::free(AccelKnob::Clause));
                 self.reach_motion(&[leg], Some(asked))?;
                 if let Some(b) = before {
                     self.free_motion_clear(FreeMotion::Line { from: b.pose, to: pose }, span, command)?;
@@ -455,11 +465,14 @@ impl Checker<'_> {
                 // `move to pose …`: the joints that put the tool there, then a joint move.
                 let q = self.joints_at(&pose, place)?;
                 let clear = self.joint_move_clear(before, &q, span);
+                // From the joints the cursor has, before it moves.
+                let effort = self.joint_move_effort(&q, (speed, accel), (span, asked.span));
                 self.cursor = Some(Cursor {
                     pose,
                     q: Some(joint_vector(&q)),
                 });
                 clear?;
+                effort?;
                 Ok(StepKind::MoveJoint {
                     target: q,
                     speed,
@@ -623,6 +636,7 @@ impl Checker<'_> {
                 span: c.approach.as_ref().map_or(cmd.frame.span, |a| a.span),
                 straight_move: false,
             };
+            self.memo.context = Some(MotionContext::free(AccelKnob::WithSpeed));
             self.reach_motion(&[leg], Some(asked))?;
         }
         Ok(StepKind::Contact {
@@ -713,6 +727,7 @@ impl Checker<'_> {
                 span: r.speed.as_ref().map_or(r.distance.span, |q| q.span),
                 straight_move: false,
             };
+            self.memo.context = Some(MotionContext::free(AccelKnob::Fixed));
             self.reach_motion(&[leg], Some(asked))?;
         }
         Ok(StepKind::Retreat {

@@ -15,8 +15,10 @@ mod clearance;
 mod command;
 mod decl;
 pub mod duration;
+mod effort;
 mod hybrid;
 mod mesh;
+mod parts;
 mod reach;
 #[cfg(test)]
 mod tests;
