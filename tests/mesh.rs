@@ -138,12 +138,11 @@ fn wipe_errors(plan: &Plan) -> (f64, f64) {
 
 /// Issue 16 item 5: sliding over 5 mm triangles (a seam every 2.5 mm on average along the
 /// path, diagonals crossing it) gives no force spikes at the seams: the force RMS error is
-/// within 20 % of the same wipe on the equivalent box (and so is the largest error).
+/// within 20 % of the same wipe on the equivalent box, and so is the largest error.
 ///
-/// NOT MET since contacts are fresh every step (the phantom-contact fix): the box's error
-/// fell from 0.047 to 0.031 N RMS while the mesh's stayed at 0.048-0.051 N, so the mesh is
-/// now about 55 % above the box (largest error 0.20 vs 0.13 N, 2 % of the 10 N target).
-/// Issue 16 item 5 stays open on this; the test holds the line at 2x until it is found.
+/// Before the seam filter (src/sim/seams.rs) the mesh's error was 55 % above the box's
+/// (RMS 0.048 vs 0.031 N, largest 0.20 vs 0.13 N): rapier solved four of the hundreds of
+/// seam points under the eraser, a different quadrilateral inside its face every few ticks.
 #[test]
 fn sliding_over_triangle_seams_feels_like_the_box() {
     let (a, b, depth) = (0.15, 0.20, 0.02);
@@ -171,11 +170,11 @@ fn sliding_over_triangle_seams_feels_like_the_box() {
     let (mesh_rms, mesh_max) = wipe_errors(&mesh_plan);
     eprintln!("force error on the box: RMS {box_rms:.4} N, max {box_max:.4} N; on the mesh: RMS {mesh_rms:.4} N, max {mesh_max:.4} N");
     assert!(
-        mesh_rms <= 2.0 * box_rms,
+        mesh_rms <= 1.2 * box_rms,
         "force RMS error {mesh_rms:.4} N on the mesh vs {box_rms:.4} N on the box"
     );
     assert!(
-        mesh_max <= 2.0 * box_max,
+        mesh_max <= 1.2 * box_max,
         "largest force error {mesh_max:.4} N on the mesh vs {box_max:.4} N on the box"
     );
 }

@@ -23,16 +23,6 @@ impl World {
             return Err(SimError::NoJoints);
         }
         let mut physics = physics_world(&config);
-        // A mesh workpiece touches the tool in one contact manifold per triangle, merged by
-        // rapier into clusters of at most four solved points per plane; with one solver
-        // iteration those clusters, rebuilt as the tool crosses triangle seams, leave a
-        // 1.1 N force spike on a 5 mm tessellation (0.15 N on the box); two iterations take
-        // it to the box's (tests/mesh.rs, the seam test). Boxes, cylinders and balls keep
-        // the configured count.
-        if plan.workpieces.iter().any(|w| matches!(w.shape, ShapeSpec::Mesh(_))) {
-            let p = &mut physics.integration_parameters;
-            p.num_solver_iterations = p.num_solver_iterations.max(MESH_SOLVER_ITERATIONS);
-        }
         let base = physics.insert_body(RigidBodyBuilder::fixed());
         let mut zero_pose = vec![Isometry3::identity(); n];
         model.body_poses(&vec![0.0; n], &mut zero_pose);
@@ -62,7 +52,17 @@ impl World {
                     actual,
                 )
             })
-            .collect();
+            .collect::<Vec<_>>();
+        // Contacts on a mesh as on the surface it tessellates (see `seams`).
+        let mut seams = super::seams::SeamFilter::default();
+        for (c, _, _) in &workpieces {
+            if let Some(mesh) = physics.colliders.get(*c).and_then(|c| c.shape().as_trimesh()) {
+                seams.add(mesh);
+            }
+        }
+        if !seams.is_empty() {
+            physics.narrow_phase.set_query_dispatcher(seams);
+        }
 
         // Until forward kinematics runs, rapier counts the root as a free joint (12 DOF)
         // and the degree-of-freedom offsets are wrong.
@@ -100,9 +100,6 @@ impl World {
         Ok(world)
     }
 }
-
-/// Fewest solver iterations in a scene with a mesh workpiece (see [`World::new`]).
-pub const MESH_SOLVER_ITERATIONS: usize = 2;
 
 /// The solver: fixed dt, Coulomb friction, and the felt's local contact softness.
 fn physics_world(config: &SimConfig) -> PhysicsWorld {

@@ -10,6 +10,7 @@ mod build;
 mod convert;
 pub mod fault;
 mod inspect;
+mod seams;
 pub mod sensor;
 
 pub use crate::plant::ContactReading;
