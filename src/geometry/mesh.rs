@@ -232,7 +232,7 @@ pub fn load(bytes: &[u8], path: &str) -> Result<(Mesh, Repairs), MeshError> {
 #[derive(Default)]
 pub(super) struct Welder {
     mesh: Mesh,
-    index: HashMap<[u64; 3], u32>,
+    index: HashMap<[u64; 3], u32, std::hash::BuildHasherDefault<CornerHasher>>,
     /// Triangles read from the file, degenerate ones included.
     pub(super) read: usize,
     degenerate: usize,
@@ -296,6 +296,34 @@ impl Welder {
     }
 }
 
+/// A fast hash of a corner's coordinate bits for the welder's map (FxHash's rotate and
+/// multiply, then a finaliser): the map's lookups were most of the load time of a
+/// 1 M-triangle STL (`tactus bench mesh`). Only lookups use it; the vertex numbering is the
+/// order of first appearance, whatever the hash.
+#[derive(Default)]
+pub(super) struct CornerHasher(u64);
+
+impl std::hash::Hasher for CornerHasher {
+    /// splitmix64's finaliser: a corner's bits come from f32 values, whose low 29 mantissa
+    /// bits are zero, and the map picks buckets by the low bits of the hash.
+    fn finish(&self) -> u64 {
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
 pub(super) fn too_many(n: usize) -> MeshError {
     MeshError::new(
         MeshErrorKind::TooMany,
@@ -343,8 +371,9 @@ pub(crate) fn runs(t: &[u32; 3], a: u32, b: u32) -> bool {
 fn orient(mesh: &mut Mesh, repairs: &mut Repairs) {
     let n = mesh.triangles.len();
     let uses = edge_uses(mesh);
-    // Neighbour across each manifold edge, and whether the two faces run it the same way.
-    let mut links: Vec<Vec<(u32, bool)>> = vec![Vec::new(); n];
+    // Neighbour across each manifold edge, and whether the two faces run it the same way: at
+    // most three per face (one per edge), kept in place rather than in a list per face.
+    let mut links: Vec<Links> = vec![Links::default(); n];
     for g in edge_groups(&uses) {
         match g.len() {
             1 => repairs.boundary_edges += 1,
@@ -369,7 +398,7 @@ fn orient(mesh: &mut Mesh, repairs: &mut Repairs) {
         queue.push_back(seed);
         while let Some(f) = queue.pop_front() {
             let ff = flip[f].unwrap_or(false);
-            for &(g, same) in &links[f] {
+            for &(g, same) in links[f].as_slice() {
                 let want = ff ^ same;
                 match flip[g as usize] {
                     None => {
@@ -383,7 +412,7 @@ fn orient(mesh: &mut Mesh, repairs: &mut Repairs) {
             }
         }
         // Closed piece: outward means positive volume (Σ a·(b×c) / 6 over its faces).
-        let closed = piece.iter().all(|&f| links[f].len() == 3);
+        let closed = piece.iter().all(|&f| links[f].len == 3);
         let turn_all = if closed {
             let volume: f64 = piece
                 .iter()
@@ -414,6 +443,26 @@ fn orient(mesh: &mut Mesh, repairs: &mut Repairs) {
         if *f == Some(true) {
             t.swap(1, 2);
         }
+    }
+}
+
+/// The faces across a face's manifold edges (a degenerate face sharing one edge twice with
+/// the same neighbour still has only three edges).
+#[derive(Clone, Copy, Default)]
+struct Links {
+    to: [(u32, bool); 3],
+    len: u8,
+}
+
+impl Links {
+    fn push(&mut self, link: (u32, bool)) {
+        if let Some(slot) = self.to.get_mut(usize::from(self.len)) {
+            *slot = link;
+            self.len += 1;
+        }
+    }
+    fn as_slice(&self) -> &[(u32, bool)] {
+        &self.to[..usize::from(self.len)]
     }
 }
 
