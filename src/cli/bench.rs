@@ -26,10 +26,24 @@ pub enum Bench {
         #[arg(long, default_value_t = 10_000, value_parser = count::<1_000_000>)]
         poses: usize,
     },
-    /// Physics step time and closed-loop real-time factor of `programs/wipe_whiteboard.tact`.
+    /// Physics step time and closed-loop real-time factor of `programs/wipe_whiteboard.tact`,
+    /// and the physics step of the same wipe on a box and on a large mesh of its size.
     Sim {
         /// Closed-loop repetitions of the whole task (the median is reported).
         #[arg(long, default_value_t = 5, value_parser = count::<100>)]
+        runs: usize,
+        /// Triangles of the mesh workpiece (about; 1,000 to 2,000,000).
+        #[arg(long, default_value_t = 100_000, value_parser = triangles)]
+        triangles: usize,
+    },
+    /// Load and validate a binary STL of a large part made on the fly (in a temporary
+    /// folder, removed after), and find its feature edges: median seconds.
+    Mesh {
+        /// Triangles of the generated part (about; 1,000 to 2,000,000).
+        #[arg(long, default_value_t = 1_000_000, value_parser = triangles)]
+        triangles: usize,
+        /// Timed repetitions (the median is reported).
+        #[arg(long, default_value_t = 3, value_parser = count::<100>)]
         runs: usize,
     },
     /// The seed's Table 1: every control law × speed × surface mismatch × force loop on the
@@ -77,14 +91,37 @@ pub fn run(b: Bench) -> u8 {
                 }
             }
         }
-        Bench::Sim { runs } => {
+        Bench::Sim { runs, triangles } => {
             sim_bench(runs.max(1));
-            0
+            report(super::mesh_bench::sim_mesh_bench(triangles))
         }
+        Bench::Mesh { triangles, runs } => report(super::mesh_bench::mesh_bench(triangles, runs.max(1))),
         Bench::Policies(args) => super::policies::run(&args),
         Bench::Tick { ticks } => {
             tick_bench(ticks.max(100));
             0
+        }
+    }
+}
+
+/// A triangle count a generated part may have (the checker's limit is 2,000,000).
+fn triangles(s: &str) -> Result<usize, String> {
+    match s.trim().replace('_', "").parse::<usize>() {
+        Ok(n) if (1_000..=crate::geometry::MAX_TRIANGLES).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "`{s}` is not a triangle count from 1000 to {}",
+            crate::geometry::MAX_TRIANGLES
+        )),
+    }
+}
+
+/// Exit status of a bench that may fail to set up its scene.
+fn report(r: Result<(), String>) -> u8 {
+    match r {
+        Ok(()) => 0,
+        Err(e) => {
+            tell!("error: {e}");
+            1
         }
     }
 }

@@ -12,6 +12,7 @@ macro_rules! tell {
 
 pub mod bench;
 mod mesh;
+pub mod mesh_bench;
 mod outputs;
 mod plot;
 mod policies;

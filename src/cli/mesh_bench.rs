@@ -1,0 +1,245 @@
+//! `tactus bench mesh` and the mesh half of `tactus bench sim` (issue 16, "Performance"):
+//! load and validate a large binary STL, find its feature edges, and step the physics with a
+//! large mesh workpiece beside the same scene with a box. The meshes are made on the fly (a
+//! slab whose every face is a fine grid, as CAD exports a remeshed part): the big STL is
+//! written to a temporary folder and removed, never committed.
+
+use crate::plant::{Observer, Plant};
+use std::time::Instant;
+
+/// The whiteboard validation scene (tests/sim.rs, tests/mesh.rs): the eraser wiping 0.2 m
+/// at 10 N on a 0.30 × 0.40 × 0.02 m board, `WORKPIECE` the board.
+const BOARD: &str = r#"task "bench"
+robot rpy6 from "robots/rpy6.urdf"
+tool eraser { mass 0.15 kg; tcp (0, 0, 0.045) m; shape box (0.12, 0.05, 0.03) m; compliance stiffness 20000 N/m damping 200 Ns/m }
+frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg
+WORKPIECE
+friction 0.35
+home = joints (0, 40, 85, 0, -35, 0) deg
+start = pose in board (0, -0.10, -0.02) m
+move to home speed 30 deg/s
+move linear to start speed 0.1 m/s
+zero sensor
+contact in board { approach +z speed 0.02 m/s; until force z >= 5 N within 5 s }
+wipe in board { force z 10 N; moment x 0 Nm, y 0 Nm; path line to (0, 0.10, 0) m; speed 0.1 m/s; accel 1 m/s^2 }
+"#;
+
+/// The board's size, m: the slab stands for it.
+const SLAB: [f64; 3] = [0.30, 0.40, 0.02];
+
+/// A closed slab `[-a, a] × [-b, b] × [0, depth]` (m) whose top and bottom are grids of
+/// `nx × ny` rectangles and whose sides are one row, each rectangle split along a diagonal
+/// (alternating), wound outward; z = 0 is the face a tool presses on, as on the box.
+/// `4 nx ny + 4 (nx + ny)` triangles.
+pub fn tessellated_slab(size: [f64; 3], nx: usize, ny: usize) -> Vec<[[f64; 3]; 3]> {
+    let (a, b, depth) = (0.5 * size[0], 0.5 * size[1], size[2]);
+    let xs: Vec<f64> = (0..=nx).map(|i| -a + 2.0 * a * i as f64 / nx as f64).collect();
+    let ys: Vec<f64> = (0..=ny).map(|j| -b + 2.0 * b * j as f64 / ny as f64).collect();
+    let zs = [0.0, depth];
+    let mut tris = Vec::with_capacity(4 * nx * ny + 4 * (nx + ny));
+    let mut grid = |us: &[f64], vs: &[f64], f: &dyn Fn(f64, f64) -> [f64; 3], outward: [f64; 3]| {
+        for i in 0..us.len() - 1 {
+            for j in 0..vs.len() - 1 {
+                let p = [
+                    f(us[i], vs[j]),
+                    f(us[i + 1], vs[j]),
+                    f(us[i + 1], vs[j + 1]),
+                    f(us[i], vs[j + 1]),
+                ];
+                let pair = if (i + j) % 2 == 0 {
+                    [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
+                } else {
+                    [[p[0], p[1], p[3]], [p[1], p[2], p[3]]]
+                };
+                for t in pair {
+                    let e1 = [t[1][0] - t[0][0], t[1][1] - t[0][1], t[1][2] - t[0][2]];
+                    let e2 = [t[2][0] - t[0][0], t[2][1] - t[0][1], t[2][2] - t[0][2]];
+                    let n = [
+                        e1[1] * e2[2] - e1[2] * e2[1],
+                        e1[2] * e2[0] - e1[0] * e2[2],
+                        e1[0] * e2[1] - e1[1] * e2[0],
+                    ];
+                    let d = n[0] * outward[0] + n[1] * outward[1] + n[2] * outward[2];
+                    tris.push(if d > 0.0 { t } else { [t[0], t[2], t[1]] });
+                }
+            }
+        }
+    };
+    grid(&xs, &ys, &|x, y| [x, y, 0.0], [0.0, 0.0, -1.0]);
+    grid(&xs, &ys, &|x, y| [x, y, depth], [0.0, 0.0, 1.0]);
+    grid(&xs, &zs, &|x, z| [x, -b, z], [0.0, -1.0, 0.0]);
+    grid(&xs, &zs, &|x, z| [x, b, z], [0.0, 1.0, 0.0]);
+    grid(&ys, &zs, &|y, z| [-a, y, z], [-1.0, 0.0, 0.0]);
+    grid(&ys, &zs, &|y, z| [a, y, z], [1.0, 0.0, 0.0]);
+    tris
+}
+
+/// Binary STL of the triangles (f32, as CAD exports; zero normals, which readers recompute).
+pub fn binary_stl(tris: &[[[f64; 3]; 3]]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(84 + 50 * tris.len());
+    out.extend([b' '; 80]);
+    out.extend(u32::try_from(tris.len()).unwrap_or(u32::MAX).to_le_bytes());
+    for t in tris {
+        out.extend([0u8; 12]);
+        for v in t {
+            for x in v {
+                out.extend((*x as f32).to_le_bytes());
+            }
+        }
+        out.extend([0u8; 2]);
+    }
+    out
+}
+
+/// A grid of about `triangles` on the slab (rectangles about as wide as long).
+fn slab_grid(triangles: usize) -> (usize, usize) {
+    let ratio = SLAB[1] / SLAB[0];
+    let nx = ((triangles as f64 / 4.0 / ratio).sqrt().round() as usize).max(1);
+    let ny = ((nx as f64 * ratio).round() as usize).max(1);
+    (nx, ny)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// Load and validate (read, parse, weld, clean, orient: what `tactus check` does to a mesh)
+/// and find the feature edges of a binary STL of about `triangles` triangles, `runs` times.
+pub fn mesh_bench(triangles: usize, runs: usize) -> Result<(), String> {
+    let (nx, ny) = slab_grid(triangles);
+    let stl = binary_stl(&tessellated_slab(SLAB, nx, ny));
+    let dir = std::env::temp_dir().join(format!("tactus-bench-mesh-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let path = dir.join("slab.stl");
+    let written = std::fs::write(&path, &stl).map_err(|e| format!("{}: {e}", path.display()));
+    let result = written.and_then(|()| time_mesh(&path, runs));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (n, edges, load, extract) = result?;
+    say!(
+        "mesh: binary STL of {n} triangles ({:.1} MB, a {nx} × {ny} grid on each face of a slab), {runs} run(s)",
+        stl.len() as f64 / 1e6
+    );
+    say!("  load and validate (read, parse, weld, orient): median {load:.3} s (goal ≤ 1 s)");
+    say!("  feature edges at 30°: {edges} edges, median {extract:.3} s (goal ≤ 1 s)");
+    Ok(())
+}
+
+/// Triangles kept, feature edges, and the median load and edge times, s.
+fn time_mesh(path: &std::path::Path, runs: usize) -> Result<(usize, usize, f64, f64), String> {
+    let (mut loads, mut extracts) = (Vec::new(), Vec::new());
+    let (mut n, mut edges) = (0, 0);
+    for _ in 0..runs {
+        let t = Instant::now();
+        let bytes = crate::io::read_capped(path, crate::geometry::MAX_MESH_BYTES).map_err(|e| e.reason)?;
+        let (mesh, _repairs) = crate::geometry::load(&bytes, "slab.stl").map_err(|e| e.to_string())?;
+        loads.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        edges = crate::geometry::feature_edges(&mesh, crate::geometry::DEFAULT_SHARP_DEG).len();
+        extracts.push(t.elapsed().as_secs_f64());
+        n = mesh.triangles.len();
+    }
+    Ok((n, edges, median(loads), median(extracts)))
+}
+
+/// The physics plant with each step timed, and whether the tool touched after it.
+struct Timed {
+    world: crate::sim::World,
+    steps: Vec<(f64, bool)>,
+}
+
+impl Plant for Timed {
+    type Error = crate::sim::SimError;
+    fn reading(&self) -> crate::plant::ArmReading {
+        self.world.reading()
+    }
+    fn time(&self) -> f64 {
+        self.world.time()
+    }
+    fn period(&self) -> f64 {
+        self.world.period()
+    }
+    fn command(&mut self, tau: &crate::robot::dynamics::JointVector) {
+        self.world.command(tau);
+    }
+    fn next_tick(&mut self) -> Result<(), Self::Error> {
+        let t = Instant::now();
+        let r = self.world.next_tick();
+        let dt = t.elapsed().as_secs_f64() * 1e6;
+        self.steps.push((dt, self.world.contact().touching()));
+        r
+    }
+    fn observer(&self) -> Option<&dyn Observer> {
+        Some(&self.world)
+    }
+    fn sensor_sequence(&self) -> Option<u64> {
+        self.world.sensor_sequence()
+    }
+    fn cycle_time(&self) -> Option<f64> {
+        self.world.cycle_time()
+    }
+    fn engage_brakes(&mut self) {
+        self.world.engage_brakes();
+    }
+}
+
+/// Median physics step, µs, out of contact and in contact, over the whole wipe of `plan`,
+/// and the wipe's force RMS error, N.
+fn step_times(plan: &crate::plan::Plan) -> Result<(f64, f64, f64), String> {
+    let options = crate::runtime::RunOptions::default();
+    let q0 = crate::runtime::initial_q(plan, &plan.robot.model);
+    let world = crate::sim::World::new(plan, &q0, options.sim).map_err(|e| e.to_string())?;
+    let mut session = crate::runtime::Session::new(
+        plan,
+        Timed {
+            world,
+            steps: Vec::new(),
+        },
+        options,
+    );
+    session.steps(&plan.steps).map_err(|s| s.diagnostic().message)?;
+    let rms = session
+        .reports()
+        .iter()
+        .find_map(|r| r.metrics.as_ref())
+        .map_or(f64::NAN, |m| m.rms_error());
+    let steps = &session.plant().steps;
+    let free = median(steps.iter().filter(|s| !s.1).map(|s| s.0).collect());
+    let touching = median(steps.iter().filter(|s| s.1).map(|s| s.0).collect());
+    Ok((free, touching, rms))
+}
+
+/// The wipe on the box and on a slab of about `triangles` triangles of the same size: the
+/// physics step's median time in and out of contact (the goal: the mesh's ≤ 1.5× the box's).
+pub fn sim_mesh_bench(triangles: usize) -> Result<(), String> {
+    let compile = |workpiece: &str, loader: &crate::plan::MemoryLoader| {
+        let src = crate::diag::SourceFile::new("bench.tact", BOARD.replace("WORKPIECE", workpiece));
+        let (plan, diags) = crate::plan::compile(&src, loader);
+        plan.ok_or_else(|| crate::diag::render_all(&diags, &src))
+    };
+    let (nx, ny) = slab_grid(triangles);
+    let slab = tessellated_slab(SLAB, nx, ny);
+    let n = slab.len();
+    let loader = crate::bundled::loader().with_bytes("slab.stl", binary_stl(&slab));
+    let board = compile(
+        "workpiece whiteboard box (0.30, 0.40, 0.02) m at board { friction 0.35 }",
+        &loader,
+    )?;
+    let part = compile(
+        "workpiece whiteboard mesh \"slab.stl\" units m at board { friction 0.35 }",
+        &loader,
+    )?;
+    let (box_free, box_touch, box_rms) = step_times(&board)?;
+    let (mesh_free, mesh_touch, mesh_rms) = step_times(&part)?;
+    say!("physics step, the whiteboard wipe (0.2 m at 10 N) on a box and on a {n}-triangle slab of its size:");
+    say!(
+        "  out of contact: box {box_free:.1} µs, mesh {mesh_free:.1} µs ({:.2}×)",
+        mesh_free / box_free
+    );
+    say!(
+        "  in contact:     box {box_touch:.1} µs, mesh {mesh_touch:.1} µs ({:.2}×; goal ≤ 1.5×)",
+        mesh_touch / box_touch
+    );
+    say!("  wipe force RMS error: box {box_rms:.4} N, mesh {mesh_rms:.4} N");
+    Ok(())
+}
