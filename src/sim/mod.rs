@@ -11,6 +11,7 @@ pub mod clearance;
 mod convert;
 pub mod fault;
 mod inspect;
+mod seams;
 pub mod sensor;
 
 pub use crate::plant::ContactReading;
