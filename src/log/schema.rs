@@ -62,11 +62,12 @@ impl Twist {
 
 /// The derived encoders of the nested messages [`Vec3`], [`Wrench`] and [`Twist`], named as
 /// they are so the schemas keep their names (`vec3.Vec3`, `wrench.Wrench`, …). The derive
-/// writes a nested message into a fresh, growing `Vec` to learn its length: for
-/// `/controller` that is 18 allocations a tick on the writer thread, a tenth of its time.
-/// The types above encode through these instead, but put the length first (it is known:
-/// `encoded_len`) and the fields straight into the message's buffer: the same bytes and
-/// schemas (tests below), without the allocations (docs/performance.md, logging).
+/// writes a nested message into a fresh, growing `Vec` to learn its length (18 allocations
+/// a tick for `/controller`) and recounts the lengths of nested fields at every level. The
+/// types above keep the twins' schemas but write their bytes themselves: the derive writes
+/// every field, zero or not, each `f64` as a tag byte and 8 little-endian bytes, so these
+/// messages have a fixed size ([`VEC3_LEN`], [`PAIR_LEN`]) and their bytes are the twins'
+/// (tests below; docs/performance.md, logging).
 mod derived {
     #[derive(foxglove::Encode)]
     pub struct Vec3 {
@@ -88,11 +89,37 @@ mod derived {
     }
 }
 
-/// `ProtobufField` for a nested message type `$t` through its derived twin `$d`, built by
-/// `$to`: the schema methods are the twin's; `write` prefixes the length, then lets the
-/// twin's top-level encoder (no length prefix, no buffer of its own) write the fields.
+/// Protobuf wire types (protobuf.dev, "Message structure").
+const FIXED64: u8 = 1;
+const LENGTH_DELIMITED: u8 = 2;
+/// A [`Vec3`]'s fields: three tagged doubles.
+const VEC3_LEN: usize = 3 * (1 + 8);
+/// A [`Wrench`]'s or [`Twist`]'s fields: two tagged, length-prefixed [`Vec3`]s (the length,
+/// 27, is one varint byte).
+const PAIR_LEN: usize = 2 * (1 + 1 + VEC3_LEN);
+
+/// A [`Vec3`]'s fields 1-3, as the derive writes them.
+fn put_vec3(v: &Vec3, buf: &mut impl foxglove::bytes::BufMut) {
+    for (field, x) in [(1u8, v.x), (2, v.y), (3, v.z)] {
+        buf.put_u8((field << 3) | FIXED64);
+        buf.put_f64_le(x);
+    }
+}
+
+/// The fields of a message of two [`Vec3`]s (a [`Wrench`] or a [`Twist`]).
+fn put_pair(a: &Vec3, b: &Vec3, buf: &mut impl foxglove::bytes::BufMut) {
+    for (field, v) in [(1u8, a), (2, b)] {
+        buf.put_u8((field << 3) | LENGTH_DELIMITED);
+        buf.put_u8(VEC3_LEN as u8);
+        put_vec3(v, buf);
+    }
+}
+
+/// `ProtobufField` for a nested message type `$t` through its derived twin `$d`: the schema
+/// methods are the twin's; `write` puts the length prefix (`$len` < 128: one byte), then the
+/// fields through `$put`.
 macro_rules! nested_message {
-    ($t:ty, $d:ty, $to:expr) => {
+    ($t:ty, $d:ty, $len:expr, $put:expr) => {
         impl foxglove::protobuf::ProtobufField for $t {
             fn field_type() -> foxglove::prost_types::field_descriptor_proto::Type {
                 <$d as foxglove::protobuf::ProtobufField>::field_type()
@@ -101,12 +128,9 @@ macro_rules! nested_message {
                 <$d as foxglove::protobuf::ProtobufField>::wire_type()
             }
             fn write(&self, buf: &mut impl foxglove::bytes::BufMut) {
-                let twin: $d = $to(self);
-                let len = foxglove::protobuf::ProtobufField::encoded_len(&twin);
-                foxglove::protobuf::encode_varint(len as u64, buf);
-                // It fails only on a buffer too small for `len` more bytes; the SDK's
-                // buffer grows.
-                let _ = foxglove::Encode::encode(&twin, buf);
+                const _: () = assert!($len < 128, "a one-byte length prefix");
+                buf.put_u8($len as u8);
+                $put(self, buf);
             }
             fn type_name() -> Option<String> {
                 <$d as foxglove::protobuf::ProtobufField>::type_name()
@@ -128,24 +152,21 @@ macro_rules! nested_message {
             }
             /// The length prefix and the fields (the derive counts only the fields).
             fn encoded_len(&self) -> usize {
-                let len = foxglove::protobuf::ProtobufField::encoded_len(&$to(self));
-                foxglove::protobuf::encoded_len_varint(len as u64) + len
+                1 + $len
             }
         }
     };
 }
 
-nested_message!(Vec3, derived::Vec3, |v: &Vec3| derived::Vec3 { x: v.x, y: v.y, z: v.z });
-nested_message!(Wrench, derived::Wrench, |w: &Wrench| derived::Wrench {
-    force: w.force,
-    moment: w.moment
-});
-nested_message!(Twist, derived::Twist, |t: &Twist| derived::Twist {
-    linear: t.linear,
-    angular: t.angular
-});
+nested_message!(Vec3, derived::Vec3, VEC3_LEN, put_vec3);
+nested_message!(Wrench, derived::Wrench, PAIR_LEN, |w: &Wrench, buf: &mut _| put_pair(
+    &w.force, &w.moment, buf
+));
+nested_message!(Twist, derived::Twist, PAIR_LEN, |t: &Twist, buf: &mut _| put_pair(
+    &t.linear, &t.angular, buf
+));
 
-/// `/wrench/*` carry a [`Wrench`] as the whole message: the derived twin's schema and encoder.
+/// `/wrench/*` carry a [`Wrench`] as the whole message: the derived twin's schema, its bytes.
 impl foxglove::Encode for Wrench {
     type Error = foxglove::FoxgloveError;
     fn get_schema() -> Option<foxglove::Schema> {
@@ -155,18 +176,15 @@ impl foxglove::Encode for Wrench {
         <derived::Wrench as foxglove::Encode>::get_message_encoding()
     }
     fn encode(&self, buf: &mut impl foxglove::bytes::BufMut) -> Result<(), Self::Error> {
-        let twin = derived::Wrench {
-            force: self.force,
-            moment: self.moment,
-        };
-        foxglove::Encode::encode(&twin, buf)
+        // The derive checks the room first; a buffer that cannot hold it is an error.
+        if buf.remaining_mut() < PAIR_LEN {
+            return Err(foxglove::FoxgloveError::EncodeError("insufficient buffer".to_string()));
+        }
+        put_pair(&self.force, &self.moment, buf);
+        Ok(())
     }
     fn encoded_len(&self) -> Option<usize> {
-        let twin = derived::Wrench {
-            force: self.force,
-            moment: self.moment,
-        };
-        foxglove::Encode::encoded_len(&twin)
+        Some(PAIR_LEN)
     }
 }
 
@@ -185,13 +203,19 @@ pub struct Joints {
 
 impl Joints {
     pub fn new(r: &TickRecord) -> Joints {
+        let mut joints = Joints::default();
+        joints.set(r);
+        joints
+    }
+
+    /// The joints of `r`, in place: the writer refills one `Joints` a tick instead of
+    /// allocating four vectors.
+    pub fn set(&mut self, r: &TickRecord) {
         let n = r.dof;
-        Joints {
-            position: r.q.as_slice()[..n].to_vec(),
-            velocity: r.qd.as_slice()[..n].to_vec(),
-            torque: r.tau.as_slice()[..n].to_vec(),
-            saturated: r.saturated[..n].to_vec(),
-        }
+        refill(&mut self.position, &r.q.as_slice()[..n]);
+        refill(&mut self.velocity, &r.qd.as_slice()[..n]);
+        refill(&mut self.torque, &r.tau.as_slice()[..n]);
+        refill(&mut self.saturated, &r.saturated[..n]);
     }
 }
 
@@ -226,22 +250,33 @@ pub struct Controller<'a> {
 
 impl Controller<'static> {
     pub fn new(r: &TickRecord) -> Controller<'static> {
-        let contact = r.contact.unwrap_or_default();
-        Controller {
-            step: u32::try_from(r.step).unwrap_or(u32::MAX),
-            policy: r.policy.map_or("joint", |p| p.name()),
-            s: r.switching.s_diagonal().to_vec(),
-            wrench_ref: Wrench::of(&r.wrench_ref),
-            force_command: Wrench::of(&r.force_command),
-            control_wrench: Wrench::of(&r.control_wrench),
-            force_integral: Wrench::of(&r.force_integral),
-            xdd_po: Twist::of(&r.xdd_po),
-            condition: r.condition,
-            ik_residual: r.ik_residual,
-            contact_points: u32::try_from(contact.points).unwrap_or(u32::MAX),
-            contact_corners: u32::from(contact.corners),
-        }
+        let mut controller = Controller::default();
+        controller.set(r);
+        controller
     }
+
+    /// The controller's internals of `r`, in place (the writer reuses one `Controller`).
+    pub fn set(&mut self, r: &TickRecord) {
+        let contact = r.contact.unwrap_or_default();
+        self.step = u32::try_from(r.step).unwrap_or(u32::MAX);
+        self.policy = r.policy.map_or("joint", |p| p.name());
+        refill(&mut self.s, r.switching.s_diagonal().as_slice());
+        self.wrench_ref = Wrench::of(&r.wrench_ref);
+        self.force_command = Wrench::of(&r.force_command);
+        self.control_wrench = Wrench::of(&r.control_wrench);
+        self.force_integral = Wrench::of(&r.force_integral);
+        self.xdd_po = Twist::of(&r.xdd_po);
+        self.condition = r.condition;
+        self.ik_residual = r.ik_residual;
+        self.contact_points = u32::try_from(contact.points).unwrap_or(u32::MAX);
+        self.contact_corners = u32::from(contact.corners);
+    }
+}
+
+/// `to` := `from`, keeping `to`'s capacity.
+fn refill<T: Copy>(to: &mut Vec<T>, from: &[T]) {
+    to.clear();
+    to.extend_from_slice(from);
 }
 
 /// What a hybrid step measured at one tick (`/hybrid/sample`), after the plant moved: the

@@ -8,8 +8,9 @@ use crate::plan::Plan;
 use crate::runtime::{RunEvent, StepOutcome, StepSample, TickRecord};
 use foxglove::messages::log::Level;
 use foxglove::messages::{FrameTransforms, Log, PoseInFrame, SceneUpdate};
-use foxglove::{Channel, Context, FoxgloveError, PartialMetadata, RawChannel, Schema};
+use foxglove::{Context, Encode, FoxgloveError, PartialMetadata, RawChannel, Schema};
 use nalgebra::Isometry3;
+use std::marker::PhantomData;
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
 
@@ -80,20 +81,45 @@ const PER_TICK: [Topic; 7] = [
 const PLAN_SCHEMA: &str =
     r#"{"title":"tactus.Plan","description":"The compiled step plan, as `tactus compile` prints it","type":"object"}"#;
 
+/// A channel of `T` messages: announced exactly as the SDK's `Channel<T>` announces it
+/// (`T`'s schema and message encoding), but logged from bytes the writer encodes into its
+/// own reused buffer ([`log`]). The SDK's `Channel<T>::log` encodes every message
+/// into a fresh small-vector buffer that checks its capacity on each byte it puts: a third
+/// of the writer's instructions (docs/performance.md, logging). The bytes are `T::encode`'s
+/// either way, so the file is the same.
+struct Typed<T> {
+    raw: Arc<RawChannel>,
+    _message: PhantomData<fn(&T)>,
+}
+
+impl<T: Encode> Typed<T> {
+    fn new(ctx: &Arc<Context>, topic: &str) -> Result<Typed<T>, FoxgloveError> {
+        let raw = ctx
+            .channel_builder(topic)
+            .message_encoding(T::get_message_encoding())
+            .schema(T::get_schema())
+            .build_raw()?;
+        Ok(Typed {
+            raw,
+            _message: PhantomData,
+        })
+    }
+}
+
 /// One channel per topic, on the run's own context.
 pub struct Channels {
-    tf: Channel<FrameTransforms>,
-    scene: Channel<SceneUpdate>,
-    tcp: Channel<PoseInFrame>,
-    reference: Channel<PoseInFrame>,
-    virtual_target: Channel<PoseInFrame>,
-    measured: Channel<Wrench>,
-    command: Channel<Wrench>,
-    joints: Channel<Joints>,
-    controller: Channel<Controller<'static>>,
-    events: Channel<Log>,
+    tf: Typed<FrameTransforms>,
+    scene: Typed<SceneUpdate>,
+    tcp: Typed<PoseInFrame>,
+    reference: Typed<PoseInFrame>,
+    virtual_target: Typed<PoseInFrame>,
+    measured: Typed<Wrench>,
+    command: Typed<Wrench>,
+    joints: Typed<Joints>,
+    controller: Typed<Controller<'static>>,
+    events: Typed<Log>,
     pub plan: Arc<RawChannel>,
-    sample: Channel<HybridSample>,
+    sample: Typed<HybridSample>,
 }
 
 impl Channels {
@@ -103,19 +129,20 @@ impl Channels {
             .message_encoding("json")
             .schema(Schema::new("tactus.Plan", "jsonschema", PLAN_SCHEMA.as_bytes()))
             .build_raw()?;
+        // Created in this order, as before: the order fixes the channel ids in the file.
         Ok(Channels {
-            tf: ctx.channel_builder("/tf").build(),
-            scene: ctx.channel_builder("/scene").build(),
-            tcp: ctx.channel_builder("/pose/tcp").build(),
-            reference: ctx.channel_builder("/pose/reference").build(),
-            virtual_target: ctx.channel_builder("/pose/virtual_target").build(),
-            measured: ctx.channel_builder("/wrench/measured").build(),
-            command: ctx.channel_builder("/wrench/command").build(),
-            joints: ctx.channel_builder("/joints").build(),
-            controller: ctx.channel_builder("/controller").build(),
-            events: ctx.channel_builder("/events").build(),
+            tf: Typed::new(ctx, "/tf")?,
+            scene: Typed::new(ctx, "/scene")?,
+            tcp: Typed::new(ctx, "/pose/tcp")?,
+            reference: Typed::new(ctx, "/pose/reference")?,
+            virtual_target: Typed::new(ctx, "/pose/virtual_target")?,
+            measured: Typed::new(ctx, "/wrench/measured")?,
+            command: Typed::new(ctx, "/wrench/command")?,
+            joints: Typed::new(ctx, "/joints")?,
+            controller: Typed::new(ctx, "/controller")?,
+            events: Typed::new(ctx, "/events")?,
             plan,
-            sample: ctx.channel_builder("/hybrid/sample").build(),
+            sample: Typed::new(ctx, "/hybrid/sample")?,
         })
     }
 }
@@ -147,6 +174,12 @@ pub struct Writer {
     period_3d: u64,
     last_slot: Option<u64>,
     stats: WriterStats,
+    /// Every message is encoded here, then handed to the sinks as bytes (see [`Typed`]).
+    buf: Vec<u8>,
+    /// The per-tick messages, refilled each tick (no allocation once they have grown).
+    pose: PoseInFrame,
+    joints: Joints,
+    controller: Controller<'static>,
 }
 
 impl Writer {
@@ -160,6 +193,14 @@ impl Writer {
             period_3d: (1e9 / rate_3d.max(1e-3)).round().max(1.0) as u64,
             last_slot: None,
             stats: WriterStats::default(),
+            buf: Vec::with_capacity(4096),
+            pose: PoseInFrame {
+                timestamp: None,
+                frame_id: WORLD.into(),
+                pose: None,
+            },
+            joints: Joints::default(),
+            controller: Controller::default(),
         }
     }
 
@@ -176,7 +217,7 @@ impl Writer {
                     Record::Event(e) => self.event(&e),
                     Record::Sample(s) => {
                         let sample = HybridSample::new(&s);
-                        self.channels.sample.log_with_time(&sample, nanos(s.time));
+                        log(&mut self.buf, &self.channels.sample, &sample, nanos(s.time));
                         self.count(Topic::Sample);
                     }
                     Record::Plan { time, json, source } => {
@@ -207,20 +248,21 @@ impl Writer {
         if self.last_slot != Some(slot) {
             self.last_slot = Some(slot);
             let c = &self.channels;
-            c.tf.log_with_time(&self.scene.transforms(r), t);
-            c.scene.log_with_time(&self.scene.update(r), t);
+            log(&mut self.buf, &c.tf, &self.scene.transforms(r), t);
+            log(&mut self.buf, &c.scene, &self.scene.update(r), t);
             self.count(Topic::Tf);
             self.count(Topic::Scene);
         }
-        let c = &self.channels;
-        c.tcp.log_with_time(&pose_in_world(r.time, &r.tcp), t);
-        c.reference.log_with_time(&pose_in_world(r.time, &r.reference), t);
-        c.virtual_target
-            .log_with_time(&pose_in_world(r.time, &r.virtual_target), t);
-        c.measured.log_with_time(&Wrench::of(&r.measured), t);
-        c.command.log_with_time(&Wrench::of(&r.force_command), t);
-        c.joints.log_with_time(&Joints::new(r), t);
-        c.controller.log_with_time(&Controller::new(r), t);
+        let (c, buf, pose) = (&self.channels, &mut self.buf, &mut self.pose);
+        log(buf, &c.tcp, in_world(pose, r.time, &r.tcp), t);
+        log(buf, &c.reference, in_world(pose, r.time, &r.reference), t);
+        log(buf, &c.virtual_target, in_world(pose, r.time, &r.virtual_target), t);
+        log(buf, &c.measured, &Wrench::of(&r.measured), t);
+        log(buf, &c.command, &Wrench::of(&r.force_command), t);
+        self.joints.set(r);
+        log(buf, &c.joints, &self.joints, t);
+        self.controller.set(r);
+        log(buf, &c.controller, &self.controller, t);
         for topic in PER_TICK {
             self.count(topic);
         }
@@ -236,17 +278,32 @@ impl Writer {
             file: self.source.clone(),
             line: u32::try_from(line).unwrap_or(u32::MAX),
         };
-        self.channels.events.log_with_time(&log, nanos(time));
+        self::log(&mut self.buf, &self.channels.events, &log, nanos(time));
         self.count(Topic::Events);
     }
 }
 
-fn pose_in_world(time: f64, p: &Isometry3<f64>) -> PoseInFrame {
-    PoseInFrame {
-        timestamp: Some(timestamp(time)),
-        frame_id: WORLD.into(),
-        pose: Some(pose(p)),
+/// Encode `msg` into `buf` (emptied first, its capacity kept) and log the bytes on
+/// `channel` at log time `nanos`, as `Channel<T>::log_with_time` would.
+fn log<T: Encode>(buf: &mut Vec<u8>, channel: &Typed<T>, msg: &T, nanos: u64) {
+    if !channel.raw.has_sinks() {
+        return;
     }
+    buf.clear();
+    if let Some(len) = msg.encoded_len() {
+        buf.reserve(len);
+    }
+    // Encoding fails only on a buffer that cannot grow; a `Vec` grows.
+    if msg.encode(buf).is_ok() {
+        channel.raw.log_with_meta(buf, PartialMetadata::with_log_time(nanos));
+    }
+}
+
+/// `msg` (whose frame is [`WORLD`]) set to pose `p` at `time`.
+fn in_world<'a>(msg: &'a mut PoseInFrame, time: f64, p: &Isometry3<f64>) -> &'a PoseInFrame {
+    msg.timestamp = Some(timestamp(time));
+    msg.pose = Some(pose(p));
+    msg
 }
 
 /// An event as a log line: time, level, text and the script line it points at.
