@@ -29,8 +29,15 @@ fn scratch(name: &str) -> PathBuf {
 
 /// Run `program` with `--log` into a fresh file; its stdout and the file's bytes.
 fn logged_run(program: &str, name: &str) -> (String, Vec<u8>) {
+    logged_run_with(program, name, &[])
+}
+
+/// [`logged_run`] with more arguments for `tactus run`.
+fn logged_run_with(program: &str, name: &str, extra: &[&str]) -> (String, Vec<u8>) {
     let path = scratch(name);
-    let out = tactus(&["run", program, "--log", path.to_str().unwrap()]);
+    let mut args = vec!["run", program, "--log", path.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let out = tactus(&args);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{program}: {stderr}");
     assert!(stderr.contains("messages"), "the log line on stderr: {stderr}");
@@ -207,6 +214,35 @@ fn two_runs_log_identical_messages() {
             "message {i}"
         );
         assert!(x.data == y.data, "message {i} on {} differs", x.channel.topic);
+    }
+}
+
+/// `--log-compression lz4` and `none` (the cheaper writers, docs/performance.md) hold the
+/// very messages of the default zstd file, each chunk marked with its compression, and the
+/// plot reader reads them.
+#[test]
+fn every_compression_holds_the_same_messages() {
+    let (_, zstd) = logged_run(WIPE, "zstd");
+    let zstd_messages = messages(&zstd);
+    for (how, name) in [("zstd", "zstd"), ("lz4", "lz4"), ("none", "")] {
+        let (_, bytes) = logged_run_with(WIPE, &format!("compression-{how}"), &["--log-compression", how]);
+        let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
+        assert!(
+            summary.chunk_indexes.iter().all(|c| c.compression == name),
+            "{how}: every chunk compressed as {name:?}"
+        );
+        let m = messages(&bytes);
+        assert_eq!(m.len(), zstd_messages.len(), "{how}");
+        for (i, (x, y)) in m.iter().zip(&zstd_messages).enumerate() {
+            assert_eq!(
+                (&x.channel.topic, x.log_time, x.sequence),
+                (&y.channel.topic, y.log_time, y.sequence),
+                "{how}: message {i}"
+            );
+            assert!(x.data == y.data, "{how}: message {i} on {} differs", x.channel.topic);
+        }
+        let replay = tactus::log::replay::from_bytes(Path::new(how), &bytes).expect("the plot reader reads it");
+        assert!(!replay.steps.is_empty(), "{how}: the wipe's steps");
     }
 }
 

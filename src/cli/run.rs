@@ -39,6 +39,10 @@ pub struct RunArgs {
     /// existing file is replaced only with --force.
     #[arg(long, value_name = "OUT.mcap")]
     pub log: Option<PathBuf>,
+    /// How --log compresses its chunks: zstd (smallest), lz4, or none (the least CPU:
+    /// about half of logging's cost when the run has to share one core; 2.7 times the size).
+    #[arg(long, value_name = "HOW", default_value = "zstd", requires = "log")]
+    pub log_compression: crate::log::mcap::Compression,
     /// Serve the run live to Foxglove over WebSocket on 127.0.0.1 (Open connection ▸
     /// Foxglove WebSocket).
     #[arg(long)]
@@ -233,6 +237,7 @@ fn open_log(args: &RunArgs, plan: &plan::Plan) -> Result<Option<crate::log::RunL
         file: args.log.clone(),
         overwrite: super::overwrite(args.force),
         live_port: args.live.then(|| args.port.unwrap_or(crate::log::live::DEFAULT_PORT)),
+        compression: args.log_compression,
     };
     if options.file.is_none() && options.live_port.is_none() {
         return Ok(None);

@@ -1,4 +1,4 @@
-//! The MCAP file sink: chunked, zstd-compressed, with the summary section and indexes so
+//! The MCAP file sink: chunked, compressed (zstd unless asked otherwise), with the summary section and indexes so
 //! Foxglove and the `mcap` tools can seek in it without reading the whole file.
 
 use super::LogError;
@@ -18,11 +18,34 @@ pub struct McapFile {
     path: PathBuf,
 }
 
-/// Chunks of 1 MiB compressed with zstd on the writer thread itself (no compression
+/// How the file's chunks are compressed (`tactus run --log-compression`). All three are
+/// MCAP's own and read by Foxglove, the `mcap` tools and `tactus plot`. Measured on the
+/// whiteboard run, the writer thread's instructions and the file (docs/performance.md):
+/// zstd 624 M, 4.6 MB; lz4 537 M, 5.5 MB; none 292 M, 12.4 MB. Compression is as much
+/// work as everything else the writer does: on a machine whose second core is busy,
+/// `none` halves logging's cost for 2.7 times the disk.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Compression {
+    /// zstd at level 1 (the smallest files; the lowest level the writer accepts).
+    #[default]
+    Zstd,
+    /// lz4 (fast mode): 14 % less writer work than zstd, 19 % larger files.
+    Lz4,
+    /// Uncompressed chunks: the least work, 2.7 times zstd's size.
+    None,
+}
+
+/// Chunks of 1 MiB compressed as asked on the writer thread itself (no compression
 /// threads: the control loop has the other core), every index and the summary section.
-pub fn write_options() -> McapWriteOptions {
+pub fn write_options(compression: Compression) -> McapWriteOptions {
+    let compression = match compression {
+        Compression::Zstd => Some(McapCompression::Zstd),
+        // The `lz4` feature of the `mcap` crate (Cargo.toml), which `tactus plot` also reads with.
+        Compression::Lz4 => Some(McapCompression::Lz4),
+        Compression::None => None,
+    };
     McapWriteOptions::new()
-        .compression(Some(McapCompression::Zstd))
+        .compression(compression)
         .compression_level(1)
         .compression_threads(0)
         .use_chunks(true)
@@ -36,8 +59,13 @@ pub fn write_options() -> McapWriteOptions {
 
 impl McapFile {
     /// Start `path` (replacing a file there only as `overwrite` allows, never an input) and
-    /// record every channel of `ctx`.
-    pub fn create(ctx: &Arc<Context>, path: &Path, overwrite: crate::io::Overwrite) -> Result<McapFile, LogError> {
+    /// record every channel of `ctx`, its chunks compressed as `compression` says.
+    pub fn create(
+        ctx: &Arc<Context>,
+        path: &Path,
+        overwrite: crate::io::Overwrite,
+        compression: Compression,
+    ) -> Result<McapFile, LogError> {
         let output = |source| LogError::Output {
             path: path.to_path_buf(),
             source,
@@ -58,7 +86,7 @@ impl McapFile {
         };
         let file = open.open(path).map_err(|e| output(crate::io::FileError::io(&e)))?;
         let handle = ctx
-            .mcap_writer_with_options(write_options())
+            .mcap_writer_with_options(write_options(compression))
             .create(BufWriter::new(file))
             .map_err(|source| LogError::Create {
                 path: path.to_path_buf(),

@@ -43,6 +43,8 @@ pub struct LogOptions {
     pub overwrite: crate::io::Overwrite,
     /// Serve the live view on this loopback port (0: any free port).
     pub live_port: Option<u16>,
+    /// How the file's chunks are compressed.
+    pub compression: mcap::Compression,
 }
 
 #[derive(Debug, Error)]
@@ -114,6 +116,7 @@ impl Default for LogOptions {
                 hint: "remove it or choose another log file",
             },
             live_port: None,
+            compression: mcap::Compression::default(),
         }
     }
 }
@@ -125,7 +128,12 @@ impl RunLog {
         let channels = writer::Channels::new(&context).map_err(LogError::Setup)?;
         let plan_json = Arc::new(serde_json::to_vec(plan)?);
         let file = match &options.file {
-            Some(path) => Some(mcap::McapFile::create(&context, path, options.overwrite)?),
+            Some(path) => Some(mcap::McapFile::create(
+                &context,
+                path,
+                options.overwrite,
+                options.compression,
+            )?),
             None => None,
         };
         let live = match options.live_port {
