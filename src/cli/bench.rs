@@ -269,16 +269,22 @@ pub fn generate_script(lines: usize) -> String {
          friction 0.35\nhome = joints (0, 40, 85, 0, -35, 0) deg\n",
     );
     let mut i = 0usize;
-    while s.lines().count() < lines {
+    // Lines so far: `s` always ends with a newline, so its newlines are its lines
+    // (counting `s.lines()` again after each block made the generator quadratic: 0.1 s of
+    // setup for 10,000 lines, more than the parse it feeds).
+    let mut n = s.matches('\n').count();
+    while n < lines {
         let y = -0.25 + 0.05 * (i % 10) as f64;
-        s.push_str(&format!(
+        let block = format!(
             "// pass {i}\np{i} = pose in board (0, {y:.2}, -0.05) m\nmove to home speed 30 deg/s\n\
              move linear to p{i} speed 0.25 m/s\nzero sensor\ncontact in board {{\n    approach +z speed 0.02 m/s\n\
              \x20   until force z >= 8 N within 5 s\n}}\nwipe in board {{\n    force z 10 N\n    moment x 0 Nm, y 0 Nm\n\
              \x20   path line to (0, {:.2}, 0) m\n    speed 0.5 m/s\n    policy case1\n    limit force 40 N, tilt 5 deg\n}}\n\
              retreat 0.05 m speed 0.1 m/s\n",
             y + 0.1
-        ));
+        );
+        n += block.matches('\n').count();
+        s.push_str(&block);
         i += 1;
     }
     s
