@@ -2,7 +2,7 @@
 """Writes tests/bad/: hostile scripts and URDFs, each with its expected diagnostic in its
 first line. The expectation's line:col is computed here, independently of Tactus, from the
 marked text (`at`): lines end at LF, CRLF or a lone CR; columns count characters; a leading
-byte-order mark takes no column. Run from the repository root; tests/hardening.rs replays."""
+byte-order mark takes no column. Run from the repository root; tests/it/hardening.rs replays."""
 import os, re
 
 OUT = "tests/bad"

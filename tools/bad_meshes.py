@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
 """Write the hostile mesh corpus: tests/bad/meshes/*.stl and one script per case,
-tests/bad/mesh_*.tact, whose first line is its expected diagnostic (see tests/hardening.rs).
+tests/bad/mesh_*.tact, whose first line is its expected diagnostic (see tests/it/hardening.rs).
 
     python3 tools/bad_meshes.py
 
 Cases that need the file system at test time (a symlink loop, a 5 M-triangle file as a
 sparse file) and those that are only warnings (one triangle, inverted normals) are made
-and checked by tests/mesh.rs.
+and checked by tests/it/mesh.rs.
 """
 import os
 import struct

@@ -1,6 +1,6 @@
 """Reference kinematics and dynamics from Pinocchio, an independent rigid-body library.
 
-Writes tests/fixtures/pinocchio_reference.json, which tests/robot.rs compares with Tactus
+Writes tests/fixtures/pinocchio_reference.json, which tests/it/robot.rs compares with Tactus
 (pose to 1e-9, Jacobian, mass matrix and gravity to 1e-8). Re-run after changing a URDF:
 
     pip install pin

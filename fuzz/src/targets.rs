@@ -1,7 +1,7 @@
 //! The fuzz targets' bodies: one function per target, from bytes to a checked outcome; a
 //! panic (an `assert!` here, or one inside Tactus) is a finding. Shared by the AFL++
 //! binaries (`src/bin/*.rs`, through cargo-afl) and the stable-Rust mutation harness of
-//! the main crate (`tests/fuzz_stable.rs`, which includes this file), so both run exactly
+//! the main crate (`tests/it/fuzz_stable.rs`, which includes this file), so both run exactly
 //! the same code.
 
 use std::path::Path;

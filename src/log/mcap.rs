@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 /// An MCAP file being written from the run's context, in place: a log is a flight
 /// recorder, so what reached the disk before a crash or a SIGKILL must be readable at the
-/// path the user gave (every complete chunk; `tests/signals.rs`). The output rules (never
+/// path the user gave (every complete chunk; `tests/it/signals.rs`). The output rules (never
 /// over an input, an existing file only with `--force`) are checked before it is created
 /// ([`crate::io::check_output`]); scripts, plots and summaries are staged instead.
 pub struct McapFile {

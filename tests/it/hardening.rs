@@ -4,9 +4,7 @@
 //! closed or full. Nothing panics, hangs or grows faster than its input.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
-
-use common::{files, root};
+use crate::common::{files, root};
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};

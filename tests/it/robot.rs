@@ -2,7 +2,7 @@
 //! rigid-body library, reference values in tests/fixtures) and against their definitions.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use tactus::robot::dynamics::{JointVector, GRAVITY};

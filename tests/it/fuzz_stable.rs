@@ -5,13 +5,13 @@
 //!
 //! - `seeds_pass_every_target` (always run): every seed through its target.
 //! - `fuzz` (ignored): `FUZZ_TARGET=log FUZZ_SECONDS=1800 cargo test --release --test
-//!   fuzz_stable -- --ignored --nocapture` runs one target (or all, without FUZZ_TARGET)
+//!   it -- --ignored --nocapture fuzz_stable::fuzz` runs one target (or all, without FUZZ_TARGET)
 //!   for that long; a panicking input is written to `fuzz/out/stable-TARGET/` and fails
 //!   the test; so is a slow one (over 2 s). fuzz/README.md has the runs.
 //! - `replay` (ignored): `FUZZ_TARGET=T FUZZ_REPLAY=PATH` times saved inputs again.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-#[path = "../fuzz/src/targets.rs"]
+#[path = "../../fuzz/src/targets.rs"]
 mod targets;
 
 use std::path::{Path, PathBuf};
@@ -189,7 +189,7 @@ fn mutate(rng: &mut Rng, input: &[u8], pool: &[Vec<u8>]) -> Vec<u8> {
 }
 
 #[test]
-#[ignore = "long: FUZZ_SECONDS=N cargo test --release --test fuzz_stable -- --ignored"]
+#[ignore = "long: FUZZ_SECONDS=N cargo test --release --test it -- --ignored fuzz_stable::fuzz"]
 fn fuzz() {
     let seconds: u64 = std::env::var("FUZZ_SECONDS")
         .ok()
@@ -255,7 +255,7 @@ fn fuzz() {
 }
 
 /// `FUZZ_TARGET=repl FUZZ_REPLAY=fuzz/out/stable-repl/slow-15 cargo test --release --test
-/// fuzz_stable -- --ignored replay --nocapture`: one saved input (or every file of a
+/// it -- --ignored fuzz_stable::replay --nocapture`: one saved input (or every file of a
 /// folder) through its target again, timed, to tell a real finding from a starved machine.
 #[test]
 #[ignore = "a tool: FUZZ_TARGET=T FUZZ_REPLAY=PATH"]

@@ -1,9 +1,7 @@
 //! Golden files: every program → its plan JSON; every malformed script → its diagnostics.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
-
-use common::{files, root, Golden};
+use crate::common::{files, root, Golden};
 use tactus::diag::{render_all, Code, SourceFile};
 
 fn source(rel: &str) -> SourceFile {

@@ -4,7 +4,7 @@
 //! nothing until its distance guard, and a peg enters a pocket with 1 mm clearance.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use tactus::diag::SourceFile;
@@ -30,7 +30,7 @@ fn declared_aabb(shape: &ShapeSpec, pose: &Isometry3<f64>) -> (Vector3<f64>, Vec
             axis.map(|a| a.abs() * 0.5 * length + radius * (1.0 - a * a).max(0.0).sqrt())
         }
         ShapeSpec::Sphere { radius } => Vector3::repeat(radius),
-        ShapeSpec::Mesh(_) => panic!("mesh workpieces are compared in tests/mesh.rs"),
+        ShapeSpec::Mesh(_) => panic!("mesh workpieces are compared in tests/it/mesh.rs"),
     };
     let c = pose.translation.vector;
     (c - half, c + half)

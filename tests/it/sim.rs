@@ -1,7 +1,7 @@
 //! Physical validation of the simulated arm, tool and sensor (each could fail).
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use nalgebra::Vector3;
 use tactus::diag::SourceFile;
@@ -9,7 +9,7 @@ use tactus::plant::Plant;
 use tactus::robot::dynamics::{JointVector, GRAVITY};
 use tactus::sim::{SimConfig, World};
 
-use common::program_plan as plan;
+use crate::common::program_plan as plan;
 
 const Q: [f64; 6] = [0.2, 0.7, 1.48, 0.1, -0.61, 0.3];
 

@@ -7,9 +7,7 @@
 //! memory, overwrote its input, or printed 300 digits).
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
-
-use common::root;
+use crate::common::root;
 use std::io::Write;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};

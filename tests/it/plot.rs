@@ -2,13 +2,13 @@
 //! summary is computed from, and the figures are written as SVG and PNG.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use tactus::log::{plot, series::SeriesRecorder};
 use tactus::plan::Policy;
 use tactus::runtime::{Fanout, Recorder, RunEvent, RunOptions, RunSummary, Session, StepSample, TickRecord};
 
-use common::program_plan as plan;
+use crate::common::program_plan as plan;
 
 /// Every tick's measured wrench and every step sample, in order.
 #[derive(Default)]

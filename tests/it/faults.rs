@@ -2,7 +2,7 @@
 //! with its typed reason, the arm at rest, exit status 3, and the stop in the MCAP log.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

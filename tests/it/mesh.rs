@@ -4,9 +4,7 @@
 //! files that need the file system at test time (a symlink loop, a 5 M-triangle file).
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
-
-use common::root;
+use crate::common::root;
 use tactus::diag::{render_all, Code, Severity, SourceFile};
 use tactus::plan::{FsLoader, LoadError, Loader, Plan, ShapeSpec};
 
@@ -108,7 +106,7 @@ fn compile_with(
     (plan, diags, src)
 }
 
-/// The whiteboard validation scene (tests/sim.rs), its board `WORKPIECE`.
+/// The whiteboard validation scene (tests/it/sim.rs), its board `WORKPIECE`.
 const BOARD: &str = r#"task "seam"
 robot rpy6 from "robots/rpy6.urdf"
 tool eraser { mass 0.15 kg; tcp (0, 0, 0.045) m; shape box (0.12, 0.05, 0.03) m; compliance stiffness 20000 N/m damping 200 Ns/m }

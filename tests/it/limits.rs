@@ -2,7 +2,7 @@
 //! `move` or `retreat` into a surface is a protective stop, never "completed".
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 use tactus::runtime::{StopReason, DEFAULT_FORCE_LIMIT};

@@ -7,7 +7,7 @@
 //! Several of these checked clean and then stopped on `joint4` before the checker walked
 //! each motion at its programmed speed.
 
-mod common;
+use crate::common;
 
 use tactus::diag::{render_all, Code, SourceFile};
 use tactus::runtime::StopReason;

@@ -1,7 +1,7 @@
 //! The patent's method (docs/method.md), tested against properties derived from its equations.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use nalgebra::{Isometry3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use tactus::control::force::ForceLoop;

@@ -3,7 +3,7 @@
 //! script wrote them in (item 6).
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use tactus::diag::{render_all, SourceFile};
 use tactus::plan::{HybridKind, PathPattern, Plan, StepKind};

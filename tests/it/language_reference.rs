@@ -2,7 +2,7 @@
 //! so the reference cannot drift from what the parser and checker accept.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use tactus::diag::{render_all, SourceFile};
 

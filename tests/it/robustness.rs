@@ -1,7 +1,7 @@
 //! No input makes `check` panic; every diagnostic points inside the input.
 #![allow(clippy::expect_used)] // in the proptest strategies, outside #[test]
 
-mod common;
+use crate::common;
 
 use proptest::prelude::*;
 use tactus::diag::{Code, SourceFile};

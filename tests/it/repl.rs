@@ -2,7 +2,7 @@
 //! script checked and run, stepping against `tactus run`, and a real terminal under tmux.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

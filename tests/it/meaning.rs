@@ -3,7 +3,7 @@
 //! for the steps before it; the plan JSON shows both.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use serde_json::Value;
 use tactus::diag::{render_all, SourceFile};

@@ -4,7 +4,7 @@
 //! stop on a force or moment limit names the axis that carried it.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use tactus::diag::{render_all, SourceFile};
 use tactus::plan::{Gains, Plan, StepKind};

@@ -6,7 +6,7 @@
 //! is measured here for each phase and bounded (docs/errors.md, E060).
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use nalgebra::{Point3, Vector3};
 use tactus::diag::{render_all, Code, SourceFile};

@@ -5,7 +5,7 @@
 //! JSON) and in the log.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use tactus::diag::SourceFile;
 use tactus::runtime::{RunSummary, StopReason};

@@ -4,7 +4,7 @@
 //! `within`; the workspace limit has a floor under the plan's geometry.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use nalgebra::Point3;
 use tactus::diag::SourceFile;

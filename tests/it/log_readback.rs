@@ -3,7 +3,7 @@
 //! 2; and `docs/foxglove-layout.json` shows only panels and fields the log really has.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use prost::Message;
 use std::collections::{BTreeMap, BTreeSet};

@@ -119,7 +119,7 @@ pub fn files(dir: &Path, ext: &str) -> Vec<PathBuf> {
 }
 
 /// The bundled whiteboard's scene as a script's first lines, the eraser tared 50 mm in
-/// front of the board at (0, -0.30) in its frame: tests/hold.rs, explain.rs and
+/// front of the board at (0, -0.30) in its frame: tests/it/hold.rs, explain.rs and
 /// supervision.rs append their commands to it.
 #[allow(dead_code)] // not every test binary with `mod common` uses it
 pub fn whiteboard_prelude(task: &str) -> String {

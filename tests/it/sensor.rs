@@ -2,7 +2,7 @@
 //! and bias — each against an independent computation.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use nalgebra::{Point3, Vector3, Vector6};
 use tactus::plant::Plant;

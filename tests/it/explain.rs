@@ -4,7 +4,7 @@
 //! says it overshot.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use tactus::diag::{render_all, SourceFile};
 use tactus::log::series::SeriesRecorder;
