@@ -5,7 +5,7 @@
 //! JSON) and in the log.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use tactus::diag::SourceFile;
 use tactus::runtime::{RunSummary, StopReason};
@@ -162,6 +162,7 @@ fn each_attempt_is_on_the_logs_events() {
             file: Some(path.clone()),
             overwrite: tactus::io::Overwrite::Replace,
             live_port: None,
+            compression: Default::default(),
         },
     )
     .expect("log");

@@ -8,7 +8,7 @@
 //! on "joint `joint3` saturated at its effort limit 100 for 0.25 s".
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-mod common;
+use crate::common;
 
 use tactus::diag::{render_all, Code, Diagnostic, SourceFile};
 use tactus::plan::Plan;
