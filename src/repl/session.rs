@@ -98,6 +98,17 @@ pub struct TeachSession {
     /// not where the script leaves it, and `save` must not promise that the file runs as
     /// the session did. A replay from the start clears it.
     pub stopped: Option<String>,
+    /// What the session has cost so far ([`Work`]).
+    work: Work,
+}
+
+/// The work a session has done, counted (never timed) so that tests can bound it: the
+/// ticks simulated on the arm, however they came (a command, a replay, a hold between
+/// commands), and the bytes of script text compiled.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Work {
+    pub ticks: u64,
+    pub compiled_bytes: u64,
 }
 
 /// The scene of `tactus repl` without a script: the bundled whiteboard's declarations
@@ -164,7 +175,22 @@ impl TeachSession {
             live: None,
             log: None,
             stopped: None,
+            work: Work {
+                ticks: 0,
+                compiled_bytes: source.text.len() as u64,
+            },
         })
+    }
+
+    /// What the session has cost so far.
+    pub fn work(&self) -> Work {
+        self.work
+    }
+
+    /// Compile `source` with the scene's loader, counting its bytes.
+    fn compile(&mut self, source: &SourceFile) -> (Option<Plan>, Vec<crate::diag::Diagnostic>) {
+        self.work.compiled_bytes += source.text.len() as u64;
+        plan::compile(source, loader(&self.scene).as_ref())
     }
 
     pub fn text(&self) -> String {
@@ -233,7 +259,7 @@ impl TeachSession {
             Some(s) => View::synthesized(name, &self.text(), s),
             None => View::plain(source.clone()),
         };
-        let (plan, diags) = plan::compile(&source, loader(&self.scene).as_ref());
+        let (plan, diags) = self.compile(&source);
         // Warnings about what is already in the script were shown when it was typed.
         let typed_from = self.text().len() + 1;
         let diags: Vec<_> = diags
@@ -287,7 +313,7 @@ impl TeachSession {
         let removed = last.text.clone();
         let entries = self.entries[..self.entries.len() - 1].to_vec();
         let source = SourceFile::new(source_name(&self.scene, &entries), script_text(&entries));
-        let (plan, diags) = plan::compile(&source, loader(&self.scene).as_ref());
+        let (plan, diags) = self.compile(&source);
         let Some(plan) = plan else {
             t.diagnostics(&diags, &source);
             return;
@@ -501,6 +527,7 @@ impl TeachSession {
         if realtime {
             fanout.0.push(&mut pacer);
         }
+        let started = crate::plant::Plant::time(&arm.world);
         let mut s = Session::resume(plan, arm.world, arm.held, self.options.run);
         if !fanout.0.is_empty() {
             s.record_to(&mut fanout as &mut dyn Recorder);
@@ -510,6 +537,8 @@ impl TeachSession {
         }
         let out = f(&mut s);
         let (world, held) = s.suspend();
+        let ticks = (crate::plant::Plant::time(&world) - started) / self.options.run.sim.dt;
+        self.work.ticks += ticks.round().max(0.0) as u64;
         self.arm = Some(Arm { world, held });
         Some(out)
     }

@@ -11,6 +11,7 @@ mod convert;
 pub mod fault;
 mod inspect;
 pub mod sensor;
+mod snapshot;
 
 pub use crate::plant::ContactReading;
 use crate::plant::{ArmReading, Observer, Plant};

@@ -103,6 +103,21 @@ pub struct Sensor {
     pending: std::collections::VecDeque<Vector6<f64>>,
 }
 
+/// The REPL's `undo` puts back a copy of the world (sim/snapshot.rs): the copy's noise
+/// generator goes on from the same word of the same stream (chacha20 offers no `Clone`,
+/// but its state round-trips exactly).
+impl Clone for Sensor {
+    fn clone(&self) -> Sensor {
+        Sensor {
+            config: self.config,
+            rng: rand::rngs::ChaCha8Rng::deserialize_state(&self.rng.serialize_state()),
+            output: self.output,
+            primed: self.primed,
+            pending: self.pending.clone(),
+        }
+    }
+}
+
 impl Sensor {
     pub fn new(config: SensorConfig) -> Self {
         Sensor {
