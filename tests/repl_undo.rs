@@ -8,10 +8,14 @@ use tactus::repl::transcript::Transcript;
 /// A session on the bundled whiteboard, fed `lines` one by one as the prompt would; its
 /// transcript and what it cost.
 fn session(lines: &[&str]) -> (TeachSession, String) {
+    session_with(lines, SessionOptions::default())
+}
+
+fn session_with(lines: &[&str], options: SessionOptions) -> (TeachSession, String) {
     let mut out = Vec::new();
     let session = {
         let mut t = Transcript::new(&mut out, false);
-        let mut s = tactus::repl::open(None, SessionOptions::default(), &mut t).expect("session");
+        let mut s = tactus::repl::open(None, options, &mut t).expect("session");
         for line in lines {
             tactus::repl::execute(&mut s, line, &mut t);
         }
@@ -45,4 +49,119 @@ fn a_session_with_undos_costs_linear_work() {
     );
     assert!(small.ticks > 0);
     assert!(ratio <= 3.5, "3× the session took {ratio:.2}× the ticks");
+}
+
+fn lines(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("tactus-repl-undo-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+const PREFIX: [&str; 4] = [
+    "move linear to start speed 0.25 m/s",
+    "zero sensor",
+    "contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }",
+    "wipe in board { force z 10 N; path line to (0, -0.2, 0) m; speed 0.05 m/s }",
+];
+
+/// What runs after the undo (or in its place): a logged wipe under contact, a retreat,
+/// `where`, and `save`.
+fn suffix(dir: &std::path::Path, name: &str) -> Vec<String> {
+    let p = |ext: &str| dir.join(format!("{name}.{ext}")).display().to_string();
+    vec![
+        format!("log start {}", p("mcap")),
+        "wipe in board { force z 10 N; path line to (0, 0.1, 0) m; speed 0.05 m/s }".into(),
+        "where in board".into(),
+        "retreat 20 mm speed 0.05 m/s".into(),
+        "log stop".into(),
+        format!("save {}", p("tact")),
+    ]
+}
+
+/// After `undo`, the session goes on bit for bit as one that never ran the undone
+/// command: the same transcript, step reports, joint angles, simulated time, log bytes and
+/// saved script. The undone command is a wipe under contact with a noisy sensor, so the
+/// copy must carry the contact pairs, the sensor's noise generator and delay line, and the
+/// press the hold keeps.
+#[test]
+fn after_undo_the_session_is_the_one_that_never_ran_the_command() {
+    let (da, db) = (scratch("determinism-a"), scratch("determinism-b"));
+    let undone = "wipe in board { force z 12 N; path line to (0, -0.05, 0) m; speed 0.08 m/s }";
+    let mut a: Vec<String> = PREFIX.iter().map(|s| s.to_string()).collect();
+    a.extend([undone.to_string(), "undo".into()]);
+    a.extend(suffix(&da, "s"));
+    let mut b: Vec<String> = PREFIX.iter().map(|s| s.to_string()).collect();
+    b.extend(suffix(&db, "s"));
+    // The realistic sensor: noise (its generator's state must be copied), a delay line, a
+    // bias that `zero sensor` removes, the transmitted wrench.
+    let mut options = SessionOptions::default();
+    options.run.sim.sensor = tactus::sim::SensorConfig::realistic(7);
+    let (mut sa, ta) = session_with(&lines(&a), options);
+    let (mut sb, tb) = session_with(&lines(&b), options);
+    let (_, tp) = session_with(&PREFIX, options);
+    assert!(ta.contains("undone: wipe in board"), "{ta}");
+    assert!(ta.contains("the arm is back where it was before it"), "{ta}");
+    assert!(!ta.contains("replayed the session"), "{ta}");
+    assert!(!ta.contains("error[") && !ta.contains("STOP"), "{ta}");
+    // What each session printed after the common prefix (and, for a, the undo).
+    let after_undo = &ta[ta.find("undone: ").expect("undone")..];
+    let after_undo = &after_undo[after_undo.find('\n').expect("line") + 1..];
+    let after_prefix = tb
+        .strip_prefix(tp.as_str())
+        .expect("b begins with the prefix's transcript");
+    let (na, nb) = (da.display().to_string(), db.display().to_string());
+    assert_eq!(after_undo.replace(&na, "DIR"), after_prefix.replace(&nb, "DIR"));
+    let (ra, time_a, sat_a) = sa.reports();
+    let (rb, time_b, sat_b) = sb.reports();
+    assert_eq!(ra, rb);
+    assert_eq!((time_a.to_bits(), sat_a), (time_b.to_bits(), sat_b));
+    let bits = |q: Vec<f64>| q.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(sa.q()), bits(sb.q()));
+    let read = |d: &std::path::Path, n: &str| std::fs::read(d.join(n)).expect(n);
+    let log = read(&da, "s.mcap");
+    assert!(log.len() > 10_000);
+    assert!(log == read(&db, "s.mcap"), "the logs differ");
+    assert_eq!(read(&da, "s.tact"), read(&db, "s.tact"));
+    eprintln!(
+        "after undo: {} steps, {time_a:.3} s simulated, log {} bytes, identical",
+        ra.len(),
+        log.len()
+    );
+    let _ = std::fs::remove_dir_all(&da);
+    let _ = std::fs::remove_dir_all(&db);
+}
+
+/// The memory is bounded: at most `UNDO_SNAPSHOTS` commands are kept; an undo past them
+/// replays the session from the start (and says so), as every undo did before.
+#[test]
+fn undo_keeps_a_bounded_number_of_snapshots() {
+    let n = tactus::repl::session::UNDO_SNAPSHOTS + 2;
+    let mut lines = vec!["wait 0.002 s"; n];
+    lines.extend(vec!["undo"; n]);
+    let mut out = Vec::new();
+    let mut deepest = 0;
+    let mut s = {
+        let mut t = Transcript::new(&mut out, false);
+        let mut s = tactus::repl::open(None, SessionOptions::default(), &mut t).expect("session");
+        for line in &lines {
+            tactus::repl::execute(&mut s, line, &mut t);
+            deepest = deepest.max(s.undo_depth());
+        }
+        s
+    };
+    let t = String::from_utf8(out).expect("utf-8");
+    assert_eq!(deepest, tactus::repl::session::UNDO_SNAPSHOTS);
+    assert_eq!(
+        t.matches("the arm is back where it was before it").count(),
+        n - 2,
+        "{t}"
+    );
+    assert_eq!(t.matches("replayed the session from the start").count(), 2, "{t}");
+    assert_eq!(t.matches("this one is older").count(), 2, "{t}");
+    assert_eq!(s.time(), 0.0, "every wait undone");
 }

@@ -6,14 +6,17 @@
 //! again by `plan::compile`, exactly as `tactus run` compiles a file; the plan's new steps
 //! are then executed by `runtime::Session` on the live arm, which the session suspends
 //! ([`crate::runtime::teach::Held`]) between commands. When a statement changes what has
-//! already run (a new workpiece, a `friction` declaration, an `undo`), the arm is rebuilt
-//! and the session replayed from the start, so that the arm is always where the script
-//! leaves it: what `save` writes runs exactly as the session ran.
+//! already run (a new workpiece, a `friction` declaration), the arm is rebuilt and the
+//! session replayed from the start, so that the arm is always where the script leaves it:
+//! what `save` writes runs exactly as the session ran. `undo` does not replay: it puts back
+//! the state kept from before the command ([`history`]).
 //!
 //! Between commands the arm is held where the last command left it: on a terminal (or
 //! with `--hold-between-commands`) the simulation goes on at the wall clock's pace while
 //! the prompt waits ([`TeachSession::hold_idle`]); fed from a pipe it is paused, so that a
 //! transcript is the same at every run.
+
+mod history;
 
 use super::transcript::Transcript;
 pub use super::view::{Synthesis, View};
@@ -23,6 +26,8 @@ use crate::plan::{self, Loader, Plan};
 use crate::runtime::teach::Held;
 use crate::runtime::{Fanout, Recorder, RunOptions, RunSummary, Session, Stop, StopReason};
 use crate::sim::World;
+use history::Restored;
+pub use history::UNDO_SNAPSHOTS;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -100,6 +105,8 @@ pub struct TeachSession {
     pub stopped: Option<String>,
     /// What the session has cost so far ([`Work`]).
     work: Work,
+    /// The state before each of the last commands, for `undo`.
+    history: history::History,
 }
 
 /// The work a session has done, counted (never timed) so that tests can bound it: the
@@ -179,12 +186,18 @@ impl TeachSession {
                 ticks: 0,
                 compiled_bytes: source.text.len() as u64,
             },
+            history: history::History::default(),
         })
     }
 
     /// What the session has cost so far.
     pub fn work(&self) -> Work {
         self.work
+    }
+
+    /// Commands `undo` can take back without replaying (at most [`UNDO_SNAPSHOTS`]).
+    pub fn undo_depth(&self) -> usize {
+        self.history.len()
     }
 
     /// Compile `source` with the scene's loader, counting its bytes.
@@ -284,6 +297,7 @@ impl TeachSession {
         } else {
             plan.steps.len()
         };
+        let snapshot = self.snapshot();
         if self.unchanged_prefix(&plan) {
             let from = self.executed;
             if self.run_steps(&plan, from..target, &view, t).is_err() {
@@ -294,13 +308,16 @@ impl TeachSession {
         } else if !self.replay(&plan, target, &view, t) {
             return false;
         }
+        self.keep(snapshot);
         self.entries = entries;
         self.plan = plan;
         self.executed = target;
         true
     }
 
-    /// Remove the last taught pose or typed statement; replay when it had moved the arm.
+    /// Remove the last taught pose or typed statement. When it had moved the arm, the arm
+    /// is put back as it was before it ([`history`]), or, past the snapshots kept, the
+    /// session is replayed from the start.
     pub fn undo(&mut self, t: &mut Transcript) {
         let Some(last) = self
             .entries
@@ -320,13 +337,41 @@ impl TeachSession {
         };
         let target = self.executed.min(plan.steps.len());
         let moved = !self.unchanged_prefix(&plan) || target < self.executed;
-        if moved && !self.replay(&plan, target, &View::plain(source), t) {
-            return;
+        if !moved {
+            self.history.forget(entries.len());
+        } else {
+            match self.restore_before(entries.len(), target, t) {
+                Restored::Done => {
+                    let time = self.time();
+                    self.entries = entries;
+                    self.plan = plan;
+                    t.line(format!(
+                        "undone: {}; the arm is back where it was before it ({time:.3} s simulated)",
+                        first_line(&removed)
+                    ));
+                    return;
+                }
+                Restored::NotKept => t.line(format!(
+                    "(undo keeps the state before each of the last {UNDO_SNAPSHOTS} commands; this one is older)"
+                )),
+                Restored::Unsuited => {}
+            }
+            if !self.replay(&plan, target, &View::plain(source), t) {
+                return;
+            }
         }
         self.entries = entries;
         self.plan = plan;
         self.executed = target;
         t.line(format!("undone: {}", first_line(&removed)));
+    }
+
+    /// [`Self::restore`], ending the log first: the simulated time goes back.
+    fn restore_before(&mut self, entry: usize, executed: usize, t: &mut Transcript) -> Restored {
+        if let Some((path, log)) = self.log.take() {
+            finish_log(&path, log, t);
+        }
+        self.restore(entry, executed)
     }
 
     /// The scene and the executed steps of `plan` are those that have run.
@@ -354,9 +399,11 @@ impl TeachSession {
             finish_log(&path, log, t);
         }
         let old = self.arm.replace(arm);
+        let ran = std::mem::take(&mut self.ran);
         let result = self.drive(plan, |s| s.steps(&plan.steps[..count]));
         match result {
             Some(Ok(())) => {
+                self.retire(old, ran);
                 self.ran = plan.steps[..count].to_vec();
                 self.stopped = None;
                 let time = self.inspect(|s| crate::plant::Plant::time(s.plant())).unwrap_or(0.0);
@@ -370,10 +417,14 @@ impl TeachSession {
                 view.show_stop(t, &stop_diagnostic(&stop));
                 t.line("refused: replaying the session with this change ends in a protective stop; nothing changed");
                 self.arm = old;
+                self.ran = ran;
                 self.clear_interrupt();
                 false
             }
-            None => false,
+            None => {
+                self.ran = ran;
+                false
+            }
         }
     }
 

@@ -85,6 +85,15 @@ impl Held {
     pub fn saturated_ticks(&self) -> usize {
         self.saturated_ticks
     }
+    /// The reports, moved out: the REPL's `undo` keeps one list per arm and a count per
+    /// snapshot (src/repl/session/history.rs), not a copy of the list per command.
+    pub fn take_reports(&mut self) -> Vec<StepReport> {
+        std::mem::take(&mut self.reports)
+    }
+    /// Put back reports taken by [`Self::take_reports`].
+    pub fn set_reports(&mut self, reports: Vec<StepReport>) {
+        self.reports = reports;
+    }
 }
 
 /// How long [`Session::come_to_rest`] holds the arm, s.

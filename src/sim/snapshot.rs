@@ -1,5 +1,5 @@
-//! A copy of the simulated world, for the REPL's `undo` (src/repl/history.rs): the session
-//! keeps the world as it was before each command and puts that copy back instead of
+//! A copy of the simulated world, for the REPL's `undo` (src/repl/session/history.rs): the
+//! session keeps the world as it was before each command and puts that copy back instead of
 //! replaying the session from the start.
 //!
 //! Everything a tick reads or writes is copied: rapier's sets (bodies, colliders,
