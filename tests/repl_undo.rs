@@ -245,7 +245,12 @@ fn teach_undo_twice_next_save_in_a_real_terminal() {
             .expect("tactus")
     };
     let check = tactus(&["check", "taught.tact"]);
-    assert_eq!(check.status.code(), Some(0), "{}", String::from_utf8_lossy(&check.stderr));
+    assert_eq!(
+        check.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
     let run = tactus(&["run", "taught.tact", "-q"]);
     assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
     let _ = std::fs::remove_dir_all(&dir);

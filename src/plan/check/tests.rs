@@ -457,3 +457,37 @@ fn a_straight_way_into_a_joint_range_names_the_joint() {
     assert!(diags[0].message.contains("`joint3`"), "{}", diags[0].message);
     assert!(diags[0].label.contains("its limit 150.0°"), "{}", diags[0].label);
 }
+
+/// Issue 19.3: the reach checks cost work linear in the script: 3× the distinct motions
+/// take about 3× the IK samples (≤ 3.5×; a walk that went back over the motions before
+/// it would be ×9). Each wipe ends elsewhere, so none is a memo hit.
+#[test]
+fn reach_samples_grow_linearly_with_the_motions() {
+    let samples = |n: usize| {
+        let wipes: String = (0..n)
+            .map(|i| {
+                let y = if i % 2 == 0 { 1.0 } else { -1.0 } * (0.3 - i as f64 * 0.002);
+                format!("wipe in board {{ force z 10 N; path line to (0, {y:.3}, 0) m; speed 0.1 m/s }}\n")
+            })
+            .collect();
+        let text = format!(
+            "{ARM}{ABOVE_BOARD}contact in board {{ approach +z speed 0.02 m/s; until force z >= 5 N within 4 s }}\n{wipes}"
+        );
+        let src = SourceFile::new("t.tact", text.as_str());
+        let (program, _) = crate::syntax::parse(&src);
+        let loader = loader();
+        let mut c = super::Checker::new(&src, &loader, Vec::new());
+        c.declarations(&program.items);
+        c.place_at_start();
+        let steps = c.commands(&program.items, true);
+        assert_eq!(steps.len(), 2 + n, "{:?}", c.diags.as_slice());
+        c.memo.samples
+    };
+    let (small, large) = (samples(20), samples(60));
+    let ratio = large as f64 / small as f64;
+    eprintln!("20 wipes: {small} IK samples; 60 wipes: {large}; ×{ratio:.2}");
+    assert!(
+        small > 20 && ratio <= 3.5,
+        "3× the motions took {ratio:.2}× the samples"
+    );
+}
