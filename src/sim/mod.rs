@@ -13,6 +13,7 @@ pub mod fault;
 mod inspect;
 mod seams;
 pub mod sensor;
+mod snapshot;
 
 pub use crate::plant::ContactReading;
 use crate::plant::{ArmReading, Observer, Plant};
