@@ -34,6 +34,7 @@ mod plant;
 mod plot;
 mod recovery;
 mod repl;
+mod repl_undo;
 mod robot;
 mod robustness;
 mod run_outputs;
