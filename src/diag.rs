@@ -213,6 +213,11 @@ codes! {
     E087 => "mesh units missing or wrong, or a bad sharp-edge threshold",
     E088 => "no such edge or face on the mesh workpiece",
     E089 => "the picked edge cannot carry a frame (curved, closed or a knife edge)",
+    E092 => "`wipe on` names no mesh face (an edge, or a frame not on a face)",
+    E093 => "a path on a face needs the force on z alone and a path pattern",
+    E094 => "a path on a face runs off the part or across a sharp edge onto another face",
+    E095 => "the face turns too steeply under a path laid onto it",
+    E096 => "laying a path onto a face would cost too much work",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

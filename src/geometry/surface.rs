@@ -1,6 +1,8 @@
 //! Points on a mesh's surface: the nearest point to a given one (to put a frame on a
-//! face), and where a line along a direction first meets the surface (to lay a raster's
-//! passes onto a curved face: each pass is the section of the surface by a plane).
+//! face), and where a line along a direction first meets the surface, with the smoothed
+//! normal there (to lay a path onto a curved face: each straight stretch of the path,
+//! swept along the face's normal, is a plane, and the path on the part is that plane's
+//! section of the mesh).
 
 use super::mesh::{add, cross, dot, mul, norm, normalize, sub, Mesh};
 
@@ -29,10 +31,23 @@ pub fn nearest_point(mesh: &Mesh, p: [f64; 3], radius: f64) -> ([f64; 3], [f64; 
 /// Where the line `origin + s·dir` (any `s`) meets the surface, the hit nearest `origin`
 /// along the line, as `s`; `None` when it misses.
 pub fn hit(mesh: &Mesh, origin: [f64; 3], dir: [f64; 3]) -> Option<f64> {
-    let mut best: Option<f64> = None;
-    for t in 0..mesh.triangles.len() {
+    line_hit(mesh, 0..mesh.triangles.len(), origin, dir).map(|h| h.along)
+}
+
+/// Where a line meets a triangle: how far along it, which triangle, and the point's
+/// barycentric weights on the triangle's corners.
+#[derive(Clone, Copy, Debug)]
+struct Hit {
+    along: f64,
+    triangle: usize,
+    weights: [f64; 3],
+}
+
+/// Möller–Trumbore over the triangles `among`: the hit nearest `origin` along the line.
+fn line_hit(mesh: &Mesh, among: impl Iterator<Item = usize>, origin: [f64; 3], dir: [f64; 3]) -> Option<Hit> {
+    let mut best: Option<Hit> = None;
+    for t in among {
         let [a, b, c] = mesh.corners(t);
-        // Möller–Trumbore.
         let (e1, e2) = (sub(b, a), sub(c, a));
         let h = cross(dir, e2);
         let det = dot(e1, h);
@@ -51,11 +66,110 @@ pub fn hit(mesh: &Mesh, origin: [f64; 3], dir: [f64; 3]) -> Option<f64> {
             continue;
         }
         let along = f * dot(e2, q);
-        if best.is_none_or(|b| along.abs() < b.abs()) {
-            best = Some(along);
+        if best.is_none_or(|b| along.abs() < b.along.abs()) {
+            best = Some(Hit {
+                along,
+                triangle: t,
+                weights: [1.0 - u - v, u, v],
+            });
         }
     }
     best
+}
+
+/// A mesh prepared for laying paths onto its faces: which triangles meet at each vertex,
+/// so that the normal at a point can be interpolated smoothly across a tessellated curved
+/// face (Phong's vertex normals) without being smoothed across the part's sharp edges.
+pub struct Surface<'m> {
+    mesh: &'m Mesh,
+    /// Per vertex, the triangles that use it.
+    around: Vec<Vec<u32>>,
+    /// Cosine of the sharp-edge angle: faces meeting at a vertex at more than this angle
+    /// belong to different faces of the part and are not averaged.
+    sharp_cos: f64,
+}
+
+/// A point laid onto the surface and the smoothed outward normal there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OnSurface {
+    pub point: [f64; 3],
+    pub normal: [f64; 3],
+}
+
+impl<'m> Surface<'m> {
+    /// `sharp_deg`: the workpiece's sharp-edge angle (its `edges sharp > …`).
+    pub fn new(mesh: &'m Mesh, sharp_deg: f64) -> Surface<'m> {
+        let mut around = vec![Vec::new(); mesh.vertices.len()];
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            for v in tri {
+                if let Some(list) = around.get_mut(*v as usize) {
+                    list.push(t as u32);
+                }
+            }
+        }
+        Surface {
+            mesh,
+            around,
+            sharp_cos: sharp_deg.to_radians().cos(),
+        }
+    }
+
+    /// Where the line through `origin` along `dir` meets the surface (the hit nearest
+    /// `origin`), among the triangles `among` (all when `None`), with the normal there.
+    pub fn project(&self, origin: [f64; 3], dir: [f64; 3], among: Option<&[u32]>) -> Option<OnSurface> {
+        let h = match among {
+            Some(list) => line_hit(self.mesh, list.iter().map(|t| *t as usize), origin, dir),
+            None => line_hit(self.mesh, 0..self.mesh.triangles.len(), origin, dir),
+        }?;
+        Some(OnSurface {
+            point: add(origin, mul(dir, h.along)),
+            normal: self.normal_at(h.triangle, h.weights),
+        })
+    }
+
+    /// The normal at the point of triangle `t` with barycentric `weights`: the corners'
+    /// vertex normals blended by the weights (Phong). A corner's normal is the mean of the
+    /// normals of the triangles around it that lie within the sharp angle of `t`'s own,
+    /// weighted by their angle at the corner (Thürmer and Wüthrich 1998, which does not
+    /// depend on how a face is cut into triangles).
+    pub fn normal_at(&self, t: usize, weights: [f64; 3]) -> [f64; 3] {
+        let own = self.mesh.normal(t);
+        let mut n = [0.0; 3];
+        for (k, v) in self.mesh.triangles[t].iter().enumerate() {
+            let mut corner = [0.0; 3];
+            for u in self.around.get(*v as usize).map_or(&[][..], |l| l.as_slice()) {
+                let u = *u as usize;
+                let nu = self.mesh.normal(u);
+                if dot(nu, own) < self.sharp_cos {
+                    continue;
+                }
+                corner = add(corner, mul(nu, self.corner_angle(u, *v)));
+            }
+            let corner = if norm(corner) > 0.0 { normalize(corner) } else { own };
+            n = add(n, mul(corner, weights[k]));
+        }
+        if norm(n) > 0.0 {
+            normalize(n)
+        } else {
+            own
+        }
+    }
+
+    /// The angle of triangle `t` at its vertex `v`, rad.
+    fn corner_angle(&self, t: usize, v: u32) -> f64 {
+        let tri = self.mesh.triangles[t];
+        let Some(k) = tri.iter().position(|x| *x == v) else {
+            return 0.0;
+        };
+        let p = self.mesh.vertices[v as usize];
+        let a = sub(self.mesh.vertices[tri[(k + 1) % 3] as usize], p);
+        let b = sub(self.mesh.vertices[tri[(k + 2) % 3] as usize], p);
+        let (na, nb) = (norm(a), norm(b));
+        if na == 0.0 || nb == 0.0 {
+            return 0.0;
+        }
+        (dot(a, b) / (na * nb)).clamp(-1.0, 1.0).acos()
+    }
 }
 
 /// The point of triangle `abc` nearest `p` (Ericson, Real-Time Collision Detection §5.1.5).

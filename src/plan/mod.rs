@@ -7,6 +7,7 @@ pub mod path;
 pub mod profile;
 pub mod speed;
 pub mod step;
+pub mod surface;
 
 pub use load::{FsLoader, LoadError, Loader, MemoryLoader};
 pub use step::*;

@@ -201,6 +201,7 @@ fn finish(pattern: PathPattern, points: Vec<Vector3<f64>>) -> Result<PathPlan, P
         pattern,
         waypoints: points.iter().map(|p| [clean(p.x), clean(p.y), clean(p.z)]).collect(),
         length: clean(length),
+        normals: Vec::new(),
     })
 }
 

@@ -134,6 +134,26 @@ impl Polyline {
         self.cumulative.last().copied().unwrap_or(0.0)
     }
 
+    /// The segment `i` (from point `i - 1` to point `i`) arc length `s` falls on, and how
+    /// far along it (0 to 1); `(0, 0.0)` for a path of fewer than two points.
+    pub fn locate(&self, s: f64) -> (usize, f64) {
+        if self.points.len() < 2 {
+            return (0, 0.0);
+        }
+        let s = s.clamp(0.0, self.length());
+        let i = self
+            .cumulative
+            .partition_point(|c| *c <= s)
+            .clamp(1, self.points.len() - 1);
+        let seg = self.cumulative[i] - self.cumulative[i - 1];
+        let t = if seg > 0.0 {
+            (s - self.cumulative[i - 1]) / seg
+        } else {
+            1.0
+        };
+        (i, t.clamp(0.0, 1.0))
+    }
+
     /// Point and unit tangent at arc length `s`.
     pub fn at(&self, s: f64) -> (Vector3<f64>, Vector3<f64>) {
         if self.points.len() < 2 {

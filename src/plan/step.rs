@@ -610,6 +610,11 @@ pub struct PathPlan {
     pub waypoints: Vec<[f64; 3]>,
     /// Total length, m.
     pub length: f64,
+    /// On a mesh face (`wipe on casting.face(near …)`), per waypoint: the face's smoothed
+    /// normal into the part, step frame. The task frame turns along the path so that its z
+    /// stays on it (plan/surface.rs). Empty for a path in the frame's plane.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub normals: Vec<[f64; 3]>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

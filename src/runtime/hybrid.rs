@@ -21,8 +21,11 @@ struct Layout {
     /// The same frame on the real part when a simulator can tell (tilt, friction), else
     /// the nominal one.
     surface: Isometry3<f64>,
-    /// TCP orientation target, world.
-    orientation: UnitQuaternion<f64>,
+    /// The tool's orientation in the task frame (the step's `orientation`).
+    tool_in_frame: UnitQuaternion<f64>,
+    /// On a mesh face: per path point, the task frame's turn from the step's frame that puts
+    /// its z on the face's normal there (plan/surface.rs); empty for a flat path.
+    turns: Vec<UnitQuaternion<f64>>,
     s: Vector6<f64>,
     wrench_ref: Vector6<f64>,
     /// Force the approach left, task frame: the ramp starts here (no step input to the
@@ -32,6 +35,31 @@ struct Layout {
     profile: Profile,
     /// Cruise speed in effect, m/s (0 for a hold).
     speed: f64,
+}
+
+impl Layout {
+    /// The task frame's rotation at arc length `along`: the step's frame, on a face turned
+    /// with the face's normal (blended between the path points on either side).
+    fn task_rotation(&self, along: f64) -> UnitQuaternion<f64> {
+        if self.turns.is_empty() {
+            return self.frame.rotation;
+        }
+        let (i, t) = self.path.locate(along);
+        let at = |k: usize| {
+            self.turns
+                .get(k)
+                .or(self.turns.last())
+                .copied()
+                .unwrap_or_else(UnitQuaternion::identity)
+        };
+        let turn = if i == 0 { at(0) } else { at(i - 1).slerp(&at(i), t) };
+        self.frame.rotation * turn
+    }
+
+    /// The step's frame as it is at arc length `along` (its origin stays).
+    fn frame_at(&self, along: f64) -> Isometry3<f64> {
+        Isometry3::from_parts(self.frame.translation, self.task_rotation(along))
+    }
 }
 
 /// The step's timeline, from its start or from a re-approach: the force ramps from `f0`
@@ -219,9 +247,18 @@ impl<P: Plant> Session<'_, P> {
             let t = k as f64 * dt;
             let moving = t > phase.settle;
             let (target, p, v, a, along) = self.reference(h, &layout, &phase, t);
+            if !layout.turns.is_empty() {
+                // On a face the task frame turns along the path: forces, tilt and deviation
+                // are measured in the frame where the tool is.
+                let here = layout.frame_at(along);
+                let real = self.plant.observer().map_or(here, |o| o.actual_surface(&here));
+                if let Some(w) = self.watch.as_mut() {
+                    (w.frame, w.surface) = (here, real);
+                }
+            }
             let cmd = self.task_tick_unsupervised(&target)?;
             let m = self.measure(&self.watch_at(p));
-            let deviation = path_deviation(&layout.frame, &h.switching, &cmd, &p);
+            let deviation = path_deviation(&target.task_frame, &h.switching, &cmd, &p);
             // The always-on limits, then the step's own; the tick's sample is shown first,
             // so the tick that stops the run is in the log with its values.
             let verdict = self
@@ -273,7 +310,7 @@ impl<P: Plant> Session<'_, P> {
             .touching
         {
             self.press = Some(super::teach::Press {
-                task_frame: layout.frame.rotation,
+                task_frame: layout.task_rotation(layout.path.length()),
                 switching: h.switching,
                 wrench: layout.s.component_mul(&layout.wrench_ref),
                 policy,
@@ -317,7 +354,7 @@ impl<P: Plant> Session<'_, P> {
                 normal: l.frame.rotation * n_task,
                 point,
                 touched: loss.surface,
-                orientation: l.orientation,
+                orientation: l.task_rotation(along) * l.tool_in_frame,
                 axis,
                 target,
                 attempt: *attempts,
@@ -398,7 +435,8 @@ impl<P: Plant> Session<'_, P> {
         // friction decomposition: the controller never sees this.
         let surface = self.plant.observer().map_or(frame, |o| o.actual_surface(&frame));
         let [x, y, z, w] = h.orientation;
-        let orientation = frame.rotation * UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        let tool_in_frame = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        let turns = crate::plan::surface::turns(&h.path);
         let s = crate::control::switching::s_vector(&h.switching);
         let [fx, fy, fz] = h.force_ref;
         let [mx, my, mz] = h.moment_ref;
@@ -425,7 +463,8 @@ impl<P: Plant> Session<'_, P> {
         Layout {
             frame,
             surface,
-            orientation,
+            tool_in_frame,
+            turns,
             s,
             wrench_ref,
             f0: ramp_start(&self.applied_wrench(&frame.rotation), &wrench_ref),
@@ -446,17 +485,18 @@ impl<P: Plant> Session<'_, P> {
         };
         let along = ph.s0 + sp;
         let (p, tangent) = l.path.at(along);
+        let task = l.task_rotation(along);
         // Force ramps from what the approach left to the target (docs/method.md §10).
         let ramp = if h.ramp > 0.0 { (t / h.ramp).min(1.0) } else { 1.0 };
         let wrench = l.s.component_mul(&(ph.f0 + (l.wrench_ref - ph.f0) * ramp));
         let (vel, acc) = (tangent * v, tangent * a);
-        let tangent_task = l.frame.rotation.inverse() * tangent;
+        let tangent_task = task.inverse() * tangent;
         // F̂_d from the load the sensor measures now (docs/method.md §11.10).
-        let measured = self.applied_wrench(&l.frame.rotation);
+        let measured = self.applied_wrench(&task);
         let friction = crate::control::friction::compensation(h.friction, &h.switching, &measured, &tangent_task, v);
         let target = Target {
-            task_frame: l.frame.rotation,
-            pose: Isometry3::from_parts(Translation3::from(p), l.orientation),
+            task_frame: task,
+            pose: Isometry3::from_parts(Translation3::from(p), task * l.tool_in_frame),
             velocity: Vector6::new(vel.x, vel.y, vel.z, 0.0, 0.0, 0.0),
             acceleration: Vector6::new(acc.x, acc.y, acc.z, 0.0, 0.0, 0.0),
             switching: h.switching,
@@ -538,8 +578,8 @@ fn contact_normal(h: &HybridStep) -> Vector3<f64> {
 }
 
 /// How far the TCP is from the path point on the position-controlled axes, m.
-fn path_deviation(frame: &Isometry3<f64>, s: &Switching, cmd: &Command, p: &Vector3<f64>) -> f64 {
-    (frame.rotation.inverse() * (cmd.pose.translation.vector - p))
+fn path_deviation(task: &UnitQuaternion<f64>, s: &Switching, cmd: &Command, p: &Vector3<f64>) -> f64 {
+    (task.inverse() * (cmd.pose.translation.vector - p))
         .component_mul(&Vector3::from(s.s_p.map(f64::from)))
         .norm()
 }

@@ -320,8 +320,20 @@ pub enum Guard {
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct HybridCmd {
+    /// The step's frame; for `wipe on casting.face(near …)`, the feature as written.
     pub frame: Name,
+    /// `wipe on …`: the path is laid onto a mesh face.
+    pub on: Option<OnSurface>,
     pub clauses: Vec<Spanned<HybridClause>>,
+}
+
+/// What `wipe on` lays its path onto.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OnSurface {
+    /// `on casting.face(near (0, 0, 34) mm)`.
+    Feature(Spanned<FeatureRef>),
+    /// `on top`: a frame declared on a face (`frame top at casting.face(near …)`).
+    Frame(Name),
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -5,11 +5,12 @@
 // Axis-indexed loops mirror the switching matrices (S_f, S_m per axis i).
 #![allow(clippy::needless_range_loop)]
 
+use super::mesh::OnFace;
+use super::path_source::{point_name, PathSource};
 use super::reach::{Asked, Leg, Place};
 use super::walk::Pace;
 use super::{rpy_rotation, suggest, Checker};
 use crate::diag::{Checked, Code, Diagnostic, Reported, Span};
-use crate::plan::path::{self, ForceAxes, Param, PathError};
 use crate::plan::profile::Profile;
 use crate::plan::step::*;
 use crate::syntax::ast::*;
@@ -19,18 +20,6 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 const AXES: [char; 3] = ['x', 'y', 'z'];
 /// Largest accepted force-loop integral gain, Hz (s⁻¹).
 const MAX_FORCE_INTEGRAL: f64 = 1000.0;
-
-/// What the tool follows: a `path` pattern (wipe) or an `edge` polyline (follow edge).
-#[derive(Clone, Copy)]
-enum PathSource<'a> {
-    Path(&'a PathSpec),
-    Edge(&'a [Vector]),
-    /// A `hold`'s `for` duration: it stays where it is.
-    Hold(&'a Quantity),
-    /// A `follow edge` without an `edge`, in a frame on a mesh's straight edge: the whole
-    /// edge, of this length (m), along the frame's x.
-    WholeEdge(f64),
-}
 
 /// A `wipe`/`follow edge` block's clauses, each at most once.
 #[derive(Default)]
@@ -160,7 +149,7 @@ impl Checker<'_> {
     }
 
     pub(super) fn hybrid(&mut self, h: &HybridCmd, kind: HybridKind, span: Span) -> Checked<HybridStep> {
-        let frame = self.frame(&h.frame);
+        let frame = self.step_frame(h);
         let c = self.hybrid_clauses(h, kind);
         let force = c
             .force
@@ -222,7 +211,7 @@ impl Checker<'_> {
         let (force_clause, path_clause, speed) = self.hybrid_required(h, kind, &c, speed, span);
         let free_rotations = self.moments_free_of_orientation(orientation.as_ref().ok().copied().flatten(), &moment);
 
-        let frame = frame?;
+        let (frame, face) = frame?;
         let (speed, accel, policy, gains, ramp, settle) = (speed?, accel?, policy?, gains?, ramp?, settle?);
         let on_contact_lost = on_contact_lost?;
         let (path_clause, force_span, orientation, limits) = (path_clause?, force_clause?, orientation?, limits?);
@@ -234,7 +223,7 @@ impl Checker<'_> {
         let rot = rpy_rotation(&orientation.map_or([0.0; 3], |(o, _)| o));
         let speed_span = c.speed.as_ref().map_or(h.frame.span, |q| q.span);
         let path = self.hybrid_path(
-            (&h.frame.node, &frame),
+            (&h.frame.node, &frame, face.as_ref()),
             &path_clause,
             &force,
             force_span,
@@ -273,7 +262,7 @@ impl Checker<'_> {
     /// approach a later `retreat` backs away from.
     fn hybrid_path(
         &mut self,
-        (frame_name, frame): (&str, &Isometry3<f64>),
+        (frame_name, frame, face): (&str, &Isometry3<f64>, Option<&OnFace>),
         clause: &Spanned<PathSource>,
         force: &AxisTargets,
         force_span: Span,
@@ -282,8 +271,15 @@ impl Checker<'_> {
     ) -> Checked<PathPlan> {
         let force_sel = force.selected();
         let start = self.cursor.map(|cur| frame.inverse() * cur.pose);
-        let path = self.path(clause, start.map(|s| s.translation.vector), force_sel, force_span)?;
-        let at = |w: &[f64; 3]| frame * Isometry3::from_parts(Translation3::new(w[0], w[1], w[2]), rot);
+        let mut path = self.path(clause, start.map(|s| s.translation.vector), force_sel, force_span)?;
+        if let Some(face) = face {
+            path = self.drape(face, path, clause, (force_sel, force_span))?;
+        }
+        // On a face the frame turns with its normal along the path (plan/surface.rs).
+        let turns = crate::plan::surface::turns(&path);
+        let turn = |i: usize| turns.get(i).copied().unwrap_or_else(UnitQuaternion::identity);
+        let at =
+            |i: usize, w: &[f64; 3]| frame * Isometry3::from_parts(Translation3::new(w[0], w[1], w[2]), turn(i) * rot);
         // Timed as the runtime runs it: one profile over the whole polyline, from its first
         // waypoint (the way there is the landing and settling, not timed).
         let length: f64 = path
@@ -301,7 +297,7 @@ impl Checker<'_> {
                 from += (Vector3::from(*w) - Vector3::from(path.waypoints[i - 1])).norm();
             }
             legs.push(Leg {
-                to: at(w),
+                to: at(i, w),
                 place: Place {
                     span,
                     frame: frame_name,
@@ -323,7 +319,8 @@ impl Checker<'_> {
         if let Some(n) = force_sel.iter().position(|s| *s) {
             let mut axis = Vector3::zeros();
             axis[n] = force_ref[n].signum().max(0.0) * 2.0 - 1.0;
-            self.last_approach = Some(frame.rotation * axis);
+            let end = turn(path.waypoints.len().saturating_sub(1));
+            self.last_approach = Some(frame.rotation * end * axis);
         }
         Ok(path)
     }
@@ -450,155 +447,6 @@ impl Checker<'_> {
             }
         }
         t
-    }
-}
-
-// ------------------------------------------------------------ the path
-impl Checker<'_> {
-    /// Expand a path or edge into waypoints in the frame; check it against the force axes.
-    /// `start`: where the TCP is in the frame, when known.
-    fn path(
-        &mut self,
-        clause: &Spanned<PathSource>,
-        start: Option<Vector3<f64>>,
-        force: ForceAxes,
-        force_span: Span,
-    ) -> Checked<PathPlan> {
-        let s = path::on_surface(start, force);
-        let built = match clause.node {
-            PathSource::Path(PathSpec::Line { to }) => {
-                let t = self.vec3(to, Dimension::Length, "a path end point")?;
-                self.along_force_axis(to, t, (force, start), force_span)?;
-                path::line(s, Vector3::from(t))
-            }
-            PathSource::Path(PathSpec::Zigzag { to, width, pitch }) => {
-                let t = self.vec3(to, Dimension::Length, "a path end point");
-                let w = self.positive(width, Dimension::Length, "a zigzag width");
-                let p = self.positive(pitch, Dimension::Length, "a zigzag pitch");
-                let (t, w, p) = (t?, w?, p?);
-                self.along_force_axis(to, t, (force, start), force_span)?;
-                path::zigzag(s, Vector3::from(t), w, p, force)
-            }
-            PathSource::Path(PathSpec::Spiral { radius, pitch }) => {
-                let r = self.positive(radius, Dimension::Length, "a spiral radius");
-                let p = self.positive(pitch, Dimension::Length, "a spiral pitch");
-                path::spiral(s, r?, p?, force)
-            }
-            PathSource::Path(PathSpec::Raster { size, pitch, angle }) => {
-                let sz = self.array::<2>(size, Dimension::Length, "a raster size (length, width)");
-                let p = self.positive(pitch, Dimension::Length, "a raster pitch");
-                let a = angle.as_ref().map_or(Ok(0.0), |q| self.quantity(q, Dimension::Angle));
-                let (sz, p, a) = (sz?, p?, a?);
-                path::raster(s, sz, p, a, force)
-            }
-            PathSource::Edge(points) => {
-                let mut pts = Vec::with_capacity(points.len());
-                for v in points {
-                    let t = self.vec3(v, Dimension::Length, "an edge point")?;
-                    self.along_force_axis(v, t, (force, start), force_span)?;
-                    let t = Vector3::from(t);
-                    // A repeated point is a zero-length stretch with no direction to follow.
-                    if pts.last().is_some_and(|p: &Vector3<f64>| (p - t).norm() < 1e-6) {
-                        return Err(self.error(
-                            Diagnostic::error(Code::E033, v.span, "the edge repeats a point")
-                                .label("the same point as the one before")
-                                .help("an edge runs between distinct points; remove the repeated one"),
-                        ));
-                    }
-                    pts.push(t);
-                }
-                path::edge(start.map(|_| s), &pts)
-            }
-            PathSource::WholeEdge(length) => {
-                path::edge(start.map(|_| s), &[Vector3::zeros(), Vector3::new(length, 0.0, 0.0)])
-            }
-            PathSource::Hold(q) => {
-                let duration = self.positive(q, Dimension::Time, "a hold time")?;
-                Ok(PathPlan {
-                    pattern: PathPattern::Hold { duration },
-                    waypoints: vec![s.into()],
-                    length: 0.0,
-                })
-            }
-        };
-        built.map_err(|e| self.path_error(e, clause))
-    }
-
-    /// A path point must not move along a force-controlled axis (E030): there the force,
-    /// not the path, decides the position. Its component along the axis is that of the
-    /// start (`start`, the tool in the frame, when known), or 0 (the surface plane, where
-    /// the path is laid).
-    fn along_force_axis(
-        &mut self,
-        v: &Vector,
-        p: [f64; 3],
-        (force, start): (ForceAxes, Option<Vector3<f64>>),
-        force_span: Span,
-    ) -> Checked<()> {
-        const SAME: f64 = 1e-6;
-        let from = |i: usize| start.map_or(0.0, |s| s[i]);
-        let moves = |i: usize| p[i].abs() > SAME && (p[i] - from(i)).abs() > SAME;
-        let Some(i) = (0..3).find(|i| force[*i] && moves(*i)) else {
-            return Ok(());
-        };
-        let axis = AXES[i];
-        let s = from(i);
-        let (label, to) = if s.abs() > SAME {
-            (
-                format!("{axis} component {} m; the path starts at {axis} = {s:.4} m", p[i]),
-                format!("{s:.4} (the start) or 0 (the surface)"),
-            )
-        } else {
-            (format!("{axis} component {} m", p[i]), "0".to_string())
-        };
-        Err(self.error(
-            Diagnostic::error(
-                Code::E030,
-                v.span,
-                format!("axis `{axis}` is force-controlled, but the path moves along it"),
-            )
-            .label(label)
-            .help(format!(
-                "an axis is either position- or force-controlled: set the {axis} component to {to} or drop `force {axis}`"
-            ))
-            .with_secondary(force_span, "force-controlled here"),
-        ))
-    }
-
-    /// The diagnostic for a path the geometry refused.
-    fn path_error(&mut self, e: PathError, clause: &Spanned<PathSource>) -> Reported {
-        let span = clause.span;
-        let d = match e {
-            PathError::ZeroLength => Diagnostic::error(Code::E033, span, "the path has zero length")
-                .label("ends where it starts")
-                .help("the path starts where the previous command left the tool"),
-            PathError::TooManyWaypoints { max, .. } => Diagnostic::error(
-                Code::E033,
-                span,
-                format!("the path expands to more than {max} waypoints"),
-            )
-            .label("pitch too fine for its size"),
-            PathError::NotPlanar { .. } => Diagnostic::error(
-                Code::E043,
-                span,
-                "this pattern needs exactly one force-controlled axis (the surface normal)",
-            )
-            .label("the pattern runs in the plane of the two position-controlled axes")
-            .help("control force along one axis only, e.g. `force z 10 N`"),
-            PathError::NonPositive { what: Param::Size } => {
-                let at = match clause.node {
-                    PathSource::Path(PathSpec::Raster { size, .. }) => size.span,
-                    _ => span,
-                };
-                Diagnostic::error(Code::E033, at, "raster sizes must be positive").label("zero or negative side")
-            }
-            // The checker has made widths, pitches and radii positive (E032) already.
-            PathError::NonPositive { what } => {
-                Diagnostic::error(Code::E033, span, format!("the {} must be positive", what.name()))
-                    .label("zero or negative")
-            }
-        };
-        self.error(d)
     }
 }
 
@@ -817,33 +665,6 @@ impl Checker<'_> {
         }
         checked.map(|()| limits)
     }
-}
-
-/// What waypoint `i` of `n` of a path is called in a diagnostic, and the text it comes
-/// from: an edge point names its own `( … )`, a pattern's waypoint the clause.
-fn point_name<'c>(clause: &'c Spanned<PathSource>, i: usize, n: usize) -> (Span, Box<dyn Fn() -> String + 'c>) {
-    let pattern = match clause.node {
-        PathSource::Edge(points) => {
-            // The path may start on the surface below the tool, before the first point.
-            return match (i + points.len()).checked_sub(n) {
-                Some(k) if k < points.len() => (points[k].span, Box::new(move || format!("the edge point {}", k + 1))),
-                _ => (clause.span, Box::new(|| "the start of the edge".to_string())),
-            };
-        }
-        PathSource::Path(PathSpec::Line { .. }) => "line",
-        PathSource::Path(PathSpec::Zigzag { .. }) => "zigzag",
-        PathSource::Path(PathSpec::Spiral { .. }) => "spiral",
-        PathSource::Path(PathSpec::Raster { .. }) => "raster",
-        PathSource::Hold(_) => return (clause.span, Box::new(|| "where the `hold` presses".to_string())),
-        PathSource::WholeEdge(_) => {
-            let end = if i + 1 == n { "the end" } else { "the start" };
-            return (clause.span, Box::new(move || format!("{end} of the edge")));
-        }
-    };
-    (
-        clause.span,
-        Box::new(move || format!("waypoint {} of the {pattern}", i + 1)),
-    )
 }
 
 /// `a` or `an` before `word`.

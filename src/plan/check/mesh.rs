@@ -171,12 +171,15 @@ impl Checker<'_> {
                 );
                 continue;
             }
-            match self.feature_frame(f) {
-                Ok((pose, length)) => {
-                    self.frames.insert(f.name.node.clone(), (pose, f.name.span));
+            match self.feature_place(&f.feature, f.rpy.as_ref()) {
+                Ok(place) => {
+                    self.frames.insert(f.name.node.clone(), (place.world, f.name.span));
                     self.frame_order.push(f.name.node.clone());
-                    if let Some(l) = length {
+                    if let Some(l) = place.edge_length {
                         self.edge_frames.insert(f.name.node.clone(), l);
+                    }
+                    if let Some(face) = place.face {
+                        self.face_frames.insert(f.name.node.clone(), face);
                     }
                 }
                 Err(_) => {
@@ -186,39 +189,53 @@ impl Checker<'_> {
         }
     }
 
-    /// The frame's pose in the world (on the nominal part: the controller never knows the
-    /// deviation) and, on an edge, the edge's length.
-    fn feature_frame(&mut self, f: &FeatureFrameDecl) -> Checked<(Isometry3<f64>, Option<f64>)> {
-        let r = &f.feature.node;
-        let turn = f
-            .rpy
-            .as_ref()
-            .map_or(Ok([0.0; 3]), |v| self.vec3(v, Dimension::Angle, "rpy"));
+    /// Where a feature puts a frame: its pose in the world (on the nominal part: the
+    /// controller never knows the deviation), turned by `rpy` (the working angle); on an
+    /// edge, the edge's length; on a face, what a path laid onto it needs.
+    pub(super) fn feature_place(
+        &mut self,
+        feature: &Spanned<FeatureRef>,
+        rpy: Option<&Vector>,
+    ) -> Checked<FeaturePlace> {
+        let r = &feature.node;
+        let turn = rpy.map_or(Ok([0.0; 3]), |v| self.vec3(v, Dimension::Angle, "rpy"));
         let (part, shape) = self.mesh_workpiece(&r.workpiece)?;
         let turn = turn?;
         let near = match &r.pick {
             FeaturePick::Near(v) => Some((self.vec3(v, Dimension::Length, "a point near the feature")?, v.span)),
             FeaturePick::Number(_) => None,
         };
-        let (local, length) = match r.kind {
+        let turn = Isometry3::from_parts(Translation3::identity(), rpy_rotation(&turn));
+        match r.kind {
             FeatureKind::Edge => {
                 let edges = shape.edges();
-                let e = self.pick_edge(f, &shape, &edges, near)?;
-                (self.edge_pose(f, &shape, e)?, Some(e.length))
+                let e = self.pick_edge(feature, &shape, &edges, near)?;
+                let local = self.edge_pose(feature, &shape, e)?;
+                Ok(FeaturePlace {
+                    world: part * local * turn,
+                    edge_length: Some(e.length),
+                    face: None,
+                })
             }
             FeatureKind::Face => {
                 let Some((p, _)) = near else {
                     return Err(self.error(
-                        Diagnostic::error(Code::E088, f.feature.span, "faces are picked by a point near them")
+                        Diagnostic::error(Code::E088, feature.span, "faces are picked by a point near them")
                             .label("no face numbers")
                             .help(format!("write `{}.face(near (x, y, z) mm)`", r.workpiece.node)),
                     ));
                 };
-                (face_pose(&shape, p), None)
+                let local = face_pose(&shape, p) * turn;
+                Ok(FeaturePlace {
+                    world: part * local,
+                    edge_length: None,
+                    face: Some(OnFace {
+                        workpiece: r.workpiece.node.clone(),
+                        local,
+                    }),
+                })
             }
-        };
-        let turn = Isometry3::from_parts(Translation3::identity(), rpy_rotation(&turn));
-        Ok((part * local * turn, length))
+        }
     }
 
     /// The named workpiece's nominal pose and mesh; E022/E026 when it is none.
@@ -254,12 +271,12 @@ impl Checker<'_> {
 
     fn pick_edge<'e>(
         &mut self,
-        f: &FeatureFrameDecl,
+        f: &Spanned<FeatureRef>,
         shape: &MeshShape,
         edges: &'e [FeatureEdge],
         near: Option<([f64; 3], Span)>,
     ) -> Checked<&'e FeatureEdge> {
-        let part = &f.feature.node.workpiece.node;
+        let part = &f.node.workpiece.node;
         if let Some((p, span)) = near {
             return match nearest(edges, p) {
                 Some((e, d)) if d <= MAX_NEAR_DISTANCE => Ok(e),
@@ -283,7 +300,7 @@ impl Checker<'_> {
                 None => Err(self.no_edges(f, shape)),
             };
         }
-        let FeaturePick::Number(n) = &f.feature.node.pick else {
+        let FeaturePick::Number(n) = &f.node.pick else {
             return Err(self.no_edges(f, shape));
         };
         match edges.get((n.node as usize).wrapping_sub(1)) {
@@ -301,14 +318,14 @@ impl Checker<'_> {
         }
     }
 
-    fn no_edges(&mut self, f: &FeatureFrameDecl, shape: &MeshShape) -> crate::diag::Reported {
+    fn no_edges(&mut self, f: &Spanned<FeatureRef>, shape: &MeshShape) -> crate::diag::Reported {
         self.error(
             Diagnostic::error(
                 Code::E088,
-                f.feature.span,
+                f.span,
                 format!(
                     "`{}` has no edge sharper than {}°",
-                    f.feature.node.workpiece.node, shape.sharp_deg
+                    f.node.workpiece.node, shape.sharp_deg
                 ),
             )
             .label("no feature edges")
@@ -317,15 +334,15 @@ impl Checker<'_> {
     }
 
     /// The frame a tool follows a straight edge in, part frame (see [`edge_frame`]).
-    fn edge_pose(&mut self, f: &FeatureFrameDecl, shape: &MeshShape, e: &FeatureEdge) -> Checked<Isometry3<f64>> {
+    fn edge_pose(&mut self, f: &Spanned<FeatureRef>, shape: &MeshShape, e: &FeatureEdge) -> Checked<Isometry3<f64>> {
         let bent = straightness(e);
         if bent > MAX_STRAIGHTNESS {
             let what = if e.closed { "a closed loop" } else { "curved" };
             return Err(self.error(
                 Diagnostic::error(
                     Code::E089,
-                    f.feature.span,
-                    format!("edge {} of `{}` is {what}: a frame on an edge needs a straight one", e.number, f.feature.node.workpiece.node),
+                    f.span,
+                    format!("edge {} of `{}` is {what}: a frame on an edge needs a straight one", e.number, f.node.workpiece.node),
                 )
                 .label(format!("{:.1} mm long, {} points", e.length * 1e3, e.points.len()))
                 .help(format!(
@@ -338,10 +355,10 @@ impl Checker<'_> {
             return Err(self.error(
                 Diagnostic::error(
                     Code::E089,
-                    f.feature.span,
+                    f.span,
                     format!(
                         "edge {} of `{}` has no side to press from: its faces' normals cancel",
-                        e.number, f.feature.node.workpiece.node
+                        e.number, f.node.workpiece.node
                     ),
                 )
                 .label("a knife edge"),
@@ -349,6 +366,21 @@ impl Checker<'_> {
         };
         Ok(pose_from_axes(origin, x, y, z))
     }
+}
+
+/// What a feature reference places (see [`Checker::feature_place`]).
+pub(super) struct FeaturePlace {
+    pub world: Isometry3<f64>,
+    pub edge_length: Option<f64>,
+    pub face: Option<OnFace>,
+}
+
+/// A frame on a mesh face: the workpiece and the frame in the part's frame, so that a path
+/// in the frame can be laid onto the face.
+#[derive(Clone, Debug)]
+pub(super) struct OnFace {
+    pub workpiece: String,
+    pub local: Isometry3<f64>,
 }
 
 /// A frame from its origin and axes (the columns of its rotation).

@@ -15,6 +15,7 @@ mod decl;
 pub mod duration;
 mod hybrid;
 mod mesh;
+mod path_source;
 mod reach;
 #[cfg(test)]
 mod tests;
@@ -93,6 +94,8 @@ pub struct Checker<'a> {
     /// Frames declared on a mesh's straight edge, with the edge's length (m): a
     /// `follow edge` in one follows the whole edge when it names no `edge`.
     edge_frames: HashMap<String, f64>,
+    /// Frames declared on a mesh face: `wipe on` one lays its path onto that face.
+    face_frames: HashMap<String, mesh::OnFace>,
     poses: HashMap<String, (PoseValue, Span)>,
     workpieces: Vec<WorkpieceSpec>,
     friction: FrictionModel,
@@ -307,6 +310,7 @@ impl<'a> Checker<'a> {
             frames: HashMap::new(),
             frame_order: Vec::new(),
             edge_frames: HashMap::new(),
+            face_frames: HashMap::new(),
             poses: HashMap::new(),
             workpieces: Vec::new(),
             friction: FrictionModel::Fixed { mu: DEFAULT_FRICTION },

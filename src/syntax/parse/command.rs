@@ -147,14 +147,26 @@ impl<'a> Builder<'a> {
     fn hybrid(&self, p: Pair<'a, Rule>, block: &'static str) -> Checked<HybridCmd> {
         let span = self.span(&p);
         let mut c = self.children(p);
-        let frame = self.frame_ref(&mut c)?;
+        let (frame, on) = match c.optional(Rule::on_surface) {
+            Some(o) => {
+                let text = o.as_str().trim_start_matches("on").trim().to_string();
+                let inner = self.only_choice(o, "a face or a frame on one")?;
+                let at = self.span(&inner);
+                let on = match inner.as_rule() {
+                    Rule::feature_ref => OnSurface::Feature(self.feature_ref(inner)?),
+                    _ => OnSurface::Frame(self.name(inner)),
+                };
+                (Spanned::new(text, at), Some(on))
+            }
+            None => (self.frame_ref(&mut c)?, None),
+        };
         let block = Block {
             name: block,
             span,
             clauses: HYBRID_CLAUSES,
         };
         let clauses = self.block_clauses(c.rest(), &block, Self::hybrid_clause)?;
-        Ok(HybridCmd { frame, clauses })
+        Ok(HybridCmd { frame, on, clauses })
     }
 
     /// `hybrid_clause`: what a wipe or an edge following controls and how.

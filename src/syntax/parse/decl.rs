@@ -134,7 +134,7 @@ impl<'a> Builder<'a> {
     }
 
     /// `feature_ref = { name ~ "." ~ feature_kind ~ "(" ~ (count | near_point) ~ ")" }`
-    fn feature_ref(&self, p: Pair<'a, Rule>) -> Checked<Spanned<FeatureRef>> {
+    pub(super) fn feature_ref(&self, p: Pair<'a, Rule>) -> Checked<Spanned<FeatureRef>> {
         let span = self.span(&p);
         let mut c = self.children(p);
         let workpiece = self.name(c.expect(Rule::name)?);
