@@ -3,6 +3,8 @@
 //!
 //! Geometry is attached to the frames (`frame_locked`), so the arm moves with `/tf`; every
 //! `/scene` message carries the whole scene, so a viewer that joins late sees everything.
+//! While a hybrid step runs, its path (as planned, on the nominal part) is drawn as a line
+//! strip in the world (entity `path`), so one sees where the tool is meant to go.
 
 use crate::plan::{from_pose, Plan, ShapeSpec};
 use crate::robot::RobotModel;
@@ -32,6 +34,10 @@ const CONCAVE: Color = rgba(0.15, 0.45, 0.85, 1.0);
 const CONTACT: Color = rgba(0.90, 0.10, 0.10, 1.0);
 const MEASURED: Color = rgba(0.10, 0.75, 0.25, 1.0);
 const COMMANDED: Color = rgba(0.15, 0.35, 0.95, 1.0);
+const PATH: Color = rgba(0.85, 0.20, 0.75, 1.0);
+/// Most points of a path drawn in `/scene` (one message every 20 ms carries it): a longer
+/// path is drawn through every k-th waypoint, its last one always.
+pub const MAX_PATH_POINTS_DRAWN: usize = 2000;
 
 const fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
     Color { r, g, b, a }
@@ -64,6 +70,8 @@ pub struct Scene {
     /// A mesh workpiece's drawing, by part id, prepared once: its triangles, its numbered
     /// feature edges as line strips (convex red, concave blue) and their numbers.
     meshes: Vec<(String, MeshDrawing)>,
+    /// Per plan step, the path of a hybrid step as a line strip in the world.
+    paths: Vec<Option<LinePrimitive>>,
     bodies: Vec<Isometry3<f64>>,
 }
 
@@ -182,6 +190,7 @@ impl Scene {
         let (hx, hy) = face_half_extents(&plan.tool.shape);
         Scene {
             meshes,
+            paths: plan.steps.iter().map(path_strip).collect(),
             bodies: vec![Isometry3::identity(); n],
             model,
             links,
@@ -270,6 +279,11 @@ impl Scene {
             push_shape(&mut e, shape, centre, PART);
             entities.push(e);
         }
+        if let Some(Some(line)) = self.paths.get(r.step) {
+            let mut e = entity("path", WORLD);
+            e.lines.push(line.clone());
+            entities.push(e);
+        }
         if r.tool_face.is_some() {
             let mut contact = entity("contact", "tool_face");
             let loaded = r.contact.map_or(0, |c| if c.touching() { c.corners } else { 0 });
@@ -298,6 +312,39 @@ impl Scene {
             entities,
         }
     }
+}
+
+/// A hybrid step's path as a line strip in the world: its waypoints in the step's frame
+/// (on a face, already on the part) placed by the frame's nominal pose; `None` for other
+/// steps and for a `hold`.
+fn path_strip(step: &crate::plan::Step) -> Option<LinePrimitive> {
+    let crate::plan::StepKind::Hybrid(h) = &step.kind else {
+        return None;
+    };
+    let w = &h.path.waypoints;
+    if w.len() < 2 {
+        return None;
+    }
+    let frame = from_pose(&h.frame_pose);
+    let every = w.len().div_ceil(MAX_PATH_POINTS_DRAWN).max(1);
+    let point = |p: &[f64; 3]| {
+        let q = frame * nalgebra::Point3::new(p[0], p[1], p[2]);
+        Point3 { x: q.x, y: q.y, z: q.z }
+    };
+    let mut points: Vec<Point3> = w.iter().step_by(every).map(point).collect();
+    if (w.len() - 1) % every != 0 {
+        points.extend(w.last().map(point));
+    }
+    Some(LinePrimitive {
+        r#type: 0, // LINE_STRIP
+        pose: Some(pose(&Isometry3::identity())),
+        thickness: 2.0,
+        scale_invariant: true,
+        points,
+        color: Some(PATH),
+        colors: Vec::new(),
+        indices: Vec::new(),
+    })
 }
 
 /// Frame id of a work frame, as the script names it.

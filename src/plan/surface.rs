@@ -40,6 +40,10 @@ pub enum DrapeError {
     /// Between two samples the normal jumps by `angle` (deg), more than the part's sharp
     /// angle: the path crosses a sharp edge onto another face, at `at`.
     Edge { at: [f64; 2], angle: f64 },
+    /// Between two samples the surface drops or rises by `height` (m), more than a face
+    /// steeper than [`MAX_SURFACE_TURN_DEG`] could: the path falls off the face onto
+    /// another one below or runs into a wall, at `at`.
+    Drop { at: [f64; 2], height: f64 },
     /// The path needs `samples` samples over `triangles` candidate triangles: too much work.
     TooMuch { samples: usize, triangles: usize },
 }
@@ -97,6 +101,15 @@ pub fn drape(mesh: &Mesh, sharp_deg: f64, local: &Isometry3<f64>, flat: &PathPla
             let jump = prev.angle(&n).to_degrees();
             if jump > sharp_deg {
                 return Err(DrapeError::Edge { at, angle: jump });
+            }
+        }
+        if let Some(prev) = points.last() {
+            // The most a face within the turn limit rises over the sample's step, and
+            // the chord error.
+            let across = Vector3::new(point.x - prev.x, point.y - prev.y, 0.0).norm();
+            let height = point.z - prev.z;
+            if height.abs() > across * MAX_SURFACE_TURN_DEG.to_radians().tan() + 1e-4 {
+                return Err(DrapeError::Drop { at, height });
             }
         }
         if points.last().is_some_and(|p| (p - point).norm() < 1e-7) {
@@ -241,6 +254,32 @@ mod tests {
         let mesh = cylinder_top(0.06, 0.05, 60);
         let e = drape(&mesh, 30.0, &crown(), &flat(&[[0.0, 0.0, 0.0], [0.049, 0.0, 0.0]])).unwrap_err();
         assert!(matches!(e, DrapeError::Steep { angle, .. } if angle > 45.0), "{e:?}");
+    }
+
+    #[test]
+    fn a_path_that_falls_off_the_face_onto_one_below_is_refused() {
+        // Two level faces, the one at x > 0 20 mm lower (the wall between them is parallel
+        // to the frame's z, so no sample lands on it).
+        let vertices = vec![
+            [-0.05, -0.05, 0.03],
+            [0.0, -0.05, 0.03],
+            [0.0, 0.05, 0.03],
+            [-0.05, 0.05, 0.03],
+            [0.0, -0.05, 0.01],
+            [0.05, -0.05, 0.01],
+            [0.05, 0.05, 0.01],
+            [0.0, 0.05, 0.01],
+        ];
+        let triangles = vec![[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]];
+        let mesh = Mesh { vertices, triangles };
+        let e = drape(&mesh, 30.0, &crown(), &flat(&[[-0.04, 0.0, 0.0], [0.04, 0.0, 0.0]])).unwrap_err();
+        match e {
+            DrapeError::Drop { at, height } => {
+                assert!(at[0].abs() < SURFACE_CHORD + 1e-9, "{at:?}");
+                assert!((height - 0.02).abs() < 1e-9, "{height}");
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

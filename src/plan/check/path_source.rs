@@ -6,7 +6,7 @@
 // Axis-indexed loops mirror the switching matrices (S_f per axis i).
 #![allow(clippy::needless_range_loop)]
 
-use super::mesh::OnFace;
+use super::mesh::{self, OnFace};
 use super::Checker;
 use crate::diag::{Checked, Code, Diagnostic, Reported, Span};
 use crate::plan::path::{self, ForceAxes, Param, PathError};
@@ -224,14 +224,21 @@ impl Checker<'_> {
                         Diagnostic::error(Code::E092, n.span, format!("`{}` is not a frame on a mesh face", n.node))
                             .label("`wipe on` lays its path onto a face")
                             .help(format!(
-                                "declare the frame on a face, `frame {} at casting.face(near (x, y, z) mm)`, or run the path in the frame's plane with `wipe in {}`",
+                                "declare the frame on a face, `frame {} at PART.face(near (x, y, z) mm)`, or run the path in the frame's plane with `wipe in {}`",
                                 n.node, n.node
                             )),
                     )),
                 }
             }
             Some(OnSurface::Feature(f)) => {
-                let place = self.feature_place(f, None)?;
+                let place = match f.node.kind {
+                    FeatureKind::Face => self.feature_place(f, None)?,
+                    FeatureKind::Edge => mesh::FeaturePlace {
+                        world: Isometry3::identity(),
+                        edge_length: None,
+                        face: None,
+                    },
+                };
                 match place.face {
                     Some(face) => Ok((place.world, Some(face))),
                     None => Err(self.error(
@@ -307,17 +314,29 @@ impl Checker<'_> {
                 Code::E094,
                 span,
                 format!(
-                    "the path leaves the face: at {} in the face's frame it crosses a sharp edge of `{part}` ({angle:.0}°)",
+                    "the path leaves the face: at {} in the face's frame it crosses a sharp edge of `{part}` ({angle:.1}°)",
                     mm(at)
                 ),
             )
             .label("crosses onto another face")
             .help("keep the pattern on the face (`tactus mesh` draws the part's edges), or follow the edge instead"),
+            DrapeError::Drop { at, height } => Diagnostic::error(
+                Code::E094,
+                span,
+                format!(
+                    "the path leaves the face: at {} in the face's frame the part {} by {:.1} mm between two samples 2 mm apart",
+                    mm(at),
+                    if height > 0.0 { "falls away" } else { "rises" },
+                    height.abs() * 1e3
+                ),
+            )
+            .label("falls off the face or runs into a wall")
+            .help("keep the pattern on the face (`tactus mesh` draws the part's edges); it starts where the tool is"),
             DrapeError::Steep { at, angle } => Diagnostic::error(
                 Code::E095,
                 span,
                 format!(
-                    "the face turns {angle:.0}° away from the frame's normal at {} (the limit is {MAX_SURFACE_TURN_DEG}°)",
+                    "the face turns {angle:.1}° away from the frame's normal at {} (the limit is {MAX_SURFACE_TURN_DEG}°)",
                     mm(at)
                 ),
             )

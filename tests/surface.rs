@@ -1,0 +1,243 @@
+//! Paths on a curved mesh face (issue 16 items 4 and 6): `wipe on` a face frame lays a
+//! raster onto the casting's cylindrical top and turns the tool with the face's normal, so
+//! the disc stays flat on the face where a raster in the frame's plane tilts by the face's
+//! slope; and the path is drawn in the log's `/scene` as a line strip.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
+
+mod common;
+
+use common::root;
+use nalgebra::{Isometry3, UnitQuaternion};
+use prost::Message;
+use tactus::diag::{render_all, SourceFile};
+use tactus::log::{LogOptions, RunLog};
+use tactus::plan::{from_pose, FsLoader, Plan, StepKind};
+use tactus::runtime::{RunOptions, RunSummary, Session};
+
+/// `programs/grind_casting.tact` with a smaller raster (three passes of 40 mm, which reach
+/// 10 to 30 mm from the crown, where the face turns 4 to 11.5° from level), and `edit`.
+fn casting(edit: &dyn Fn(String) -> String) -> Plan {
+    let text = std::fs::read_to_string(root().join("programs/grind_casting.tact"))
+        .unwrap()
+        .replace(
+            "raster size (60, 40) mm pitch 5 mm",
+            "raster size (40, 10) mm pitch 5 mm",
+        );
+    let text = edit(text);
+    let src = SourceFile::new("programs/casting_test.tact", text);
+    let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(root().join("programs")));
+    plan.unwrap_or_else(|| panic!("{}", render_all(&diags, &src)))
+}
+
+fn hybrid(plan: &Plan) -> (usize, &tactus::plan::HybridStep) {
+    plan.steps
+        .iter()
+        .enumerate()
+        .find_map(|(i, s)| match &s.kind {
+            StepKind::Hybrid(h) => Some((i, &**h)),
+            _ => None,
+        })
+        .expect("a wipe")
+}
+
+/// A logged run: its summary, and from the log the points of each `/scene` path entity,
+/// the TCP pose from `/tf` at each of those messages, and how many `/scene` messages had
+/// no path.
+struct Logged {
+    summary: RunSummary,
+    drawn: Vec<Vec<[f64; 3]>>,
+    tcps: Vec<Isometry3<f64>>,
+    without: usize,
+}
+
+fn run_logged(plan: &Plan, name: &str) -> Logged {
+    let log_path =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("surface-{}-{name}.mcap", std::process::id()));
+    let mut log = RunLog::start(
+        plan,
+        &LogOptions {
+            file: Some(log_path.clone()),
+            overwrite: tactus::io::Overwrite::Replace,
+            live_port: None,
+        },
+    )
+    .unwrap();
+    let summary = {
+        let mut session = Session::simulated(plan, RunOptions::default()).unwrap();
+        session.record_to(&mut log);
+        session.run()
+    };
+    log.finish().unwrap();
+    let bytes = std::fs::read(&log_path).unwrap();
+    let _ = std::fs::remove_file(&log_path);
+    let mut tcp_at = std::collections::BTreeMap::new();
+    let mut drawn = Vec::new();
+    let mut times = Vec::new();
+    let mut without = 0;
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        match message.channel.topic.as_str() {
+            "/tf" => {
+                let tf = foxglove::messages::FrameTransforms::decode(&message.data[..]).unwrap();
+                for t in tf.transforms.iter().filter(|t| t.child_frame_id == "tcp") {
+                    let (p, q) = (t.translation.unwrap(), t.rotation.unwrap());
+                    let pose = Isometry3::from_parts(
+                        nalgebra::Translation3::new(p.x, p.y, p.z),
+                        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)),
+                    );
+                    tcp_at.insert(message.log_time, pose);
+                }
+            }
+            "/scene" => {
+                let update = foxglove::messages::SceneUpdate::decode(&message.data[..]).unwrap();
+                match update.entities.iter().find(|e| e.id == "path") {
+                    Some(e) => {
+                        assert_eq!(e.frame_id, "world");
+                        drawn.push(e.lines[0].points.iter().map(|p| [p.x, p.y, p.z]).collect());
+                        times.push(message.log_time);
+                    }
+                    None => without += 1,
+                }
+            }
+            _ => {}
+        }
+    }
+    let tcps = times.iter().map(|t| tcp_at[t]).collect();
+    Logged {
+        summary,
+        drawn,
+        tcps,
+        without,
+    }
+}
+
+/// The largest angle between the tool's axis and the casting's true face normal under the
+/// TCP (the cylinder of radius 150 mm about the part's y, the part 1 mm low as its
+/// deviation says), over the poses `tcps`, deg.
+fn worst_lean(tcps: &[Isometry3<f64>]) -> f64 {
+    let part = nalgebra::Translation3::new(0.62, 0.0, 0.099);
+    let r = 0.150;
+    tcps.iter()
+        .map(|tcp| {
+            let x = tcp.translation.vector.x - part.x;
+            let inward = -nalgebra::Vector3::new(x / r, 0.0, (r * r - x * x).sqrt() / r);
+            (tcp.rotation * nalgebra::Vector3::z()).angle(&inward).to_degrees()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_raster_on_the_curved_face_keeps_the_disc_on_its_normal() {
+    let on = casting(&|t| t);
+    let (index, h) = hybrid(&on);
+    // The plan: the passes lie on the cylinder (radius 150 mm about the part's y, the
+    // crown 48.6 mm up; the face frame's z points down into it), each waypoint with the
+    // face's normal there.
+    assert_eq!(h.path.normals.len(), h.path.waypoints.len());
+    let r = 0.150;
+    for (w, n) in h.path.waypoints.iter().zip(&h.path.normals) {
+        let sag = r - (r * r - w[0] * w[0]).sqrt();
+        assert!((w[2] - sag).abs() < 5e-5, "{w:?}: not on the face (sag {sag})");
+        let lean = n[2].acos();
+        assert!((lean - (w[0].abs() / r).asin()).abs() < 0.01, "{w:?}: normal {n:?}");
+    }
+    let steepest = h
+        .path
+        .normals
+        .iter()
+        .map(|n| n[2].acos().to_degrees())
+        .fold(0.0, f64::max);
+    assert!(steepest > 10.0, "the passes reach where the face turns: {steepest:.1}°");
+
+    // The run: the tool's axis stays on the true face normal under it.
+    let Logged {
+        summary,
+        drawn,
+        tcps,
+        without,
+    } = run_logged(&on, "on");
+    assert!(summary.ok(), "{summary}");
+    let on_lean = worst_lean(&tcps);
+
+    // The same raster in the frame's plane (`wipe in`), landed level in the crown's frame
+    // (turning from the corner's normal to the crown's under 15 N trips 40 N): the tool
+    // keeps the crown's orientation while the face turns under it. (The summary's tilt is
+    // against the step frame, so it does not show this; the true normal does.)
+    let flat = casting(&|t| {
+        t.replace("wipe on crown", "wipe in crown")
+            .replace(
+                "move to pose in corner (0, 0, -0.03) m",
+                "move to pose in crown (-0.03, -0.02, -0.03) m",
+            )
+            .replace("contact in corner", "contact in crown")
+            .replace("limit force 40 N, tilt 5 deg", "limit force 100 N, tilt 30 deg")
+    });
+    assert!(hybrid(&flat).1.path.normals.is_empty());
+    let flat_run = run_logged(&flat, "in");
+    assert!(flat_run.summary.ok(), "{}", flat_run.summary);
+    let flat_lean = worst_lean(&flat_run.tcps);
+    eprintln!("tool axis to face normal, largest: {on_lean:.3}° on the face, {flat_lean:.3}° in the frame's plane");
+    assert!(
+        on_lean < 1.0,
+        "the tool leans {on_lean:.2}° from the face's normal on the face"
+    );
+    assert!(
+        flat_lean > 8.0,
+        "the tool leans {flat_lean:.2}° from the face's normal in the frame's plane"
+    );
+
+    // `/scene` draws the path while the wipe runs, through its waypoints on the part.
+    let frame = from_pose(&h.frame_pose);
+    for line in &drawn {
+        assert_eq!(line.len(), h.path.waypoints.len());
+        for (p, w) in line.iter().zip(&h.path.waypoints) {
+            let q = frame * nalgebra::Point3::from(*w);
+            assert!((nalgebra::Vector3::from(*p) - q.coords).norm() < 1e-12);
+        }
+    }
+    let wipe_time = summary.steps[index].duration;
+    assert!(
+        drawn.len() as f64 >= 0.9 * wipe_time * tactus::log::RATE_3D,
+        "{} scenes with the path",
+        drawn.len()
+    );
+    assert!(without > 0, "no path drawn outside the wipe");
+}
+
+/// What the checker says about a path on a face it cannot lay, at the `path` clause or the
+/// `on` target, each with its code.
+#[test]
+fn paths_that_cannot_lie_on_the_face_are_refused_where_they_are_written() {
+    let cases: [(&str, &str, tactus::diag::Code); 4] = [
+        // 120 mm of passes from 30 mm past the crown: off the body's rim onto its foot.
+        (
+            "raster size (60, 40) mm",
+            "raster size (100, 40) mm",
+            tactus::diag::Code::E094,
+        ),
+        ("wipe on crown", "wipe on casting.edge(3)", tactus::diag::Code::E092),
+        ("wipe on crown", "wipe on fixture", tactus::diag::Code::E092),
+        (
+            "force z 15 N\n    path raster",
+            "force y 15 N\n    path raster",
+            tactus::diag::Code::E093,
+        ),
+    ];
+    for (from, to, code) in cases {
+        let text = std::fs::read_to_string(root().join("programs/grind_casting.tact"))
+            .unwrap()
+            .replace(from, to);
+        assert!(text.contains(to), "{to}");
+        let src = SourceFile::new("programs/casting_test.tact", text);
+        let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(root().join("programs")));
+        assert!(plan.is_none(), "`{to}` checked clean");
+        let errors: Vec<_> = diags.iter().filter(|d| d.is_error()).collect();
+        assert_eq!(errors.len(), 1, "`{to}`:\n{}", render_all(&diags, &src));
+        assert_eq!(errors[0].code, code, "`{to}`:\n{}", render_all(&diags, &src));
+        let at = &src.text[errors[0].span.start..errors[0].span.end];
+        assert!(
+            to.contains(at) || at.starts_with("path") || at.starts_with("force"),
+            "`{to}` reported at `{at}`"
+        );
+    }
+}
