@@ -3,6 +3,7 @@
 //! have moved stays, so later commands are checked from the last good position. `repeat`
 //! is unrolled: the plan holds every pass.
 
+use super::clearance::FreeMotion;
 use super::reach::{joint_vector, Asked, Leg, Place};
 use super::walk::Pace;
 use super::{cmp, sorted, suggest, Checker, Cursor, PoseValue};
@@ -374,7 +375,18 @@ impl Checker<'_> {
         let accel = m.accel.as_ref().map_or(Ok(default_accel), |q| {
             self.positive_at_most(q, accel_dim, "an acceleration", max_accel)
         });
-        let (target, speed, accel) = (target?, speed?, accel?);
+        // A wrong speed or acceleration does not make the target unknown: the motion is
+        // still walked (at the default pace) and the cursor moved, so the commands after it
+        // are checked from where it ends, not from a position the arm never leaves.
+        let refused = speed.err().or(accel.err());
+        let target = target?;
+        let (speed, accel) = (speed.unwrap_or(default_speed), accel.unwrap_or(default_accel));
+        let step = self.move_to(m, target, (speed, accel), span)?;
+        refused.map_or(Ok(step), Err)
+    }
+
+    /// The checked `move` of [`Self::move_cmd`]: walked from the cursor, which it moves.
+    fn move_to(&mut self, m: &MoveCmd, target: PoseValue, (speed, accel): (f64, f64), span: Span) -> Checked<StepKind> {
         let (Some(robot), Some(tool)) = (&self.robot, &self.tool) else {
             return Err(self.arm_missing(Some(span)));
         };
@@ -389,12 +401,18 @@ impl Checker<'_> {
             span: m.speed.as_ref().map_or(m.target.span, |q| q.span),
             straight_move: true,
         };
+        let before = self.cursor;
+        let command = if m.linear { "move linear" } else { "move" };
+        let span = m.target.span;
         match (m.linear, target) {
             (false, PoseValue::Joints(q)) => {
+                let pose = robot.model.tip_pose(&q) * tcp;
+                let clear = self.joint_move_clear(before, &q, span);
                 self.cursor = Some(Cursor {
-                    pose: robot.model.tip_pose(&q) * tcp,
+                    pose,
                     q: Some(joint_vector(&q)),
                 });
+                clear?;
                 Ok(StepKind::MoveJoint {
                     target: q,
                     speed,
@@ -407,10 +425,14 @@ impl Checker<'_> {
                 // The way there is a straight line; the end is the given joints.
                 let leg = self.linear_leg(pose, place, speed, accel);
                 self.reach_motion(&[leg], Some(asked))?;
+                let clear = before.map_or(Ok(()), |b| {
+                    self.free_motion_clear(FreeMotion::Line { from: b.pose, to: pose }, span, command)
+                });
                 self.cursor = Some(Cursor {
                     pose,
                     q: Some(joint_vector(&q)),
                 });
+                clear?;
                 Ok(StepKind::MoveLinear {
                     target: to_pose(&pose),
                     speed,
@@ -420,6 +442,9 @@ impl Checker<'_> {
             (true, PoseValue::World(pose)) => {
                 let leg = self.linear_leg(pose, place, speed, accel);
                 self.reach_motion(&[leg], Some(asked))?;
+                if let Some(b) = before {
+                    self.free_motion_clear(FreeMotion::Line { from: b.pose, to: pose }, span, command)?;
+                }
                 Ok(StepKind::MoveLinear {
                     target: to_pose(&pose),
                     speed,
@@ -429,10 +454,12 @@ impl Checker<'_> {
             (false, PoseValue::World(pose)) => {
                 // `move to pose …`: the joints that put the tool there, then a joint move.
                 let q = self.joints_at(&pose, place)?;
+                let clear = self.joint_move_clear(before, &q, span);
                 self.cursor = Some(Cursor {
                     pose,
                     q: Some(joint_vector(&q)),
                 });
+                clear?;
                 Ok(StepKind::MoveJoint {
                     target: q,
                     speed,
@@ -441,6 +468,15 @@ impl Checker<'_> {
                 })
             }
         }
+    }
+
+    /// E076 for a joint move from the cursor's joints (when known) to `q`.
+    fn joint_move_clear(&mut self, before: Option<Cursor>, q: &[f64], span: Span) -> Checked<()> {
+        let Some(from) = before.and_then(|c| c.q) else {
+            return Ok(());
+        };
+        let from = &from.as_slice()[..q.len().min(from.len())];
+        self.free_motion_clear(FreeMotion::Joints { from, to: q }, span, "move")
     }
 
     /// A straight move from the cursor to `to`, timed as the runtime's `move linear` is.

@@ -10,6 +10,8 @@
 //! - `hybrid`: wipe and follow edge, their gains and limits;
 //! - [`crate::plan::path`]: the path geometry itself.
 
+mod arrival;
+mod clearance;
 mod command;
 mod decl;
 pub mod duration;
@@ -98,6 +100,8 @@ pub struct Checker<'a> {
     face_frames: HashMap<String, mesh::OnFace>,
     poses: HashMap<String, (PoseValue, Span)>,
     workpieces: Vec<WorkpieceSpec>,
+    /// The tool and the parts as colliders, made at the first free motion (E076).
+    clearance: Option<crate::sim::clearance::Clearance>,
     friction: FrictionModel,
     policy: Policy,
     gains: Gains,
@@ -313,6 +317,7 @@ impl<'a> Checker<'a> {
             face_frames: HashMap::new(),
             poses: HashMap::new(),
             workpieces: Vec::new(),
+            clearance: None,
             friction: FrictionModel::Fixed { mu: DEFAULT_FRICTION },
             policy: Policy::Case1,
             gains: Gains::default(),
