@@ -223,13 +223,10 @@ impl Checker<'_> {
         let rot = rpy_rotation(&orientation.map_or([0.0; 3], |(o, _)| o));
         let switching = Switching::from_selected(force.selected(), moment.selected());
         let (at, has_clause) = c.orientation.as_ref().map_or((h.frame.span, false), |o| (o.span, true));
-        let arrival = self.arrival_turn(
-            &frame,
-            frame.rotation * rot,
-            &switching,
-            (at, has_clause, kind.command()),
-        );
         let speed_span = c.speed.as_ref().map_or(h.frame.span, |q| q.span);
+        // The tool arrives where the previous motion left it; on a face the step starts
+        // turned to the face's normal at the path's first point.
+        let arrived = self.cursor;
         let path = self.hybrid_path(
             (&h.frame.node, &frame, face.as_ref()),
             &path_clause,
@@ -237,7 +234,22 @@ impl Checker<'_> {
             force_span,
             rot,
             (speed, accel, speed_span),
-        )?;
+        );
+        let first_turn = match (&path, &face) {
+            (Ok(p), _) => crate::plan::surface::turns(p).first().copied(),
+            (Err(_), None) => None,
+            // Where a face path starts is unknown: its refusal is the diagnostic.
+            (Err(e), Some(_)) => return Err(*e),
+        };
+        let walked = std::mem::replace(&mut self.cursor, arrived);
+        let arrival = self.arrival_turn(
+            &frame,
+            frame.rotation * first_turn.unwrap_or_else(UnitQuaternion::identity) * rot,
+            &switching,
+            (at, has_clause, kind.command()),
+        );
+        self.cursor = walked;
+        let path = path?;
         arrival?;
         Ok(HybridStep {
             kind,
