@@ -8,6 +8,7 @@ pub mod profile;
 pub mod shape;
 pub mod speed;
 pub mod step;
+pub mod surface;
 
 pub use load::{FsLoader, LoadError, Loader, MemoryLoader};
 pub use step::*;

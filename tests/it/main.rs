@@ -42,3 +42,4 @@ mod sensor;
 mod signals;
 mod sim;
 mod supervision;
+mod surface;

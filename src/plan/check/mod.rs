@@ -19,6 +19,7 @@ mod effort;
 mod hybrid;
 mod mesh;
 mod parts;
+mod path_source;
 mod reach;
 #[cfg(test)]
 mod tests;
@@ -97,6 +98,8 @@ pub struct Checker<'a> {
     /// Frames declared on a mesh's straight edge, with the edge's length (m): a
     /// `follow edge` in one follows the whole edge when it names no `edge`.
     edge_frames: HashMap<String, f64>,
+    /// Frames declared on a mesh face: `wipe on` one lays its path onto that face.
+    face_frames: HashMap<String, mesh::OnFace>,
     poses: HashMap<String, (PoseValue, Span)>,
     workpieces: Vec<WorkpieceSpec>,
     /// The tool and the parts as colliders, made at the first free motion (E076).
@@ -313,6 +316,7 @@ impl<'a> Checker<'a> {
             frames: HashMap::new(),
             frame_order: Vec::new(),
             edge_frames: HashMap::new(),
+            face_frames: HashMap::new(),
             poses: HashMap::new(),
             workpieces: Vec::new(),
             clearance: None,
