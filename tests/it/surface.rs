@@ -59,6 +59,7 @@ fn run_logged(plan: &Plan, name: &str) -> Logged {
             file: Some(log_path.clone()),
             overwrite: tactus::io::Overwrite::Replace,
             live_port: None,
+            ..LogOptions::default()
         },
     )
     .unwrap();
