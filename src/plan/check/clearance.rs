@@ -21,6 +21,9 @@ const LINE_SAMPLE: f64 = 0.002;
 /// Samples per motion at most (a 2 m line at 2 mm, a 180° joint move at 1° fit).
 const MAX_SAMPLES: usize = 1000;
 
+/// The TCP pose a fraction of the way along a motion.
+type PoseAlong<'a> = Box<dyn Fn(f64) -> Isometry3<f64> + 'a>;
+
 /// A free motion as the runtime interpolates it.
 pub(super) enum FreeMotion<'a> {
     /// Joint space, from the cursor's joints to `to` (rad).
@@ -86,7 +89,7 @@ impl Checker<'_> {
             .sum::<f64>()
             + tcp.translation.vector.norm()
             + tool_size;
-        let (count, per_sample, pose_at): (usize, f64, Box<dyn Fn(f64) -> Isometry3<f64> + '_>) = match motion {
+        let (count, per_sample, pose_at): (usize, f64, PoseAlong<'_>) = match motion {
             FreeMotion::Joints { from, to } => {
                 let span = from.iter().zip(to).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
                 let (a, b) = (joint_vector(from), joint_vector(to));
