@@ -8,72 +8,14 @@ use crate::common::root;
 use tactus::diag::{render_all, Code, Severity, SourceFile};
 use tactus::plan::{FsLoader, LoadError, Loader, Plan, ShapeSpec};
 
-/// Binary STL of the triangles (f32, as CAD exports).
-fn binary_stl(tris: &[[[f64; 3]; 3]]) -> Vec<u8> {
-    let mut out = vec![b' '; 80];
-    out.extend((tris.len() as u32).to_le_bytes());
-    for t in tris {
-        out.extend([0u8; 12]);
-        for v in t {
-            for x in v {
-                out.extend((*x as f32).to_le_bytes());
-            }
-        }
-        out.extend([0u8; 2]);
-    }
-    out
-}
-
-/// A closed box `[-a, a] × [-b, b] × [0, depth]` (m) whose every face is a grid of
-/// `pitch` squares, each split along a diagonal (alternating), wound outward: the face at
-/// z = 0 is the surface a tool presses on, as on a box workpiece (z into the part).
+/// A closed slab `[-a, a] × [-b, b] × [0, depth]` (m) of `pitch` squares on its top and
+/// bottom, each split along a diagonal: the benchmark's own (`tactus bench mesh`).
 fn tessellated_slab(a: f64, b: f64, depth: f64, pitch: f64) -> Vec<[[f64; 3]; 3]> {
     let (nx, ny) = ((2.0 * a / pitch).round() as usize, (2.0 * b / pitch).round() as usize);
-    let xs: Vec<f64> = (0..=nx).map(|i| -a + 2.0 * a * i as f64 / nx as f64).collect();
-    let ys: Vec<f64> = (0..=ny).map(|j| -b + 2.0 * b * j as f64 / ny as f64).collect();
-    let zs = [0.0, depth];
-    let mut tris = Vec::new();
-    // A grid on the face spanned by `u` and `v` (point = f(u, v)), wound so that its
-    // normal is `outward` (checked per quad, so each face's diagonal pattern stays).
-    let mut grid = |us: &[f64], vs: &[f64], f: &dyn Fn(f64, f64) -> [f64; 3], outward: [f64; 3]| {
-        for i in 0..us.len() - 1 {
-            for j in 0..vs.len() - 1 {
-                let p = [
-                    f(us[i], vs[j]),
-                    f(us[i + 1], vs[j]),
-                    f(us[i + 1], vs[j + 1]),
-                    f(us[i], vs[j + 1]),
-                ];
-                let [t1, t2] = if (i + j) % 2 == 0 {
-                    [[p[0], p[1], p[2]], [p[0], p[2], p[3]]]
-                } else {
-                    [[p[0], p[1], p[3]], [p[1], p[2], p[3]]]
-                };
-                for t in [t1, t2] {
-                    let (e1, e2) = (sub(t[1], t[0]), sub(t[2], t[0]));
-                    let n = [
-                        e1[1] * e2[2] - e1[2] * e2[1],
-                        e1[2] * e2[0] - e1[0] * e2[2],
-                        e1[0] * e2[1] - e1[1] * e2[0],
-                    ];
-                    let d = n[0] * outward[0] + n[1] * outward[1] + n[2] * outward[2];
-                    tris.push(if d > 0.0 { t } else { [t[0], t[2], t[1]] });
-                }
-            }
-        }
-    };
-    grid(&xs, &ys, &|x, y| [x, y, 0.0], [0.0, 0.0, -1.0]);
-    grid(&xs, &ys, &|x, y| [x, y, depth], [0.0, 0.0, 1.0]);
-    grid(&xs, &zs, &|x, z| [x, -b, z], [0.0, -1.0, 0.0]);
-    grid(&xs, &zs, &|x, z| [x, b, z], [0.0, 1.0, 0.0]);
-    grid(&ys, &zs, &|y, z| [-a, y, z], [-1.0, 0.0, 0.0]);
-    grid(&ys, &zs, &|y, z| [a, y, z], [1.0, 0.0, 0.0]);
-    tris
+    tactus::cli::mesh_bench::tessellated_slab([2.0 * a, 2.0 * b, depth], nx, ny)
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
+use tactus::cli::mesh_bench::binary_stl;
 
 /// The bundled programs' folder on disk, plus binary files held in memory.
 struct WithMeshes {
