@@ -22,7 +22,7 @@ fn compiled(script: &str, text: &str) -> (Option<tactus::plan::Plan>, Vec<tactus
     tactus::plan::compile(&src, &tactus::plan::FsLoader::new(dir))
 }
 
-/// The plan of `script`. One the checker refuses because its last command sweeps the tool
+/// The plan of `script`. One the checker refuses because its last motion sweeps the tool
 /// through the board (E076: the run-time limit is the second line of defence, for a part
 /// that is not where the script says) is put together as the runtime would meet it: the
 /// commands compiled without the board, the board from the script without that command.
@@ -34,7 +34,10 @@ fn plan_of(script: &str) -> tactus::plan::Plan {
     }
     assert!(diags.iter().all(|d| d.code == tactus::diag::Code::E076), "{diags:?}");
     let lines: Vec<&str> = text.lines().collect();
-    let last = lines.iter().rposition(|l| l.starts_with("move")).unwrap();
+    let last = lines
+        .iter()
+        .rposition(|l| l.starts_with("move") || l.starts_with("retreat"))
+        .unwrap();
     let without_part: String = lines
         .iter()
         .filter(|l| !l.starts_with("workpiece"))
@@ -69,8 +72,8 @@ fn a_move_or_retreat_into_a_surface_is_a_protective_stop() {
         );
         let out = tactus(&["run", script, "-q"]);
         let stdout = String::from_utf8_lossy(&out.stdout);
-        let code = if command == "move linear" { 1 } else { 3 };
-        assert_eq!(out.status.code(), Some(code), "{script}: {stdout}");
+        // `check` refuses both now (E076); the run's limit is for a part not where declared.
+        assert_eq!(out.status.code(), Some(1), "{script}: {stdout}");
         assert!(!stdout.contains("completed"), "{script}: {stdout}");
     }
 }

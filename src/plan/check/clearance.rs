@@ -40,7 +40,6 @@ impl Checker<'_> {
         };
         let name = self.workpieces[part].name.clone();
         let p = at.translation.vector;
-        let arc = matches!(command, "move");
         Err(self.error(
             Diagnostic::error(Code::E076, span, format!("the tool passes through workpiece `{name}` on this `{command}`"))
                 .label(format!(
@@ -50,7 +49,12 @@ impl Checker<'_> {
                     p.z,
                     depth * 1e3
                 ))
-                .help(if arc {
+                .help(if command == "retreat" {
+                    format!(
+                        "a retreat backs away opposite the last approach, or `along` the direction it names: \
+                         give the direction away from `{name}` (`retreat 50 mm along -z in FRAME`)"
+                    )
+                } else if command == "move" {
                     format!(
                         "a joint move sweeps the tool along an arc, not a line: go round `{name}` (a `move linear` to a pose clear above it first), \
                          or check where it stands — a workpiece's frame is on its surface, the part behind it along the frame's +z"
@@ -117,6 +121,11 @@ impl Checker<'_> {
         // Conservative advancement: where the tool is `d` clear of every part, no sample
         // closer than `d` along the sweep can touch one, so those are skipped. The deepest
         // point of the sweep is kept, so the message says how far into the part it goes.
+        // A motion that starts in contact (leaving a surface; the cursor is where the script
+        // put the surface, the real part may be nearer by its deviation) counts only where it
+        // goes deeper than it starts.
+        let start = clearance.overlap(&pose_at(0.0), 0.0).map_or(0.0, |(_, depth)| depth);
+        let tolerance = start + OVERLAP_TOLERANCE;
         let mut deepest: Option<(usize, f64, Isometry3<f64>)> = None;
         let mut k = 1;
         while k <= count {
@@ -126,7 +135,7 @@ impl Checker<'_> {
                 k += ((gap / per_sample).floor() as usize).max(1);
                 continue;
             }
-            if let Some((part, depth)) = clearance.overlap(&at, OVERLAP_TOLERANCE) {
+            if let Some((part, depth)) = clearance.overlap(&at, tolerance) {
                 if deepest.is_none_or(|d| depth > d.1) {
                     deepest = Some((part, depth, at));
                 }

@@ -729,6 +729,14 @@ impl Checker<'_> {
             };
             self.memo.context = Some(MotionContext::free(AccelKnob::Fixed));
             self.reach_motion(&[leg], Some(asked))?;
+            self.free_motion_clear(
+                FreeMotion::Line {
+                    from: cur.pose,
+                    to: end,
+                },
+                r.distance.span,
+                "retreat",
+            )?;
         }
         Ok(StepKind::Retreat {
             direction: direction.map(clean).into(),

@@ -584,3 +584,28 @@ expect rms force_error < 2 N
     assert!(diags.is_empty(), "{diags:?}");
     assert!(plan.is_some());
 }
+
+/// A retreat that backs into a part (here `along +z`, into the board) is refused like a
+/// move through one (E076), with advice on the direction; the bundled programs' retreats,
+/// which start pressed on a surface, are not.
+#[test]
+fn a_retreat_into_a_part_is_refused() {
+    let text = format!(
+        "{ARM}frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg\n\
+         workpiece whiteboard box (0.9, 1.2, 0.02) m at board\n\
+         home = joints (0, 40, 85, 0, -35, 0) deg\n\
+         start = pose in board (0, -0.30, -0.05) m\n\
+         move to home speed 30 deg/s\n\
+         move linear to start speed 0.25 m/s\n\
+         retreat 80 mm along +z in board speed 0.05 m/s\n"
+    );
+    let (plan, diags) = compiled(&text);
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E076], "{diags:?}");
+    assert!(
+        diags[0].help.as_deref().unwrap().contains("direction away"),
+        "{diags:?}"
+    );
+    let away = compiled(&text.replace("along +z", "along -z"));
+    assert!(away.1.is_empty(), "{:?}", away.1);
+}
