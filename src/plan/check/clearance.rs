@@ -124,7 +124,12 @@ impl Checker<'_> {
         // A motion that starts in contact (leaving a surface; the cursor is where the script
         // put the surface, the real part may be nearer by its deviation) counts only where it
         // goes deeper than it starts.
-        let start = clearance.overlap(&pose_at(0.0), 0.0).map_or(0.0, |(_, depth)| depth);
+        let at_start = pose_at(0.0);
+        let start = if clearance.gap(&at_start) > 0.0 {
+            0.0
+        } else {
+            clearance.overlap(&at_start, 0.0).map_or(0.0, |(_, depth)| depth)
+        };
         let tolerance = start + OVERLAP_TOLERANCE;
         let mut deepest: Option<(usize, f64, Isometry3<f64>)> = None;
         let mut k = 1;
