@@ -7,9 +7,9 @@
 use crate::plant::{Observer, Plant};
 use std::time::Instant;
 
-/// The whiteboard validation scene (tests/sim.rs, tests/mesh.rs): the eraser wiping 0.2 m
-/// at 10 N on a 0.30 × 0.40 × 0.02 m board, `WORKPIECE` the board.
-const BOARD: &str = r#"task "bench"
+/// The whiteboard validation scene (the seam test of tests/it/mesh.rs uses it too): the
+/// eraser wiping 0.2 m at 10 N on a 0.30 × 0.40 × 0.02 m board, `WORKPIECE` the board.
+pub const BOARD: &str = r#"task "bench"
 robot rpy6 from "robots/rpy6.urdf"
 tool eraser { mass 0.15 kg; tcp (0, 0, 0.045) m; shape box (0.12, 0.05, 0.03) m; compliance stiffness 20000 N/m damping 200 Ns/m }
 frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg

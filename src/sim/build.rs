@@ -129,28 +129,6 @@ fn physics_world(config: &SimConfig) -> PhysicsWorld {
     physics
 }
 
-/// The gap between the tool, its TCP at `tcp_pose` (world), and the nearest workpiece at its
-/// actual pose, m; negative where they overlap (the penetration depth). It is measured on the
-/// very colliders [`World::new`] builds, so a scene can check that a pose is out of contact
-/// on the real parts, whatever their deviation (`bench::scene`'s stand-off test).
-pub fn tool_clearance(plan: &Plan, tcp_pose: &Isometry3<f64>) -> f64 {
-    let shape_in_tool = Isometry3::translation(0.0, 0.0, -0.5 * plan.tool.shape.depth());
-    let tool = tool_collider(plan, &shape_in_tool);
-    let tool_pose = pose_to_glam(&(tcp_pose * pose_from_glam(tool.position())));
-    plan.workpieces
-        .iter()
-        .map(|w| {
-            let (part, _) = workpiece_collider(w);
-            // Far apart, the prediction distance bounds what parry reports: 1 m is beyond any
-            // stand-off a scene uses.
-            rapier3d_f64::parry::query::contact(&tool_pose, tool.shape(), part.position(), part.shape(), 1.0)
-                .ok()
-                .flatten()
-                .map_or(f64::INFINITY, |c| c.dist)
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
 /// Rotation taking +x to `axis` (rapier's joints turn about their frames' local x).
 fn x_to(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::rotation_between(&Vector3::x(), axis).unwrap_or_else(|| {

@@ -19,7 +19,7 @@ pub use crate::plant::ContactReading;
 use crate::plant::{ArmReading, Observer, Plant};
 use crate::robot::dynamics::{JointVector, MAX_DOF};
 use crate::robot::{JointKind, RobotModel};
-pub use build::tool_clearance;
+pub use clearance::tool_clearance;
 use convert::*;
 pub use inspect::{ColliderView, Owner};
 use nalgebra::{Isometry3, Vector3};

@@ -48,21 +48,8 @@ fn compile_with(
     (plan, diags, src)
 }
 
-/// The whiteboard validation scene (tests/it/sim.rs), its board `WORKPIECE`.
-const BOARD: &str = r#"task "seam"
-robot rpy6 from "robots/rpy6.urdf"
-tool eraser { mass 0.15 kg; tcp (0, 0, 0.045) m; shape box (0.12, 0.05, 0.03) m; compliance stiffness 20000 N/m damping 200 Ns/m }
-frame board at (0.80, 0, 0.45) m rpy (0, 90, 0) deg
-WORKPIECE
-friction 0.35
-home = joints (0, 40, 85, 0, -35, 0) deg
-start = pose in board (0, -0.10, -0.02) m
-move to home speed 30 deg/s
-move linear to start speed 0.1 m/s
-zero sensor
-contact in board { approach +z speed 0.02 m/s; until force z >= 5 N within 5 s }
-wipe in board { force z 10 N; moment x 0 Nm, y 0 Nm; path line to (0, 0.10, 0) m; speed 0.1 m/s; accel 1 m/s^2 }
-"#;
+/// The bench's whiteboard scene (`tactus bench sim`), its board `WORKPIECE`.
+use tactus::cli::mesh_bench::BOARD;
 
 /// The wipe's force RMS error and its largest error, N.
 fn wipe_errors(plan: &Plan) -> (f64, f64) {

@@ -317,14 +317,6 @@ move to pose in edge (0, 0, -0.02) m speed 30 deg/s
     assert!(distance > 0.03 && force > 10.0, "{distance} m, {force} N");
     assert_eq!(summary.steps.len(), 2, "the second move is the stopped step");
     // Moves that meet nothing arrive: every step of the bundled wipe is done.
-    let wipe = tactus::runtime::run(&plan_of("wipe_whiteboard.tact"), RunOptions::default()).unwrap();
+    let wipe = tactus::runtime::run(&common::program_plan("wipe_whiteboard"), RunOptions::default()).unwrap();
     assert!(wipe.stop.is_none());
-}
-
-fn plan_of(program: &str) -> Plan {
-    let path = common::root().join("programs").join(program);
-    let src = SourceFile::new(program, std::fs::read_to_string(&path).unwrap());
-    let (plan, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")));
-    assert!(diags.is_empty(), "{}", render_all(&diags, &src));
-    plan.unwrap()
 }
