@@ -6,7 +6,7 @@
 use super::build::{shape_collider, workpiece_collider};
 use super::convert::*;
 use crate::plan::{Plan, ToolSpec, WorkpieceSpec};
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d_f64::prelude::*;
 
 /// The tool's shape and the parts', built once per script.
@@ -14,15 +14,112 @@ pub struct Clearance {
     /// The tool's collider in the TCP frame: its +z face centred on the TCP.
     tool: Collider,
     parts: Vec<Collider>,
+    /// The corners of the tool's bounding box in the TCP frame, and the farthest of them
+    /// from the TCP, m: the cheap bounds below stand on them.
+    tool_corners: [Vector3<f64>; 8],
+    tool_radius: f64,
+    /// Each part's bounding box in its own frame, with the world → part transform.
+    part_boxes: Vec<PartBox>,
+}
+
+/// A part's bounding box in its own frame.
+struct PartBox {
+    world_to_part: Isometry3<f64>,
+    mins: Vector3<f64>,
+    maxs: Vector3<f64>,
+}
+
+impl PartBox {
+    /// The distance between this box and the box `[lo, hi]` (both in the part's frame), m:
+    /// 0 where they meet. Any two shapes inside the boxes are at least this far apart.
+    fn gap_to(&self, (lo, hi): (Vector3<f64>, Vector3<f64>)) -> f64 {
+        let apart = |k: usize| (lo[k] - self.maxs[k]).max(self.mins[k] - hi[k]).max(0.0);
+        Vector3::new(apart(0), apart(1), apart(2)).norm()
+    }
+}
+
+/// The bounding box (in the frame `to_frame` maps into) of `corners` (TCP frame) with the
+/// TCP at `tcp_pose`, widened by the boxes already in `acc`.
+fn corner_box(
+    to_frame: &Isometry3<f64>,
+    tcp_pose: &Isometry3<f64>,
+    corners: &[Vector3<f64>; 8],
+    acc: Option<(Vector3<f64>, Vector3<f64>)>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let m = to_frame * tcp_pose;
+    let r = m.rotation.to_rotation_matrix();
+    let t = m.translation.vector;
+    corners
+        .iter()
+        .fold(acc, |b, c| {
+            let p = r * c + t;
+            Some(b.map_or((p, p), |(lo, hi)| (lo.inf(&p), hi.sup(&p))))
+        })
+        .unwrap_or_default()
 }
 
 impl Clearance {
     pub fn new(tool: &ToolSpec, parts: &[WorkpieceSpec]) -> Clearance {
         let shape_in_tool = Isometry3::translation(0.0, 0.0, -0.5 * tool.shape.depth());
+        let tool = shape_collider(&tool.shape, &shape_in_tool).build();
+        let parts: Vec<Collider> = parts.iter().map(|w| workpiece_collider(w).0).collect();
+        let local_box = |c: &Collider| {
+            let b = c.shape().compute_local_aabb();
+            (vec_from_glam(b.mins), vec_from_glam(b.maxs))
+        };
+        let (lo, hi) = local_box(&tool);
+        let in_tcp = pose_from_glam(tool.position());
+        let tool_corners: [Vector3<f64>; 8] = std::array::from_fn(|i| {
+            let pick = |k: usize| if i & (1 << k) == 0 { lo[k] } else { hi[k] };
+            (in_tcp * Point3::new(pick(0), pick(1), pick(2))).coords
+        });
+        let tool_radius = tool_corners.iter().map(|c| c.norm()).fold(0.0, f64::max);
+        let part_boxes = parts
+            .iter()
+            .map(|c| {
+                let (mins, maxs) = local_box(c);
+                PartBox {
+                    world_to_part: pose_from_glam(c.position()).inverse(),
+                    mins,
+                    maxs,
+                }
+            })
+            .collect();
         Clearance {
-            tool: shape_collider(&tool.shape, &shape_in_tool).build(),
-            parts: parts.iter().map(|w| workpiece_collider(w).0).collect(),
+            tool,
+            parts,
+            tool_corners,
+            tool_radius,
+            part_boxes,
         }
+    }
+
+    /// A lower bound of [`Self::gap`], m: the distance from the tool's bounding box to the
+    /// nearest part's, the tool's box taken in that part's frame (a few dozen flops per
+    /// part, against parry's exact query of the shapes). E076's sweep asks it first.
+    pub fn gap_bound(&self, tcp_pose: &Isometry3<f64>) -> f64 {
+        self.part_boxes
+            .iter()
+            .map(|p| p.gap_to(corner_box(&p.world_to_part, tcp_pose, &self.tool_corners, None)))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether the tool clears every part all along the straight motion `from` → `to` (TCP,
+    /// world; the position interpolated, the orientation slerped, as the checker's walk
+    /// does), so that no sample of it can meet one. In a part's frame the tool's points
+    /// stay in the hull of its corners at the two ends, widened by the sagitta of the
+    /// turn, `r (1 − cos(θ/2))` for the farthest corner `r` from the TCP (a point turning
+    /// by θ about the TCP leaves its chord by no more); the hull's bounding box is checked
+    /// against the part's. `false` says only that the boxes meet.
+    pub fn line_clear(&self, from: &Isometry3<f64>, to: &Isometry3<f64>) -> bool {
+        let turn = from.rotation.angle_to(&to.rotation).min(std::f64::consts::PI);
+        let sagitta = self.tool_radius * (1.0 - (0.5 * turn).cos()) + 1e-9;
+        let widen = Vector3::repeat(sagitta);
+        self.part_boxes.iter().all(|p| {
+            let ends = corner_box(&p.world_to_part, from, &self.tool_corners, None);
+            let (lo, hi) = corner_box(&p.world_to_part, to, &self.tool_corners, Some(ends));
+            p.gap_to((lo - widen, hi + widen)) > 0.0
+        })
     }
 
     /// The tool's pose (world) with its TCP at `tcp_pose`.

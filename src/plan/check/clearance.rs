@@ -4,6 +4,11 @@
 //! checker samples the tool along the motion — a joint move's arc (the joints interpolated
 //! as the runtime does), a linear move's straight line — against the parts as the
 //! simulator builds them ([`crate::sim::clearance`]).
+//!
+//! Cost (the parse benchmark, issue 20): the exact parry queries are asked only where the
+//! bounding boxes do not already decide — a straight motion whose swept box clears every
+//! part is one test, and a sample whose tool box clears the parts' boxes by more than the
+//! tolerance skips ahead by that gap without a query.
 
 use super::walk::{interpolate, joint_vector};
 use super::Checker;
@@ -83,16 +88,13 @@ impl Checker<'_> {
             .get_or_insert_with(|| Clearance::new(tool, &self.workpieces));
         // The farthest a point of the tool is from the TCP (its +z face is centred on it).
         let tool_size = tool.shape.largest() + tool.shape.depth();
-        // The farthest a point of the tool can be from any joint axis: the links' lengths,
-        // the TCP offset and the tool's size.
-        let reach = robot
-            .model
-            .joints
-            .iter()
-            .map(|j| j.origin.translation.vector.norm())
-            .sum::<f64>()
-            + tcp.translation.vector.norm()
-            + tool_size;
+        // A straight motion whose swept box clears every part's box cannot meet one: one
+        // test instead of a query per sample (the usual case, a line or a retreat in the air).
+        if let FreeMotion::Line { from, to } = &motion {
+            if clearance.line_clear(from, to) {
+                return None;
+            }
+        }
         let (count, per_sample, pose_at): (usize, f64, PoseAlong<'_>) = match motion {
             FreeMotion::Joints { from, to } => {
                 let span = from.iter().zip(to).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
@@ -104,9 +106,31 @@ impl Checker<'_> {
                     model.tip_pose(&q.as_slice()[..n]) * tcp
                 };
                 let steps = ((span / JOINT_SAMPLE).ceil() as usize).clamp(1, MAX_SAMPLES);
-                // A point of the tool moves at most `reach` per radian of each joint.
-                let turned: f64 = from.iter().zip(to).map(|(a, b)| (b - a).abs()).sum();
-                (steps, turned * reach / steps as f64, Box::new(pose))
+                // A point of the tool moves at most its distance from a joint's axis per
+                // radian of that joint, and that distance is at most the links after the
+                // joint, the tip offset, the TCP offset and the tool's size: whatever the
+                // configuration, so it costs no kinematics (the wrist's joints move the tool
+                // far less than the shoulder's). A prismatic joint moves it by its travel.
+                let outboard =
+                    tcp.translation.vector.norm() + robot.model.tip_offset.translation.vector.norm() + tool_size;
+                let mut lever = vec![0.0; n];
+                let mut beyond = outboard;
+                for j in (0..n).rev() {
+                    let joint = &robot.model.joints[j];
+                    lever[j] = if joint.kind == crate::robot::JointKind::Prismatic {
+                        1.0
+                    } else {
+                        beyond
+                    };
+                    beyond += joint.origin.translation.vector.norm();
+                }
+                let moved: f64 = from
+                    .iter()
+                    .zip(to)
+                    .zip(&lever)
+                    .map(|((a, b), r)| (b - a).abs() * r)
+                    .sum();
+                (steps, moved / steps as f64, Box::new(pose))
             }
             FreeMotion::Line { from, to } => {
                 let length = (to.translation.vector - from.translation.vector).norm();
@@ -125,7 +149,7 @@ impl Checker<'_> {
         // put the surface, the real part may be nearer by its deviation) counts only where it
         // goes deeper than it starts.
         let at_start = pose_at(0.0);
-        let start = if clearance.gap(&at_start) > 0.0 {
+        let start = if clearance.gap_bound(&at_start) > 0.0 || clearance.gap(&at_start) > 0.0 {
             0.0
         } else {
             clearance.overlap(&at_start, 0.0).map_or(0.0, |(_, depth)| depth)
@@ -135,7 +159,16 @@ impl Checker<'_> {
         let mut k = 1;
         while k <= count {
             let at = pose_at(k as f64 / count as f64);
-            let gap = clearance.gap(&at);
+            // The bounding boxes' gap first: where it already clears the tolerance, it is a
+            // (smaller) skip as sound as the exact one, at a fraction of parry's cost. Only
+            // the samples skipped change, never the samples that overlap: each of those is
+            // visited either way, so the deepest one found is the same.
+            let bound = clearance.gap_bound(&at);
+            let gap = if bound > OVERLAP_TOLERANCE {
+                bound
+            } else {
+                clearance.gap(&at)
+            };
             if gap > OVERLAP_TOLERANCE {
                 k += ((gap / per_sample).floor() as usize).max(1);
                 continue;
