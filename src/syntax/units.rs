@@ -96,9 +96,15 @@ const DEG: f64 = PI / 180.0;
 /// The unit table. Spellings with `*`, `·` or nothing between factors are all accepted.
 pub fn lookup(text: &str) -> Option<UnitDef> {
     use Dimension::*;
-    let canonical: String = text.chars().filter(|c| *c != '*' && *c != '·').collect();
-    let canonical = canonical.replace('µ', "u");
-    let (dimension, to_si) = match canonical.as_str() {
+    // Nearly every unit is written plainly: only a spelling with `*`, `·` or `µ` is
+    // rewritten (two allocations per quantity were a tenth of building the AST).
+    let canonical: std::borrow::Cow<str> = if text.contains(['*', '·', 'µ']) {
+        let c: String = text.chars().filter(|c| *c != '*' && *c != '·').collect();
+        c.replace('µ', "u").into()
+    } else {
+        text.into()
+    };
+    let (dimension, to_si) = match canonical.as_ref() {
         "m" => (Length, 1.0),
         "cm" => (Length, 1e-2),
         "mm" => (Length, 1e-3),

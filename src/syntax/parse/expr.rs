@@ -43,8 +43,13 @@ impl<'a> Builder<'a> {
     pub(super) fn number(&self, p: &Pair<'a, Rule>) -> f64 {
         let span = self.span(p);
         let text = p.as_str();
-        let lower = text.to_ascii_lowercase();
-        if lower.contains("nan") || lower.contains("inf") {
+        // The grammar's `number` is a sign and either a decimal (digits, `.`, an exponent
+        // `e`/`E`) or `nan`/`inf`/`infinity` in any case: a letter other than the
+        // exponent's says the latter, without a lowercase copy of every number.
+        if text
+            .bytes()
+            .any(|b| b.is_ascii_alphabetic() && !matches!(b, b'e' | b'E'))
+        {
             self.error(
                 Diagnostic::error(Code::E008, span, format!("`{text}` is not a usable number"))
                     .label("not a finite number")
@@ -53,7 +58,7 @@ impl<'a> Builder<'a> {
             return f64::NAN;
         }
         // A mantissa with a non-zero digit that parses to 0 has underflowed.
-        let mantissa = lower.split('e').next().unwrap_or("");
+        let mantissa = text.split(['e', 'E']).next().unwrap_or("");
         let underflow = |v: f64| v == 0.0 && mantissa.chars().any(|c| ('1'..='9').contains(&c));
         match text.parse::<f64>() {
             Ok(v) if v.is_finite() && !underflow(v) && v.abs() <= 1e12 => v,

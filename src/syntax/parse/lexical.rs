@@ -33,12 +33,23 @@ pub fn scan(text: &str) -> Vec<Diagnostic> {
     let mut line_start = 0usize;
     let mut line_reported = false;
     let mut name_start: Option<usize> = None;
-    let mut iter = text[start..].char_indices().map(|(i, c)| (i + start, c)).peekable();
-    while let Some((i, c)) = iter.next() {
+    // Byte by byte (a script is ASCII but for its strings and comments): the character at
+    // `i`, decoded only where it is not ASCII, and the byte after it, which is all the
+    // two-character tokens `//`, `/*` and `*/` need. (A `char_indices().peekable()` walk cost
+    // 5 % of the parse benchmark.)
+    let mut i = start;
+    while i < bytes.len() {
         if out.len() >= MAX_REPORTED {
             break;
         }
-        let next = iter.peek().map(|p| p.1);
+        let c = match bytes[i] {
+            b if b.is_ascii() => char::from(b),
+            _ => text[i..].chars().next().unwrap_or('\0'),
+        };
+        let width = c.len_utf8();
+        let next = bytes.get(i + width).copied();
+        // The second character of a `/*` or `*/`, taken with the first.
+        let mut pair = 0;
         // Names: a run of ident characters starting with a letter or `_`, in code.
         let ident = c.is_ascii_alphanumeric() || c == '_';
         match (ident && ctx == Context::Code, name_start) {
@@ -73,16 +84,16 @@ pub fn scan(text: &str) -> Vec<Diagnostic> {
                 }
             }
             Context::BlockComment => {
-                if c == '*' && next == Some('/') {
-                    iter.next();
+                if c == '*' && next == Some(b'/') {
+                    pair = 1;
                     ctx = Context::Code;
                 }
             }
             Context::Code => match c {
                 '"' => ctx = Context::Str,
-                '/' if next == Some('/') => ctx = Context::LineComment,
-                '/' if next == Some('*') => {
-                    iter.next();
+                '/' if next == Some(b'/') => ctx = Context::LineComment,
+                '/' if next == Some(b'*') => {
+                    pair = 1;
                     ctx = Context::BlockComment;
                 }
                 '{' | '(' => {
@@ -100,6 +111,7 @@ pub fn scan(text: &str) -> Vec<Diagnostic> {
                 _ => {}
             },
         }
+        i += width + pair;
     }
     if let Some(s) = name_start {
         out.extend(long_name(text, s, text.len()));

@@ -172,3 +172,146 @@ proptest::proptest! {
         proptest::prop_assert!(internal.is_empty(), "{text}\n{internal:?}");
     }
 }
+
+/// The ordered lists of keywords `reserved` and `name_reserved` were written as before they
+/// became tries (issue 20: the trie fails a unit or a name after one or two string tests).
+const OLD_RESERVED: &[&str] = &[
+    "task",
+    "robot",
+    "tool",
+    "frame",
+    "workpiece",
+    "friction",
+    "move",
+    "contact",
+    "wipe",
+    "follow",
+    "retreat",
+    "wait",
+    "set",
+    "zero",
+    "repeat",
+    "expect",
+    "joints",
+    "pose",
+    "in",
+    "at",
+    "to",
+    "from",
+    "rpy",
+    "speed",
+    "accel",
+    "within",
+    "until",
+    "and",
+    "or",
+    "linear",
+    "approach",
+    "force",
+    "moment",
+    "path",
+    "edge",
+    "policy",
+    "gains",
+    "limit",
+    "ramp",
+    "settle",
+    "on",
+    "orientation",
+    "width",
+    "pitch",
+    "radius",
+    "length",
+    "size",
+    "angle",
+    "through",
+    "along",
+    "about",
+    "tilt",
+    "offset",
+    "deviation",
+    "sensor",
+    "distance",
+    "time",
+    "thickness",
+    "hold",
+    "for",
+];
+const OLD_NAME_RESERVED: &[&str] = &[
+    "task",
+    "robot",
+    "tool",
+    "frame",
+    "workpiece",
+    "friction",
+    "move",
+    "contact",
+    "wipe",
+    "follow",
+    "retreat",
+    "wait",
+    "set",
+    "zero",
+    "repeat",
+    "expect",
+    "joints",
+    "pose",
+    "in",
+    "at",
+    "to",
+    "from",
+    "rpy",
+    "speed",
+    "accel",
+    "linear",
+    "world",
+    "hold",
+];
+
+/// What the old rule `(w1 | w2 | …) ~ !ident_char` matched on `text`: the first word that
+/// starts `text`, and only if no identifier character follows it (PEG does not go back to
+/// try a later word).
+fn old_rule_matches(words: &[&str], text: &str) -> bool {
+    let Some(w) = words.iter().find(|w| text.starts_with(**w)) else {
+        return false;
+    };
+    !text[w.len()..].starts_with(|c: char| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// Every keyword, its prefixes, and each with an identifier character, a space or a `/`
+/// after it, read by the trie exactly as by the old list (so `orientation` and `settle`,
+/// which the old list's `or` and `set` shadowed, stay unreserved).
+fn same_language(rule: Rule, words: &[&str]) {
+    let mut probes = vec![
+        "".to_string(),
+        "x".into(),
+        "N".into(),
+        "mm".into(),
+        "m/s".into(),
+        "µm".into(),
+    ];
+    for w in OLD_RESERVED.iter().chain(words) {
+        for end in 1..=w.len() {
+            let stem = &w[..end];
+            for tail in ["", "x", "_", "1", " ", "/s", "(", "é"] {
+                probes.push(format!("{stem}{tail}"));
+            }
+        }
+    }
+    for p in &probes {
+        let new = TactusParser::parse(rule, p).is_ok();
+        assert_eq!(new, old_rule_matches(words, p), "{rule:?} on `{p}`");
+    }
+}
+
+#[test]
+fn reserved_words_are_the_old_list() {
+    same_language(Rule::reserved, OLD_RESERVED);
+    assert!(TactusParser::parse(Rule::reserved, "orientation").is_err());
+    assert!(TactusParser::parse(Rule::reserved, "force").is_ok());
+}
+
+#[test]
+fn name_reserved_words_are_the_old_list() {
+    same_language(Rule::name_reserved, OLD_NAME_RESERVED);
+}
