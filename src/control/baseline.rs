@@ -233,7 +233,7 @@ impl Controller {
         let mut vq = self.virtual_q.unwrap_or(*x.q);
         let mut residual = f64::INFINITY;
         for _ in 0..IK_ITERATIONS {
-            let vf = self.model.frames(vq.as_slice());
+            let vf = self.model.kinematic_frames(vq.as_slice());
             let (vj, vpose) = self.model.jacobian(&vf, &self.tool);
             let e = pose_error(x.virtual_pose, &vpose);
             residual = e.amax();

@@ -135,7 +135,8 @@ impl RobotModel {
         }
         let mut res = f64::INFINITY;
         for it in 0..opts.max_iterations {
-            let f = self.frames(q.as_slice());
+            // Poses and the Jacobian only: no masses (the same bits as `frames`).
+            let f = self.kinematic_frames(q.as_slice());
             let (jac, pose) = self.jacobian(&f, tool);
             let e = pose_error(target, &pose);
             res = e.amax();
@@ -150,8 +151,8 @@ impl RobotModel {
                 q[i] = (q[i] + dq[i]).clamp(self.joints[i].lower, self.joints[i].upper);
             }
         }
-        let f = self.frames(q.as_slice());
-        let (_, pose) = self.jacobian(&f, tool);
+        let f = self.kinematic_frames(q.as_slice());
+        let pose = self.point_pose(&f, tool);
         res = res.min(pose_error(target, &pose).amax());
         (q.as_slice()[..n].to_vec(), res, opts.max_iterations, None)
     }
@@ -164,4 +165,23 @@ pub fn dls_step(jac: &Jacobian, e: &Vector6<f64>, lambda: f64) -> Option<JointVe
     let a: JointMatrix = jt * jac + JointMatrix::identity() * lambda;
     let b = jt * e;
     a.cholesky().map(|c| c.solve(&b))
+}
+
+/// [`dls_step`] for a chain of `n` joints, as the controller's IK step (eq. 6) takes it
+/// every tick: six joints solve the 6×6 system of their own columns instead of the 7×7
+/// one padded with a zero column. The padding's row and column enter the block's
+/// factorisation and solves only as zero terms added last, so the six steps are the same
+/// bits (a test checks), and the padding's step is zero.
+pub fn dls_step_n(jac: &Jacobian, e: &Vector6<f64>, lambda: f64, n: usize) -> Option<JointVector> {
+    if n != 6 {
+        return dls_step(jac, e, lambda);
+    }
+    let j6 = jac.fixed_columns::<6>(0);
+    let jt = j6.transpose();
+    let a: nalgebra::Matrix6<f64> = jt * j6 + nalgebra::Matrix6::identity() * lambda;
+    let b = jt * e;
+    let dq = a.cholesky()?.solve(&b);
+    let mut out = JointVector::zeros();
+    out.fixed_rows_mut::<6>(0).copy_from(&dq);
+    Some(out)
 }
