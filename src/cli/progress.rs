@@ -91,6 +91,11 @@ impl Recorder for Progress {
         false
     }
 
+    /// Only the bar shows ticks (their time); quiet and line-by-line progress use events.
+    fn needs_ticks(&self) -> bool {
+        self.bar.is_some()
+    }
+
     fn tick(&mut self, record: &TickRecord) {
         self.ticks += 1;
         if self.ticks.is_multiple_of(UPDATE_TICKS) {

@@ -17,7 +17,7 @@ pub mod virtual_target;
 
 use crate::plan::{Gains, Policy, Switching};
 use crate::robot::dynamics::{task_inertia, Jacobian, JointMatrix, JointVector, GRAVITY, MAX_DOF};
-use crate::robot::ik::{dls_step, pose_error};
+use crate::robot::ik::{dls_step_n, pose_error};
 use crate::robot::RobotModel;
 use nalgebra::{Isometry3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use thiserror::Error;
@@ -156,8 +156,20 @@ impl Controller {
     /// `M + diag(armature)` and `h = C q̇ + g + D q̇`.
     fn joint_dynamics(&self, frames: &crate::robot::dynamics::Frames, qd: &[f64]) -> (JointMatrix, JointVector) {
         let n = self.model.dof();
+        let rigid = self.model.rnea(frames, qd, &[0.0; MAX_DOF][..n], &GRAVITY);
+        self.with_actuators(frames, rigid, qd)
+    }
+
+    /// [`Controller::joint_dynamics`] from the rigid bodies' `C q̇ + g` (`rigid`).
+    fn with_actuators(
+        &self,
+        frames: &crate::robot::dynamics::Frames,
+        rigid: JointVector,
+        qd: &[f64],
+    ) -> (JointMatrix, JointVector) {
+        let n = self.model.dof();
         let mut m = self.model.crba(frames);
-        let mut h = self.model.rnea(frames, qd, &[0.0; MAX_DOF][..n], &GRAVITY);
+        let mut h = rigid;
         for i in 0..n {
             m[(i, i)] += self.armature[i];
             h[i] += self.joint_damping[i] * qd[i];
@@ -189,21 +201,38 @@ impl Controller {
         kp: f64,
         kd: f64,
     ) -> Result<Command, ControlError> {
+        let frames = self.model.frames(state.q.as_slice());
+        self.joint_tick_at(&frames, state, q_ref, qd_ref, qdd_ref, kp, kd)
+    }
+
+    /// [`Controller::joint_tick`] with the frames at `state.q` given: `frames` must be
+    /// `self.model.frames(state.q)` (the runtime keeps them once per set of joint angles).
+    #[allow(clippy::too_many_arguments)]
+    pub fn joint_tick_at(
+        &mut self,
+        frames: &crate::robot::dynamics::Frames,
+        state: &ArmState,
+        q_ref: &JointVector,
+        qd_ref: &JointVector,
+        qdd_ref: &JointVector,
+        kp: f64,
+        kd: f64,
+    ) -> Result<Command, ControlError> {
         let n = self.model.dof();
         if state.q.iter().chain(state.qd.iter()).any(|v| !v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "the joint state",
             });
         }
-        let frames = self.model.frames(state.q.as_slice());
-        let (m, h) = self.joint_dynamics(&frames, state.qd.as_slice());
+        let (m, h) = self.joint_dynamics(frames, state.qd.as_slice());
         let acc = qdd_ref + (q_ref - state.q) * kp + (qd_ref - state.qd) * kd;
         let mut tau = m * acc + h;
         for i in n..MAX_DOF {
             tau[i] = 0.0;
         }
         let saturated = self.saturate(&mut tau);
-        let (_, pose) = self.model.jacobian(&frames, &self.tool);
+        // The TCP pose alone: the Jacobian it came with was never read here.
+        let pose = self.model.point_pose(frames, &self.tool);
         Ok(Command {
             tau,
             saturated,
@@ -227,10 +256,24 @@ impl Controller {
         target: &Target,
         dt: f64,
     ) -> Result<Command, ControlError> {
+        let frames = self.model.frames(state.q.as_slice());
+        self.tick_at(&frames, state, measured, target, dt)
+    }
+
+    /// [`Controller::tick`] with the frames at `state.q` given: `frames` must be
+    /// `self.model.frames(state.q)` (the runtime keeps them once per set of joint angles,
+    /// for the measured TCP pose it needs too).
+    pub fn tick_at(
+        &mut self,
+        frames: &crate::robot::dynamics::Frames,
+        state: &ArmState,
+        measured: &Vector6<f64>,
+        target: &Target,
+        dt: f64,
+    ) -> Result<Command, ControlError> {
         check_finite(state, measured)?;
         let qd = state.qd.as_slice();
-        let frames = self.model.frames(state.q.as_slice());
-        let task = self.task_dynamics(&frames, qd, &target.task_frame)?;
+        let task = self.task_dynamics(frames, qd, &target.task_frame)?;
 
         // The ingredients of the law (docs/method.md §11.14); cases 2–4 decouple otherwise.
         let law = self.policy.law();
@@ -277,7 +320,7 @@ impl Controller {
             Some(law) => {
                 let input = baseline::BaselineInput {
                     task: &task,
-                    frames: &frames,
+                    frames,
                     q: &state.q,
                     qd: &state.qd,
                     s: &s,
@@ -324,8 +367,11 @@ impl Controller {
         task_frame: &UnitQuaternion<f64>,
     ) -> Result<TaskDynamics, ControlError> {
         let (jac, pose) = self.model.jacobian(frames, &self.tool);
-        let (m, h) = self.joint_dynamics(frames, qd);
-        let m_inv = m.cholesky().ok_or(ControlError::BadMassMatrix)?.inverse();
+        // `C q̇ + g` and `J̇ q̇` share one Newton–Euler forward pass.
+        let (rigid, jdot_qd) = self.model.bias_terms(frames, qd, &GRAVITY, &pose.translation.vector);
+        let (m, h) = self.with_actuators(frames, rigid, qd);
+        let m_inv =
+            crate::robot::dynamics::mass_matrix_inverse(&m, self.model.dof()).ok_or(ControlError::BadMassMatrix)?;
         let rct = task_frame.to_rotation_matrix().transpose();
         let mut rt = Matrix6::zeros();
         rt.fixed_view_mut::<3, 3>(0, 0).copy_from(rct.matrix());
@@ -346,7 +392,7 @@ impl Controller {
         }
         let (lambda, _) = task_inertia(&jc, &m_inv).ok_or(ControlError::Singular { condition })?;
         // eq. (8): H = Λ (J M⁻¹ h − J̇q̇), gravity and joint damping included.
-        let bias = rt * self.model.bias_acceleration(frames, qd, &pose.translation.vector);
+        let bias = rt * jdot_qd;
         let hc = lambda * (jc * (m_inv * h) - bias);
         Ok(TaskDynamics {
             jc,
@@ -355,6 +401,8 @@ impl Controller {
             lambda,
             h: hc,
             pose,
+            p_c: rct * pose.translation.vector,
+            r_c: rct * pose.rotation.to_rotation_matrix(),
             condition,
         })
     }
@@ -365,10 +413,10 @@ impl Controller {
     /// an error, never a silent zero step.
     fn ik_step(&mut self, q: &JointVector, virtual_pose: &Isometry3<f64>) -> Result<(JointVector, f64), ControlError> {
         let mut vq = self.virtual_q.unwrap_or(*q);
-        let vf = self.model.frames(vq.as_slice());
+        let vf = self.model.kinematic_frames(vq.as_slice());
         let (vj, vpose) = self.model.jacobian(&vf, &self.tool);
         let ve = pose_error(virtual_pose, &vpose);
-        let dq = dls_step(&vj, &ve, 0.5 * ve.norm_squared() + 1e-9)
+        let dq = dls_step_n(&vj, &ve, 0.5 * ve.norm_squared() + 1e-9, self.model.dof())
             .filter(|dq| dq.iter().all(|v| v.is_finite()))
             .ok_or(ControlError::NotInvertible {
                 what: "the damped least-squares step of the IK (eq. 6)",
@@ -393,8 +441,7 @@ impl Controller {
         s: &Vector6<f64>,
         separate: bool,
     ) -> MotionLoop {
-        let p_c = task.rct * task.pose.translation.vector;
-        let r_c = task.rct * task.pose.rotation.to_rotation_matrix();
+        let (p_c, r_c) = (&task.p_c, &task.r_c);
         // Through a quaternion: Rotation3's own axis-angle takes acos of a trace that rounding
         // can push past 3 (NaN).
         let e_rot: Vector3<f64> = UnitQuaternion::from_rotation_matrix(&(r_hat_c * r_c.transpose())).scaled_axis();
@@ -441,8 +488,11 @@ struct TaskDynamics {
     /// Task-space inertia Λ and bias force H (eq. 8).
     lambda: Matrix6<f64>,
     h: Vector6<f64>,
-    /// The TCP pose, world.
+    /// The TCP pose, world, and in task coordinates (`R_cᵀ p`, `R_cᵀ R`; docs/method.md §2):
+    /// what the virtual targets (eqs. 4, 5) and the motion loop's error both read.
     pose: Isometry3<f64>,
+    p_c: Vector3<f64>,
+    r_c: Rotation3<f64>,
     condition: f64,
 }
 
@@ -464,14 +514,12 @@ fn check_finite(state: &ArmState, measured: &Vector6<f64>) -> Result<(), Control
 /// eqs. (4), (5) (docs/method.md §5, §6): the virtual target in task coordinates — or the
 /// raw reference when the separation is off (the no-separation ablation).
 fn virtual_targets(task: &TaskDynamics, target: &Target, separate: bool) -> (Vector3<f64>, Rotation3<f64>) {
-    let p_c = task.rct * task.pose.translation.vector;
     let p_ref_c = task.rct * target.pose.translation.vector;
-    let r_c = task.rct * task.pose.rotation.to_rotation_matrix();
     let r_ref_c = task.rct * target.pose.rotation.to_rotation_matrix();
     if separate {
         (
-            virtual_target::position(&target.switching, &p_ref_c, &p_c),
-            virtual_target::orientation(&target.switching, &r_ref_c, &r_c),
+            virtual_target::position(&target.switching, &p_ref_c, &task.p_c),
+            virtual_target::orientation(&target.switching, &r_ref_c, &task.r_c),
         )
     } else {
         (p_ref_c, r_ref_c)

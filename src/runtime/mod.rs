@@ -115,8 +115,10 @@ pub struct Session<'a, P: Plant> {
     reports: Vec<StepReport>,
     /// Tool mass and centre of mass (tip-link frame), for the sensor's weight compensation.
     payload: (f64, Vector3<f64>),
-    /// Who watches the run (log, live view), if anyone.
+    /// Who watches the run (log, live view), if anyone, and whether it wants every tick
+    /// ([`Recorder::needs_ticks`]; events and samples it always gets).
     recorder: Option<&'a mut dyn Recorder>,
+    record_ticks: bool,
     /// Set by a signal handler: stop at the next tick.
     interrupt: Option<&'a AtomicBool>,
     /// Steps started so far.
@@ -143,9 +145,18 @@ pub struct Session<'a, P: Plant> {
     /// The force the last step left the tool pressing with, if it ended pressing: what a
     /// hold between steps keeps ([`teach::Press`]).
     press: Option<teach::Press>,
-    /// The TCP pose for the joint angles it was computed at: a tick asks for it up to six
-    /// times (reference, measurement, supervision) between two plant steps.
-    pose_cache: std::cell::Cell<Option<(JointVector, Isometry3<f64>)>>,
+    /// The controller model's frames and the TCP pose at the joint angles they were computed
+    /// at: between two plant steps a tick asks for the pose up to six times (reference,
+    /// measurement, supervision) and the controller for the frames once.
+    kinematics: std::cell::RefCell<Option<AtAngles>>,
+}
+
+/// Forward kinematics of the controller's model at one set of measured joint angles.
+struct AtAngles {
+    q: JointVector,
+    frames: crate::robot::dynamics::Frames,
+    /// The TCP, world.
+    pose: Isometry3<f64>,
 }
 
 impl<'a> Session<'a, World> {
@@ -192,13 +203,14 @@ impl<'a, P: Plant> Session<'a, P> {
             reports: Vec::new(),
             payload: (m, c),
             recorder: None,
+            record_ticks: false,
             interrupt: None,
             step_index: 0,
             guard: guard::Guard::new(plan, time_bound(plan, options.speed, options.max_time), started),
             last_tare: None,
             pressed: false,
             press: None,
-            pose_cache: std::cell::Cell::new(None),
+            kinematics: std::cell::RefCell::new(None),
             task_frame: UnitQuaternion::identity(),
             watch: None,
             approach: None,
@@ -210,6 +222,7 @@ impl<'a, P: Plant> Session<'a, P> {
     /// Show every tick and event to `recorder` (recording never changes the run).
     pub fn record_to(&mut self, recorder: &'a mut dyn Recorder) {
         self.ctrl.exact_condition = recorder.needs_condition();
+        self.record_ticks = recorder.needs_ticks();
         self.recorder = Some(recorder);
     }
 
@@ -412,16 +425,35 @@ impl<'a, P: Plant> Session<'a, P> {
     /// The TCP from the measured joint angles (forward kinematics of the controller's
     /// model), computed once per set of angles.
     fn current_pose(&self) -> Isometry3<f64> {
+        self.at_angles(|k| k.pose)
+    }
+
+    /// The controller model's frames at the measured joint angles (the ones
+    /// [`Session::current_pose`] came from), for the controller's tick.
+    fn measured_frames(&self) -> crate::robot::dynamics::Frames {
+        self.at_angles(|k| k.frames)
+    }
+
+    /// `read` the kinematics at the measured joint angles, computed once per set of angles.
+    fn at_angles<R>(&self, read: impl FnOnce(&AtAngles) -> R) -> R {
         let q = self.plant.reading().q;
-        if let Some((at, pose)) = self.pose_cache.get() {
-            // Bit for bit: −0.0 and 0.0 may give poses that differ in the last bit.
-            if at.iter().zip(q.iter()).all(|(a, b)| a.to_bits() == b.to_bits()) {
-                return pose;
-            }
+        let mut cache = self.kinematics.borrow_mut();
+        // Bit for bit: −0.0 and 0.0 may give poses that differ in the last bit.
+        if cache
+            .as_ref()
+            .is_some_and(|k| k.q.iter().zip(q.iter()).any(|(a, b)| a.to_bits() != b.to_bits()))
+        {
+            *cache = None;
         }
-        let pose = self.ctrl.model.tip_pose(&q.as_slice()[..self.ctrl.model.dof()]) * self.tcp;
-        self.pose_cache.set(Some((q, pose)));
-        pose
+        let model = &self.ctrl.model;
+        read(cache.get_or_insert_with(|| {
+            let frames = model.frames(&q.as_slice()[..model.dof()]);
+            AtAngles {
+                q,
+                frames,
+                pose: model.point_pose(&frames, &self.tcp),
+            }
+        }))
     }
 
     /// The contact wrench on the tool (tool frame, about the TCP): the sensor's reading
@@ -493,7 +525,7 @@ impl<'a, P: Plant> Session<'a, P> {
     /// Show the tick just made to the recorder, with the wrench the sensor reads now (after
     /// the tick, in the tick's task frame): the very reading the limits judge.
     fn record_tick(&mut self, cmd: &Command, state: &ArmState, target: Option<&Target>) {
-        if self.recorder.is_some() {
+        if self.recorder.is_some() && self.record_ticks {
             let measured = self.applied_wrench(&self.task_frame);
             let record = self.tick_record(cmd, state, &measured, target);
             if let Some(r) = self.recorder.as_mut() {
@@ -537,7 +569,11 @@ impl<'a, P: Plant> Session<'a, P> {
             if state.qd.amax() < REST_SPEED {
                 break;
             }
-            let Ok(cmd) = self.ctrl.joint_tick(&state, &state.q, &zero, &zero, 0.0, JOINT_KD) else {
+            let frames = self.measured_frames();
+            let Ok(cmd) = self
+                .ctrl
+                .joint_tick_at(&frames, &state, &state.q, &zero, &zero, 0.0, JOINT_KD)
+            else {
                 break;
             };
             self.plant.command(&cmd.tau);
@@ -600,7 +636,10 @@ impl<'a, P: Plant> Session<'a, P> {
         let jump = self.options.sim.faults.reference_offset(self.plant.time());
         let mut target = *target;
         target.pose.translation.vector.x += jump;
-        let cmd = self.ctrl.tick(&state, &measured, &target, self.plant.period())?;
+        let frames = self.measured_frames();
+        let cmd = self
+            .ctrl
+            .tick_at(&frames, &state, &measured, &target, self.plant.period())?;
         self.advance(&cmd, &state, Some(&target))?;
         Ok(cmd)
     }

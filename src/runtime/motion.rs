@@ -95,9 +95,10 @@ impl<P: Plant> Session<'_, P> {
             let scale = if span > 0.0 { 1.0 / span } else { 0.0 };
             let (q_ref, qd_ref, qdd_ref) = (q0 + delta * (s * scale), delta * (v * scale), delta * (a * scale));
             let state = self.state();
+            let frames = self.measured_frames();
             let tau = self
                 .ctrl
-                .joint_tick(&state, &q_ref, &qd_ref, &qdd_ref, JOINT_KP, JOINT_KD)?;
+                .joint_tick_at(&frames, &state, &q_ref, &qd_ref, &qdd_ref, JOINT_KP, JOINT_KD)?;
             self.apply(&tau, &state, None)?;
         }
         let goal_pose = self.ctrl.model.tip_pose(target) * self.tcp;

@@ -110,6 +110,12 @@ pub trait Recorder {
     fn needs_condition(&self) -> bool {
         true
     }
+    /// Whether [`Recorder::tick`] is wanted at all: a progress bar that is not drawn (a
+    /// quiet run, no terminal) needs none, and building a tick's record costs about 3k
+    /// instructions (the wrench as the sensor reads it, the contact, the tool's face).
+    fn needs_ticks(&self) -> bool {
+        true
+    }
 }
 
 /// Several recorders watching one run (a log, the live view, plots, a progress bar).
@@ -134,5 +140,8 @@ impl Recorder for Fanout<'_> {
     }
     fn needs_condition(&self) -> bool {
         self.0.iter().any(|r| r.needs_condition())
+    }
+    fn needs_ticks(&self) -> bool {
+        self.0.iter().any(|r| r.needs_ticks())
     }
 }
