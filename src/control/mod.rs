@@ -61,8 +61,8 @@ pub struct Command {
     /// Joint angles of the virtual target from the IK step (eq. 6) and its residual.
     pub virtual_q: JointVector,
     pub ik_residual: f64,
-    /// Condition number of the Jacobian: exact when [`Controller::exact_condition`] is on,
-    /// else an upper bound below [`SINGULAR_CONDITION`] where it proves the arm is not
+    /// Condition number of the Jacobian: exact when [`Controller::exact_condition`] is on
+    /// (from the eigenvalues of `J Jᵀ`, the SVD's near the threshold), else an upper bound below [`SINGULAR_CONDITION`] where it proves the arm is not
     /// singular (the stop decision is the same either way).
     pub condition: f64,
     /// The motion loop's impedance acceleration `Ẍ_po` (eq. 10, line 5), task frame.
@@ -334,7 +334,13 @@ impl Controller {
         let n = self.model.dof();
         let exact = || crate::robot::dynamics::manipulability(&jc, n).1;
         let condition = if self.exact_condition {
-            exact()
+            // A logged run's value, from the eigenvalues of J Jᵀ where they prove the arm is
+            // clear of the threshold (they agree with the SVD to 1e-8 there), else the SVD's:
+            // the stop falls on the same tick as with the SVD alone.
+            match crate::robot::dynamics::condition_from_eigenvalues(&jc, n) {
+                Some(k) if k <= SINGULAR_CONDITION * (1.0 - 1e-6) => k,
+                _ => exact(),
+            }
         } else {
             match crate::robot::dynamics::condition_bound(&jc, n) {
                 Some(bound) if bound <= SINGULAR_CONDITION => bound,

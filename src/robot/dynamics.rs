@@ -249,6 +249,33 @@ pub fn condition_bound(jac: &Jacobian, n: usize) -> Option<f64> {
     bound.filter(|b| b.is_finite())
 }
 
+/// The condition number of `J`'s first `n` columns from the eigenvalues of `A = J Jᵀ`,
+/// `κ = √(λ_max / λ_min)`, for six or seven joints (`None` for fewer, or for a `J` that is
+/// not finite): what a logged run records each tick instead of the SVD's `σ_max / σ_min`,
+/// for about a third of its instructions (docs/log.md, `/tick.condition`). The two agree
+/// to the rounding of forming `A`, a relative error of order `ε κ²`: 1e-8 at the stop
+/// threshold of 1e4, 1e-14 at the arm's usual κ of 10 (tests below).
+pub fn condition_from_eigenvalues(jac: &Jacobian, n: usize) -> Option<f64> {
+    if !(6..=7).contains(&n) {
+        return None;
+    }
+    if !jac.columns(0, n).iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    // Fixed sizes: no heap matrix for the transpose, every tick.
+    let a: Matrix6<f64> = if n == 6 {
+        let j = jac.fixed_columns::<6>(0);
+        j * j.transpose()
+    } else {
+        let j = jac.fixed_columns::<7>(0);
+        j * j.transpose()
+    };
+    let ev = a.symmetric_eigenvalues();
+    let max = ev.iter().copied().fold(0.0, f64::max);
+    let min = ev.iter().copied().fold(f64::INFINITY, f64::min);
+    Some(if min > 0.0 { (max / min).sqrt() } else { f64::INFINITY })
+}
+
 /// `(∏σ, σ_max / σ_min)` of the singular values `sv`.
 fn summarise(sv: &[f64]) -> (f64, f64) {
     let max = sv.iter().copied().fold(0.0, f64::max);
@@ -284,6 +311,38 @@ mod tests {
                 assert_eq!(fixed.1.to_bits(), dynamic.1.to_bits(), "condition, n = {n}");
             }
         }
+    }
+
+    /// The eigenvalues of `J Jᵀ` give the SVD's condition number to `ε κ²`, from a
+    /// well-conditioned `J` to one near the stop threshold, for six and seven joints.
+    #[test]
+    fn the_eigenvalue_condition_number_matches_the_svd() {
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(13);
+        let mut near = 0;
+        for k in 0..3000 {
+            let n = 6 + k % 2;
+            let mut jac = Jacobian::zeros();
+            for v in jac.iter_mut() {
+                *v = rng.random_range(-1.0..1.0);
+            }
+            if k % 3 == 0 {
+                let c = jac.column(0).into_owned();
+                let e = 10f64.powf(rng.random_range(-4.5..-1.0));
+                jac.set_column(n - 1, &(c + jac.column(1) * e));
+            }
+            let svd = manipulability(&jac, n).1;
+            let eig = condition_from_eigenvalues(&jac, n).expect("six or seven joints");
+            if svd < 2e4 {
+                near += usize::from(svd > 1e3);
+                let tolerance = 1e-15 * svd * svd * 50.0 + 1e-13;
+                assert!((eig / svd - 1.0).abs() <= tolerance, "n = {n}: {eig} against {svd}");
+            }
+        }
+        assert!(near >= 10, "{near} Jacobians near the threshold");
+        assert_eq!(condition_from_eigenvalues(&Jacobian::zeros(), 5), None);
+        let mut nan = Jacobian::identity();
+        nan[(0, 0)] = f64::NAN;
+        assert_eq!(condition_from_eigenvalues(&nan, 6), None);
     }
 
     /// The Cholesky bound is never below the SVD's condition number (so a bound under the
