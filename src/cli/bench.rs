@@ -455,7 +455,7 @@ pub fn sim_bench(runs: usize) {
     log_bench(&plan, runs);
 }
 
-/// The same closed loop with the full log (every topic, MCAP with zstd) written to a
+/// The same closed loop with the full log (every topic, MCAP with the default compression) written to a
 /// temporary file. Plain runs are interleaved with the logged ones so both see the same
 /// machine load. Reported: real-time factor; the extra wall time; the extra CPU time of the
 /// control thread (what logging costs the loop itself) and the writer thread's CPU per
@@ -509,9 +509,10 @@ fn log_bench(plan: &crate::plan::Plan, runs: usize) {
     // the logged run uses (control thread plus writer) over the plain run's.
     let one_core = 100.0 * ((median(&logged_cpu) + 1e3 * median(&writer_cpu)) / median(&plain_cpu) - 1.0);
     say!(
-        "closed loop with full logging (MCAP, zstd, {} topics): real-time factor median {:.1}× (best {:.1}×), \
+        "closed loop with full logging (MCAP, --log-compression {}, {} topics): real-time factor median {:.1}× (best {:.1}×), \
          run time +{:.1} %; control thread CPU +{:.1} %, writer thread {:.1} µs CPU per tick; \
          {:.0} messages/s, {size:.2} MB per simulated second",
+        crate::log::mcap::Compression::default().name(),
         crate::log::TOPICS.len(),
         1.0 / l,
         1.0 / logged[0],

@@ -39,9 +39,10 @@ pub struct RunArgs {
     /// existing file is replaced only with --force.
     #[arg(long, value_name = "OUT.mcap")]
     pub log: Option<PathBuf>,
-    /// How --log compresses its chunks: zstd (smallest), lz4, or none (the least CPU:
-    /// about half of logging's cost when the run has to share one core; 2.7 times the size).
-    #[arg(long, value_name = "HOW", default_value = "zstd", requires = "log")]
+    /// How --log compresses its chunks: none (the least CPU: logging stays within 10 % of
+    /// a run that shares one core with the writer), lz4 (2.2 times smaller), or zstd
+    /// (2.6 times smaller, twice logging's cost).
+    #[arg(long, value_name = "HOW", default_value = "none", requires = "log")]
     pub log_compression: crate::log::mcap::Compression,
     /// Serve the run live to Foxglove over WebSocket on 127.0.0.1 (Open connection ▸
     /// Foxglove WebSocket).

@@ -1,4 +1,4 @@
-//! The MCAP file sink: chunked, compressed (zstd unless asked otherwise), with the summary section and indexes so
+//! The MCAP file sink: chunked (uncompressed unless asked otherwise), with the summary section and indexes so
 //! Foxglove and the `mcap` tools can seek in it without reading the whole file.
 
 use super::LogError;
@@ -20,22 +20,40 @@ pub struct McapFile {
 
 /// How the file's chunks are compressed (`tactus run --log-compression`). All three are
 /// MCAP's own and read by Foxglove, the `mcap` tools and `tactus plot`. Measured on the
-/// whiteboard run, the writer thread's instructions and the file (docs/performance.md):
-/// zstd 624 M, 4.6 MB; lz4 537 M, 5.5 MB; none 292 M, 12.4 MB. Compression is as much
-/// work as everything else the writer does: on a machine whose second core is busy,
-/// `none` halves logging's cost for 2.7 times the disk.
+/// whiteboard run (callgrind; docs/performance.md, logging on one core), logging's
+/// instructions over the plain run's, and the file: none +9.0 %, 9.3 MB; lz4 +17.5 %,
+/// 4.3 MB; zstd +20.8 %, 3.6 MB. Only uncompressed chunks keep logging within 10 % of a
+/// run when the writer shares the control loop's core, so they are the default.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Compression {
-    /// zstd at level 1 (the smallest files; the lowest level the writer accepts).
-    #[default]
+    /// zstd at level 1 (the smallest files, 2.6 times smaller than none; the lowest level
+    /// the writer accepts).
     Zstd,
-    /// lz4 (fast mode): 14 % less writer work than zstd, 19 % larger files.
+    /// lz4 (fast mode): 2.2 times smaller than none.
     Lz4,
-    /// Uncompressed chunks: the least work, 2.7 times zstd's size.
+    /// Uncompressed chunks: the least work.
+    #[default]
     None,
 }
 
-/// Chunks of 1 MiB compressed as asked on the writer thread itself (no compression
+impl Compression {
+    /// As `--log-compression` spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Compression::Zstd => "zstd",
+            Compression::Lz4 => "lz4",
+            Compression::None => "none",
+        }
+    }
+}
+
+/// A chunk is closed when it holds this many bytes of messages: 512 KiB, about half a
+/// second of simulated time at one `/tick` a millisecond (a SIGKILL loses at most that,
+/// `tests/it/signals.rs`), and a buffer that stays in the cache the control loop shares
+/// on one core.
+pub const CHUNK_BYTES: u64 = 512 * 1024;
+
+/// Chunks of [`CHUNK_BYTES`] compressed as asked on the writer thread itself (no compression
 /// threads: the control loop has the other core), every index and the summary section.
 pub fn write_options(compression: Compression) -> McapWriteOptions {
     let compression = match compression {
@@ -49,7 +67,7 @@ pub fn write_options(compression: Compression) -> McapWriteOptions {
         .compression_level(1)
         .compression_threads(0)
         .use_chunks(true)
-        .chunk_size(Some(McapWriteOptions::DEFAULT_CHUNK_SIZE))
+        .chunk_size(Some(CHUNK_BYTES))
         .emit_statistics(true)
         .emit_summary_records(true)
         .emit_summary_offsets(true)

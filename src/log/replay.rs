@@ -1,12 +1,14 @@
 //! Reading a `tactus run --log` file back: the plan from `/plan`, and each hybrid step's
-//! series from the per-tick topics (`/hybrid/sample` for what the step measured,
-//! `/controller` for the target and the force loop's command, `/joints` for the torques)
-//! and the step events (`/events`), so that `tactus plot LOG` draws the figures
-//! `tactus run --plot` draws, from the log alone (docs/log.md).
+//! series from `/tick` (its `sample` for what the step measured, `wrench_ref` and
+//! `force_command` for the target and the force loop's command, `joints.torque`) and the
+//! step events (`/events`), so that `tactus plot LOG` draws the figures `tactus run
+//! --plot` draws, from the log alone (docs/log.md).
 //!
-//! The signal topics are decoded with `prost` messages that mirror the derived schemas of
-//! [`super::schema`] field by field (the derive numbers fields 1, 2, … in declaration
-//! order; a test encodes with the derive and decodes here).
+//! `/tick` is decoded with `prost` messages that mirror the derived schema of
+//! [`super::schema::Tick`] field by field (the derive numbers fields 1, 2, … in declaration
+//! order; a test encodes with the writer's encoder and decodes here). Logs written before
+//! `/tick` (with `/controller`, `/joints` and `/hybrid/sample`) have no `/tick`: their
+//! steps read back without rows.
 
 use super::plot::StepInfo;
 use super::series::{Row, RowBudget, StepSeries, StopMark};
@@ -50,7 +52,7 @@ pub enum ReplayError {
     UnknownStep { path: PathBuf, topic: String, step: usize },
 }
 
-/// `/wrench/*`'s `wrench.Wrench`, as decoded.
+/// A `Wrench` or `Twist` of `/tick`, as decoded.
 #[derive(Clone, Copy, PartialEq, prost::Message)]
 struct Vec3Msg {
     #[prost(double, tag = "1")]
@@ -76,27 +78,14 @@ impl WrenchMsg {
     }
 }
 
-/// `/joints`: only the torques are plotted.
+/// `/tick`'s `joints`: only the torques are plotted.
 #[derive(Clone, PartialEq, prost::Message)]
 struct JointsMsg {
     #[prost(double, repeated, tag = "3")]
     torque: Vec<f64>,
 }
 
-/// `/controller`: the fields a figure shows.
-#[derive(Clone, PartialEq, prost::Message)]
-struct ControllerMsg {
-    #[prost(uint32, tag = "1")]
-    step: u32,
-    #[prost(string, tag = "2")]
-    policy: String,
-    #[prost(message, optional, tag = "4")]
-    wrench_ref: Option<WrenchMsg>,
-    #[prost(message, optional, tag = "5")]
-    force_command: Option<WrenchMsg>,
-}
-
-/// `/hybrid/sample`.
+/// `/tick`'s `sample`.
 #[derive(Clone, Copy, PartialEq, prost::Message)]
 struct SampleMsg {
     #[prost(uint32, tag = "1")]
@@ -113,6 +102,23 @@ struct SampleMsg {
     counted: bool,
     #[prost(double, tag = "7")]
     speed: f64,
+}
+
+/// `/tick`: the fields a figure shows (the rest are skipped by their tags).
+#[derive(Clone, PartialEq, prost::Message)]
+struct TickMsg {
+    #[prost(uint32, tag = "1")]
+    step: u32,
+    #[prost(string, tag = "2")]
+    policy: String,
+    #[prost(message, optional, tag = "3")]
+    joints: Option<JointsMsg>,
+    #[prost(message, optional, tag = "8")]
+    wrench_ref: Option<WrenchMsg>,
+    #[prost(message, optional, tag = "9")]
+    force_command: Option<WrenchMsg>,
+    #[prost(message, optional, tag = "18")]
+    sample: Option<SampleMsg>,
 }
 
 /// A step event, as `/events` words it (see `writer::describe`).
@@ -156,9 +162,6 @@ struct Reader<'a> {
     path: &'a Path,
     plan: Option<Plan>,
     steps: Vec<(StepSeries, StepInfo)>,
-    /// The last `/controller` and `/joints` message, with their log time.
-    controller: Option<(u64, ControllerMsg)>,
-    joints: Option<(u64, JointsMsg)>,
     budget: RowBudget,
 }
 
@@ -191,11 +194,9 @@ impl Reader<'_> {
                 })?;
                 self.plan = Some(plan);
             }
-            "/controller" => self.controller = Some((time, self.decode(topic, time, data)?)),
-            "/joints" => self.joints = Some((time, self.decode(topic, time, data)?)),
-            "/hybrid/sample" => {
-                let sample: SampleMsg = self.decode(topic, time, data)?;
-                self.sample(time, &sample);
+            "/tick" => {
+                let tick: TickMsg = self.decode(topic, time, data)?;
+                self.tick(time, &tick);
             }
             "/events" => {
                 let log = foxglove::messages::Log::decode(data).map_err(|e| ReplayError::Decode {
@@ -271,25 +272,21 @@ impl Reader<'_> {
         Ok(())
     }
 
-    /// A sample pairs with the tick logged at the same time (as in [`super::series`]).
-    fn sample(&mut self, time: u64, sample: &SampleMsg) {
-        let step = sample.step as usize;
-        let controller = self
-            .controller
-            .take()
-            .filter(|(t, c)| *t == time && c.step == sample.step);
-        let joints = self.joints.take().filter(|(t, _)| *t == time);
-        let (Some((_, c)), Some((_, j))) = (controller, joints) else {
+    /// A tick with its step's sample is a row of the step's series.
+    fn tick(&mut self, time: u64, tick: &TickMsg) {
+        let Some(sample) = &tick.sample else {
             return;
         };
+        let step = sample.step as usize;
         let Some((series, info)) = self.steps.last_mut().filter(|(s, _)| s.step == step) else {
             return;
         };
         let mut tau = [0.0; MAX_DOF];
-        for (t, v) in tau.iter_mut().zip(&j.torque) {
+        let torque = tick.joints.as_ref().map_or(&[][..], |j| &j.torque[..]);
+        for (t, v) in tau.iter_mut().zip(torque) {
             *t = *v;
         }
-        if let Some(p) = Policy::from_name(&c.policy) {
+        if let Some(p) = Policy::from_name(&tick.policy) {
             info.policy = p;
         }
         info.speed = sample.speed;
@@ -297,9 +294,9 @@ impl Reader<'_> {
         let kept = series.push(Row {
             time: seconds(time),
             applied: sample.applied.unwrap_or_default().array(),
-            target: c.wrench_ref.unwrap_or_default().array(),
+            target: tick.wrench_ref.unwrap_or_default().array(),
             tilt: sample.tilt,
-            force_command: c.force_command.unwrap_or_default().array(),
+            force_command: tick.force_command.unwrap_or_default().array(),
             tau,
             counted: sample.counted,
         });
@@ -345,8 +342,6 @@ pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Replay, ReplayError> {
         path,
         plan: None,
         steps: Vec::new(),
-        controller: None,
-        joints: None,
         budget: RowBudget::default(),
     };
     let indexed = summary.as_ref().filter(|s| !s.chunk_indexes.is_empty());
@@ -458,73 +453,47 @@ fn indexed_messages(
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::log::schema::{Controller, HybridSample, Joints, Vec3, Wrench};
+    use crate::log::schema::encode_tick;
     use crate::log::writer::describe;
     use crate::plan::SourceRef;
-    use crate::runtime::{RunEvent, StepOutcome, StopReason};
-    use foxglove::Encode;
+    use crate::runtime::{RunEvent, StepOutcome, StepSample, StopReason};
     use prost::Message;
 
-    fn encoded(m: &impl Encode) -> Vec<u8> {
-        let mut buf = Vec::new();
-        m.encode(&mut buf).unwrap();
-        buf
-    }
-
-    fn wrench(a: f64) -> Wrench {
-        Wrench {
-            force: Vec3 {
-                x: a,
-                y: -2.0 * a,
-                z: 3.5,
-            },
-            moment: Vec3 {
-                x: 0.25,
-                y: -a,
-                z: 1e-9,
-            },
-        }
-    }
-
-    /// The mirrors decode what the derive encodes, field by field.
+    /// The mirror decodes what the writer encodes, field by field, with and without a sample.
     #[test]
-    fn mirrors_decode_the_derived_encoding() {
-        let sample = HybridSample {
+    fn the_mirror_decodes_the_tick_encoding() {
+        let sample = StepSample {
+            time: 1.0,
             step: 4,
-            applied: wrench(1.5),
+            applied: nalgebra::Vector6::new(1.5, -3.0, 3.5, 0.25, -1.5, 1e-9),
             tilt: 0.0123,
             touching: true,
             deviation: 2e-4,
             counted: true,
             speed: 0.05,
         };
-        let d = SampleMsg::decode(&encoded(&sample)[..]).unwrap();
+        let mut r = crate::runtime::TickRecord::zeroed(6);
+        r.step = 4;
+        r.policy = Some(Policy::Case3);
+        r.wrench_ref[1] = -4.0;
+        r.force_command[0] = -1.0;
+        r.tau = crate::robot::dynamics::JointVector::from_fn(|i, _| i as f64 - 2.0);
+        r.condition = 12.5;
+        let mut buf = Vec::new();
+        encode_tick(&mut buf, &r, Some(&sample));
+        let t = TickMsg::decode(&buf[..]).unwrap();
+        assert_eq!((t.step, t.policy.as_str()), (4, "case3"));
+        assert_eq!(t.wrench_ref.unwrap().array()[1], -4.0);
+        assert_eq!(t.force_command.unwrap().array()[0], -1.0);
+        assert_eq!(t.joints.unwrap().torque, [-2.0, -1.0, 0.0, 1.0, 2.0, 3.0]);
+        let d = t.sample.unwrap();
         assert_eq!(
             (d.step, d.tilt, d.touching, d.deviation, d.counted, d.speed),
             (4, 0.0123, true, 2e-4, true, 0.05)
         );
         assert_eq!(d.applied.unwrap().array(), [1.5, -3.0, 3.5, 0.25, -1.5, 1e-9]);
-        let controller = Controller {
-            step: 7,
-            policy: "case3",
-            s: vec![0.0, 0.0, 1.0, 1.0, 1.0, 0.0],
-            wrench_ref: wrench(2.0),
-            force_command: wrench(-1.0),
-            condition: 12.5,
-            ..Default::default()
-        };
-        let c = ControllerMsg::decode(&encoded(&controller)[..]).unwrap();
-        assert_eq!((c.step, c.policy.as_str()), (7, "case3"));
-        assert_eq!(c.wrench_ref.unwrap().array()[1], -4.0);
-        assert_eq!(c.force_command.unwrap().array()[0], -1.0);
-        let joints = Joints {
-            position: vec![0.1; 6],
-            velocity: vec![0.2; 6],
-            torque: vec![1.0, -2.0, 3.0, 4.0, 5.0, 6.5],
-            saturated: vec![false; 6],
-        };
-        let j = JointsMsg::decode(&encoded(&joints)[..]).unwrap();
-        assert_eq!(j.torque, joints.torque);
+        encode_tick(&mut buf, &r, None);
+        assert_eq!(TickMsg::decode(&buf[..]).unwrap().sample, None);
     }
 
     /// Each step event reads back as the event it was written from.

@@ -1,14 +1,19 @@
-//! Tactus's own message types for the signal topics (`/wrench/*`, `/joints`, `/controller`).
+//! Tactus's own message type for the 1 kHz topic `/tick`: one [`Tick`] a control tick
+//! carries the joints, the three poses, the wrenches, the controller's internals and, in a
+//! hybrid step, its sample (docs/log.md, "One message a tick").
 //!
-//! They derive [`foxglove::Encode`]: the SDK generates a protobuf schema from the struct
-//! (schema name `<lowercase type>.<Type>`, e.g. `wrench.Wrench`) and encodes without a
-//! `.proto` file. Protobuf rather than JSON because it is what the derive supports, it is
-//! several times smaller and faster to encode at 1 kHz, and Foxglove plots it by field path
-//! (`/wrench/measured.force.z`). The derived schema does not support evolution: reordering,
+//! The types derive [`foxglove::Encode`] for their schema: the SDK generates a protobuf
+//! schema from the struct (schema name `<lowercase type>.<Type>`, here `tick.Tick`) without
+//! a `.proto` file, and Foxglove plots it by field path (`/tick.measured.force.z`). The
+//! bytes are written by [`encode_tick`] straight from the run's [`TickRecord`], the same
+//! bytes the derive writes for the [`Tick`] built from it (tests below): the derive would
+//! first fill the struct (four vectors) and write every nested message into a fresh `Vec`
+//! to learn its length. The derived schema does not support evolution: reordering,
 //! inserting or removing a field silently breaks reading older logs (docs/log.md).
 
+use crate::robot::dynamics::MAX_DOF;
 use crate::runtime::{StepSample, TickRecord};
-use nalgebra::Vector6;
+use nalgebra::{Isometry3, Vector6};
 
 /// A 3-vector (x, y, z).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -63,7 +68,7 @@ impl Twist {
 /// The derived encoders of the nested messages [`Vec3`], [`Wrench`] and [`Twist`], named as
 /// they are so the schemas keep their names (`vec3.Vec3`, `wrench.Wrench`, …). The derive
 /// writes a nested message into a fresh, growing `Vec` to learn its length (18 allocations
-/// a tick for `/controller`) and recounts the lengths of nested fields at every level. The
+/// a tick for the old `/controller` message) and recounts the lengths of nested fields at every level. The
 /// types above keep the twins' schemas but write their bytes themselves: the derive writes
 /// every field, zero or not, each `f64` as a tag byte and 8 little-endian bytes, so these
 /// messages have a fixed size ([`VEC3_LEN`], [`PAIR_LEN`]) and their bytes are the twins'
@@ -166,28 +171,6 @@ nested_message!(Twist, derived::Twist, PAIR_LEN, |t: &Twist, buf: &mut _| put_pa
     &t.linear, &t.angular, buf
 ));
 
-/// `/wrench/*` carry a [`Wrench`] as the whole message: the derived twin's schema, its bytes.
-impl foxglove::Encode for Wrench {
-    type Error = foxglove::FoxgloveError;
-    fn get_schema() -> Option<foxglove::Schema> {
-        <derived::Wrench as foxglove::Encode>::get_schema()
-    }
-    fn get_message_encoding() -> String {
-        <derived::Wrench as foxglove::Encode>::get_message_encoding()
-    }
-    fn encode(&self, buf: &mut impl foxglove::bytes::BufMut) -> Result<(), Self::Error> {
-        // The derive checks the room first; a buffer that cannot hold it is an error.
-        if buf.remaining_mut() < PAIR_LEN {
-            return Err(foxglove::FoxgloveError::EncodeError("insufficient buffer".to_string()));
-        }
-        put_pair(&self.force, &self.moment, buf);
-        Ok(())
-    }
-    fn encoded_len(&self) -> Option<usize> {
-        Some(PAIR_LEN)
-    }
-}
-
 /// Joint state and command, one entry per joint of the chain, base first.
 #[derive(foxglove::Encode, Clone, Debug, Default, PartialEq)]
 pub struct Joints {
@@ -219,72 +202,18 @@ impl Joints {
     }
 }
 
-/// The controller's internals of one tick (docs/method.md names each quantity).
-#[derive(foxglove::Encode, Clone, Debug, Default, PartialEq)]
-pub struct Controller<'a> {
-    /// Index of the executing step (repeats unrolled), from 0.
-    pub step: u32,
-    /// `case1` … `case4`, `conventional`, or `joint` during joint-space moves.
-    pub policy: &'a str,
-    /// Diagonal of `S = diag(S_f, S_m)` (eq. 7): 1 on force/moment-controlled axes.
-    pub s: Vec<f64>,
-    /// The force/moment target of the tick (ramped), task frame.
-    pub wrench_ref: Wrench,
-    /// The force loop's command `S F_fm`.
-    pub force_command: Wrench,
-    /// The control wrench `F` of eq. (9)/(10).
-    pub control_wrench: Wrench,
-    /// The force loop's integral `Σ(F_ref − F)`.
-    pub force_integral: Wrench,
-    /// The motion loop's impedance acceleration `Ẍ_po` (eq. 10, line 5).
-    pub xdd_po: Twist,
-    /// Condition number of the Jacobian.
-    pub condition: f64,
-    /// Residual of the eq. (6) IK step.
-    pub ik_residual: f64,
-    /// Contact points carrying load and the loaded face quadrants (bits 0–3), from the
-    /// simulator's ground truth; 0 on a real arm.
-    pub contact_points: u32,
-    pub contact_corners: u32,
-}
-
-impl Controller<'static> {
-    pub fn new(r: &TickRecord) -> Controller<'static> {
-        let mut controller = Controller::default();
-        controller.set(r);
-        controller
-    }
-
-    /// The controller's internals of `r`, in place (the writer reuses one `Controller`).
-    pub fn set(&mut self, r: &TickRecord) {
-        let contact = r.contact.unwrap_or_default();
-        self.step = u32::try_from(r.step).unwrap_or(u32::MAX);
-        self.policy = r.policy.map_or("joint", |p| p.name());
-        refill(&mut self.s, r.switching.s_diagonal().as_slice());
-        self.wrench_ref = Wrench::of(&r.wrench_ref);
-        self.force_command = Wrench::of(&r.force_command);
-        self.control_wrench = Wrench::of(&r.control_wrench);
-        self.force_integral = Wrench::of(&r.force_integral);
-        self.xdd_po = Twist::of(&r.xdd_po);
-        self.condition = r.condition;
-        self.ik_residual = r.ik_residual;
-        self.contact_points = u32::try_from(contact.points).unwrap_or(u32::MAX);
-        self.contact_corners = u32::from(contact.corners);
-    }
-}
-
 /// `to` := `from`, keeping `to`'s capacity.
 fn refill<T: Copy>(to: &mut Vec<T>, from: &[T]) {
     to.clear();
     to.extend_from_slice(from);
 }
 
-/// What a hybrid step measured at one tick (`/hybrid/sample`), after the plant moved: the
+/// What a hybrid step measured at one tick (`/tick.sample`), after the plant moved: the
 /// very values its supervision and its metrics saw, so that `tactus plot LOG` reproduces
 /// the run summary's figures from the log alone.
 #[derive(foxglove::Encode, Clone, Copy, Debug, Default, PartialEq)]
 pub struct HybridSample {
-    /// Index of the step, as in `/controller`.
+    /// Index of the step, as in the tick's `step`.
     pub step: u32,
     /// The wrench the tool applies after the tick, task frame.
     pub applied: Wrench,
@@ -313,74 +242,291 @@ impl HybridSample {
     }
 }
 
+/// A unit quaternion (x, y, z, w), as `foxglove.Quaternion` orders it.
+#[derive(foxglove::Encode, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Quaternion {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub w: f64,
+}
+
+/// A pose in the world (the robot base): position, m, and orientation.
+#[derive(foxglove::Encode, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pose {
+    pub position: Vec3,
+    pub orientation: Quaternion,
+}
+
+impl Pose {
+    pub fn of(p: &Isometry3<f64>) -> Pose {
+        let (t, q) = (&p.translation.vector, &p.rotation);
+        Pose {
+            position: Vec3 { x: t.x, y: t.y, z: t.z },
+            orientation: Quaternion {
+                x: q.i,
+                y: q.j,
+                z: q.k,
+                w: q.w,
+            },
+        }
+    }
+}
+
+/// Everything a control tick logs (`/tick`, 1 kHz), in one message: one SDK call and one
+/// MCAP record a tick instead of eight (docs/performance.md, logging on one core). Fields
+/// are numbered in this order; append new ones at the end only (docs/log.md).
+#[derive(foxglove::Encode, Clone, Debug, Default, PartialEq)]
+pub struct Tick {
+    /// Index of the executing step (repeats unrolled), from 0.
+    pub step: u32,
+    /// `case1` … `case4`, `conventional`, or `joint` during joint-space moves.
+    pub policy: String,
+    pub joints: Joints,
+    /// The TCP at the tick (forward kinematics of the measured joints), world.
+    pub tcp: Pose,
+    /// The path's reference pose `X_ref` (the TCP in a joint-space move), world.
+    pub reference: Pose,
+    /// The virtual target of eqs. 4–5 (the TCP in a joint-space move), world.
+    pub virtual_target: Pose,
+    /// The wrench the tool applies, from the sensor, read after the tick, task frame.
+    pub measured: Wrench,
+    /// The force/moment target of the tick (ramped), task frame.
+    pub wrench_ref: Wrench,
+    /// The force loop's command `S F_fm`.
+    pub force_command: Wrench,
+    /// The control wrench `F` of eq. (9)/(10).
+    pub control_wrench: Wrench,
+    /// The force loop's integral `Σ(F_ref − F)`.
+    pub force_integral: Wrench,
+    /// The motion loop's impedance acceleration `Ẍ_po` (eq. 10, line 5).
+    pub xdd_po: Twist,
+    /// Diagonal of `S = diag(S_f, S_m)` (eq. 7): 1 on force/moment-controlled axes.
+    pub s: [f64; 6],
+    /// Condition number of the Jacobian (docs/log.md says how it is computed).
+    pub condition: f64,
+    /// Residual of the eq. (6) IK step.
+    pub ik_residual: f64,
+    /// Contact points carrying load and the loaded face quadrants (bits 0–3), from the
+    /// simulator's ground truth; 0 on a real arm.
+    pub contact_points: u32,
+    pub contact_corners: u32,
+    /// What the hybrid step measured after the tick; absent outside `wipe`, `follow edge`
+    /// and `hold`.
+    pub sample: Option<HybridSample>,
+}
+
+impl Tick {
+    /// The message of tick `r` and its step's `sample` (what [`encode_tick`] writes).
+    pub fn new(r: &TickRecord, sample: Option<&StepSample>) -> Tick {
+        let contact = r.contact.unwrap_or_default();
+        Tick {
+            step: u32::try_from(r.step).unwrap_or(u32::MAX),
+            policy: policy(r).to_string(),
+            joints: Joints::new(r),
+            tcp: Pose::of(&r.tcp),
+            reference: Pose::of(&r.reference),
+            virtual_target: Pose::of(&r.virtual_target),
+            measured: Wrench::of(&r.measured),
+            wrench_ref: Wrench::of(&r.wrench_ref),
+            force_command: Wrench::of(&r.force_command),
+            control_wrench: Wrench::of(&r.control_wrench),
+            force_integral: Wrench::of(&r.force_integral),
+            xdd_po: Twist::of(&r.xdd_po),
+            s: r.switching.s_diagonal(),
+            condition: r.condition,
+            ik_residual: r.ik_residual,
+            contact_points: u32::try_from(contact.points).unwrap_or(u32::MAX),
+            contact_corners: u32::from(contact.corners),
+            sample: sample.map(HybridSample::new),
+        }
+    }
+}
+
+fn policy(r: &TickRecord) -> &'static str {
+    r.policy.map_or("joint", |p| p.name())
+}
+
+const VARINT: u8 = 0;
+/// A [`Quaternion`]'s fields and a [`Pose`]'s (two tagged, length-prefixed messages).
+const QUATERNION_LEN: usize = 4 * (1 + 8);
+const POSE_LEN: usize = 2 + VEC3_LEN + 2 + QUATERNION_LEN;
+
+/// Protobuf writing into a byte slice at a cursor, field by field as the derive writes
+/// them: every field, zero or not; repeated fields unpacked (a tag per element); a nested
+/// message as its tag, its length and its fields. The slice is sized for the largest
+/// message first, so no write checks for room to grow (half the instructions of pushing
+/// onto a `Vec`).
+struct Out<'a> {
+    b: &'a mut [u8],
+    i: usize,
+}
+
+impl Out<'_> {
+    fn byte(&mut self, x: u8) {
+        self.b[self.i] = x;
+        self.i += 1;
+    }
+    fn put(&mut self, s: &[u8]) {
+        self.b[self.i..self.i + s.len()].copy_from_slice(s);
+        self.i += s.len();
+    }
+    fn varint(&mut self, mut v: u64) {
+        while v >= 0x80 {
+            self.byte((v as u8) | 0x80);
+            v >>= 7;
+        }
+        self.byte(v as u8);
+    }
+    fn tag(&mut self, field: u32, wire: u8) {
+        self.varint(u64::from((field << 3) | u32::from(wire)));
+    }
+    fn double(&mut self, field: u32, x: f64) {
+        self.tag(field, FIXED64);
+        self.put(&x.to_le_bytes());
+    }
+    fn uint32(&mut self, field: u32, v: u32) {
+        self.tag(field, VARINT);
+        self.varint(u64::from(v));
+    }
+    fn boolean(&mut self, field: u32, b: bool) {
+        self.tag(field, VARINT);
+        self.byte(u8::from(b));
+    }
+    /// The head of a length-delimited field of `len` bytes (a string, a nested message).
+    fn head(&mut self, field: u32, len: usize) {
+        self.tag(field, LENGTH_DELIMITED);
+        self.varint(len as u64);
+    }
+    fn vec3(&mut self, field: u32, v: &[f64]) {
+        self.head(field, VEC3_LEN);
+        for (i, x) in v[..3].iter().enumerate() {
+            self.double(i as u32 + 1, *x);
+        }
+    }
+    fn pair(&mut self, field: u32, w: &Vector6<f64>) {
+        self.head(field, PAIR_LEN);
+        self.vec3(1, &w.as_slice()[..3]);
+        self.vec3(2, &w.as_slice()[3..]);
+    }
+    fn pose(&mut self, field: u32, p: &Isometry3<f64>) {
+        self.head(field, POSE_LEN);
+        self.vec3(1, p.translation.vector.as_slice());
+        let q = &p.rotation;
+        self.head(2, QUATERNION_LEN);
+        for (i, x) in [q.i, q.j, q.k, q.w].into_iter().enumerate() {
+            self.double(i as u32 + 1, x);
+        }
+    }
+}
+
+/// The largest `/tick` message but its policy name: step, policy's head, joints (7),
+/// three poses, six wrenches, `s`, two doubles, two counts, the sample, each with its tag
+/// and length at their longest.
+const TICK_MAX_LEN: usize =
+    6 + 3 + (3 + 7 * 29) + 3 * (2 + POSE_LEN) + 6 * (2 + PAIR_LEN) + 6 * 9 + 2 * 9 + 2 * 7 + 100;
+
+/// Bytes of a varint.
+fn varint_len(v: u64) -> usize {
+    ((64 - (v | 1).leading_zeros() as usize) + 6) / 7
+}
+
+/// Write the `/tick` message of `r` (and its step's `sample`) into `buf`, emptied first:
+/// the bytes the derive writes for [`Tick::new`]`(r, sample)` (tests below), without
+/// building it.
+pub fn encode_tick(buf: &mut Vec<u8>, r: &TickRecord, sample: Option<&StepSample>) {
+    let n = r.dof.min(MAX_DOF);
+    // Joints: three repeated doubles and a repeated bool, a tag per element.
+    let joints_len = n * (3 * 9 + 2);
+    let policy = policy(r);
+    buf.clear();
+    buf.resize(TICK_MAX_LEN + policy.len(), 0);
+    let mut o = Out { b: buf, i: 0 };
+    let step = u32::try_from(r.step).unwrap_or(u32::MAX);
+    o.uint32(1, step);
+    o.head(2, policy.len());
+    o.put(policy.as_bytes());
+    o.head(3, joints_len);
+    for (field, v) in [(1, &r.q), (2, &r.qd), (3, &r.tau)] {
+        for x in &v.as_slice()[..n] {
+            o.double(field, *x);
+        }
+    }
+    for b in &r.saturated[..n] {
+        o.boolean(4, *b);
+    }
+    o.pose(4, &r.tcp);
+    o.pose(5, &r.reference);
+    o.pose(6, &r.virtual_target);
+    o.pair(7, &r.measured);
+    o.pair(8, &r.wrench_ref);
+    o.pair(9, &r.force_command);
+    o.pair(10, &r.control_wrench);
+    o.pair(11, &r.force_integral);
+    o.pair(12, &r.xdd_po);
+    for x in r.switching.s_diagonal() {
+        o.double(13, x);
+    }
+    o.double(14, r.condition);
+    o.double(15, r.ik_residual);
+    let contact = r.contact.unwrap_or_default();
+    o.uint32(16, u32::try_from(contact.points).unwrap_or(u32::MAX));
+    o.uint32(17, u32::from(contact.corners));
+    if let Some(s) = sample {
+        let step = u32::try_from(s.step).unwrap_or(u32::MAX);
+        let len = 1 + varint_len(u64::from(step)) + 2 + PAIR_LEN + 9 + 2 + 9 + 2 + 9;
+        o.head(18, len);
+        o.uint32(1, step);
+        o.pair(2, &s.applied);
+        o.double(3, s.tilt);
+        o.boolean(4, s.touching);
+        o.double(5, s.deviation);
+        o.boolean(6, s.counted);
+        o.double(7, s.speed);
+    }
+    let len = o.i;
+    buf.truncate(len);
+}
+
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use crate::runtime::{Recorder, RunEvent, RunOptions, Session};
     use foxglove::Encode;
     use rand::{RngExt, SeedableRng};
 
-    /// The messages as they were, every nested type derived: what the logs held before the
-    /// nested encoders above, and must still hold byte for byte.
-    mod before {
-        #[derive(foxglove::Encode, Clone, Copy)]
-        pub struct Vec3 {
-            pub x: f64,
-            pub y: f64,
-            pub z: f64,
+    /// Every tick of the bundled whiteboard run, each with the sample that followed it.
+    #[derive(Default)]
+    struct Ticks(Vec<(TickRecord, Option<StepSample>)>);
+
+    impl Recorder for Ticks {
+        fn tick(&mut self, r: &TickRecord) {
+            self.0.push((*r, None));
         }
-        #[derive(foxglove::Encode, Clone, Copy)]
-        pub struct Wrench {
-            pub force: Vec3,
-            pub moment: Vec3,
-        }
-        #[derive(foxglove::Encode, Clone, Copy)]
-        pub struct Twist {
-            pub linear: Vec3,
-            pub angular: Vec3,
-        }
-        #[derive(foxglove::Encode, Clone)]
-        pub struct Controller<'a> {
-            pub step: u32,
-            pub policy: &'a str,
-            pub s: Vec<f64>,
-            pub wrench_ref: Wrench,
-            pub force_command: Wrench,
-            pub control_wrench: Wrench,
-            pub force_integral: Wrench,
-            pub xdd_po: Twist,
-            pub condition: f64,
-            pub ik_residual: f64,
-            pub contact_points: u32,
-            pub contact_corners: u32,
-        }
-        #[derive(foxglove::Encode, Clone, Copy)]
-        pub struct HybridSample {
-            pub step: u32,
-            pub applied: Wrench,
-            pub tilt: f64,
-            pub touching: bool,
-            pub deviation: f64,
-            pub counted: bool,
-            pub speed: f64,
+        fn event(&mut self, _: &RunEvent) {}
+        fn sample(&mut self, s: &StepSample) {
+            if let Some(last) = self.0.last_mut() {
+                last.1 = Some(*s);
+            }
         }
     }
 
-    fn bytes(m: &impl Encode) -> Vec<u8> {
+    fn whiteboard() -> Vec<(TickRecord, Option<StepSample>)> {
+        let src = crate::diag::SourceFile::new(crate::bundled::WIPE_WHITEBOARD_NAME, crate::bundled::WIPE_WHITEBOARD);
+        let plan = crate::plan::compile(&src, &crate::bundled::loader())
+            .0
+            .expect("the bundled program compiles");
+        let mut ticks = Ticks::default();
+        let mut session = Session::simulated(&plan, RunOptions::default()).expect("scene");
+        session.record_to(&mut ticks);
+        session.run();
+        ticks.0
+    }
+
+    fn derived(m: &impl Encode) -> Vec<u8> {
         let mut v = Vec::new();
         assert!(m.encode(&mut v).is_ok());
         v
-    }
-
-    /// The new types also know their exact size (the derive's undercounts nested messages
-    /// by their length prefixes; the SDK only reserves with it).
-    fn exact(m: &impl Encode) -> Vec<u8> {
-        let v = bytes(m);
-        assert_eq!(m.encoded_len(), Some(v.len()), "encoded_len");
-        v
-    }
-
-    fn schema<T: Encode>() -> (String, String, Vec<u8>) {
-        let s = T::get_schema().expect("a schema");
-        (s.name, s.encoding, s.data.into_owned())
     }
 
     /// Values with zeros, negatives, huge and tiny magnitudes, NaN (proto3 may skip defaults).
@@ -394,78 +540,103 @@ mod tests {
         }
     }
 
-    fn pair(rng: &mut rand::rngs::ChaCha8Rng) -> (super::Wrench, before::Wrench) {
-        let v: Vec<f64> = (0..6).map(|_| value(rng)).collect();
-        let w = super::Wrench::of(&nalgebra::Vector6::from_column_slice(&v));
-        let b = before::Wrench {
-            force: before::Vec3 {
-                x: v[0],
-                y: v[1],
-                z: v[2],
-            },
-            moment: before::Vec3 {
-                x: v[3],
-                y: v[4],
-                z: v[5],
-            },
-        };
-        (w, b)
+    /// The direct encoder writes, for every tick of a real run (joint moves and hybrid
+    /// steps, with and without their sample) and for those ticks with random values, the
+    /// bytes the derive writes for the [`Tick`] built from them; a nested type's own
+    /// encoder (`Vec3`, `Wrench`, `Twist`) writes its derived twin's bytes.
+    #[test]
+    fn the_direct_encoder_writes_the_derived_bytes() {
+        let ticks = whiteboard();
+        assert!(ticks.iter().any(|t| t.1.is_some()) && ticks.iter().any(|t| t.1.is_none()));
+        let mut buf = Vec::new();
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(5);
+        for (k, (r, s)) in ticks.iter().enumerate() {
+            encode_tick(&mut buf, r, s.as_ref());
+            assert_eq!(buf, derived(&Tick::new(r, s.as_ref())), "tick {k}");
+            if k % 17 != 0 {
+                continue;
+            }
+            let (mut r, mut s) = (
+                *r,
+                s.unwrap_or(StepSample {
+                    time: r.time,
+                    step: r.step,
+                    applied: Vector6::zeros(),
+                    tilt: 0.0,
+                    touching: false,
+                    deviation: 0.0,
+                    counted: false,
+                    speed: 0.0,
+                }),
+            );
+            for v in [&mut r.measured, &mut r.wrench_ref, &mut r.xdd_po, &mut s.applied] {
+                v.iter_mut().for_each(|x| *x = value(&mut rng));
+            }
+            r.q.iter_mut()
+                .chain(r.tau.iter_mut())
+                .for_each(|x| *x = value(&mut rng));
+            (r.condition, s.tilt, s.speed) = (value(&mut rng), value(&mut rng), value(&mut rng));
+            r.step = rng.random_range(0..1usize << 40);
+            s.step = rng.random_range(0..1usize << 30);
+            r.dof = rng.random_range(1..=r.q.len());
+            encode_tick(&mut buf, &r, Some(&s));
+            assert_eq!(buf, derived(&Tick::new(&r, Some(&s))), "random tick {k}");
+        }
     }
 
-    /// Same schema names, encodings and descriptor bytes as the derived types, and the same
-    /// message bytes, for `/wrench/*`, `/controller` and `/hybrid/sample`.
+    /// The nested messages as the derive writes them: what the logs held before their own
+    /// encoders, and must still hold byte for byte (`/tick` nests them).
+    mod before {
+        #[derive(foxglove::Encode, Clone, Copy)]
+        pub struct Vec3 {
+            pub x: f64,
+            pub y: f64,
+            pub z: f64,
+        }
+        #[derive(foxglove::Encode, Clone, Copy)]
+        pub struct Wrench {
+            pub force: Vec3,
+            pub moment: Vec3,
+        }
+        #[derive(foxglove::Encode, Clone, Copy)]
+        pub struct HybridSample {
+            pub step: u32,
+            pub applied: Wrench,
+            pub tilt: f64,
+            pub touching: bool,
+            pub deviation: f64,
+            pub counted: bool,
+            pub speed: f64,
+        }
+    }
+
+    fn schema<T: Encode>() -> (String, String, Vec<u8>) {
+        let s = T::get_schema().expect("a schema");
+        (s.name, s.encoding, s.data.into_owned())
+    }
+
+    /// A message nesting the hand-written `Wrench` has the derived one's schema and bytes.
     #[test]
     fn nested_encoders_give_the_derived_bytes_and_schemas() {
-        assert_eq!(schema::<super::Wrench>(), schema::<before::Wrench>());
-        assert_eq!(schema::<super::Controller>(), schema::<before::Controller>());
-        assert_eq!(schema::<super::HybridSample>(), schema::<before::HybridSample>());
-        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(5);
+        assert_eq!(schema::<HybridSample>(), schema::<before::HybridSample>());
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(7);
         for k in 0..500u32 {
-            let (w, bw) = pair(&mut rng);
-            assert_eq!(exact(&w), bytes(&bw), "wrench {k}");
-            let ws: Vec<_> = (0..4).map(|_| pair(&mut rng)).collect();
-            let (t, bt) = pair(&mut rng);
-            let twist = super::Twist {
-                linear: t.force,
-                angular: t.moment,
+            let v: Vec<f64> = (0..6).map(|_| value(&mut rng)).collect();
+            let w = Wrench::of(&Vector6::from_column_slice(&v));
+            let b = before::Wrench {
+                force: before::Vec3 {
+                    x: v[0],
+                    y: v[1],
+                    z: v[2],
+                },
+                moment: before::Vec3 {
+                    x: v[3],
+                    y: v[4],
+                    z: v[5],
+                },
             };
-            let bt = before::Twist {
-                linear: bt.force,
-                angular: bt.moment,
-            };
-            let s: Vec<f64> = (0..(k as usize % 7)).map(|_| value(&mut rng)).collect();
-            let (c, ik) = (value(&mut rng), value(&mut rng));
-            let new = super::Controller {
-                step: k,
-                policy: if k % 2 == 0 { "case1" } else { "" },
-                s: s.clone(),
-                wrench_ref: ws[0].0,
-                force_command: ws[1].0,
-                control_wrench: ws[2].0,
-                force_integral: ws[3].0,
-                xdd_po: twist,
-                condition: c,
-                ik_residual: ik,
-                contact_points: k % 3,
-                contact_corners: k % 16,
-            };
-            let old = before::Controller {
-                step: k,
-                policy: if k % 2 == 0 { "case1" } else { "" },
-                s,
-                wrench_ref: ws[0].1,
-                force_command: ws[1].1,
-                control_wrench: ws[2].1,
-                force_integral: ws[3].1,
-                xdd_po: bt,
-                condition: c,
-                ik_residual: ik,
-                contact_points: k % 3,
-                contact_corners: k % 16,
-            };
-            assert_eq!(exact(&new), bytes(&old), "controller {k}");
             let (tilt, dev, speed) = (value(&mut rng), value(&mut rng), value(&mut rng));
-            let new = super::HybridSample {
+            let new = HybridSample {
                 step: k,
                 applied: w,
                 tilt,
@@ -476,14 +647,21 @@ mod tests {
             };
             let old = before::HybridSample {
                 step: k,
-                applied: bw,
+                applied: b,
                 tilt,
                 touching: k % 2 == 1,
                 deviation: dev,
                 counted: k % 3 == 1,
                 speed,
             };
-            assert_eq!(exact(&new), bytes(&old), "sample {k}");
+            assert_eq!(derived(&new), derived(&old), "sample {k}");
+        }
+    }
+
+    #[test]
+    fn varint_lengths() {
+        for (v, n) in [(0, 1), (127, 1), (128, 2), (16_383, 2), (16_384, 3), (u64::MAX, 10)] {
+            assert_eq!(varint_len(v), n, "{v}");
         }
     }
 }

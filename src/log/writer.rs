@@ -1,9 +1,15 @@
 //! The writer thread: it owns the SDK channels, turns each record into messages and logs
 //! them with the simulated time as log time. It consumes records in the order the run
 //! produced them, so two runs of one plan give the same messages, byte for byte.
+//!
+//! A tick is one `/tick` message (with its step's sample, which the run hands over right
+//! after the tick), and the 3D topics (`/tf`, `/scene`, `/pose/*`) at [`super::RATE_3D`]:
+//! about 1.25 messages a tick, where eight a tick cost 3,000 instructions each in the SDK
+//! and mcap alone (docs/performance.md, logging on one core).
 
 use super::scene::{nanos, pose, timestamp, Scene, WORLD};
-use super::schema::{Controller, HybridSample, Joints, Wrench};
+use super::schema::encode_tick;
+use super::schema::Tick;
 use crate::plan::Plan;
 use crate::runtime::{RunEvent, StepOutcome, StepSample, TickRecord};
 use foxglove::messages::log::Level;
@@ -33,48 +39,29 @@ pub enum Record {
 }
 
 /// Topics, in the order docs/log.md lists them (indexed by [`Topic`]).
-pub const TOPICS: [&str; 12] = [
+pub const TOPICS: [&str; 8] = [
+    "/tick",
     "/tf",
     "/scene",
     "/pose/tcp",
     "/pose/reference",
     "/pose/virtual_target",
-    "/wrench/measured",
-    "/wrench/command",
-    "/joints",
-    "/controller",
     "/events",
     "/plan",
-    "/hybrid/sample",
 ];
 
 /// Index of a topic in [`TOPICS`].
 #[derive(Clone, Copy)]
 enum Topic {
+    Tick,
     Tf,
     Scene,
     Tcp,
     Reference,
     VirtualTarget,
-    Measured,
-    Command,
-    Joints,
-    Controller,
     Events,
     Plan,
-    Sample,
 }
-
-/// The topics logged on every tick.
-const PER_TICK: [Topic; 7] = [
-    Topic::Tcp,
-    Topic::Reference,
-    Topic::VirtualTarget,
-    Topic::Measured,
-    Topic::Command,
-    Topic::Joints,
-    Topic::Controller,
-];
 
 /// The JSON schema `/plan` is announced with: an object, the plan as `tactus compile`
 /// prints it (its fields are documented in `src/plan/step.rs`).
@@ -108,18 +95,14 @@ impl<T: Encode> Typed<T> {
 
 /// One channel per topic, on the run's own context.
 pub struct Channels {
+    tick: Typed<Tick>,
     tf: Typed<FrameTransforms>,
     scene: Typed<SceneUpdate>,
     tcp: Typed<PoseInFrame>,
     reference: Typed<PoseInFrame>,
     virtual_target: Typed<PoseInFrame>,
-    measured: Typed<Wrench>,
-    command: Typed<Wrench>,
-    joints: Typed<Joints>,
-    controller: Typed<Controller<'static>>,
     events: Typed<Log>,
     pub plan: Arc<RawChannel>,
-    sample: Typed<HybridSample>,
 }
 
 impl Channels {
@@ -129,20 +112,16 @@ impl Channels {
             .message_encoding("json")
             .schema(Schema::new("tactus.Plan", "jsonschema", PLAN_SCHEMA.as_bytes()))
             .build_raw()?;
-        // Created in this order, as before: the order fixes the channel ids in the file.
+        // The order of creation fixes the channel ids in the file.
         Ok(Channels {
+            tick: Typed::new(ctx, "/tick")?,
             tf: Typed::new(ctx, "/tf")?,
             scene: Typed::new(ctx, "/scene")?,
             tcp: Typed::new(ctx, "/pose/tcp")?,
             reference: Typed::new(ctx, "/pose/reference")?,
             virtual_target: Typed::new(ctx, "/pose/virtual_target")?,
-            measured: Typed::new(ctx, "/wrench/measured")?,
-            command: Typed::new(ctx, "/wrench/command")?,
-            joints: Typed::new(ctx, "/joints")?,
-            controller: Typed::new(ctx, "/controller")?,
             events: Typed::new(ctx, "/events")?,
             plan,
-            sample: Typed::new(ctx, "/hybrid/sample")?,
         })
     }
 }
@@ -176,10 +155,11 @@ pub struct Writer {
     stats: WriterStats,
     /// Every message is encoded here, then handed to the sinks as bytes (see [`Typed`]).
     buf: Vec<u8>,
-    /// The per-tick messages, refilled each tick (no allocation once they have grown).
+    /// The 3D topics' pose message, refilled each time.
     pose: PoseInFrame,
-    joints: Joints,
-    controller: Controller<'static>,
+    /// The tick waiting for its step's sample, which the run hands over right after the
+    /// tick (a hybrid step's), or for the next record (any other tick).
+    pending: Option<TickRecord>,
 }
 
 impl Writer {
@@ -199,8 +179,7 @@ impl Writer {
                 frame_id: WORLD.into(),
                 pose: None,
             },
-            joints: Joints::default(),
-            controller: Controller::default(),
+            pending: None,
         }
     }
 
@@ -214,13 +193,11 @@ impl Writer {
             for record in batch.drain(..) {
                 match record {
                     Record::Tick(r) => self.tick(&r),
+                    // An event between a tick and its sample leaves the tick waiting.
                     Record::Event(e) => self.event(&e),
-                    Record::Sample(s) => {
-                        let sample = HybridSample::new(&s);
-                        log(&mut self.buf, &self.channels.sample, &sample, nanos(s.time));
-                        self.count(Topic::Sample);
-                    }
+                    Record::Sample(s) => self.sample(&s),
                     Record::Plan { time, json, source } => {
+                        self.flush_tick(None);
                         self.channels
                             .plan
                             .log_with_meta(&json, PartialMetadata::with_log_time(nanos(time)));
@@ -232,6 +209,7 @@ impl Writer {
             // The run may have finished and dropped its end: then the batch is just freed.
             let _ = recycle.send(batch);
         }
+        self.flush_tick(None);
         self.stats.cpu = super::thread_cpu_time();
         self.stats
     }
@@ -240,32 +218,54 @@ impl Writer {
         self.stats.per_topic[topic as usize] += 1;
     }
 
+    /// A tick: the 3D topics on the first tick of each of their periods; its `/tick`
+    /// message once it is known whether a sample follows.
     fn tick(&mut self, r: &TickRecord) {
+        self.flush_tick(None);
         let t = nanos(r.time);
         self.stats.duration = r.time;
-        // The 3D topics at their own rate: the first tick of each period.
         let slot = t / self.period_3d;
         if self.last_slot != Some(slot) {
             self.last_slot = Some(slot);
-            let c = &self.channels;
-            log(&mut self.buf, &c.tf, &self.scene.transforms(r), t);
-            log(&mut self.buf, &c.scene, &self.scene.update(r), t);
-            self.count(Topic::Tf);
-            self.count(Topic::Scene);
+            let (c, buf, pose) = (&self.channels, &mut self.buf, &mut self.pose);
+            log(buf, &c.tf, &self.scene.transforms(r), t);
+            log(buf, &c.scene, &self.scene.update(r), t);
+            log(buf, &c.tcp, in_world(pose, r.time, &r.tcp), t);
+            log(buf, &c.reference, in_world(pose, r.time, &r.reference), t);
+            log(buf, &c.virtual_target, in_world(pose, r.time, &r.virtual_target), t);
+            for topic in [
+                Topic::Tf,
+                Topic::Scene,
+                Topic::Tcp,
+                Topic::Reference,
+                Topic::VirtualTarget,
+            ] {
+                self.count(topic);
+            }
         }
-        let (c, buf, pose) = (&self.channels, &mut self.buf, &mut self.pose);
-        log(buf, &c.tcp, in_world(pose, r.time, &r.tcp), t);
-        log(buf, &c.reference, in_world(pose, r.time, &r.reference), t);
-        log(buf, &c.virtual_target, in_world(pose, r.time, &r.virtual_target), t);
-        log(buf, &c.measured, &Wrench::of(&r.measured), t);
-        log(buf, &c.command, &Wrench::of(&r.force_command), t);
-        self.joints.set(r);
-        log(buf, &c.joints, &self.joints, t);
-        self.controller.set(r);
-        log(buf, &c.controller, &self.controller, t);
-        for topic in PER_TICK {
-            self.count(topic);
+        self.pending = Some(*r);
+    }
+
+    /// A hybrid step's sample: logged in its tick's message (the tick just before it).
+    fn sample(&mut self, s: &StepSample) {
+        match self.pending {
+            Some(r) if r.time == s.time && r.step == s.step => self.flush_tick(Some(s)),
+            // The run samples only right after a tick; a sample without one has no message.
+            _ => {}
         }
+    }
+
+    /// Log the waiting tick's `/tick` message, with `sample` if it has one.
+    fn flush_tick(&mut self, sample: Option<&StepSample>) {
+        let Some(r) = self.pending.take() else {
+            return;
+        };
+        if self.channels.tick.raw.has_sinks() {
+            encode_tick(&mut self.buf, &r, sample);
+            let meta = PartialMetadata::with_log_time(nanos(r.time));
+            self.channels.tick.raw.log_with_meta(&self.buf, meta);
+        }
+        self.count(Topic::Tick);
     }
 
     fn event(&mut self, e: &RunEvent) {

@@ -49,6 +49,44 @@ pub struct TickRecord {
     pub tool_face: Option<Isometry3<f64>>,
 }
 
+impl TickRecord {
+    /// A record of `dof` joints at time 0, every value zero, poses at the origin, the
+    /// position-controlled switching of a joint move: a start for records built by hand
+    /// (the log's encoder tests).
+    pub fn zeroed(dof: usize) -> TickRecord {
+        TickRecord {
+            time: 0.0,
+            step: 0,
+            dof: dof.min(MAX_DOF),
+            q: JointVector::zeros(),
+            qd: JointVector::zeros(),
+            tau: JointVector::zeros(),
+            saturated: [false; MAX_DOF],
+            policy: None,
+            switching: Switching {
+                s_p: [1; 3],
+                s_o: [1; 3],
+                s_f: [0; 3],
+                s_m: [0; 3],
+            },
+            task_frame: UnitQuaternion::identity(),
+            measured: Vector6::zeros(),
+            force_command: Vector6::zeros(),
+            control_wrench: Vector6::zeros(),
+            wrench_ref: Vector6::zeros(),
+            force_integral: Vector6::zeros(),
+            xdd_po: Vector6::zeros(),
+            tcp: Isometry3::identity(),
+            reference: Isometry3::identity(),
+            virtual_target: Isometry3::identity(),
+            condition: 0.0,
+            ik_residual: 0.0,
+            contact: None,
+            tool_face: None,
+        }
+    }
+}
+
 /// Something that happened between ticks.
 #[derive(Clone, Debug)]
 pub enum RunEvent {

@@ -121,7 +121,7 @@ const TOKENS: &[&str] = &[
     "\"",
     "/plan",
     "/events",
-    "/hybrid/sample",
+    "/tick",
     "step 0 started",
     "<joint",
     "</robot>",

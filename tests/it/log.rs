@@ -76,19 +76,15 @@ fn duration(summary: &str) -> f64 {
     s.split(' ').next().unwrap().parse().unwrap()
 }
 
-const EXPECTED_SCHEMAS: [(&str, &str); 12] = [
-    ("/controller", "controller.Controller"),
+const EXPECTED_SCHEMAS: [(&str, &str); 8] = [
     ("/events", "foxglove.Log"),
-    ("/hybrid/sample", "hybridsample.HybridSample"),
-    ("/joints", "joints.Joints"),
     ("/plan", "tactus.Plan"),
     ("/pose/reference", "foxglove.PoseInFrame"),
     ("/pose/tcp", "foxglove.PoseInFrame"),
     ("/pose/virtual_target", "foxglove.PoseInFrame"),
     ("/scene", "foxglove.SceneUpdate"),
     ("/tf", "foxglove.FrameTransforms"),
-    ("/wrench/command", "wrench.Wrench"),
-    ("/wrench/measured", "wrench.Wrench"),
+    ("/tick", "tick.Tick"),
 ];
 
 #[test]
@@ -111,27 +107,27 @@ fn the_log_has_every_topic_at_its_rate_and_the_steps_in_order() {
     }
     let seconds = duration(&summary);
     let ticks = (seconds * 1000.0).round() as usize;
-    for topic in [
-        "/pose/tcp",
-        "/pose/reference",
-        "/pose/virtual_target",
-        "/wrench/measured",
-        "/wrench/command",
-        "/joints",
-        "/controller",
-    ] {
-        assert_eq!(
-            count[topic], ticks,
-            "{topic}: one message per 1 kHz tick over {seconds} s"
-        );
-    }
-    for topic in ["/tf", "/scene"] {
+    assert_eq!(
+        count["/tick"], ticks,
+        "/tick: one message per 1 kHz tick over {seconds} s"
+    );
+    for topic in ["/tf", "/scene", "/pose/tcp", "/pose/reference", "/pose/virtual_target"] {
         let expected = seconds * 50.0;
         assert!(
             (count[topic] as f64 - expected).abs() <= 2.0,
             "{topic}: {} at 50 Hz",
             count[topic]
         );
+    }
+    // The 3D topics go out together, on the first tick of each 20 ms.
+    let times = |topic: &str| -> Vec<u64> {
+        all.iter()
+            .filter(|m| m.channel.topic == topic)
+            .map(|m| m.log_time)
+            .collect()
+    };
+    for topic in ["/scene", "/pose/tcp", "/pose/reference", "/pose/virtual_target"] {
+        assert_eq!(times(topic), times("/tf"), "{topic} with /tf");
     }
     assert_eq!(count["/plan"], 1);
     let last = all.iter().map(|m| m.log_time).max().unwrap();
@@ -217,13 +213,18 @@ fn two_runs_log_identical_messages() {
     }
 }
 
-/// `--log-compression lz4` and `none` (the cheaper writers, docs/performance.md) hold the
-/// very messages of the default zstd file, each chunk marked with its compression, and the
-/// plot reader reads them.
+/// `--log-compression zstd`, `lz4` and `none` hold the very messages of the default
+/// (uncompressed) file, each chunk marked with its compression, and the plot reader reads
+/// them.
 #[test]
 fn every_compression_holds_the_same_messages() {
-    let (_, zstd) = logged_run(WIPE, "zstd");
-    let zstd_messages = messages(&zstd);
+    let (_, default) = logged_run(WIPE, "default");
+    let summary = mcap::Summary::read(&default).unwrap().expect("a summary section");
+    assert!(
+        summary.chunk_indexes.iter().all(|c| c.compression.is_empty()),
+        "uncompressed chunks by default"
+    );
+    let expected = messages(&default);
     for (how, name) in [("zstd", "zstd"), ("lz4", "lz4"), ("none", "")] {
         let (_, bytes) = logged_run_with(WIPE, &format!("compression-{how}"), &["--log-compression", how]);
         let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
@@ -232,8 +233,8 @@ fn every_compression_holds_the_same_messages() {
             "{how}: every chunk compressed as {name:?}"
         );
         let m = messages(&bytes);
-        assert_eq!(m.len(), zstd_messages.len(), "{how}");
-        for (i, (x, y)) in m.iter().zip(&zstd_messages).enumerate() {
+        assert_eq!(m.len(), expected.len(), "{how}");
+        for (i, (x, y)) in m.iter().zip(&expected).enumerate() {
             assert_eq!(
                 (&x.channel.topic, x.log_time, x.sequence),
                 (&y.channel.topic, y.log_time, y.sequence),
@@ -304,6 +305,45 @@ fn python_mcap_reads_the_schema_names() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let expected: String = EXPECTED_SCHEMAS.iter().map(|(t, s)| format!("{t} {s}\n")).collect();
     assert_eq!(String::from_utf8(out.stdout).unwrap(), expected);
+}
+
+/// The official protobuf decoding (`mcap-protobuf-support`, from the file's own descriptors)
+/// reads every `/tick`, field by field: the hybrid ticks carry their sample, the others not.
+#[test]
+fn python_decodes_the_tick_messages_from_the_files_descriptors() {
+    let available = Command::new("python3")
+        .args(["-c", "import mcap_protobuf.decoder"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !available {
+        eprintln!("skipped: python3 with `mcap-protobuf-support` is not installed");
+        return;
+    }
+    let (summary, bytes) = logged_run(WIPE, "python-decode");
+    let path = scratch("python-decode-read");
+    std::fs::write(&path, bytes).unwrap();
+    let script = "import sys\nfrom mcap.reader import make_reader\n\
+        from mcap_protobuf.decoder import DecoderFactory\n\
+        n = s = 0\n\
+        with open(sys.argv[1], 'rb') as f:\n\
+        \x20   for _, c, m, d in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=['/tick']):\n\
+        \x20       n += 1\n\
+        \x20       if d.HasField('sample'):\n\
+        \x20           s += 1\n\
+        \x20           assert d.policy != 'joint' and d.sample.step == d.step\n\
+        \x20       assert len(d.joints.torque) == 6 and len(d.s) == 6\n\
+        print(n, s)\n";
+    let out = Command::new("python3")
+        .args(["-c", script, path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_file(&path);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let counts: Vec<usize> = text.split_whitespace().map(|w| w.parse().unwrap()).collect();
+    let ticks = (duration(&summary) * 1000.0).round() as usize;
+    assert_eq!(counts[0], ticks, "every tick decoded");
+    assert!(counts[1] > 1000 && counts[1] < ticks, "{} ticks with a sample", counts[1]);
 }
 
 /// A Foxglove client's view of a live run: `tactus run --live --port 0 --realtime` prints

@@ -407,14 +407,15 @@ fn the_foxglove_layout_shows_what_the_log_has() {
     }
     assert_eq!(kinds.len(), PANEL_TYPES.len(), "a 3D view, plots and the events");
     // The check itself refuses what does not exist.
-    assert!(resolve(&types, "wrench.Wrench", "force.w").is_err());
+    assert!(resolve(&types, "tick.Tick", "measured.force.w").is_err());
     assert!(
-        resolve(&types, "wrench.Wrench", "force").is_err(),
+        resolve(&types, "tick.Tick", "measured.force").is_err(),
         "a message is no number"
     );
     assert!(
-        resolve(&types, "joints.Joints", "torque").is_err(),
+        resolve(&types, "tick.Tick", "joints.torque").is_err(),
         "an array needs an index"
     );
-    assert!(resolve(&types, "joints.Joints", "torque[1]").is_ok());
+    assert!(resolve(&types, "tick.Tick", "joints.torque[1]").is_ok());
+    assert!(resolve(&types, "tick.Tick", "sample.tilt").is_ok());
 }

@@ -125,7 +125,7 @@ fn the_tick_that_stops_the_run_and_the_braking_are_in_the_log_and_the_plot() {
     let tactus::runtime::StopReason::ForceLimit { measured, .. } = stop.reason else {
         panic!("{summary}");
     };
-    // The log's /wrench/measured at the stop's tick is the value the stop names.
+    // The tick record's measured wrench (the log's `/tick.measured`) at the stop's tick is the value the stop names.
     let (_, _, w) = t
         .ticks
         .iter()

@@ -146,7 +146,7 @@ fn after_n_failed_attempts_the_run_stops_with_the_typed_reason() {
 }
 
 /// Each attempt is on the log's `/events`: a warning when the contact came back, an error
-/// when no surface was found; the `/hybrid/sample` stream goes on through the recovery.
+/// when no surface was found; the `/tick` samples go on through the recovery.
 #[test]
 fn each_attempt_is_on_the_logs_events() {
     use foxglove::messages::{log::Level, Log};

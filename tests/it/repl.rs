@@ -431,7 +431,7 @@ fn the_log_records_the_hold_between_commands() {
     let times: Vec<f64> = mcap::MessageStream::new(&bytes)
         .expect("mcap")
         .map(|m| m.expect("message"))
-        .filter(|m| m.channel.topic == "/pose/tcp")
+        .filter(|m| m.channel.topic == "/tick")
         .map(|m| m.log_time as f64 * 1e-9)
         .collect();
     let span = times.iter().copied().fold(f64::MIN, f64::max) - times.iter().copied().fold(f64::MAX, f64::min);
@@ -461,11 +461,11 @@ fn log_start_and_stop_record_the_commands_between_them() {
         .and_then(|d| d.parse().ok())
         .expect("first step line");
     let bytes = std::fs::read(dir.join("s.mcap")).expect("log file");
-    // The tick-rate TCP poses (the plan is logged once, at time 0).
+    // The ticks (the plan is logged once, at time 0).
     let times: Vec<u64> = mcap::MessageStream::new(&bytes)
         .expect("mcap")
         .map(|m| m.expect("message"))
-        .filter(|m| m.channel.topic == "/pose/tcp")
+        .filter(|m| m.channel.topic == "/tick")
         .map(|m| m.log_time)
         .collect();
     assert!(times.len() > 100, "{} messages", times.len());
