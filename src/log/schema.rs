@@ -428,7 +428,7 @@ const TICK_MAX_LEN: usize =
 
 /// Bytes of a varint.
 fn varint_len(v: u64) -> usize {
-    ((64 - (v | 1).leading_zeros() as usize) + 6) / 7
+    (64 - (v | 1).leading_zeros() as usize).div_ceil(7)
 }
 
 /// Write the `/tick` message of `r` (and its step's `sample`) into `buf`, emptied first:

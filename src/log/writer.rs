@@ -248,10 +248,9 @@ impl Writer {
 
     /// A hybrid step's sample: logged in its tick's message (the tick just before it).
     fn sample(&mut self, s: &StepSample) {
-        match self.pending {
-            Some(r) if r.time == s.time && r.step == s.step => self.flush_tick(Some(s)),
-            // The run samples only right after a tick; a sample without one has no message.
-            _ => {}
+        // The run samples only right after a tick; a sample without one has no message.
+        if self.pending.is_some_and(|r| r.time == s.time && r.step == s.step) {
+            self.flush_tick(Some(s));
         }
     }
 

@@ -343,7 +343,11 @@ fn python_decodes_the_tick_messages_from_the_files_descriptors() {
     let counts: Vec<usize> = text.split_whitespace().map(|w| w.parse().unwrap()).collect();
     let ticks = (duration(&summary) * 1000.0).round() as usize;
     assert_eq!(counts[0], ticks, "every tick decoded");
-    assert!(counts[1] > 1000 && counts[1] < ticks, "{} ticks with a sample", counts[1]);
+    assert!(
+        counts[1] > 1000 && counts[1] < ticks,
+        "{} ticks with a sample",
+        counts[1]
+    );
 }
 
 /// A Foxglove client's view of a live run: `tactus run --live --port 0 --realtime` prints
