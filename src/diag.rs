@@ -221,6 +221,14 @@ codes! {
     E094 => "a path on a face runs off the part or across a sharp edge onto another face",
     E095 => "the face turns too steeply under a path laid onto it",
     E096 => "laying a path onto a face would cost too much work",
+    // direct paths on a mesh's feature edge (docs/meshes.md §3)
+    E097 => "`lead` or `trim` outside a direct edge path (`follow edge PART.edge(…)`)",
+    E098 => "`follow edge` names a face, not an edge",
+    E099 => "the trim at the edge's ends leaves too little of it to follow",
+    E100 => "a lead-in or lead-out distance out of range",
+    E101 => "a direct edge path on a curved or closed edge",
+    E102 => "`trim` and `edge` both given in a direct edge path",
+    E103 => "a direct edge path without a positive `force z` (along the bisector)",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

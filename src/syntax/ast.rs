@@ -324,10 +324,12 @@ pub struct HybridCmd {
     pub frame: Name,
     /// `wipe on …`: the path is laid onto a mesh face.
     pub on: Option<OnSurface>,
+    /// `follow edge housing.edge(3) rpy (…) deg`: the working angle, turning the edge's frame.
+    pub turn: Option<Vector>,
     pub clauses: Vec<Spanned<HybridClause>>,
 }
 
-/// What `wipe on` lays its path onto.
+/// What `wipe on` lays its path onto; for `follow edge housing.edge(3)`, the edge.
 #[derive(Clone, Debug, PartialEq)]
 pub enum OnSurface {
     /// `on casting.face(near (0, 0, 34) mm)`.
@@ -353,6 +355,20 @@ pub enum HybridClause {
     OnContactLost(ContactLost),
     /// `for 2 s`: how long a `hold` holds.
     For(Quantity),
+    /// `lead in 30 mm` / `lead out 30 mm`: a direct edge path's stand-off along the edge's
+    /// bisector before the contact and after the feed.
+    Lead {
+        end: LeadEnd,
+        distance: Quantity,
+    },
+    /// `trim 5 mm`: a direct edge path starts and stops this far in from the edge's ends.
+    Trim(Quantity),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LeadEnd {
+    In,
+    Out,
 }
 
 #[derive(Clone, Debug, PartialEq)]

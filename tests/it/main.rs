@@ -13,6 +13,7 @@ mod bench;
 mod bounds;
 mod cli;
 mod control;
+mod edge_path;
 mod effort;
 mod explain;
 mod faults;

@@ -37,6 +37,18 @@ impl Checker<'_> {
                 continue;
             }
             self.first_motion(item);
+            // `follow edge housing.edge(3)`: the commands it stands for, each checked and
+            // planned as if written out (plan/check/edge_path.rs).
+            if let ItemKind::FollowEdge(HybridCmd {
+                on: Some(OnSurface::Feature(f)),
+                ..
+            }) = &item.kind
+            {
+                if let ItemKind::FollowEdge(h) = &item.kind {
+                    steps.extend(self.edge_path(item, h, f, top));
+                }
+                continue;
+            }
             if let Ok(Some(kind)) = self.command(item, top) {
                 self.size.steps += 1;
                 if let StepKind::Hybrid(h) = &kind {

@@ -130,6 +130,23 @@ impl Checker<'_> {
                 HybridClause::Ramp(q) => self.once(&mut c.ramp, "ramp", q, span),
                 HybridClause::Settle(q) => self.once(&mut c.settle, "settle", q, span),
                 HybridClause::OnContactLost(a) => self.once(&mut c.on_contact_lost, "on contact_lost", *a, span),
+                HybridClause::Lead { .. } | HybridClause::Trim(_) => {
+                    c.misplaced = Some(
+                        self.error(
+                            Diagnostic::error(
+                                Code::E097,
+                                span,
+                                "`lead` and `trim` belong to a direct edge path, `follow edge PART.edge(…)`",
+                            )
+                            .label(format!("not allowed in `{}`", kind.command()))
+                            .help(if kind == HybridKind::FollowEdge {
+                                "in a frame of your own, the lead-in is the `move` and `contact` before, the lead-out the `retreat` after; or follow the mesh edge directly: `follow edge PART.edge(N) { … }`"
+                            } else {
+                                "write the stand-off as a `move` before and a `retreat` after"
+                            }),
+                        ),
+                    )
+                }
             }
         }
         c

@@ -239,7 +239,7 @@ impl Checker<'_> {
     }
 
     /// The named workpiece's nominal pose and mesh; E022/E026 when it is none.
-    fn mesh_workpiece(&mut self, name: &Name) -> Checked<(Isometry3<f64>, MeshShape)> {
+    pub(super) fn mesh_workpiece(&mut self, name: &Name) -> Checked<(Isometry3<f64>, MeshShape)> {
         if let Some(w) = self.workpieces.iter().find(|w| w.name == name.node) {
             return match &w.shape {
                 ShapeSpec::Mesh(m) => Ok((from_pose(&w.nominal), (**m).clone())),
@@ -269,7 +269,7 @@ impl Checker<'_> {
         Err(self.error(e))
     }
 
-    fn pick_edge<'e>(
+    pub(super) fn pick_edge<'e>(
         &mut self,
         f: &Spanned<FeatureRef>,
         shape: &MeshShape,
@@ -334,7 +334,12 @@ impl Checker<'_> {
     }
 
     /// The frame a tool follows a straight edge in, part frame (see [`edge_frame`]).
-    fn edge_pose(&mut self, f: &Spanned<FeatureRef>, shape: &MeshShape, e: &FeatureEdge) -> Checked<Isometry3<f64>> {
+    pub(super) fn edge_pose(
+        &mut self,
+        f: &Spanned<FeatureRef>,
+        shape: &MeshShape,
+        e: &FeatureEdge,
+    ) -> Checked<Isometry3<f64>> {
         let bent = straightness(e);
         if bent > MAX_STRAIGHTNESS {
             let what = if e.closed { "a closed loop" } else { "curved" };

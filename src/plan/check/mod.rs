@@ -15,6 +15,7 @@ mod clearance;
 mod command;
 mod decl;
 pub mod duration;
+mod edge_path;
 mod effort;
 mod hybrid;
 mod mesh;

@@ -245,7 +245,7 @@ impl Checker<'_> {
                         Diagnostic::error(Code::E092, f.span, "`wipe on` lays its path onto a face, and this is an edge")
                             .label("an edge")
                             .help(format!(
-                                "pick a face, `{}.face(near (x, y, z) mm)`; an edge is followed with `follow edge in F` after `frame F at {}`",
+                                "pick a face, `{}.face(near (x, y, z) mm)`; an edge is followed with `follow edge {} {{ … }}`",
                                 f.node.workpiece.node, h.frame.node
                             )),
                     )),

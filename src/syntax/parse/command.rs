@@ -147,6 +147,7 @@ impl<'a> Builder<'a> {
     fn hybrid(&self, p: Pair<'a, Rule>, block: &'static str) -> Checked<HybridCmd> {
         let span = self.span(&p);
         let mut c = self.children(p);
+        let mut turn = None;
         let (frame, on) = match c.optional(Rule::on_surface) {
             Some(o) => {
                 let text = o.as_str().trim_start_matches("on").trim().to_string();
@@ -158,7 +159,20 @@ impl<'a> Builder<'a> {
                 };
                 (Spanned::new(text, at), Some(on))
             }
-            None => (self.frame_ref(&mut c)?, None),
+            None => match c.optional(Rule::edge_feature) {
+                // `follow edge housing.edge(3) rpy (…) deg`: the step's frame is named by
+                // the text, as a `wipe on` one is.
+                Some(e) => {
+                    let at = self.span(&e);
+                    let text = e.as_str().trim().to_string();
+                    let mut ec = self.children(e);
+                    let feature = self.feature_ref(ec.expect(Rule::feature_ref)?)?;
+                    turn = ec.optional(Rule::rpy).map(|r| self.rpy(r)).transpose()?;
+                    ec.finish()?;
+                    (Spanned::new(text, at), Some(OnSurface::Feature(feature)))
+                }
+                None => (self.frame_ref(&mut c)?, None),
+            },
         };
         let block = Block {
             name: block,
@@ -166,7 +180,12 @@ impl<'a> Builder<'a> {
             clauses: HYBRID_CLAUSES,
         };
         let clauses = self.block_clauses(c.rest(), &block, Self::hybrid_clause)?;
-        Ok(HybridCmd { frame, on, clauses })
+        Ok(HybridCmd {
+            frame,
+            on,
+            turn,
+            clauses,
+        })
     }
 
     /// `hybrid_clause`: what a wipe or an edge following controls and how.
@@ -187,6 +206,17 @@ impl<'a> Builder<'a> {
             Rule::ramp_clause => HybridClause::Ramp(self.quantity_of(p)?),
             Rule::settle_clause => HybridClause::Settle(self.quantity_of(p)?),
             Rule::for_clause => HybridClause::For(self.quantity_of(p)?),
+            Rule::lead_clause => {
+                let mut c = self.children(p);
+                let end = match c.expect(Rule::lead_end)?.as_str() {
+                    "out" => LeadEnd::Out,
+                    _ => LeadEnd::In,
+                };
+                let distance = self.quantity(c.expect(Rule::quantity)?)?;
+                c.finish()?;
+                HybridClause::Lead { end, distance }
+            }
+            Rule::trim_clause => HybridClause::Trim(self.quantity_of(p)?),
             Rule::contact_lost_clause => {
                 HybridClause::OnContactLost(self.contact_lost(self.only_choice(p, "a `contact_lost_action`")?)?)
             }

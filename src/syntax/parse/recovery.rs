@@ -255,6 +255,8 @@ pub(super) const HYBRID_CLAUSES: &[(&str, Rule)] = &[
     ("ramp", Rule::ramp_clause),
     ("settle", Rule::settle_clause),
     ("on", Rule::contact_lost_clause),
+    ("lead", Rule::lead_clause),
+    ("trim", Rule::trim_clause),
 ];
 
 /// A block of clauses being built: its name for messages, its span (to find its `{`) and

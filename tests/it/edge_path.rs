@@ -1,0 +1,244 @@
+//! The direct path on a mesh's feature edge (issue 16 item 4): `follow edge
+//! housing.edge(3) { … }` plans exactly the steps of the hand-written lead-in, contact,
+//! feed and lead-out in a frame on the edge, so the checker's reach, speed, torque,
+//! turning and clearance checks and the runtime are the ones every motion has; and each
+//! mistake in it is a located diagnostic (E088/E026 as for a frame on an edge, E097–E103).
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
+
+use crate::common::root;
+use tactus::diag::{render_all, Code, Diagnostic, SourceFile};
+use tactus::plan::{FsLoader, Plan, StepKind};
+
+/// The bundled housing program's declarations, then `body`.
+fn script(body: &str) -> String {
+    format!(
+        r#"task "edge path"
+robot rpy6 from "robots/rpy6.urdf"
+tool file {{
+    mass 0.4 kg
+    tcp (0, 0, 0.08) m
+    shape cylinder radius 0.02 m length 0.01 m
+}}
+frame fixture at (0.66, 0, 0.10) m
+workpiece housing mesh "parts/housing.stl" units mm at fixture {{ friction 0.25 }}
+frame plate_at at (0.5, 0.3, 0.1) m
+workpiece plate box (0.2, 0.2, 0.02) m at plate_at
+friction 0.25
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+zero sensor
+{body}
+"#
+    )
+}
+
+fn compile(text: &str) -> (SourceFile, Option<Plan>, Vec<Diagnostic>) {
+    let src = SourceFile::new("programs/edge_path_test.tact", text.to_string());
+    let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(root().join("programs")));
+    (src, plan, diags)
+}
+
+fn plan_of(body: &str) -> Plan {
+    let (src, plan, diags) = compile(&script(body));
+    plan.unwrap_or_else(|| panic!("{}", render_all(&diags, &src)))
+}
+
+/// The errors' codes and the text each points at.
+fn errors(body: &str) -> Vec<(Code, String)> {
+    let (src, _, diags) = compile(&script(body));
+    diags
+        .iter()
+        .filter(|d| d.is_error())
+        .map(|d| (d.code, src.slice(d.span).to_string()))
+        .collect()
+}
+
+/// What the summary calls a step.
+fn name(k: &StepKind) -> &'static str {
+    match k {
+        StepKind::MoveJoint { .. } => "move",
+        StepKind::MoveLinear { .. } => "move linear",
+        StepKind::Contact { .. } => "contact",
+        StepKind::Hybrid(h) => h.kind.command(),
+        StepKind::Retreat { .. } => "retreat",
+        StepKind::ZeroSensor => "zero sensor",
+        _ => "other",
+    }
+}
+
+const FEED: &str = "force z 15 N\n    speed 20 mm/s\n    policy case1\n    limit force 40 N\n    ramp 0.3 s";
+
+/// The steps as JSON without their source positions, and with the edge frame's name
+/// replaced: what the runtime receives.
+fn steps_json(plan: &Plan, frame: &str) -> Vec<String> {
+    plan.steps
+        .iter()
+        .map(|s| serde_json::to_string(&s.kind).unwrap().replace(frame, "EDGE"))
+        .collect()
+}
+
+#[test]
+fn the_direct_path_plans_the_hand_written_steps() {
+    let direct = plan_of(&format!("follow edge housing.edge(3) {{\n    {FEED}\n}}"));
+    let hand = plan_of(&format!(
+        "frame e3 at housing.edge(3)
+move linear to pose in e3 (0.005, 0, -0.03) m speed 0.1 m/s
+contact in e3 {{
+    approach +z speed 0.01 m/s
+    until force z >= 10 N within 5 s
+}}
+follow edge in e3 {{
+    {FEED}
+    edge from (5, 0, 0) mm to (71, 0, 0) mm
+}}
+retreat 30 mm"
+    ));
+    let kinds: Vec<&str> = direct.steps.iter().map(|s| name(&s.kind)).collect();
+    assert_eq!(
+        kinds,
+        [
+            "move",
+            "zero sensor",
+            "move linear",
+            "contact",
+            "follow edge",
+            "retreat"
+        ]
+    );
+    assert_eq!(
+        steps_json(&direct, "housing.edge(3)"),
+        steps_json(&hand, "e3"),
+        "the direct path is the hand-written sequence"
+    );
+    // Each of its steps points at the `follow edge` line.
+    let line = direct.steps[2].span.line;
+    assert!(direct.steps[2..].iter().all(|s| s.span.line == line));
+}
+
+#[test]
+fn lead_trim_working_angle_and_near_change_the_path() {
+    let plan = plan_of(&format!(
+        "follow edge housing.edge(near (0, 40, 36) mm) rpy (0, 5, 0) deg {{
+    {FEED}
+    lead in 20 mm
+    lead out 40 mm
+    trim 10 mm
+}}"
+    ));
+    let step = |k: &str| plan.steps.iter().find(|s| name(&s.kind) == k).unwrap();
+    let StepKind::Hybrid(h) = &step("follow edge").kind else {
+        panic!("a follow edge")
+    };
+    // Edge 8 is 120 mm long: the feed runs from 10 to 110 mm along it.
+    let xs: Vec<f64> = h.path.waypoints.iter().map(|w| w[0]).collect();
+    assert!(
+        (xs[0] - 0.010).abs() < 1e-9 && (xs[xs.len() - 1] - 0.110).abs() < 1e-9,
+        "{xs:?}"
+    );
+    assert_eq!(h.frame, "housing.edge(near (0, 40, 36) mm) rpy (0, 5, 0) deg");
+    let StepKind::Retreat { distance, .. } = step("retreat").kind else {
+        panic!("a retreat")
+    };
+    assert!((distance - 0.04).abs() < 1e-12);
+    let StepKind::Contact { timeout, .. } = &step("contact").kind else {
+        panic!("a contact")
+    };
+    assert!(
+        (timeout.unwrap() - 4.0).abs() < 1e-9,
+        "20 mm at 10 mm/s + 2 s: {timeout:?}"
+    );
+}
+
+#[test]
+fn a_misplaced_edge_is_located_as_for_a_frame_on_one() {
+    let follow =
+        |feature: &str, clauses: &str| errors(&format!("follow edge {feature} {{\n    {FEED}\n    {clauses}\n}}"));
+    assert_eq!(follow("housing.edge(99)", ""), [(Code::E088, "99".to_string())]);
+    assert_eq!(
+        follow("housing.edge(near (0, 0, 100) mm)", ""),
+        [(Code::E088, "(0, 0, 100) mm".to_string())]
+    );
+    assert_eq!(follow("plate.edge(1)", ""), [(Code::E026, "plate".to_string())]);
+    assert_eq!(
+        follow("housing.face(near (0, 0, 40) mm)", ""),
+        [(Code::E098, "housing.face(near (0, 0, 40) mm)".to_string())]
+    );
+    // The pocket's rim: a loop with filleted corners.
+    assert_eq!(
+        follow("housing.edge(2)", ""),
+        [(Code::E101, "housing.edge(2)".to_string())]
+    );
+    // Edge 6 is the chamfer's 5.7 mm end: the default 5 mm trim leaves nothing.
+    assert_eq!(
+        follow("housing.edge(6)", ""),
+        [(Code::E099, "housing.edge(6)".to_string())]
+    );
+    assert_eq!(follow("housing.edge(6)", "trim 1 mm").len(), 0);
+    assert_eq!(
+        follow("housing.edge(3)", "trim 40 mm"),
+        [(Code::E099, "40 mm".to_string())]
+    );
+    assert_eq!(
+        follow("housing.edge(3)", "lead in 300 mm"),
+        [(Code::E100, "300 mm".to_string())]
+    );
+    assert_eq!(
+        follow("housing.edge(3)", "lead out 1 mm"),
+        [(Code::E100, "1 mm".to_string())]
+    );
+    assert_eq!(
+        follow(
+            "housing.edge(3)",
+            "trim 2 mm\n    edge from (70, 0, 0) mm to (5, 0, 0) mm"
+        ),
+        [(Code::E102, "trim 2 mm".to_string())]
+    );
+    assert_eq!(
+        follow("housing.edge(3)", "lead in 2 s"),
+        [(Code::E020, "s".to_string())]
+    );
+    assert_eq!(
+        errors("follow edge housing.edge(3) {\n    force x 15 N\n    speed 20 mm/s\n}"),
+        [(Code::E103, "x 15 N".to_string())]
+    );
+    assert_eq!(
+        errors("frame e3 at housing.edge(3)\nmove linear to pose in e3 (0.005, 0, -0.03) m\ncontact in e3 { approach +z; until force z >= 10 N within 5 s }\nfollow edge in e3 { force z 15 N; speed 20 mm/s; lead in 5 mm }"),
+        [(Code::E097, "lead in 5 mm".to_string())]
+    );
+}
+
+#[test]
+fn an_explicit_edge_runs_the_feed_backwards_from_its_own_start() {
+    let plan = plan_of(&format!(
+        "follow edge housing.edge(5) {{\n    {FEED}\n    edge from (115, 0, 0) mm to (5, 0, 0) mm\n}}"
+    ));
+    let StepKind::MoveLinear { .. } = plan.steps[2].kind else {
+        panic!("the lead-in")
+    };
+    let StepKind::Hybrid(h) = &plan.steps[4].kind else {
+        panic!("the feed")
+    };
+    assert!((h.path.waypoints[0][0] - 0.115).abs() < 1e-9);
+}
+
+/// The default trim keeps the feed off the edge's ends, where the tool's face overhangs
+/// the part and the contact sits on the end corner: on the chamfer's upper edge the force
+/// error's peak at the ends is gone with it.
+#[test]
+fn the_default_trim_keeps_the_force_steady_at_the_ends() {
+    let run = |trim: &str| {
+        let plan = plan_of(&format!("follow edge housing.edge(5) {{\n    {FEED}\n    {trim}\n}}"));
+        let summary = tactus::runtime::run(&plan, Default::default()).expect("run");
+        assert!(summary.stop.is_none(), "{trim}: {:?}", summary.stop);
+        let m = summary
+            .steps
+            .iter()
+            .find_map(|s| s.metrics.clone())
+            .expect("the feed's metrics");
+        (m.rms_error(), m.max_error())
+    };
+    let (whole_rms, whole_max) = run("trim 0 mm");
+    let (rms, max) = run("");
+    assert!(max < 0.5 * whole_max, "peak {max:.3} N trimmed, {whole_max:.3} N whole");
+    assert!(rms < whole_rms, "RMS {rms:.3} N trimmed, {whole_rms:.3} N whole");
+}
