@@ -35,6 +35,11 @@ pub enum Bench {
         /// Triangles of the mesh workpiece (about; 1,000 to 2,000,000).
         #[arg(long, default_value_t = 100_000, value_parser = triangles)]
         triangles: usize,
+        /// Only these scenes of the mesh half, comma-separated, and not the closed-loop half
+        /// (for a profiler): box, loaded (the flat slab as loaded), slab (its collision
+        /// mesh), dome, slab-2mm, dome-2mm (a 2 mm prediction distance for the mesh).
+        #[arg(long, value_delimiter = ',')]
+        parts: Option<Vec<String>>,
     },
     /// Load and validate a binary STL of a large part made on the fly (in a temporary
     /// folder, removed after), and find its feature edges: median seconds.
@@ -91,9 +96,11 @@ pub fn run(b: Bench) -> u8 {
                 }
             }
         }
-        Bench::Sim { runs, triangles } => {
-            sim_bench(runs.max(1));
-            report(super::mesh_bench::sim_mesh_bench(triangles))
+        Bench::Sim { runs, triangles, parts } => {
+            if parts.is_none() {
+                sim_bench(runs.max(1));
+            }
+            report(super::mesh_bench::sim_mesh_bench(triangles, parts.as_deref()))
         }
         Bench::Mesh { triangles, runs } => report(super::mesh_bench::mesh_bench(triangles, runs.max(1))),
         Bench::Policies(args) => super::policies::run(&args),

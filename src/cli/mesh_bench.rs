@@ -32,10 +32,19 @@ const SLAB: [f64; 3] = [0.30, 0.40, 0.02];
 /// (alternating), wound outward; z = 0 is the face a tool presses on, as on the box.
 /// `4 nx ny + 4 (nx + ny)` triangles.
 pub fn tessellated_slab(size: [f64; 3], nx: usize, ny: usize) -> Vec<[[f64; 3]; 3]> {
+    curved_slab(size, nx, ny, &|_, _| 0.0)
+}
+
+/// [`tessellated_slab`] with the pressed face at `z = sag(x, y)` instead of 0 (a dome for
+/// `sag = R − √(R² − x² − y²)`); the far face stays flat at z = depth and the sides stay
+/// planar, their top edge following the sag.
+pub fn curved_slab(size: [f64; 3], nx: usize, ny: usize, sag: &dyn Fn(f64, f64) -> f64) -> Vec<[[f64; 3]; 3]> {
     let (a, b, depth) = (0.5 * size[0], 0.5 * size[1], size[2]);
+    // A side's row: s = 0 on the pressed face's edge, 1 on the far face's.
+    let side_z = |x: f64, y: f64, s: f64| if s < 0.5 { sag(x, y) } else { depth };
     let xs: Vec<f64> = (0..=nx).map(|i| -a + 2.0 * a * i as f64 / nx as f64).collect();
     let ys: Vec<f64> = (0..=ny).map(|j| -b + 2.0 * b * j as f64 / ny as f64).collect();
-    let zs = [0.0, depth];
+    let zs = [0.0, 1.0];
     let mut tris = Vec::with_capacity(4 * nx * ny + 4 * (nx + ny));
     let mut grid = |us: &[f64], vs: &[f64], f: &dyn Fn(f64, f64) -> [f64; 3], outward: [f64; 3]| {
         for i in 0..us.len() - 1 {
@@ -65,12 +74,12 @@ pub fn tessellated_slab(size: [f64; 3], nx: usize, ny: usize) -> Vec<[[f64; 3]; 
             }
         }
     };
-    grid(&xs, &ys, &|x, y| [x, y, 0.0], [0.0, 0.0, -1.0]);
+    grid(&xs, &ys, &|x, y| [x, y, sag(x, y)], [0.0, 0.0, -1.0]);
     grid(&xs, &ys, &|x, y| [x, y, depth], [0.0, 0.0, 1.0]);
-    grid(&xs, &zs, &|x, z| [x, -b, z], [0.0, -1.0, 0.0]);
-    grid(&xs, &zs, &|x, z| [x, b, z], [0.0, 1.0, 0.0]);
-    grid(&ys, &zs, &|y, z| [-a, y, z], [-1.0, 0.0, 0.0]);
-    grid(&ys, &zs, &|y, z| [a, y, z], [1.0, 0.0, 0.0]);
+    grid(&xs, &zs, &|x, s| [x, -b, side_z(x, -b, s)], [0.0, -1.0, 0.0]);
+    grid(&xs, &zs, &|x, s| [x, b, side_z(x, b, s)], [0.0, 1.0, 0.0]);
+    grid(&ys, &zs, &|y, s| [-a, y, side_z(-a, y, s)], [-1.0, 0.0, 0.0]);
+    grid(&ys, &zs, &|y, s| [a, y, side_z(a, y, s)], [1.0, 0.0, 0.0]);
     tris
 }
 
@@ -183,10 +192,21 @@ impl Plant for Timed {
     }
 }
 
-/// Median physics step, µs, out of contact and in contact, over the whole wipe of `plan`,
-/// and the wipe's force RMS error, N.
-fn step_times(plan: &crate::plan::Plan) -> Result<(f64, f64, f64), String> {
-    let options = crate::runtime::RunOptions::default();
+/// One scene of the mesh half: its wipe's median physics step out of and in contact, µs, the
+/// wipe's force RMS error, N, and the ticks run.
+struct Stepped {
+    free: f64,
+    touching: f64,
+    rms: f64,
+    ticks: usize,
+}
+
+/// The whole wipe of `plan` with each physics step timed; the mesh as its collision mesh or
+/// as loaded, with rapier's prediction distance or a smaller one for the mesh.
+fn step_times(plan: &crate::plan::Plan, merge: bool, prediction: Option<f64>) -> Result<Stepped, String> {
+    let mut options = crate::runtime::RunOptions::default();
+    options.sim.merge_flat_regions = merge;
+    options.sim.mesh_prediction_distance = prediction;
     let q0 = crate::runtime::initial_q(plan, &plan.robot.model);
     let world = crate::sim::World::new(plan, &q0, options.sim).map_err(|e| e.to_string())?;
     let mut session = crate::runtime::Session::new(
@@ -204,14 +224,35 @@ fn step_times(plan: &crate::plan::Plan) -> Result<(f64, f64, f64), String> {
         .find_map(|r| r.metrics.as_ref())
         .map_or(f64::NAN, |m| m.rms_error());
     let steps = &session.plant().steps;
-    let free = median(steps.iter().filter(|s| !s.1).map(|s| s.0).collect());
-    let touching = median(steps.iter().filter(|s| s.1).map(|s| s.0).collect());
-    Ok((free, touching, rms))
+    Ok(Stepped {
+        free: median(steps.iter().filter(|s| !s.1).map(|s| s.0).collect()),
+        touching: median(steps.iter().filter(|s| s.1).map(|s| s.0).collect()),
+        rms,
+        ticks: steps.len(),
+    })
 }
 
-/// The wipe on the box and on a slab of about `triangles` triangles of the same size: the
-/// physics step's median time in and out of contact (the goal: the mesh's ≤ 1.5× the box's).
-pub fn sim_mesh_bench(triangles: usize) -> Result<(), String> {
+/// Radius of the bench's curved part, m: a dome so shallow that the whiteboard wipe runs on
+/// it unchanged (1 mm of sag and 1.1° of slope at the path's ends), yet its facets on the
+/// 100 k grid are 4.4e-4 rad apart, four times the flat-region angle: nothing merges.
+pub const DOME_RADIUS: f64 = 5.0;
+
+/// The prediction distance tried for the mesh alone in the `-2mm` scenes, m.
+const MESH_PREDICTION: f64 = 0.002;
+
+/// The mesh half's scenes: the box, the gridded flat slab as loaded and as its collision
+/// mesh, the gridded dome (curved: nothing merges), and the last two with a 2 mm prediction
+/// distance for the mesh.
+const PARTS: [&str; 6] = ["box", "loaded", "slab", "dome", "slab-2mm", "dome-2mm"];
+
+/// The wipe on the box and on meshes of its size of about `triangles` triangles (the
+/// scenes of [`PARTS`], or only `parts`): the physics step's median time in and out of
+/// contact (the goal: the mesh's ≤ 1.5× the box's).
+pub fn sim_mesh_bench(triangles: usize, parts: Option<&[String]>) -> Result<(), String> {
+    if let Some(bad) = parts.into_iter().flatten().find(|p| !PARTS.contains(&p.as_str())) {
+        return Err(format!("no scene `{bad}`: the scenes are {}", PARTS.join(", ")));
+    }
+    let wanted = |name: &str| parts.is_none_or(|p| p.iter().any(|q| q == name));
     let compile = |workpiece: &str, loader: &crate::plan::MemoryLoader| {
         let src = crate::diag::SourceFile::new("bench.tact", BOARD.replace("WORKPIECE", workpiece));
         let (plan, diags) = crate::plan::compile(&src, loader);
@@ -219,27 +260,73 @@ pub fn sim_mesh_bench(triangles: usize) -> Result<(), String> {
     };
     let (nx, ny) = slab_grid(triangles);
     let slab = tessellated_slab(SLAB, nx, ny);
-    let n = slab.len();
-    let loader = crate::bundled::loader().with_bytes("slab.stl", binary_stl(&slab));
+    let r = DOME_RADIUS;
+    let dome = curved_slab(SLAB, nx, ny, &|x, y| r - (r * r - x * x - y * y).sqrt());
+    let loader = crate::bundled::loader()
+        .with_bytes("slab.stl", binary_stl(&slab))
+        .with_bytes("dome.stl", binary_stl(&dome));
+    let part = |file: &str| {
+        compile(
+            &format!("workpiece whiteboard mesh \"{file}\" units m at board {{ friction 0.35 }}"),
+            &loader,
+        )
+    };
+    // The collision mesh's size and the time to build it (each `World::new` and each
+    // `tactus check` builds it once).
+    let collision = |plan: &crate::plan::Plan| -> String {
+        let Some(crate::plan::ShapeSpec::Mesh(m)) = plan.workpieces.first().map(|w| &w.shape) else {
+            return String::new();
+        };
+        let t = Instant::now();
+        let c = crate::geometry::collision_mesh(&m.mesh);
+        format!(
+            "{} triangles, built in {:.0} ms",
+            c.mesh.triangles.len(),
+            t.elapsed().as_secs_f64() * 1e3
+        )
+    };
+    say!(
+        "physics step, the whiteboard wipe (0.2 m at 10 N) on a box and on {}-triangle meshes of its size (dome: R {r} m):",
+        slab.len()
+    );
     let board = compile(
         "workpiece whiteboard box (0.30, 0.40, 0.02) m at board { friction 0.35 }",
         &loader,
     )?;
-    let part = compile(
-        "workpiece whiteboard mesh \"slab.stl\" units m at board { friction 0.35 }",
-        &loader,
-    )?;
-    let (box_free, box_touch, box_rms) = step_times(&board)?;
-    let (mesh_free, mesh_touch, mesh_rms) = step_times(&part)?;
-    say!("physics step, the whiteboard wipe (0.2 m at 10 N) on a box and on a {n}-triangle slab of its size:");
+    let b = step_times(&board, true, None)?;
     say!(
-        "  out of contact: box {box_free:.1} µs, mesh {mesh_free:.1} µs ({:.2}×)",
-        mesh_free / box_free
+        "  box: out of contact {:.1} µs, in contact {:.1} µs, force RMS error {:.4} N ({} ticks)",
+        b.free,
+        b.touching,
+        b.rms,
+        b.ticks
     );
-    say!(
-        "  in contact:     box {box_touch:.1} µs, mesh {mesh_touch:.1} µs ({:.2}×; goal ≤ 1.5×)",
-        mesh_touch / box_touch
-    );
-    say!("  wipe force RMS error: box {box_rms:.4} N, mesh {mesh_rms:.4} N");
+    for name in &PARTS[1..] {
+        if !wanted(name) {
+            continue;
+        }
+        let plan = part(if name.starts_with("dome") {
+            "dome.stl"
+        } else {
+            "slab.stl"
+        })?;
+        let merge = *name != "loaded";
+        let prediction = name.ends_with("-2mm").then_some(MESH_PREDICTION);
+        let m = step_times(&plan, merge, prediction)?;
+        let shape = if merge {
+            collision(&plan)
+        } else {
+            "as loaded".to_string()
+        };
+        say!(
+            "  {name} ({shape}): out of contact {:.1} µs ({:.2}×), in contact {:.1} µs ({:.2}×; goal ≤ 1.5×), force RMS error {:.4} N ({} ticks)",
+            m.free,
+            m.free / b.free,
+            m.touching,
+            m.touching / b.touching,
+            m.rms,
+            m.ticks
+        );
+    }
     Ok(())
 }

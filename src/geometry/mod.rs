@@ -3,14 +3,18 @@
 //! grinding program presses on. Pure: bytes in, plain data out, no I/O and no diagnostics
 //! (the checker turns [`MeshError`] and [`Repairs`] into located ones).
 
+pub mod collision;
 pub mod edges;
 pub mod mesh;
 mod obj;
 mod stl;
 pub mod surface;
 
+pub use collision::{collision_mesh, PLANAR_DISTANCE, PLANAR_RAD};
 pub use edges::{feature_edges, FeatureEdge, DEFAULT_SHARP_DEG};
 pub use mesh::{load, Mesh, MeshError, MeshErrorKind, Repairs, MAX_MESH_BYTES, MAX_TRIANGLES};
 
+#[cfg(test)]
+mod collision_tests;
 #[cfg(test)]
 mod tests;

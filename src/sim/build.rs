@@ -45,7 +45,7 @@ impl World {
             .workpieces
             .iter()
             .map(|w| {
-                let (c, actual) = workpiece_collider(w);
+                let (c, actual) = workpiece_collider(w, config.merge_flat_regions);
                 (
                     physics.insert_collider(c, None),
                     crate::plan::from_pose(&w.nominal),
@@ -54,7 +54,7 @@ impl World {
             })
             .collect::<Vec<_>>();
         // Contacts on a mesh as on the surface it tessellates (see `seams`).
-        let mut seams = super::seams::SeamFilter::default();
+        let mut seams = super::seams::SeamFilter::with_prediction(config.mesh_prediction_distance);
         for (c, _, _) in &workpieces {
             if let Some(mesh) = physics.colliders.get(*c).and_then(|c| c.shape().as_trimesh()) {
                 seams.add(mesh);
@@ -313,11 +313,20 @@ fn face_tilt_stiffness(shape: &ShapeSpec) -> (f64, f64) {
     }
 }
 
-/// A workpiece as a fixed collider at its actual pose; returns it with that pose.
-pub(super) fn workpiece_collider(w: &WorkpieceSpec) -> (Collider, Isometry3<f64>) {
+/// A workpiece as a fixed collider at its actual pose; returns it with that pose. A mesh
+/// collides as its collision mesh (flat faces re-triangulated, `geometry::collision`) unless
+/// `merge_flat_regions` is off; the checker's [`super::Clearance`] always builds that one.
+pub(super) fn workpiece_collider(w: &WorkpieceSpec, merge_flat_regions: bool) -> (Collider, Isometry3<f64>) {
     let actual = crate::plan::from_pose(&w.actual);
     if let ShapeSpec::Mesh(m) = &w.shape {
-        return (mesh_collider(m, &actual, w.friction), actual);
+        let merged;
+        let mesh = if merge_flat_regions {
+            merged = crate::geometry::collision_mesh(&m.mesh).mesh;
+            &merged
+        } else {
+            &m.mesh
+        };
+        return (mesh_collider(mesh, &actual, w.friction), actual);
     }
     let c = shape_collider(&w.shape, &w.solid_pose())
         .friction(w.friction)
@@ -326,17 +335,17 @@ pub(super) fn workpiece_collider(w: &WorkpieceSpec) -> (Collider, Isometry3<f64>
     (c, actual)
 }
 
-/// A mesh workpiece as a fixed triangle-mesh collider in the part's frame (the file's
+/// A mesh (a workpiece's collision mesh) as a fixed triangle-mesh collider in the part's frame (the file's
 /// origin and axes) at its actual pose: not a convex decomposition, so machined edges stay
 /// sharp. `FIX_INTERNAL_EDGES` keeps a tool sliding across triangle seams from catching on
 /// the edges between coplanar triangles (rapier #95, parry #101); the checker has already
 /// welded the vertices and wound the faces consistently, which that flag needs. A mesh
 /// parry refuses (it cannot after the checker's cleaning) becomes a pair of its triangles'
 /// bounding box corners' ball — never a panic.
-fn mesh_collider(m: &crate::plan::MeshShape, actual: &Isometry3<f64>, friction: f64) -> Collider {
-    let vertices: Vec<DVec3> = m.mesh.vertices.iter().map(|v| DVec3::new(v[0], v[1], v[2])).collect();
+fn mesh_collider(mesh: &crate::geometry::Mesh, actual: &Isometry3<f64>, friction: f64) -> Collider {
+    let vertices: Vec<DVec3> = mesh.vertices.iter().map(|v| DVec3::new(v[0], v[1], v[2])).collect();
     let flags = TriMeshFlags::FIX_INTERNAL_EDGES | TriMeshFlags::MERGE_DUPLICATE_VERTICES;
-    let builder = ColliderBuilder::trimesh_with_flags(vertices, m.mesh.triangles.clone(), flags)
+    let builder = ColliderBuilder::trimesh_with_flags(vertices, mesh.triangles.clone(), flags)
         .unwrap_or_else(|_| ColliderBuilder::ball(1e-3));
     builder
         .position(pose_to_glam(actual))

@@ -1,7 +1,8 @@
 //! The tool against the parts, as the simulator will build them, for the checker: a free
 //! motion that sweeps the tool through a workpiece would stall against it in the run
 //! (`target_not_reached`), so `check` looks first (E076). The colliders are made by the
-//! same functions as [`super::World::new`]'s, so the two cannot disagree on a shape.
+//! same functions as [`super::World::new`]'s, so the two cannot disagree on a shape (a mesh part
+//! as its collision mesh, `geometry::collision`, flat faces re-triangulated).
 
 use super::build::{shape_collider, workpiece_collider};
 use super::convert::*;
@@ -21,7 +22,7 @@ impl Clearance {
         let shape_in_tool = Isometry3::translation(0.0, 0.0, -0.5 * tool.shape.depth());
         Clearance {
             tool: shape_collider(&tool.shape, &shape_in_tool).build(),
-            parts: parts.iter().map(|w| workpiece_collider(w).0).collect(),
+            parts: parts.iter().map(|w| workpiece_collider(w, true).0).collect(),
         }
     }
 

@@ -45,6 +45,14 @@ pub struct SimConfig {
     pub tilt_compliance: bool,
     /// Solve friction in the penetration-correcting pass too (rapier's default: no).
     pub friction_in_bias_pass: bool,
+    /// Collide with a mesh workpiece's collision mesh, its flat faces re-triangulated from
+    /// their outlines (`geometry::collision`), as the checker's E076 sweep does; off only
+    /// to measure or test the tessellation as loaded (`tactus bench sim`'s "as loaded" line).
+    pub merge_flat_regions: bool,
+    /// A smaller prediction distance for tool–mesh pairs only, m (`None`: rapier's own,
+    /// 20 mm, as for every other pair). parry computes a manifold for every triangle within
+    /// it of the tool's bounding box; measured by `tactus bench sim`, not used by any run.
+    pub mesh_prediction_distance: Option<f64>,
     pub sensor: SensorConfig,
     /// Faults to inject (none by default): see [`fault`].
     pub faults: fault::FaultPlan,
@@ -57,6 +65,8 @@ impl Default for SimConfig {
             solver_iterations: 1,
             stabilization_iterations: 1,
             friction_in_bias_pass: false,
+            merge_flat_regions: true,
+            mesh_prediction_distance: None,
             contact_hz: 30.0,
             contact_damping_ratio: 1.0,
             tilt_compliance: false,

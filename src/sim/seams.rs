@@ -31,13 +31,12 @@ use rapier3d_f64::parry::query::{
 };
 use rapier3d_f64::parry::shape::{FeatureId, Shape, TriMesh};
 
-/// Two faces are coplanar when their normals differ by less than this, rad. A dropped point
-/// lies at most this angle times its distance from the kept ones (≤ 10 µm across a 0.1 m
-/// tool) off their plane, against a contact depth of about 0.5 mm; CAD exports round a flat
-/// face's normals far less (f32 coordinates: about 1e-5 rad on 0.5 mm triangles), and facets
-/// of a curved face differ by far more (a 0.01 mm chordal tolerance on a 50 mm radius with
-/// 2 mm facets: 0.04 rad).
-pub const COPLANAR_RAD: f64 = 1e-4;
+/// Two faces are coplanar when their normals differ by less than this, rad: the collision
+/// mesh's own flat-region angle ([`crate::geometry::PLANAR_RAD`], where the tolerances are
+/// set and argued), so a seam the collision mesh left between coplanar triangles is one this
+/// filter drops. A dropped point lies at most this angle times its distance from the kept
+/// ones (≤ 10 µm across a 0.1 m tool) off their plane, against a contact depth of about 0.5 mm.
+pub const COPLANAR_RAD: f64 = crate::geometry::PLANAR_RAD;
 
 /// Per triangle: bit `k` (0–2) its edge from corner `k` to corner `k + 1` is a seam between
 /// coplanar faces; bit `3 + k` its corner `k` lies inside a flat region (every face around
@@ -57,6 +56,8 @@ struct MeshSeams {
 #[derive(Default)]
 pub struct SeamFilter {
     meshes: Vec<MeshSeams>,
+    /// The prediction distance for a pair with a mesh, if smaller than rapier's.
+    prediction: Option<Real>,
 }
 
 fn key(mesh: &TriMesh) -> (usize, usize) {
@@ -64,6 +65,15 @@ fn key(mesh: &TriMesh) -> (usize, usize) {
 }
 
 impl SeamFilter {
+    /// A filter that also caps the prediction distance of pairs with a mesh at `prediction`
+    /// (m; `None`: rapier's own).
+    pub fn with_prediction(prediction: Option<Real>) -> Self {
+        SeamFilter {
+            meshes: Vec::new(),
+            prediction,
+        }
+    }
+
     /// Find the seams of `mesh` (parry's own vertices and triangles: what the contacts name).
     pub fn add(&mut self, mesh: &TriMesh) {
         let shape = crate::geometry::Mesh {
@@ -371,6 +381,10 @@ where
         manifolds: &mut Vec<ContactManifold<M, C>>,
         workspace: &mut Option<ContactManifoldsWorkspace>,
     ) -> Result<(), Unsupported> {
+        let prediction = match self.prediction {
+            Some(p) if g1.as_trimesh().is_some() || g2.as_trimesh().is_some() => prediction.min(p),
+            _ => prediction,
+        };
         DefaultQueryDispatcher.contact_manifolds(pos12, g1, g2, prediction, manifolds, workspace)?;
         self.filter(pos12, g1, g2, manifolds);
         Ok(())

@@ -51,9 +51,12 @@ fn compile_with(
 /// The bench's whiteboard scene (`tactus bench sim`), its board `WORKPIECE`.
 use tactus::cli::mesh_bench::BOARD;
 
-/// The wipe's force RMS error and its largest error, N.
-fn wipe_errors(plan: &Plan) -> (f64, f64) {
-    let summary = tactus::runtime::run(plan, Default::default()).expect("run");
+/// The wipe's force RMS error and its largest error, N; a mesh as its collision mesh (flat
+/// faces re-triangulated, what `tactus run` does) or as loaded.
+fn wipe_errors(plan: &Plan, merge_flat_regions: bool) -> (f64, f64) {
+    let mut options = tactus::runtime::RunOptions::default();
+    options.sim.merge_flat_regions = merge_flat_regions;
+    let summary = tactus::runtime::run(plan, options).expect("run");
     assert!(summary.stop.is_none(), "{summary}");
     let m = summary
         .steps
@@ -65,7 +68,10 @@ fn wipe_errors(plan: &Plan) -> (f64, f64) {
 
 /// Issue 16 item 5: sliding over 5 mm triangles (a seam every 2.5 mm on average along the
 /// path, diagonals crossing it) gives no force spikes at the seams: the force RMS error is
-/// within 20 % of the same wipe on the equivalent box, and so is the largest error.
+/// within 20 % of the same wipe on the equivalent box, and so is the largest error. Both
+/// on the tessellation as loaded (the seam filter's case: hundreds of seams under the
+/// eraser, as on a curved face's facets) and on the collision mesh the simulator uses,
+/// whose flat faces are two triangles each (one seam, the diagonal, crossed mid-wipe).
 ///
 /// Before the seam filter (src/sim/seams.rs) the mesh's error was 55 % above the box's
 /// (RMS 0.048 vs 0.031 N, largest 0.20 vs 0.13 N): rapier solved four of the hundreds of
@@ -93,17 +99,80 @@ fn sliding_over_triangle_seams_feels_like_the_box() {
         panic!("not a mesh")
     };
     assert!(m.mesh.triangles.len() > 9000);
-    let (box_rms, box_max) = wipe_errors(&box_plan);
-    let (mesh_rms, mesh_max) = wipe_errors(&mesh_plan);
-    eprintln!("force error on the box: RMS {box_rms:.4} N, max {box_max:.4} N; on the mesh: RMS {mesh_rms:.4} N, max {mesh_max:.4} N");
-    assert!(
-        mesh_rms <= 1.2 * box_rms,
-        "force RMS error {mesh_rms:.4} N on the mesh vs {box_rms:.4} N on the box"
-    );
-    assert!(
-        mesh_max <= 1.2 * box_max,
-        "largest force error {mesh_max:.4} N on the mesh vs {box_max:.4} N on the box"
-    );
+    // The collision mesh of the gridded slab is its 6 faces of 2 triangles.
+    assert_eq!(tactus::geometry::collision_mesh(&m.mesh).mesh.triangles.len(), 12);
+    let (box_rms, box_max) = wipe_errors(&box_plan, true);
+    for merged in [false, true] {
+        let (mesh_rms, mesh_max) = wipe_errors(&mesh_plan, merged);
+        let what = if merged { "collision mesh" } else { "mesh as loaded" };
+        eprintln!("force error on the box: RMS {box_rms:.4} N, max {box_max:.4} N; on the {what}: RMS {mesh_rms:.4} N, max {mesh_max:.4} N");
+        assert!(
+            mesh_rms <= 1.2 * box_rms,
+            "force RMS error {mesh_rms:.4} N on the {what} vs {box_rms:.4} N on the box"
+        );
+        assert!(
+            mesh_max <= 1.2 * box_max,
+            "largest force error {mesh_max:.4} N on the {what} vs {box_max:.4} N on the box"
+        );
+    }
+}
+
+/// The bundled parts' collision meshes: closed like the parts, the same area, every sharp
+/// edge's end points (of those that are not loops) still vertices, and fewer triangles (their flat faces are gridded by
+/// the CAD export's fillets and pockets).
+#[test]
+fn the_bundled_parts_collision_meshes_are_closed_and_smaller() {
+    for (file, units) in [("parts/housing.stl", 1e-3), ("parts/casting.stl", 1e-3)] {
+        let bytes = std::fs::read(root().join("programs").join(file)).unwrap();
+        let (mut mesh, repairs) = tactus::geometry::load(&bytes, file).unwrap();
+        assert_eq!(repairs.boundary_edges, 0, "{file}");
+        mesh.scale(units);
+        let c = tactus::geometry::collision_mesh(&mesh);
+        let closed = |m: &tactus::geometry::Mesh| {
+            let mut edges: Vec<(u32, u32)> = m
+                .triangles
+                .iter()
+                .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+                .collect();
+            edges.sort_unstable();
+            edges.windows(2).all(|w| w[0] != w[1]) && edges.iter().all(|&(a, b)| edges.binary_search(&(b, a)).is_ok())
+        };
+        assert!(closed(&c.mesh), "{file}");
+        assert!(c.mesh.triangles.len() < mesh.triangles.len(), "{file}");
+        let area = |m: &tactus::geometry::Mesh| -> f64 {
+            (0..m.triangles.len())
+                .map(|t| {
+                    let [a, b, c] = m.corners(t);
+                    let (u, v) = (
+                        [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+                        [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+                    );
+                    let n = [
+                        u[1] * v[2] - u[2] * v[1],
+                        u[2] * v[0] - u[0] * v[2],
+                        u[0] * v[1] - u[1] * v[0],
+                    ];
+                    0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+                })
+                .sum()
+        };
+        assert!((area(&c.mesh) - area(&mesh)).abs() <= 1e-9 * area(&mesh), "{file}");
+        for e in tactus::geometry::feature_edges(&mesh, 30.0)
+            .iter()
+            .filter(|e| !e.closed)
+        {
+            for p in [e.points[0], e.points[e.points.len() - 1]] {
+                assert!(c.mesh.vertices.contains(&p), "{file}: edge end {p:?} moved");
+            }
+        }
+        eprintln!(
+            "{file}: {} -> {} triangles ({} flat regions merged, {} kept)",
+            mesh.triangles.len(),
+            c.mesh.triangles.len(),
+            c.merged_regions,
+            c.kept_regions
+        );
+    }
 }
 
 fn warnings(diags: &[tactus::diag::Diagnostic]) -> Vec<Code> {
