@@ -5,7 +5,7 @@
 use super::cell::{CellResult, Verdict};
 use super::grid::{mismatch_label, policy_label, Mismatch};
 use super::probe::Trace;
-use crate::log::plot::{raster::Raster, register_fonts, FONT};
+use crate::log::plot::{raster::PngCanvas, register_fonts, FONT};
 use crate::plan::Policy;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -197,12 +197,13 @@ fn render(dir: &Path, name: &str, f: &Figure, size: (u32, u32)) -> Result<Vec<Pa
     }
     {
         let staged = stage(&png)?;
-        let backend =
-            Raster::new(BitMapBackend::new(staged.temp_path(), size)).map_err(|e| fail(&png, e.to_string()))?;
+        let mut canvas = PngCanvas::new(size);
+        let backend = canvas.backend().map_err(|e| fail(&png, e.to_string()))?;
         let root = backend.into_drawing_area();
         draw(f, &root).map_err(|e| fail(&png, e.to_string()))?;
         root.present().map_err(|e| fail(&png, e.to_string()))?;
         drop(root);
+        canvas.write(staged.temp_path()).map_err(|e| fail(&png, e))?;
         staged.commit().map_err(|e| fail(&png, e.to_string()))?;
     }
     Ok(vec![svg, png])

@@ -207,12 +207,14 @@ fn write_steps<'a>(
         )?;
         commit(staged, &svg)?;
         let staged = stage(&png)?;
-        let bitmap =
-            raster::Raster::new(BitMapBackend::new(staged.temp_path(), SIZE)).map_err(|e| PlotError::Draw {
-                path: png.clone(),
-                message: e.to_string(),
-            })?;
+        let mut canvas = raster::PngCanvas::new(SIZE);
+        let draw_error = |message: String| PlotError::Draw {
+            path: png.clone(),
+            message,
+        };
+        let bitmap = canvas.backend().map_err(|e| draw_error(e.to_string()))?;
         render(&png, &figure, bitmap.into_drawing_area())?;
+        canvas.write(staged.temp_path()).map_err(draw_error)?;
         commit(staged, &png)?;
         files.extend([svg, png]);
     }

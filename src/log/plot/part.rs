@@ -38,11 +38,14 @@ pub fn write_part(
     let png = dir.join(format!("{stem}.png"));
     let picture = Picture::new(title, mesh, edges);
     render(&svg, &picture, SVGBackend::new(&svg, SIZE).into_drawing_area())?;
-    let bitmap = raster::Raster::new(BitMapBackend::new(&png, SIZE)).map_err(|e| PlotError::Draw {
+    let mut canvas = raster::PngCanvas::new(SIZE);
+    let draw_error = |message: String| PlotError::Draw {
         path: png.clone(),
-        message: e.to_string(),
-    })?;
+        message,
+    };
+    let bitmap = canvas.backend().map_err(|e| draw_error(e.to_string()))?;
     render(&png, &picture, bitmap.into_drawing_area())?;
+    canvas.write(&png).map_err(draw_error)?;
     Ok(vec![svg, png])
 }
 

@@ -6,10 +6,43 @@
 //! segments with round joins; every other call passes through unchanged.
 
 use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
+use plotters::prelude::BitMapBackend;
 use plotters_backend::text_anchor::{HPos, VPos};
 use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind, FontStyle,
 };
+
+/// A picture's pixels (RGB, 8 bits each), drawn by plotters into memory and written as a PNG
+/// by the `png` crate.
+pub struct PngCanvas {
+    pixels: Vec<u8>,
+    size: (u32, u32),
+}
+
+impl PngCanvas {
+    pub fn new(size: (u32, u32)) -> Self {
+        PngCanvas {
+            pixels: vec![0; size.0 as usize * size.1 as usize * 3],
+            size,
+        }
+    }
+
+    /// The backend that draws into this canvas, with [`Raster`]'s text and wide lines.
+    pub fn backend(&mut self) -> Result<Raster<BitMapBackend<'_>>, ab_glyph::InvalidFont> {
+        Raster::new(BitMapBackend::with_buffer(&mut self.pixels, self.size))
+    }
+
+    /// Writes the pixels to `path` as an 8-bit RGB PNG.
+    pub fn write(&self, path: &std::path::Path) -> Result<(), String> {
+        let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+        let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), self.size.0, self.size.1);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+        writer.write_image_data(&self.pixels).map_err(|e| e.to_string())?;
+        writer.finish().map_err(|e| e.to_string())
+    }
+}
 
 /// A pixel backend whose text is drawn with the bundled DejaVu Sans.
 pub struct Raster<B> {
