@@ -128,6 +128,7 @@ fn a_sigkilled_run_leaves_a_log_readable_up_to_its_last_complete_chunk() {
         .spawn()
         .unwrap();
     // Wait for a few chunks (512 KiB, uncompressed by default) to reach the disk, then kill.
+    let deadline = Instant::now() + Duration::from_secs(120);
     while std::fs::metadata(&log).map_or(0, |m| m.len()) < 1_700_000 {
         assert!(Instant::now() < deadline, "the log did not grow");
         assert!(child.try_wait().unwrap().is_none(), "the run ended before the kill");
