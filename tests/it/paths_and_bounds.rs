@@ -677,8 +677,11 @@ fn a_log_that_restarts_a_step_thousands_of_times_plots_in_bounded_memory() {
         assert!(started.is_some(), "no start of the hold in the log");
         w.finish().unwrap();
     }
-    let size = crafted.metadata().unwrap().len();
-    assert!(size > bytes.len() as u64, "{size} bytes");
+    // 25,000 more messages than the run's log (its bytes say little: the run's log is
+    // uncompressed by default, the crafted one zstd-compressed by mcap's writer).
+    let count = |b: &[u8]| mcap::MessageStream::new(b).unwrap().count();
+    let crafted_bytes = std::fs::read(&crafted).unwrap();
+    assert_eq!(count(&crafted_bytes), count(&bytes) + 25_000);
     let out_dir = dir.join("plots");
     let limits = Limits {
         memory: Some(GIB),
