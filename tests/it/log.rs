@@ -283,45 +283,51 @@ fn an_existing_log_file_is_refused_and_left_alone() {
 /// Python's `mcap` reader (installed by `.ci/run`) sees the same schema names.
 #[test]
 fn python_mcap_reads_the_schema_names() {
-    let available = Command::new("python3")
-        .args(["-c", "import mcap"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !available {
-        eprintln!("skipped: python3 with the `mcap` package is not installed");
+    if !python_has("mcap", "the `mcap` package") {
         return;
     }
     let (_, bytes) = logged_run(WIPE, "python");
-    let path = scratch("python-read");
-    std::fs::write(&path, bytes).unwrap();
     let script = "import sys\nfrom mcap.reader import make_reader\n\
         with open(sys.argv[1], 'rb') as f:\n    s = make_reader(f).get_summary()\n\
         for c in sorted(s.channels.values(), key=lambda c: c.topic):\n    print(c.topic, s.schemas[c.schema_id].name)\n";
+    let expected: String = EXPECTED_SCHEMAS.iter().map(|(t, s)| format!("{t} {s}\n")).collect();
+    assert_eq!(python_on_log(script, &bytes, "python-read"), expected);
+}
+
+/// Whether `python3` can import `module` (`.ci/run` installs the packages); says so when not.
+fn python_has(module: &str, what: &str) -> bool {
+    let available = Command::new("python3")
+        .args(["-c", &format!("import {module}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !available {
+        eprintln!("skipped: python3 with {what} is not installed");
+    }
+    available
+}
+
+/// Runs the Python `script` with a log file of `bytes` (scratch file `name`) as its argument;
+/// its standard output, once it has succeeded.
+fn python_on_log(script: &str, bytes: &[u8], name: &str) -> String {
+    let path = scratch(name);
+    std::fs::write(&path, bytes).unwrap();
     let out = Command::new("python3")
         .args(["-c", script, path.to_str().unwrap()])
         .output()
         .unwrap();
     let _ = std::fs::remove_file(&path);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let expected: String = EXPECTED_SCHEMAS.iter().map(|(t, s)| format!("{t} {s}\n")).collect();
-    assert_eq!(String::from_utf8(out.stdout).unwrap(), expected);
+    String::from_utf8(out.stdout).unwrap()
 }
 
 /// The official protobuf decoding (`mcap-protobuf-support`, from the file's own descriptors)
 /// reads every `/tick`, field by field: the hybrid ticks carry their sample, the others not.
 #[test]
 fn python_decodes_the_tick_messages_from_the_files_descriptors() {
-    let available = Command::new("python3")
-        .args(["-c", "import mcap_protobuf.decoder"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !available {
-        eprintln!("skipped: python3 with `mcap-protobuf-support` is not installed");
+    if !python_has("mcap_protobuf.decoder", "`mcap-protobuf-support`") {
         return;
     }
     let (summary, bytes) = logged_run(WIPE, "python-decode");
-    let path = scratch("python-decode-read");
-    std::fs::write(&path, bytes).unwrap();
     let script = "import sys\nfrom mcap.reader import make_reader\n\
         from mcap_protobuf.decoder import DecoderFactory\n\
         n = s = 0\n\
@@ -333,13 +339,7 @@ fn python_decodes_the_tick_messages_from_the_files_descriptors() {
         \x20           assert d.policy != 'joint' and d.sample.step == d.step\n\
         \x20       assert len(d.joints.torque) == 6 and len(d.s) == 6\n\
         print(n, s)\n";
-    let out = Command::new("python3")
-        .args(["-c", script, path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let _ = std::fs::remove_file(&path);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = python_on_log(script, &bytes, "python-decode-read");
     let counts: Vec<usize> = text.split_whitespace().map(|w| w.parse().unwrap()).collect();
     let ticks = (duration(&summary) * 1000.0).round() as usize;
     assert_eq!(counts[0], ticks, "every tick decoded");
