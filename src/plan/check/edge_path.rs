@@ -29,7 +29,6 @@ use crate::geometry::edges::straightness;
 use crate::plan::step::Step;
 use crate::syntax::ast::*;
 use crate::syntax::units::{self, Dimension};
-use nalgebra::{Isometry3, Translation3};
 
 /// Stand-off of the lead-in and lead-out along the edge's bisector when the script gives
 /// none, m: what the hand-written deburring programs used, clear of a square edge's faces
@@ -331,16 +330,12 @@ impl Checker<'_> {
                     )),
             ));
         }
-        let turn = h
-            .turn
-            .as_ref()
-            .map_or(Ok([0.0; 3]), |v| self.vec3(v, Dimension::Angle, "rpy"));
-        let (part, shape) = self.mesh_workpiece(&f.node.workpiece)?;
-        let turn = turn?;
-        let near = match &f.node.pick {
-            FeaturePick::Near(v) => Some((self.vec3(v, Dimension::Length, "a point near the feature")?, v.span)),
-            FeaturePick::Number(_) => None,
-        };
+        let super::mesh::FeatureRead {
+            part,
+            shape,
+            turn,
+            near,
+        } = self.feature_pick(f, h.turn.as_ref())?;
         let edges = shape.edges();
         let e = self.pick_edge(f, &shape, &edges, near)?;
         if straightness(e) > MAX_STRAIGHTNESS {
@@ -363,7 +358,6 @@ impl Checker<'_> {
             ));
         }
         let local = self.edge_pose(f, &shape, e)?;
-        let turn = Isometry3::from_parts(Translation3::identity(), super::rpy_rotation(&turn));
         let world = part * local * turn;
         let name = h.frame.node.clone();
         self.frames.insert(name.clone(), (world, h.frame.span));

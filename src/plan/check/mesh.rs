@@ -198,14 +198,12 @@ impl Checker<'_> {
         rpy: Option<&Vector>,
     ) -> Checked<FeaturePlace> {
         let r = &feature.node;
-        let turn = rpy.map_or(Ok([0.0; 3]), |v| self.vec3(v, Dimension::Angle, "rpy"));
-        let (part, shape) = self.mesh_workpiece(&r.workpiece)?;
-        let turn = turn?;
-        let near = match &r.pick {
-            FeaturePick::Near(v) => Some((self.vec3(v, Dimension::Length, "a point near the feature")?, v.span)),
-            FeaturePick::Number(_) => None,
-        };
-        let turn = Isometry3::from_parts(Translation3::identity(), rpy_rotation(&turn));
+        let FeatureRead {
+            part,
+            shape,
+            turn,
+            near,
+        } = self.feature_pick(feature, rpy)?;
         match r.kind {
             FeatureKind::Edge => {
                 let edges = shape.edges();
@@ -333,6 +331,26 @@ impl Checker<'_> {
         )
     }
 
+    /// What `PART.edge(…) rpy (…)` or `PART.face(…)` says before a feature is picked: the
+    /// mesh workpiece, the turn and the point near the feature (the `rpy` is checked first,
+    /// its error reported after the workpiece's).
+    pub(super) fn feature_pick(&mut self, feature: &Spanned<FeatureRef>, rpy: Option<&Vector>) -> Checked<FeatureRead> {
+        let r = &feature.node;
+        let turn = rpy.map_or(Ok([0.0; 3]), |v| self.vec3(v, Dimension::Angle, "rpy"));
+        let (part, shape) = self.mesh_workpiece(&r.workpiece)?;
+        let turn = turn?;
+        let near = match &r.pick {
+            FeaturePick::Near(v) => Some((self.vec3(v, Dimension::Length, "a point near the feature")?, v.span)),
+            FeaturePick::Number(_) => None,
+        };
+        Ok(FeatureRead {
+            part,
+            shape,
+            turn: Isometry3::from_parts(Translation3::identity(), rpy_rotation(&turn)),
+            near,
+        })
+    }
+
     /// The frame a tool follows a straight edge in, part frame (see [`edge_frame`]).
     pub(super) fn edge_pose(
         &mut self,
@@ -374,6 +392,17 @@ impl Checker<'_> {
 }
 
 /// What a feature reference places (see [`Checker::feature_place`]).
+/// A mesh feature reference read, not yet picked ([`Checker::feature_pick`]).
+pub(super) struct FeatureRead {
+    /// The workpiece's nominal pose, world, and its mesh.
+    pub part: Isometry3<f64>,
+    pub shape: MeshShape,
+    /// The reference's `rpy`, a rotation in the feature's frame.
+    pub turn: Isometry3<f64>,
+    /// The point near the feature, m, part frame, and where it is written.
+    pub near: Option<([f64; 3], Span)>,
+}
+
 pub(super) struct FeaturePlace {
     pub world: Isometry3<f64>,
     pub edge_length: Option<f64>,
