@@ -11,6 +11,7 @@ macro_rules! tell {
 }
 
 pub mod bench;
+mod log_bench;
 mod mesh;
 pub mod mesh_bench;
 mod outputs;

@@ -239,6 +239,7 @@ fn open_log(args: &RunArgs, plan: &plan::Plan) -> Result<Option<crate::log::RunL
         overwrite: super::overwrite(args.force),
         live_port: args.live.then(|| args.port.unwrap_or(crate::log::live::DEFAULT_PORT)),
         compression: args.log_compression,
+        writer: crate::log::WriterMode::Auto,
     };
     if options.file.is_none() && options.live_port.is_none() {
         return Ok(None);

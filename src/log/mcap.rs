@@ -53,6 +53,13 @@ impl Compression {
 /// on one core.
 pub const CHUNK_BYTES: u64 = 512 * 1024;
 
+/// The file's write buffer: mcap writes an uncompressed chunk's records straight through it
+/// (and seeks back to finish each chunk's header, which writes the buffer out), so this is
+/// bytes per `write` call: 64 KiB makes 8 times fewer system calls than `BufWriter`'s
+/// default 8 KiB and still stays in the cache between the copy in and the kernel's copy
+/// out. What a SIGKILL loses does not change: a chunk is written out whole when it closes.
+const WRITE_BYTES: usize = 64 * 1024;
+
 /// Chunks of [`CHUNK_BYTES`] compressed as asked on the writer thread itself (no compression
 /// threads: the control loop has the other core), every index and the summary section.
 pub fn write_options(compression: Compression) -> McapWriteOptions {
@@ -105,7 +112,7 @@ impl McapFile {
         let file = open.open(path).map_err(|e| output(crate::io::FileError::io(&e)))?;
         let handle = ctx
             .mcap_writer_with_options(write_options(compression))
-            .create(BufWriter::new(file))
+            .create(BufWriter::with_capacity(WRITE_BYTES, file))
             .map_err(|source| LogError::Create {
                 path: path.to_path_buf(),
                 source,

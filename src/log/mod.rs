@@ -1,8 +1,9 @@
 //! Stage after runtime: records a run as Foxglove messages, to an MCAP file and the live view.
 //!
-//! The control thread only copies each tick's record into a bounded channel; a writer
-//! thread owns the Foxglove channels and encodes and compresses on the other core
-//! ([`writer`]). Topics, schemas and rates: docs/log.md.
+//! With a second core, the control thread only copies each tick's record into a batch
+//! handed to a writer thread, which owns the Foxglove channels and encodes and writes on
+//! the other core; on a single core the control thread writes the log itself, with no
+//! hand-over at all ([`WriterMode`]). Topics, schemas and rates: docs/log.md.
 
 pub mod live;
 pub mod mcap;
@@ -30,7 +31,7 @@ pub use writer::{WriterStats, TOPICS};
 pub const RATE_3D: f64 = 50.0;
 /// Records handed over at once: one wake-up of the writer per batch, not per tick (a
 /// wake-up is a system call of a few µs). 64 ticks is 64 ms of lag at real time.
-const BATCH: usize = 64;
+pub const BATCH: usize = 64;
 /// Batches the control thread may be ahead of the writer before it waits (about 1 KB a record).
 const QUEUE: usize = 64;
 
@@ -45,6 +46,43 @@ pub struct LogOptions {
     pub live_port: Option<u16>,
     /// How the file's chunks are compressed.
     pub compression: mcap::Compression,
+    /// Who encodes and writes the messages.
+    pub writer: WriterMode,
+}
+
+/// Who encodes and writes the log's messages. The messages, and so the file, are the same
+/// either way (`tests/it/log.rs`); only the cost differs (docs/performance.md, logging on
+/// one core, fourth pass).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WriterMode {
+    /// [`WriterMode::Thread`] when the run may use more than one core (its CPU affinity,
+    /// as `std::thread::available_parallelism` tells), [`WriterMode::Inline`] on one.
+    #[default]
+    Auto,
+    /// A writer thread, handed [`BATCH`] records at a time: the control loop pays only the
+    /// copies, while the writer has a core of its own.
+    Thread,
+    /// The control thread encodes and writes each record as it comes. On a single core
+    /// the writer thread's work would run there anyway, plus a hand-over (two context
+    /// switches and the caches refilled) every [`BATCH`] ticks: inline costs less.
+    Inline,
+}
+
+impl WriterMode {
+    /// The mode a run started now on this thread gets.
+    pub fn resolve(self) -> WriterMode {
+        match self {
+            WriterMode::Auto => {
+                let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+                if cores > 1 {
+                    WriterMode::Thread
+                } else {
+                    WriterMode::Inline
+                }
+            }
+            mode => mode,
+        }
+    }
 }
 
 #[derive(Debug, Error)]
@@ -95,17 +133,25 @@ pub struct LogReport {
     pub bytes: u64,
 }
 
-/// The run's recorder: hands every tick and event to the writer thread, in order.
+/// The run's recorder: hands every tick and event to the writer, in order.
 pub struct RunLog {
-    /// The batch being filled, the way to the writer, and emptied batches coming back.
-    batch: Vec<writer::Record>,
-    records: Option<SyncSender<Vec<writer::Record>>>,
-    spare: Receiver<Vec<writer::Record>>,
-    writer: Option<JoinHandle<WriterStats>>,
+    sink: Sink,
     file: Option<mcap::McapFile>,
     live: Option<live::LiveServer>,
     /// Owns the channels and sinks of this run only (not the SDK's global context).
     _context: Arc<Context>,
+}
+
+/// Where the records go: a writer thread, or the writer itself on this thread.
+enum Sink {
+    Thread {
+        /// The batch being filled, the way to the writer, and emptied batches coming back.
+        batch: Vec<writer::Record>,
+        records: Option<SyncSender<Vec<writer::Record>>>,
+        spare: Receiver<Vec<writer::Record>>,
+        writer: Option<JoinHandle<WriterStats>>,
+    },
+    Inline(Option<Box<writer::Writer>>),
 }
 
 impl Default for LogOptions {
@@ -117,6 +163,7 @@ impl Default for LogOptions {
             },
             live_port: None,
             compression: mcap::Compression::default(),
+            writer: WriterMode::Auto,
         }
     }
 }
@@ -145,18 +192,29 @@ impl RunLog {
             )?),
             None => None,
         };
-        let writer = writer::Writer::new(plan, channels, plan_json, RATE_3D);
-        let (records, received) = sync_channel(QUEUE);
-        let (recycle, spare) = channel();
-        let thread = std::thread::Builder::new()
-            .name("tactus-log".into())
-            .spawn(move || writer.run(received, recycle))
-            .map_err(|e| LogError::Setup(FoxgloveError::IoError(e)))?;
+        let mut writer = writer::Writer::new(plan, channels, plan_json, RATE_3D);
+        let sink = match options.writer.resolve() {
+            WriterMode::Inline => {
+                writer.begin();
+                Sink::Inline(Some(Box::new(writer)))
+            }
+            _ => {
+                let (records, received) = sync_channel(QUEUE);
+                let (recycle, spare) = channel();
+                let thread = std::thread::Builder::new()
+                    .name("tactus-log".into())
+                    .spawn(move || writer.run(received, recycle))
+                    .map_err(|e| LogError::Setup(FoxgloveError::IoError(e)))?;
+                Sink::Thread {
+                    batch: Vec::with_capacity(BATCH),
+                    records: Some(records),
+                    spare,
+                    writer: Some(thread),
+                }
+            }
+        };
         Ok(RunLog {
-            batch: Vec::with_capacity(BATCH),
-            records: Some(records),
-            spare,
-            writer: Some(thread),
+            sink,
             file,
             live,
             _context: context,
@@ -182,9 +240,14 @@ impl RunLog {
 
     /// Wait for the writer to log everything, finish the file, stop the server.
     pub fn finish(mut self) -> Result<LogReport, LogError> {
-        self.flush();
-        self.records = None;
-        let stats = self.writer.take().map(JoinHandle::join);
+        self.sink_flush();
+        let stats = match &mut self.sink {
+            Sink::Thread { records, writer, .. } => {
+                *records = None;
+                writer.take().and_then(|w| w.join().ok())
+            }
+            Sink::Inline(writer) => writer.take().map(|w| w.end()),
+        };
         let bytes = match self.file.take() {
             Some(f) => f.close()?,
             None => 0,
@@ -193,26 +256,38 @@ impl RunLog {
             live.stop();
         }
         match stats {
-            Some(Ok(stats)) => Ok(LogReport { stats, bytes }),
-            _ => Err(LogError::Writer),
+            Some(stats) => Ok(LogReport { stats, bytes }),
+            None => Err(LogError::Writer),
         }
     }
 
     fn push(&mut self, record: writer::Record) {
-        self.batch.push(record);
-        if self.batch.len() >= BATCH {
-            self.flush();
+        match &mut self.sink {
+            Sink::Thread { batch, .. } => {
+                batch.push(record);
+                if batch.len() >= BATCH {
+                    self.sink_flush();
+                }
+            }
+            Sink::Inline(Some(w)) => w.record(record),
+            Sink::Inline(None) => {}
         }
     }
 
-    /// Hand the batch to the writer (waiting while it is `QUEUE` batches behind).
-    fn flush(&mut self) {
-        let next = self.spare.try_recv().unwrap_or_else(|_| Vec::with_capacity(BATCH));
-        let full = std::mem::replace(&mut self.batch, next);
+    /// Hand the batch to the writer thread (waiting while it is `QUEUE` batches behind).
+    fn sink_flush(&mut self) {
+        let Sink::Thread {
+            batch, records, spare, ..
+        } = &mut self.sink
+        else {
+            return;
+        };
+        let next = spare.try_recv().unwrap_or_else(|_| Vec::with_capacity(BATCH));
+        let full = std::mem::replace(batch, next);
         // A writer that is gone has failed; `finish` says so. The run goes on regardless.
-        if let Some(tx) = &self.records {
+        if let Some(tx) = records {
             if tx.send(full).is_err() {
-                self.records = None;
+                *records = None;
             }
         }
     }
@@ -220,14 +295,24 @@ impl RunLog {
 
 impl Recorder for RunLog {
     fn tick(&mut self, record: &TickRecord) {
-        self.push(writer::Record::Tick(*record));
+        match &mut self.sink {
+            // Inline, no copy into a record: the writer reads the run's own.
+            Sink::Inline(Some(w)) => w.tick(record),
+            _ => self.push(writer::Record::Tick(*record)),
+        }
     }
 
     fn event(&mut self, event: &RunEvent) {
-        self.push(writer::Record::Event(event.clone()));
+        match &mut self.sink {
+            Sink::Inline(Some(w)) => w.event(event),
+            _ => self.push(writer::Record::Event(event.clone())),
+        }
     }
 
     fn sample(&mut self, sample: &StepSample) {
-        self.push(writer::Record::Sample(*sample));
+        match &mut self.sink {
+            Sink::Inline(Some(w)) => w.sample(sample),
+            _ => self.push(writer::Record::Sample(*sample)),
+        }
     }
 }

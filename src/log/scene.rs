@@ -11,8 +11,7 @@ use crate::robot::RobotModel;
 use crate::runtime::TickRecord;
 use foxglove::messages::{
     ArrowPrimitive, Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, LinePrimitive, Point3,
-    Pose, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, TriangleListPrimitive,
-    Vector3,
+    Pose, Quaternion, SceneEntity, SpherePrimitive, TextPrimitive, Timestamp, TriangleListPrimitive, Vector3,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3 as V3};
 
@@ -73,6 +72,11 @@ pub struct Scene {
     /// Per plan step, the path of a hybrid step as a line strip in the world.
     paths: Vec<Option<LinePrimitive>>,
     bodies: Vec<Isometry3<f64>>,
+    /// The entities the plan fixes (the arm, the tool, the parts), each encoded once
+    /// without its timestamp, the only field of theirs that changes: a `/scene` message is
+    /// these with the tick's timestamp put in front, then the entities that move
+    /// ([`Scene::encode_update`]).
+    fixed_bytes: Vec<Vec<u8>>,
 }
 
 #[derive(Clone)]
@@ -188,7 +192,7 @@ impl Scene {
             })
             .collect();
         let (hx, hy) = face_half_extents(&plan.tool.shape);
-        Scene {
+        let mut scene = Scene {
             meshes,
             paths: plan.steps.iter().map(path_strip).collect(),
             bodies: vec![Isometry3::identity(); n],
@@ -206,7 +210,17 @@ impl Scene {
             ],
             fixed,
             parts,
-        }
+            fixed_bytes: Vec::new(),
+        };
+        scene.fixed_bytes = scene
+            .fixed_entities(timestamp(0.0))
+            .into_iter()
+            .map(|mut e| {
+                e.timestamp = None;
+                prost::Message::encode_to_vec(&e)
+            })
+            .collect();
+        scene
     }
 
     /// Every frame in the world at this tick: the links at the record's joint angles, the
@@ -245,30 +259,66 @@ impl Scene {
     }
 
     /// The whole scene at this tick: arm, tool, workpieces, the loaded corners of the tool
-    /// face, and the measured (green) and commanded (blue) force at the TCP.
-    pub fn update(&self, r: &TickRecord) -> SceneUpdate {
+    /// face, and the measured (green) and commanded (blue) force at the TCP. The writer
+    /// logs its encoding, [`Scene::encode_update`]; this is what that encoding is checked
+    /// against.
+    #[cfg(test)]
+    pub fn update(&self, r: &TickRecord) -> foxglove::messages::SceneUpdate {
         let stamp = timestamp(r.time);
-        let entity = |id: &str, frame: &str| SceneEntity {
-            timestamp: Some(stamp),
-            frame_id: frame.into(),
-            id: id.into(),
-            frame_locked: true,
-            ..Default::default()
-        };
-        let mut entities = Vec::with_capacity(self.segments.len() + self.parts.len() + 3);
+        let mut entities = self.fixed_entities(stamp);
+        entities.extend(self.moving_entities(r, stamp));
+        foxglove::messages::SceneUpdate {
+            deletions: Vec::new(),
+            entities,
+        }
+    }
+
+    /// [`Scene::update`]'s message, encoded into `buf` (emptied first) byte for byte as the
+    /// SDK encodes it (a test), without building or encoding the fixed entities again: a
+    /// whiteboard message's arm, tool and board are 1.9 of its 2.1 kB, and a mesh part's
+    /// triangles would be copied at every message.
+    pub fn encode_update(&self, r: &TickRecord, buf: &mut Vec<u8>) {
+        use prost::encoding::{encode_varint, encoded_len_varint};
+        use prost::Message;
+        /// `SceneUpdate.entities` (field 2) and `SceneEntity.timestamp` (field 1), both
+        /// length-delimited.
+        const ENTITY: u8 = (2 << 3) | 2;
+        const TIMESTAMP: u8 = (1 << 3) | 2;
+        let stamp = timestamp(r.time);
+        let stamp_len = stamp.encoded_len();
+        buf.clear();
+        for rest in &self.fixed_bytes {
+            let len = 1 + encoded_len_varint(stamp_len as u64) + stamp_len + rest.len();
+            buf.push(ENTITY);
+            encode_varint(len as u64, buf);
+            buf.push(TIMESTAMP);
+            encode_varint(stamp_len as u64, buf);
+            stamp.encode_raw(buf);
+            buf.extend_from_slice(rest);
+        }
+        for e in self.moving_entities(r, stamp) {
+            buf.push(ENTITY);
+            // A `Vec` always has room: encoding cannot fail.
+            let _ = e.encode_length_delimited(buf);
+        }
+    }
+
+    /// The arm, the tool and the parts: what the plan fixes, stamped `stamp`.
+    fn fixed_entities(&self, stamp: Timestamp) -> Vec<SceneEntity> {
+        let mut entities = Vec::with_capacity(self.segments.len() + self.parts.len() + 1);
         for (i, s) in self.segments.iter().enumerate() {
-            let mut e = entity(&format!("arm/{i}"), &s.frame);
+            let mut e = entity(stamp, &format!("arm/{i}"), &s.frame);
             e.cylinders.push(segment_cylinder(s));
             if let Some((axis, r)) = i.checked_sub(1).and_then(|j| self.hubs.get(j)) {
                 e.cylinders.push(hub(axis, *r));
             }
             entities.push(e);
         }
-        let mut tool = entity("tool", "flange");
+        let mut tool = entity(stamp, "tool", "flange");
         push_shape(&mut tool, &self.tool_shape, &self.tool_pose, TOOL);
         entities.push(tool);
         for (id, shape, centre) in &self.parts {
-            let mut e = entity(id, id);
+            let mut e = entity(stamp, id, id);
             if let Some((_, m)) = self.meshes.iter().find(|(mid, _)| mid == id) {
                 e.triangles.push(m.triangles.clone());
                 e.lines.extend(m.edges.iter().cloned());
@@ -279,13 +329,19 @@ impl Scene {
             push_shape(&mut e, shape, centre, PART);
             entities.push(e);
         }
+        entities
+    }
+
+    /// What moves or changes with the tick: the step's path, the loaded corners, the forces.
+    fn moving_entities(&self, r: &TickRecord, stamp: Timestamp) -> Vec<SceneEntity> {
+        let mut entities = Vec::with_capacity(3);
         if let Some(Some(line)) = self.paths.get(r.step) {
-            let mut e = entity("path", WORLD);
+            let mut e = entity(stamp, "path", WORLD);
             e.lines.push(line.clone());
             entities.push(e);
         }
         if r.tool_face.is_some() {
-            let mut contact = entity("contact", "tool_face");
+            let mut contact = entity(stamp, "contact", "tool_face");
             let loaded = r.contact.map_or(0, |c| if c.touching() { c.corners } else { 0 });
             for (bit, corner) in self.face_corners.iter().enumerate() {
                 if loaded & (1 << bit) != 0 {
@@ -298,7 +354,7 @@ impl Scene {
             }
             entities.push(contact);
         }
-        let mut forces = entity("forces", WORLD);
+        let mut forces = entity(stamp, "forces", WORLD);
         let at = r.tcp.translation.vector;
         for (wrench, color) in [(&r.measured, MEASURED), (&r.force_command, COMMANDED)] {
             let f = r.task_frame * V3::new(wrench[0], wrench[1], wrench[2]);
@@ -307,10 +363,18 @@ impl Scene {
             }
         }
         entities.push(forces);
-        SceneUpdate {
-            deletions: Vec::new(),
-            entities,
-        }
+        entities
+    }
+}
+
+/// An empty entity `id` stamped `stamp`, locked to `frame`.
+fn entity(stamp: Timestamp, id: &str, frame: &str) -> SceneEntity {
+    SceneEntity {
+        timestamp: Some(stamp),
+        frame_id: frame.into(),
+        id: id.into(),
+        frame_locked: true,
+        ..Default::default()
     }
 }
 
@@ -479,5 +543,48 @@ fn quaternion(q: &UnitQuaternion<f64>) -> Quaternion {
         y: q.j,
         z: q.k,
         w: q.w,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use foxglove::messages::SceneUpdate;
+
+    fn encoded(m: &SceneUpdate) -> Vec<u8> {
+        let mut v = Vec::new();
+        assert!(foxglove::Encode::encode(m, &mut v).is_ok());
+        v
+    }
+
+    /// The fixed entities encoded once give the SDK's bytes for the whole message: at
+    /// every step of the bundled whiteboard (paths and none), at times whose timestamps
+    /// are zero, short and long, with and without the tool face, the contact and forces.
+    #[test]
+    fn the_update_encoded_from_its_fixed_entities_is_the_sdks_encoding() {
+        let src = crate::diag::SourceFile::new(crate::bundled::WIPE_WHITEBOARD_NAME, crate::bundled::WIPE_WHITEBOARD);
+        let plan = crate::plan::compile(&src, &crate::bundled::loader())
+            .0
+            .expect("the bundled program compiles");
+        let scene = Scene::new(&plan);
+        assert!(!scene.fixed_bytes.is_empty());
+        let mut buf = Vec::new();
+        let mut r = TickRecord::zeroed(plan.robot.model.dof());
+        for step in 0..plan.steps.len() + 2 {
+            for (k, time) in [0.0, 1e-3, 0.02, 1.0, 4.321, 1234.5678].into_iter().enumerate() {
+                r.step = step;
+                r.time = time;
+                r.tool_face = (k % 2 == 0).then(Isometry3::identity);
+                r.contact = (k % 3 != 0).then(|| crate::plant::ContactReading {
+                    points: k,
+                    corners: (k as u8) & 0xf,
+                    ..Default::default()
+                });
+                r.measured[2] = k as f64 * 3.0;
+                r.force_command[2] = -(k as f64);
+                scene.encode_update(&r, &mut buf);
+                assert_eq!(buf, encoded(&scene.update(&r)), "step {step}, t = {time}");
+            }
+        }
     }
 }

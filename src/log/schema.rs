@@ -5,10 +5,11 @@
 //! The types derive [`foxglove::Encode`] for their schema: the SDK generates a protobuf
 //! schema from the struct (schema name `<lowercase type>.<Type>`, here `tick.Tick`) without
 //! a `.proto` file, and Foxglove plots it by field path (`/tick.measured.force.z`). The
-//! bytes are written by [`encode_tick`] straight from the run's [`TickRecord`], the same
-//! bytes the derive writes for the [`Tick`] built from it (tests below): the derive would
-//! first fill the struct (four vectors) and write every nested message into a fresh `Vec`
-//! to learn its length. The derived schema does not support evolution: reordering,
+//! bytes are written by [`encode_tick`] straight from the run's [`TickRecord`]: the message
+//! the derive writes for the [`Tick`] built from it, as every proto3 reader decodes it, in
+//! proto3's shorter form (zeros left out, repeated fields packed; tests below). The derive
+//! would first fill the struct (four vectors), write every nested message into a fresh
+//! `Vec` to learn its length, and write every zero. The derived schema does not support evolution: reordering,
 //! inserting or removing a field silently breaks reading older logs (docs/log.md).
 
 use crate::robot::dynamics::MAX_DOF;
@@ -348,15 +349,15 @@ fn policy(r: &TickRecord) -> &'static str {
 }
 
 const VARINT: u8 = 0;
-/// A [`Quaternion`]'s fields and a [`Pose`]'s (two tagged, length-prefixed messages).
-const QUATERNION_LEN: usize = 4 * (1 + 8);
-const POSE_LEN: usize = 2 + VEC3_LEN + 2 + QUATERNION_LEN;
 
-/// Protobuf writing into a byte slice at a cursor, field by field as the derive writes
-/// them: every field, zero or not; repeated fields unpacked (a tag per element); a nested
-/// message as its tag, its length and its fields. The slice is sized for the largest
-/// message first, so no write checks for room to grow (half the instructions of pushing
-/// onto a `Vec`).
+/// Protobuf writing into a byte slice at a cursor, in proto3's own form, which every proto3
+/// reader reads as the derive's (the schema is proto3; Foxglove decodes with
+/// protobufjs' `defaults: true`, Python's and prost's readers alike): a singular number or
+/// bool at its default is left out (a reader sees 0, `false`) — bit for bit only +0.0, so
+/// -0.0 is still written; repeated numbers and bools are packed (one tag and length for
+/// the lot); a nested message is its tag, its length and its fields, and is written even
+/// when empty (a reader sees it present). The slice is sized for the largest message
+/// first, so no write checks for room to grow.
 struct Out<'a> {
     b: &'a mut [u8],
     i: usize,
@@ -382,47 +383,94 @@ impl Out<'_> {
         self.varint(u64::from((field << 3) | u32::from(wire)));
     }
     fn double(&mut self, field: u32, x: f64) {
-        self.tag(field, FIXED64);
-        self.put(&x.to_le_bytes());
+        if x.to_bits() != 0 {
+            self.tag(field, FIXED64);
+            self.put(&x.to_le_bytes());
+        }
     }
     fn uint32(&mut self, field: u32, v: u32) {
-        self.tag(field, VARINT);
-        self.varint(u64::from(v));
+        if v != 0 {
+            self.tag(field, VARINT);
+            self.varint(u64::from(v));
+        }
     }
     fn boolean(&mut self, field: u32, b: bool) {
-        self.tag(field, VARINT);
-        self.byte(u8::from(b));
+        if b {
+            self.tag(field, VARINT);
+            self.byte(1);
+        }
     }
-    /// The head of a length-delimited field of `len` bytes (a string, a nested message).
+    /// The head of a length-delimited field of `len` bytes (a string, a packed array).
     fn head(&mut self, field: u32, len: usize) {
         self.tag(field, LENGTH_DELIMITED);
         self.varint(len as u64);
     }
-    fn vec3(&mut self, field: u32, v: &[f64]) {
-        self.head(field, VEC3_LEN);
-        for (i, x) in v[..3].iter().enumerate() {
-            self.double(i as u32 + 1, *x);
+    fn packed_doubles(&mut self, field: u32, xs: &[f64]) {
+        if !xs.is_empty() {
+            self.head(field, 8 * xs.len());
+            for x in xs {
+                self.put(&x.to_le_bytes());
+            }
         }
+    }
+    fn packed_bools(&mut self, field: u32, bs: &[bool]) {
+        if !bs.is_empty() {
+            self.head(field, bs.len());
+            for b in bs {
+                self.byte(u8::from(*b));
+            }
+        }
+    }
+    /// A nested message: its fields are written by `body`, then its length is put in front
+    /// (one byte kept for it; moved over in the rare case it needs more).
+    fn nested(&mut self, field: u32, body: impl FnOnce(&mut Self)) {
+        self.tag(field, LENGTH_DELIMITED);
+        let at = self.i;
+        self.i += 1;
+        body(self);
+        let len = self.i - at - 1;
+        let extra = varint_len(len as u64) - 1;
+        if extra > 0 {
+            self.b.copy_within(at + 1..self.i, at + 1 + extra);
+        }
+        let end = self.i + extra;
+        self.i = at;
+        self.varint(len as u64);
+        self.i = end;
+    }
+    fn vec3(&mut self, field: u32, v: &[f64]) {
+        self.nested(field, |o| {
+            for (i, x) in v[..3].iter().enumerate() {
+                o.double(i as u32 + 1, *x);
+            }
+        });
     }
     fn pair(&mut self, field: u32, w: &Vector6<f64>) {
-        self.head(field, PAIR_LEN);
-        self.vec3(1, &w.as_slice()[..3]);
-        self.vec3(2, &w.as_slice()[3..]);
+        self.nested(field, |o| {
+            o.vec3(1, &w.as_slice()[..3]);
+            o.vec3(2, &w.as_slice()[3..]);
+        });
     }
     fn pose(&mut self, field: u32, p: &Isometry3<f64>) {
-        self.head(field, POSE_LEN);
-        self.vec3(1, p.translation.vector.as_slice());
-        let q = &p.rotation;
-        self.head(2, QUATERNION_LEN);
-        for (i, x) in [q.i, q.j, q.k, q.w].into_iter().enumerate() {
-            self.double(i as u32 + 1, x);
-        }
+        self.nested(field, |o| {
+            o.vec3(1, p.translation.vector.as_slice());
+            let q = &p.rotation;
+            o.nested(2, |o| {
+                for (i, x) in [q.i, q.j, q.k, q.w].into_iter().enumerate() {
+                    o.double(i as u32 + 1, x);
+                }
+            });
+        });
     }
 }
 
-/// The largest `/tick` message but its policy name: step, policy's head, joints (7),
-/// three poses, six wrenches, `s`, two doubles, two counts, the sample, each with its tag
-/// and length at their longest.
+/// A [`Quaternion`]'s fields and a [`Pose`]'s, all written.
+const QUATERNION_LEN: usize = 4 * (1 + 8);
+const POSE_LEN: usize = 2 + VEC3_LEN + 2 + QUATERNION_LEN;
+
+/// More than the largest `/tick` message but its policy name: step, policy's head, joints
+/// (7, unpacked), three poses, six wrenches, `s`, two doubles, two counts, the sample, each
+/// with its tag and length at their longest.
 const TICK_MAX_LEN: usize =
     6 + 3 + (3 + 7 * 29) + 3 * (2 + POSE_LEN) + 6 * (2 + PAIR_LEN) + 6 * 9 + 2 * 9 + 2 * 7 + 100;
 
@@ -432,29 +480,26 @@ fn varint_len(v: u64) -> usize {
 }
 
 /// Write the `/tick` message of `r` (and its step's `sample`) into `buf`, emptied first:
-/// the bytes the derive writes for [`Tick::new`]`(r, sample)` (tests below), without
-/// building it.
+/// the message the derive writes for [`Tick::new`]`(r, sample)`, field for field as every
+/// proto3 reader decodes it (tests below), in proto3's shorter form ([`Out`]): zeros left
+/// out, repeated fields packed. About a quarter of a tick's fields are zero (the joint
+/// moves' wrenches, the uncontrolled axes), so the whiteboard's `/tick` messages are 27 %
+/// smaller than the derive's (docs/performance.md, logging on one core, fourth pass).
 pub fn encode_tick(buf: &mut Vec<u8>, r: &TickRecord, sample: Option<&StepSample>) {
     let n = r.dof.min(MAX_DOF);
-    // Joints: three repeated doubles and a repeated bool, a tag per element.
-    let joints_len = n * (3 * 9 + 2);
     let policy = policy(r);
     buf.clear();
     buf.resize(TICK_MAX_LEN + policy.len(), 0);
     let mut o = Out { b: buf, i: 0 };
-    let step = u32::try_from(r.step).unwrap_or(u32::MAX);
-    o.uint32(1, step);
+    o.uint32(1, u32::try_from(r.step).unwrap_or(u32::MAX));
     o.head(2, policy.len());
     o.put(policy.as_bytes());
-    o.head(3, joints_len);
-    for (field, v) in [(1, &r.q), (2, &r.qd), (3, &r.tau)] {
-        for x in &v.as_slice()[..n] {
-            o.double(field, *x);
+    o.nested(3, |o| {
+        for (field, v) in [(1, &r.q), (2, &r.qd), (3, &r.tau)] {
+            o.packed_doubles(field, &v.as_slice()[..n]);
         }
-    }
-    for b in &r.saturated[..n] {
-        o.boolean(4, *b);
-    }
+        o.packed_bools(4, &r.saturated[..n]);
+    });
     o.pose(4, &r.tcp);
     o.pose(5, &r.reference);
     o.pose(6, &r.virtual_target);
@@ -464,25 +509,22 @@ pub fn encode_tick(buf: &mut Vec<u8>, r: &TickRecord, sample: Option<&StepSample
     o.pair(10, &r.control_wrench);
     o.pair(11, &r.force_integral);
     o.pair(12, &r.xdd_po);
-    for x in r.switching.s_diagonal() {
-        o.double(13, x);
-    }
+    o.packed_doubles(13, &r.switching.s_diagonal());
     o.double(14, r.condition);
     o.double(15, r.ik_residual);
     let contact = r.contact.unwrap_or_default();
     o.uint32(16, u32::try_from(contact.points).unwrap_or(u32::MAX));
     o.uint32(17, u32::from(contact.corners));
     if let Some(s) = sample {
-        let step = u32::try_from(s.step).unwrap_or(u32::MAX);
-        let len = 1 + varint_len(u64::from(step)) + 2 + PAIR_LEN + 9 + 2 + 9 + 2 + 9;
-        o.head(18, len);
-        o.uint32(1, step);
-        o.pair(2, &s.applied);
-        o.double(3, s.tilt);
-        o.boolean(4, s.touching);
-        o.double(5, s.deviation);
-        o.boolean(6, s.counted);
-        o.double(7, s.speed);
+        o.nested(18, |o| {
+            o.uint32(1, u32::try_from(s.step).unwrap_or(u32::MAX));
+            o.pair(2, &s.applied);
+            o.double(3, s.tilt);
+            o.boolean(4, s.touching);
+            o.double(5, s.deviation);
+            o.boolean(6, s.counted);
+            o.double(7, s.speed);
+        });
     }
     let len = o.i;
     buf.truncate(len);
@@ -540,19 +582,88 @@ mod tests {
         }
     }
 
+    /// A `tick.Tick` as a proto3 reader sees it: (field path, value) in order, packed and
+    /// unpacked repeated elements alike, a singular number or bool at zero the same as
+    /// absent, nested messages present (`path{}`) or not. Strings by their bytes.
+    fn proto3(bytes: &[u8]) -> Vec<(String, Vec<u8>)> {
+        let mut nested: Vec<String> = [".3", ".18", ".18.2", ".18.2.1", ".18.2.2"].map(String::from).to_vec();
+        for f in 4..=12 {
+            nested.extend([format!(".{f}"), format!(".{f}.1"), format!(".{f}.2")]);
+        }
+        let doubles = [".3.1", ".3.2", ".3.3", ".13"];
+        let mut out = Vec::new();
+        flatten(bytes, "", &nested, &doubles, &mut out);
+        out
+    }
+
+    fn varint(b: &[u8], i: &mut usize) -> u64 {
+        let (mut v, mut shift) = (0u64, 0);
+        loop {
+            let x = b[*i];
+            *i += 1;
+            v |= u64::from(x & 0x7f) << shift;
+            if x < 0x80 {
+                return v;
+            }
+            shift += 7;
+        }
+    }
+
+    fn flatten(b: &[u8], path: &str, nested: &[String], doubles: &[&str], out: &mut Vec<(String, Vec<u8>)>) {
+        let mut i = 0;
+        while i < b.len() {
+            let tag = varint(b, &mut i);
+            let p = format!("{path}.{}", tag >> 3);
+            let repeated = doubles.contains(&p.as_str()) || p == ".3.4";
+            let mut scalar = |v: u64| {
+                if v != 0 || repeated {
+                    out.push((p.clone(), v.to_le_bytes().to_vec()));
+                }
+            };
+            match tag & 7 {
+                0 => scalar(varint(b, &mut i)),
+                1 => {
+                    let v = u64::from_le_bytes(b[i..i + 8].try_into().unwrap());
+                    i += 8;
+                    scalar(v);
+                }
+                2 => {
+                    let len = varint(b, &mut i) as usize;
+                    let body = &b[i..i + len];
+                    i += len;
+                    if nested.contains(&p) {
+                        out.push((format!("{p}{{}}"), Vec::new()));
+                        flatten(body, &p, nested, doubles, out);
+                    } else if doubles.contains(&p.as_str()) {
+                        body.chunks(8).for_each(|c| out.push((p.clone(), c.to_vec())));
+                    } else if p == ".3.4" {
+                        body.iter()
+                            .for_each(|x| out.push((p.clone(), u64::from(*x).to_le_bytes().to_vec())));
+                    } else {
+                        out.push((p, body.to_vec()));
+                    }
+                }
+                w => panic!("wire type {w} at {p}"),
+            }
+        }
+    }
+
     /// The direct encoder writes, for every tick of a real run (joint moves and hybrid
     /// steps, with and without their sample) and for those ticks with random values, the
-    /// bytes the derive writes for the [`Tick`] built from them; a nested type's own
-    /// encoder (`Vec3`, `Wrench`, `Twist`) writes its derived twin's bytes.
+    /// message the derive writes for the [`Tick`] built from them, field for field as a
+    /// proto3 reader decodes it, and shorter; a nested type's own encoder (`Vec3`,
+    /// `Wrench`, `Twist`) writes its derived twin's bytes.
     #[test]
-    fn the_direct_encoder_writes_the_derived_bytes() {
+    fn the_direct_encoder_writes_the_derived_message() {
+        let (mut ours, mut theirs) = (0, 0);
         let ticks = whiteboard();
         assert!(ticks.iter().any(|t| t.1.is_some()) && ticks.iter().any(|t| t.1.is_none()));
         let mut buf = Vec::new();
         let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(5);
         for (k, (r, s)) in ticks.iter().enumerate() {
             encode_tick(&mut buf, r, s.as_ref());
-            assert_eq!(buf, derived(&Tick::new(r, s.as_ref())), "tick {k}");
+            (ours, theirs) = (ours + buf.len(), theirs + derived(&Tick::new(r, s.as_ref())).len());
+            assert_eq!(proto3(&buf), proto3(&derived(&Tick::new(r, s.as_ref()))), "tick {k}");
             if k % 17 != 0 {
                 continue;
             }
@@ -580,8 +691,13 @@ mod tests {
             s.step = rng.random_range(0..1usize << 30);
             r.dof = rng.random_range(1..=r.q.len());
             encode_tick(&mut buf, &r, Some(&s));
-            assert_eq!(buf, derived(&Tick::new(&r, Some(&s))), "random tick {k}");
+            assert_eq!(
+                proto3(&buf),
+                proto3(&derived(&Tick::new(&r, Some(&s)))),
+                "random tick {k}"
+            );
         }
+        assert!(5 * ours < 4 * theirs, "{ours} bytes against the derive's {theirs}");
     }
 
     /// The nested messages as the derive writes them: what the logs held before their own

@@ -133,8 +133,12 @@ pub struct WriterStats {
     pub per_topic: [u64; TOPICS.len()],
     /// Simulated time of the last record, s.
     pub duration: f64,
-    /// CPU time the writer thread used, s (see [`super::thread_cpu_time`]).
+    /// CPU time the writer thread used, s (see [`super::thread_cpu_time`]); `None` when
+    /// the control thread wrote the log itself ([`super::WriterMode::Inline`]).
     pub cpu: Option<f64>,
+    /// Batches of records the control thread handed to a writer thread: each is one
+    /// wake-up of the writer (0 when the control thread wrote the log itself).
+    pub handovers: u64,
 }
 
 impl WriterStats {
@@ -183,35 +187,56 @@ impl Writer {
         }
     }
 
-    /// Log every record until the run drops its sender; hand each emptied batch back.
-    pub fn run(mut self, batches: Receiver<Vec<Record>>, recycle: Sender<Vec<Record>>) -> WriterStats {
+    /// Log `/plan` at time 0: the first message of every log.
+    pub fn begin(&mut self) {
         self.channels
             .plan
             .log_with_meta(&self.plan_json, PartialMetadata::with_log_time(0u64));
         self.count(Topic::Plan);
+    }
+
+    /// Log one record's messages (a tick waits for its sample, see [`Writer::tick`]).
+    pub fn record(&mut self, record: Record) {
+        match record {
+            Record::Tick(r) => self.tick(&r),
+            // An event between a tick and its sample leaves the tick waiting.
+            Record::Event(e) => self.event(&e),
+            Record::Sample(s) => self.sample(&s),
+            Record::Plan { time, json, source } => self.plan(time, &json, source),
+        }
+    }
+
+    /// Log the waiting tick; what was logged. `cpu` is left to the caller.
+    pub fn end(mut self) -> WriterStats {
+        self.flush_tick(None);
+        self.stats
+    }
+
+    /// The writer thread: log every record until the run drops its sender; hand each
+    /// emptied batch back.
+    pub fn run(mut self, batches: Receiver<Vec<Record>>, recycle: Sender<Vec<Record>>) -> WriterStats {
+        self.begin();
         for mut batch in batches {
+            self.stats.handovers += 1;
             for record in batch.drain(..) {
-                match record {
-                    Record::Tick(r) => self.tick(&r),
-                    // An event between a tick and its sample leaves the tick waiting.
-                    Record::Event(e) => self.event(&e),
-                    Record::Sample(s) => self.sample(&s),
-                    Record::Plan { time, json, source } => {
-                        self.flush_tick(None);
-                        self.channels
-                            .plan
-                            .log_with_meta(&json, PartialMetadata::with_log_time(nanos(time)));
-                        self.count(Topic::Plan);
-                        self.source = source;
-                    }
-                }
+                self.record(record);
             }
             // The run may have finished and dropped its end: then the batch is just freed.
             let _ = recycle.send(batch);
         }
+        let mut stats = self.end();
+        stats.cpu = super::thread_cpu_time();
+        stats
+    }
+
+    /// A new plan on `/plan` at simulated time `time`, s (the REPL's session grew it).
+    pub fn plan(&mut self, time: f64, json: &[u8], source: String) {
         self.flush_tick(None);
-        self.stats.cpu = super::thread_cpu_time();
-        self.stats
+        self.channels
+            .plan
+            .log_with_meta(json, PartialMetadata::with_log_time(nanos(time)));
+        self.count(Topic::Plan);
+        self.source = source;
     }
 
     fn count(&mut self, topic: Topic) {
@@ -220,7 +245,7 @@ impl Writer {
 
     /// A tick: the 3D topics on the first tick of each of their periods; its `/tick`
     /// message once it is known whether a sample follows.
-    fn tick(&mut self, r: &TickRecord) {
+    pub fn tick(&mut self, r: &TickRecord) {
         self.flush_tick(None);
         let t = nanos(r.time);
         self.stats.duration = r.time;
@@ -229,7 +254,10 @@ impl Writer {
             self.last_slot = Some(slot);
             let (c, buf, pose) = (&self.channels, &mut self.buf, &mut self.pose);
             log(buf, &c.tf, &self.scene.transforms(r), t);
-            log(buf, &c.scene, &self.scene.update(r), t);
+            if c.scene.raw.has_sinks() {
+                self.scene.encode_update(r, buf);
+                c.scene.raw.log_with_meta(buf, PartialMetadata::with_log_time(t));
+            }
             log(buf, &c.tcp, in_world(pose, r.time, &r.tcp), t);
             log(buf, &c.reference, in_world(pose, r.time, &r.reference), t);
             log(buf, &c.virtual_target, in_world(pose, r.time, &r.virtual_target), t);
@@ -247,7 +275,7 @@ impl Writer {
     }
 
     /// A hybrid step's sample: logged in its tick's message (the tick just before it).
-    fn sample(&mut self, s: &StepSample) {
+    pub fn sample(&mut self, s: &StepSample) {
         // The run samples only right after a tick; a sample without one has no message.
         if self.pending.is_some_and(|r| r.time == s.time && r.step == s.step) {
             self.flush_tick(Some(s));
@@ -267,7 +295,7 @@ impl Writer {
         self.count(Topic::Tick);
     }
 
-    fn event(&mut self, e: &RunEvent) {
+    pub fn event(&mut self, e: &RunEvent) {
         let (time, level, message, line) = describe(e);
         let log = Log {
             timestamp: Some(timestamp(time)),

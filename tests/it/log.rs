@@ -468,3 +468,49 @@ fn the_foxglove_layout_plots_logged_fields() {
     }
     assert!(paths >= 4, "the normal force and the moments are plotted");
 }
+
+/// Written by the control thread itself (what a run on one core gets) or by a writer
+/// thread handed batches of records (two cores), the log is the same file, byte for byte;
+/// the writer thread is handed one batch of `BATCH` records at a time, never a tick at a
+/// time, and inline nothing is handed over at all.
+#[test]
+fn inline_and_threaded_writers_write_the_same_file_handing_over_batches_not_ticks() {
+    use tactus::log::{LogOptions, RunLog, WriterMode, BATCH};
+    let plan = crate::common::program_plan("wipe_whiteboard");
+    let run = |writer, name| {
+        let path = scratch(name);
+        let options = LogOptions {
+            file: Some(path.clone()),
+            writer,
+            ..Default::default()
+        };
+        let mut log = RunLog::start(&plan, &options).unwrap();
+        {
+            let mut session = tactus::runtime::Session::simulated(&plan, Default::default()).unwrap();
+            session.record_to(&mut log);
+            session.run();
+        }
+        let report = log.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        (report, bytes)
+    };
+    let (inline, a) = run(WriterMode::Inline, "inline");
+    let (thread, b) = run(WriterMode::Thread, "thread");
+    assert!(a == b, "the same file ({} and {} bytes)", a.len(), b.len());
+    assert_eq!(inline.stats.per_topic, thread.stats.per_topic);
+    let ticks = inline.stats.per_topic[0];
+    assert!(ticks > 8000, "{ticks} ticks");
+    assert_eq!(
+        (inline.stats.handovers, inline.stats.cpu),
+        (0, None),
+        "inline: no hand-over"
+    );
+    // A tick, its sample and the events are a record each: under two records a tick.
+    let most = 2 * ticks / BATCH as u64 + 1;
+    assert!(
+        thread.stats.handovers > 0 && thread.stats.handovers <= most,
+        "{} hand-overs for {ticks} ticks (at most {most})",
+        thread.stats.handovers
+    );
+}

@@ -112,7 +112,7 @@ fn the_series_read_back_are_the_series_recorded() {
             file: Some(path.clone()),
             overwrite: tactus::io::Overwrite::Replace,
             live_port: None,
-            compression: Default::default(),
+            ..LogOptions::default()
         },
     )
     .unwrap();

@@ -162,7 +162,7 @@ fn each_attempt_is_on_the_logs_events() {
             file: Some(path.clone()),
             overwrite: tactus::io::Overwrite::Replace,
             live_port: None,
-            compression: Default::default(),
+            ..Default::default()
         },
     )
     .expect("log");
