@@ -335,10 +335,17 @@ pub fn manipulability(jac: &Jacobian, n: usize) -> (f64, f64) {
 /// of an SVD: `κ ≤ √(tr A · tr A⁻¹)` with `A = J Jᵀ` (or `JᵀJ` for fewer than six joints,
 /// the unused diagonal set to 1, which only raises it), since `tr A ≥ σ_max²` and
 /// `tr A⁻¹ ≥ 1/σ_min²`. `None` when `A` cannot be factorised (singular or non-finite).
+///
+/// Only the stop decision reads it (a recorder that keeps the number gets the exact one), so
+/// it is computed for the fewest operations, not in any particular order: `A`'s lower
+/// triangle from `J`'s first `n` columns, and `tr A⁻¹ = ‖L⁻¹‖²_F` from the Cholesky factor
+/// `A = L Lᵀ` by one forward substitution, instead of the whole inverse (docs/performance.md,
+/// "The controller tick": 2.1k → about 0.9k instructions a tick).
 pub fn condition_bound(jac: &Jacobian, n: usize) -> Option<f64> {
-    let bound = if n >= 6 {
-        let a: Matrix6<f64> = jac * jac.transpose();
-        a.cholesky().map(|c| (a.trace() * c.inverse().trace()).sqrt())
+    let bound = if n == 6 {
+        trace_inverse_bound(&gram_lower::<6>(jac))
+    } else if n >= 7 {
+        trace_inverse_bound(&gram_lower::<MAX_DOF>(jac))
     } else {
         let mut a: JointMatrix = jac.transpose() * jac;
         for i in n..MAX_DOF {
@@ -347,6 +354,66 @@ pub fn condition_bound(jac: &Jacobian, n: usize) -> Option<f64> {
         a.cholesky().map(|c| (a.trace() * c.inverse().trace()).sqrt())
     };
     bound.filter(|b| b.is_finite())
+}
+
+/// The lower triangle of `J Jᵀ` from `J`'s first `N` columns (the upper left at zero): fixed
+/// loop bounds, so the compiler unrolls them.
+fn gram_lower<const N: usize>(jac: &Jacobian) -> Matrix6<f64> {
+    let mut a = Matrix6::<f64>::zeros();
+    for r in 0..6 {
+        for c in 0..6 {
+            if c <= r {
+                let mut sum = 0.0;
+                for k in 0..N {
+                    sum += jac[(r, k)] * jac[(c, k)];
+                }
+                a[(r, c)] = sum;
+            }
+        }
+    }
+    a
+}
+
+/// `√(tr A · tr A⁻¹)` of a symmetric 6×6 `A` given by its lower triangle, `None` unless `A`
+/// is positive definite: an in-place Cholesky `A = L Lᵀ`, then `tr A⁻¹ = Σ (L⁻¹)ᵢⱼ²`
+/// column by column of `L⁻¹` (forward substitution on the unit vectors, lower triangle only).
+fn trace_inverse_bound(a: &Matrix6<f64>) -> Option<f64> {
+    let mut l = *a;
+    for j in 0..6 {
+        let mut d = l[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let d = d.sqrt();
+        l[(j, j)] = d;
+        for i in j + 1..6 {
+            let mut v = l[(i, j)];
+            for k in 0..j {
+                v -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = v / d;
+        }
+    }
+    let mut inverse_trace = 0.0;
+    for j in 0..6 {
+        // x = L⁻¹ e_j: zero above j.
+        let mut x = [0.0; 6];
+        x[j] = 1.0 / l[(j, j)];
+        inverse_trace += x[j] * x[j];
+        for i in j + 1..6 {
+            let mut v = 0.0;
+            for k in j..i {
+                v -= l[(i, k)] * x[k];
+            }
+            x[i] = v / l[(i, i)];
+            inverse_trace += x[i] * x[i];
+        }
+    }
+    let trace = (0..6).map(|i| a[(i, i)]).sum::<f64>();
+    Some((trace * inverse_trace).sqrt())
 }
 
 /// The condition number of `J`'s first `n` columns from the eigenvalues of `A = J Jᵀ`,
@@ -477,6 +544,13 @@ mod tests {
                 // huge bound, far above the threshold).
                 if exact < 1e8 {
                     assert!(bound >= exact * (1.0 - 1e-9), "n = {n}: bound {bound} < κ {exact}");
+                    // The same bound as nalgebra's whole inverse gives, to rounding.
+                    if n >= 6 {
+                        let a: Matrix6<f64> = jac * jac.transpose();
+                        let full = a.cholesky().map(|c| (a.trace() * c.inverse().trace()).sqrt());
+                        let full = full.expect("a factorisable A");
+                        assert!((bound - full).abs() <= 1e-10 * full, "n = {n}: {bound} against {full}");
+                    }
                 }
             }
         }
