@@ -9,6 +9,7 @@
 
 mod common;
 
+mod alloc_free;
 mod bench;
 mod bounds;
 mod cli;

@@ -81,7 +81,7 @@ const TCP_AT_Q0: f64 = 0.55;
 /// Three point masses on prismatic joints (the gantry's generalized inertia is diagonal),
 /// integrated semi-implicitly at 1 kHz, pressing a spring-damper surface with Coulomb
 /// friction. The wrist sensor reads the contact plus the pad's weight, tool frame.
-struct Gantry {
+pub(crate) struct Gantry {
     inertia: [f64; 3],
     damping: [f64; 3],
     /// Weight carried by each axis' drive: only z carries any.
@@ -95,7 +95,7 @@ struct Gantry {
 }
 
 impl Gantry {
-    fn new(plan: &Plan, q0: Vector3<f64>) -> Self {
+    pub(crate) fn new(plan: &Plan, q0: Vector3<f64>) -> Self {
         let m = &plan.robot.model;
         let body = |i: usize| m.joints[i].body.mass;
         let tool = plan.tool.mass;
@@ -180,7 +180,7 @@ impl Plant for Gantry {
     }
 }
 
-fn plan() -> Plan {
+pub(crate) fn plan() -> Plan {
     let src = SourceFile::new("memory/press.tact", SCRIPT);
     let loader = MemoryLoader::new().with("gantry.urdf", GANTRY_URDF);
     let (plan, diags) = tactus::plan::compile(&src, &loader);
