@@ -5,6 +5,6 @@ fn main() {
     if let Ok(m) = tactus::robot::RobotModel::from_urdf_file(&path, None) {
         tactus::cli::bench::ik_bench(&m, 10_000);
     }
-    tactus::cli::bench::tick_bench(20_000);
+    tactus::cli::bench::tick_bench(20_000, 200_000, None);
     tactus::cli::bench::sim_bench(5);
 }

@@ -54,11 +54,18 @@ pub enum Bench {
     /// The seed's Table 1: every control law × speed × surface mismatch × force loop on the
     /// whiteboard with a realistic plant; verdicts, CSV, JSON and figures (docs/results.md).
     Policies(Box<super::policies::PoliciesArgs>),
-    /// One control tick (FK + Jacobian + Λ + IK step + policy) and its parts: median and p99 in µs.
+    /// One control tick (FK + Jacobian + Λ + IK step + policy) and its parts, pinned to one
+    /// core: case 1's p50/p99/p99.9/max beside a noise floor timed the same way, µs.
     Tick {
-        /// Calls per part (100 to 1,000,000).
+        /// Calls per law and per part (100 to 1,000,000).
         #[arg(long, default_value_t = 20_000, value_parser = count::<1_000_000>)]
         ticks: usize,
+        /// Case 1's samples, each interleaved with one of the noise floor (100 to 10,000,000).
+        #[arg(long, default_value_t = 200_000, value_parser = count::<10_000_000>)]
+        samples: usize,
+        /// The core to pin to (default: the highest this process may run on).
+        #[arg(long)]
+        core: Option<usize>,
     },
 }
 
@@ -104,8 +111,8 @@ pub fn run(b: Bench) -> u8 {
         }
         Bench::Mesh { triangles, runs } => report(super::mesh_bench::mesh_bench(triangles, runs.max(1))),
         Bench::Policies(args) => super::policies::run(&args),
-        Bench::Tick { ticks } => {
-            tick_bench(ticks.max(100));
+        Bench::Tick { ticks, samples, core } => {
+            tick_bench(ticks.max(100), samples.max(100), core);
             0
         }
     }
@@ -196,58 +203,34 @@ pub mod anchor {
     pub const LOG_GOAL_PERCENT: f64 = 10.0;
 }
 
-/// Median, p99 and p99.9 of `n` timed calls, µs.
-fn time_us3(n: usize, mut f: impl FnMut()) -> (f64, f64, f64) {
-    let mut t = Vec::with_capacity(n);
-    for _ in 0..n {
-        let s = Instant::now();
-        f();
-        t.push(s.elapsed().as_secs_f64() * 1e6);
-    }
-    t.sort_by(f64::total_cmp);
-    (percentile(&t, 0.5), percentile(&t, 0.99), percentile(&t, 0.999))
-}
+use super::tick_bench::time_us3;
 
 fn time_us(n: usize, f: impl FnMut()) -> (f64, f64) {
     let (med, p99, _) = time_us3(n, f);
     (med, p99)
 }
 
-/// The controller of `programs/wipe_whiteboard.tact` holding the eraser on the board.
-pub fn tick_bench(ticks: usize) {
-    use crate::control::{ArmState, Controller, Target};
-    use crate::plan::Switching;
-    use crate::robot::dynamics::{JointVector, GRAVITY};
-    use nalgebra::{Isometry3, UnitQuaternion, Vector6};
-    let Ok(model) = crate::robot::RobotModel::from_urdf_str(crate::bundled::RPY6_URDF, None) else {
+/// The controller of `programs/wipe_whiteboard.tact` holding the eraser on the board:
+/// every law, then case 1 against the goal with its tail beside the machine's noise floor
+/// (`super::tick_bench`), then the tick's parts. Pinned to one core throughout.
+pub fn tick_bench(ticks: usize, samples: usize, core: Option<usize>) {
+    use super::tick_bench::{calibrate_floor, tick_and_floor, whiteboard_hold, Pinned, WARM_UP};
+    use crate::robot::dynamics::GRAVITY;
+    let Some((mut c, st, target, measured)) = whiteboard_hold() else {
         tell!("error: the bundled rpy6 URDF does not load");
         return;
     };
-    let arm: Vec<f64> = model.joints.iter().map(|j| j.armature).collect();
-    let damp: Vec<f64> = model.joints.iter().map(|j| j.damping).collect();
-    let mut c = Controller::new(model.clone(), Isometry3::translation(0.0, 0.0, 0.045), &arm, &damp);
-    let q = JointVector::from_column_slice(&[0.2, 0.7, 1.48, 0.1, -0.61, 0.3, 0.0]);
-    let st = ArmState {
-        q,
-        qd: JointVector::from_column_slice(&[0.1, -0.2, 0.1, 0.3, -0.1, 0.2, 0.0]),
-    };
-    let pose = model.tip_pose(q.as_slice()) * c.tool;
-    let target = Target {
-        task_frame: UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0),
-        pose,
-        velocity: Vector6::new(0.0, 0.5, 0.0, 0.0, 0.0, 0.0),
-        acceleration: Vector6::zeros(),
-        switching: Switching::from_selected([false, false, true], [true, true, false]),
-        wrench: Vector6::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0),
-        friction: Vector6::zeros(),
-    };
-    let measured = Vector6::new(0.1, -0.2, 9.8, 0.01, -0.02, 0.0);
+    let model = c.model.clone();
+    let q = st.q;
+    let pinned = Pinned::to(core);
+    match (&pinned.core, &pinned.error) {
+        (Some(k), _) => say!("pinned to core {k} (sched_setaffinity); {WARM_UP} untimed calls before each timing"),
+        (None, e) => say!(
+            "not pinned ({}); {WARM_UP} untimed calls before each timing",
+            e.as_deref().unwrap_or("?")
+        ),
+    }
     say!("rpy6, 6 DOF, {ticks} calls each (median / p99 / p99.9, µs):");
-    // As in an unrecorded run (tactus run without --log): the condition number is bounded,
-    // not computed, where the bound proves the arm is not singular; a logged run adds the
-    // SVD below ("condition number").
-    c.exact_condition = false;
-    let mut case1 = None;
     for policy in crate::plan::Policy::ALL {
         c.set_policy(policy);
         c.reset();
@@ -256,19 +239,35 @@ pub fn tick_bench(ticks: usize) {
             std::hint::black_box(&r);
         });
         say!("  tick {:<13} {med:>6.2} / {p99:>6.2} / {p999:>6.2}", policy.name());
-        if policy == crate::plan::Policy::Case1 {
-            case1 = Some((med, p999));
-        }
     }
-    if let Some((med, p999)) = case1 {
-        say!(
-            "  case 1 against the goal: median {med:.2} µs = {:.2}× the goal of ≤ {} µs; p99.9 {p999:.2} µs = {:.2}× the goal of ≤ {} µs",
-            med / anchor::CONTROL_MEDIAN_GOAL_US,
-            anchor::CONTROL_MEDIAN_GOAL_US,
-            p999 / anchor::CONTROL_P999_GOAL_US,
-            anchor::CONTROL_P999_GOAL_US
-        );
-    }
+    c.set_policy(crate::plan::Policy::Case1);
+    c.reset();
+    let mut case1 = || {
+        let r = c.tick(&st, &measured, &target, 1e-3);
+        std::hint::black_box(&r);
+    };
+    let (rough, _, _) = time_us3(2_000, &mut case1);
+    let steps = calibrate_floor(rough * 1e3);
+    let (tick, floor) = tick_and_floor(samples, steps, &mut case1);
+    let (timer, _, _) = time_us3(ticks, || {});
+    say!("case 1, {samples} samples, each beside one of the noise floor:");
+    say!("  tick         {tick}");
+    say!("  noise floor  {floor}  ({steps} dependent f64 multiply-adds, no memory)");
+    say!("  timer        p50 {timer:>6.3} µs (an empty call timed the same way)");
+    let (own, machine) = (tick.p999 - tick.p50, floor.p999 - floor.p50);
+    say!(
+        "  above the median at p99.9: tick {own:.2} µs, noise floor {machine:.2} µs: {:.0} % of the tick's tail is the machine's",
+        if own > 0.0 { (100.0 * machine / own).clamp(0.0, 100.0) } else { 100.0 }
+    );
+    say!(
+        "  against the goal: median {:.2} µs = {:.2}× the goal of ≤ {} µs; p99.9 {:.2} µs = {:.2}× the goal of ≤ {} µs",
+        tick.p50,
+        tick.p50 / anchor::CONTROL_MEDIAN_GOAL_US,
+        anchor::CONTROL_MEDIAN_GOAL_US,
+        tick.p999,
+        tick.p999 / anchor::CONTROL_P999_GOAL_US,
+        anchor::CONTROL_P999_GOAL_US
+    );
     let qs = q.as_slice();
     let (med, p99) = time_us(ticks, || {
         std::hint::black_box(model.frames(std::hint::black_box(qs)));
@@ -459,7 +458,58 @@ pub fn sim_bench(runs: usize) {
         anchor::TICK_GOAL_US,
         per_tick / anchor::TICK_GOAL_US
     );
+    options_bench(&plan, runs, percentile(&rtf, 0.5));
     log_bench(&plan, runs);
+}
+
+/// rapier settings a 1 kHz arm-and-tool scene might not need, each measured on the same
+/// closed loop and not used by any run: the time per tick against the default's, and
+/// whether the run's summary stays the same (an option that moves it would move goldens).
+fn options_bench(plan: &crate::plan::Plan, runs: usize, default_rtf: f64) {
+    let base = crate::runtime::RunOptions::default();
+    let Ok(reference) = crate::runtime::run(plan, base) else {
+        return;
+    };
+    let reference = serde_json::to_string(&reference).unwrap_or_default();
+    let options: [(&str, crate::sim::SimConfig); 2] = [
+        (
+            "CCD off (max_ccd_substeps = 0)",
+            crate::sim::SimConfig { ccd: false, ..base.sim },
+        ),
+        (
+            "no stabilization iteration",
+            crate::sim::SimConfig {
+                stabilization_iterations: 0,
+                ..base.sim
+            },
+        ),
+    ];
+    let default_us = 1e6 * base.sim.dt / default_rtf;
+    for (name, sim) in options {
+        let options = crate::runtime::RunOptions { sim, ..base };
+        let mut rtf = Vec::new();
+        let mut same = true;
+        for _ in 0..runs {
+            let t = Instant::now();
+            match crate::runtime::run(plan, options) {
+                Ok(summary) => {
+                    rtf.push(summary.duration / t.elapsed().as_secs_f64());
+                    same &= serde_json::to_string(&summary).unwrap_or_default() == reference;
+                }
+                Err(e) => {
+                    tell!("error: {e}");
+                    return;
+                }
+            }
+        }
+        rtf.sort_by(f64::total_cmp);
+        let us = 1e6 * base.sim.dt / percentile(&rtf, 0.5);
+        say!(
+            "  measured, not used: {name}: {us:.1} µs per tick ({:+.1} % against {default_us:.1}), summary {}",
+            100.0 * (us / default_us - 1.0),
+            if same { "byte-identical" } else { "changed" }
+        );
+    }
 }
 
 /// The same closed loop with the full log (every topic, MCAP with the default compression) written to a

@@ -21,6 +21,7 @@ mod repl;
 mod robot;
 mod run;
 mod signals;
+pub mod tick_bench;
 
 use crate::diag::{summary_line, Code, Diagnostic, SourceFile, Span};
 use crate::plan;

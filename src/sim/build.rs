@@ -109,6 +109,9 @@ fn physics_world(config: &SimConfig) -> PhysicsWorld {
     p.dt = config.dt;
     p.num_solver_iterations = config.solver_iterations.max(1);
     p.num_internal_stabilization_iterations = config.stabilization_iterations;
+    if !config.ccd {
+        p.max_ccd_substeps = 0;
+    }
     // One Coulomb cone per contact point, solved in both passes: otherwise the normal
     // impulse of the penetration-correcting pass carries no friction and the sliding
     // friction falls below μ·N.

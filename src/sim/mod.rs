@@ -35,6 +35,10 @@ pub struct SimConfig {
     /// Solver iterations (1 gives the same closed-loop force signal as 4 on this scene, about 3× faster).
     pub solver_iterations: usize,
     pub stabilization_iterations: usize,
+    /// rapier's continuous collision detection (its default, one CCD substep). Off
+    /// (`max_ccd_substeps = 0`) skips its per-step pass over the bodies; measured by
+    /// `tactus bench sim`, not used by any run (docs/performance.md, "Physics").
+    pub ccd: bool,
     /// Contact softness (rapier scales it by each contact's effective mass): natural
     /// frequency, Hz, and damping ratio. Default 30 Hz (rapier's own frequency) with ζ = 1
     /// (rapier's ζ = 10 is heavily overdamped and lets a rigid face ride on one edge).
@@ -64,6 +68,7 @@ impl Default for SimConfig {
             dt: 1e-3,
             solver_iterations: 1,
             stabilization_iterations: 1,
+            ccd: true,
             friction_in_bias_pass: false,
             merge_flat_regions: true,
             mesh_prediction_distance: None,
