@@ -177,9 +177,15 @@ pub fn tick_and_floor(samples: usize, steps: u64, mut tick: impl FnMut()) -> (Ta
     (Tail::of(&mut a), Tail::of(&mut b))
 }
 
-/// Median, p99 and p99.9 of `n` timed calls after a warm-up, µs.
-pub fn time_us3(n: usize, mut f: impl FnMut()) -> (f64, f64, f64) {
-    for _ in 0..WARM_UP.min(n) {
+/// Median, p99 and p99.9 of `n` timed calls after a warm-up of as many (at most
+/// [`WARM_UP`]), µs.
+pub fn time_us3(n: usize, f: impl FnMut()) -> (f64, f64, f64) {
+    timed_us3(n, WARM_UP.min(n), f)
+}
+
+/// Median, p99 and p99.9 of `n` timed calls after `warm` untimed ones, µs.
+pub fn timed_us3(n: usize, warm: usize, mut f: impl FnMut()) -> (f64, f64, f64) {
+    for _ in 0..warm {
         f();
     }
     let mut t: Vec<u64> = (0..n).map(|_| time_ns(&mut f)).collect();

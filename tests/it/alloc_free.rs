@@ -184,7 +184,7 @@ fn a_closed_loop_tick_of_the_runtime_allocates_nothing() {
 
 /// The same count on the simulator (rapier) for the record: printed, not asserted, since
 /// rapier's multibody allocates its mass matrices and their LU every step
-/// (docs/performance.md, "The closed loop's allocations").
+/// (docs/performance.md, "The controller tick", third pass).
 #[test]
 fn a_simulated_tick_counts_its_allocations() {
     let plan = tactus::plan::compile(
