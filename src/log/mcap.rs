@@ -21,7 +21,8 @@ pub struct McapFile {
 /// How the file's chunks are compressed (`tactus run --log-compression`). All three are
 /// MCAP's own and read by Foxglove, the `mcap` tools and `tactus plot`. Measured on the
 /// whiteboard run (callgrind; docs/performance.md, logging on one core), logging's
-/// instructions over the plain run's, and the file: none +9.0 %, 9.3 MB; lz4 +17.5 %,
+/// instructions over the plain run's, and the file: none +9.0 %, 9.3 MB (7.5 MB and +8.7 % since
+/// `/tick` leaves its zeros out); lz4 +17.5 %,
 /// 4.3 MB; zstd +20.8 %, 3.6 MB. Only uncompressed chunks keep logging within 10 % of a
 /// run when the writer shares the control loop's core, so they are the default.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]

@@ -483,7 +483,7 @@ fn varint_len(v: u64) -> usize {
 /// the message the derive writes for [`Tick::new`]`(r, sample)`, field for field as every
 /// proto3 reader decodes it (tests below), in proto3's shorter form ([`Out`]): zeros left
 /// out, repeated fields packed. About a quarter of a tick's fields are zero (the joint
-/// moves' wrenches, the uncontrolled axes), so the whiteboard's `/tick` messages are 27 %
+/// moves' wrenches, the uncontrolled axes), so the whiteboard's `/tick` messages are 24 %
 /// smaller than the derive's (docs/performance.md, logging on one core, fourth pass).
 pub fn encode_tick(buf: &mut Vec<u8>, r: &TickRecord, sample: Option<&StepSample>) {
     let n = r.dof.min(MAX_DOF);
