@@ -41,7 +41,7 @@ pub struct RunArgs {
     pub log: Option<PathBuf>,
     /// How --log compresses its chunks: none (the least CPU: logging stays within 10 % of
     /// a run that shares one core with the writer), lz4 (2.2 times smaller), or zstd
-    /// (2.6 times smaller, twice logging's cost).
+    /// (2.6 times smaller, twice logging's cost; only in a build with `--features zstd`).
     #[arg(long, value_name = "HOW", default_value = "none", requires = "log")]
     pub log_compression: crate::log::mcap::Compression,
     /// Serve the run live to Foxglove over WebSocket on 127.0.0.1 (Open connection ▸

@@ -27,7 +27,8 @@ pub struct McapFile {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Compression {
     /// zstd at level 1 (the smallest files, 2.6 times smaller than none; the lowest level
-    /// the writer accepts).
+    /// the writer accepts). Only in a build with the `zstd` feature (Cargo.toml): without
+    /// it, asking for zstd is refused before any file is made ([`LogError::NoZstd`]).
     Zstd,
     /// lz4 (fast mode): 2.2 times smaller than none.
     Lz4,
@@ -57,15 +58,20 @@ pub const CHUNK_BYTES: u64 = 512 * 1024;
 /// threads: the control loop has the other core), every index and the summary section.
 pub fn write_options(compression: Compression) -> McapWriteOptions {
     let compression = match compression {
+        #[cfg(feature = "zstd")]
         Compression::Zstd => Some(McapCompression::Zstd),
+        // Refused by `McapFile::create` before it asks for these options.
+        #[cfg(not(feature = "zstd"))]
+        Compression::Zstd => None,
         // The `lz4` feature of the `mcap` crate (Cargo.toml), which `tactus plot` also reads with.
         Compression::Lz4 => Some(McapCompression::Lz4),
         Compression::None => None,
     };
-    McapWriteOptions::new()
-        .compression(compression)
-        .compression_level(1)
-        .compression_threads(0)
+    let options = McapWriteOptions::new().compression(compression).compression_level(1);
+    // zstd's own worker threads (only zstd has them) would compete with the control loop.
+    #[cfg(feature = "zstd")]
+    let options = options.compression_threads(0);
+    options
         .use_chunks(true)
         .chunk_size(Some(CHUNK_BYTES))
         .emit_statistics(true)
@@ -84,6 +90,9 @@ impl McapFile {
         overwrite: crate::io::Overwrite,
         compression: Compression,
     ) -> Result<McapFile, LogError> {
+        if compression == Compression::Zstd && !cfg!(feature = "zstd") {
+            return Err(LogError::NoZstd);
+        }
         let output = |source| LogError::Output {
             path: path.to_path_buf(),
             source,

@@ -68,6 +68,11 @@ pub enum LogError {
     Plan(#[from] serde_json::Error),
     #[error("the log writer thread failed; the log is incomplete")]
     Writer,
+    #[error(
+        "--log-compression zstd needs a tactus built with zstd (`cargo build --release --features zstd`); \
+         lz4 is in every build (`--log-compression lz4`, 2.2 times smaller than none)"
+    )]
+    NoZstd,
 }
 
 /// CPU time the calling thread has used so far, s (`None` where the OS cannot tell). With

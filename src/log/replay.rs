@@ -37,6 +37,12 @@ pub enum ReplayError {
     NotMcap { path: PathBuf },
     #[error("`{}` is truncated or damaged: {source}", path.display())]
     Mcap { path: PathBuf, source: ::mcap::McapError },
+    #[error(
+        "`{}` has {compression}-compressed chunks, which this tactus cannot read{hint}",
+        path.display(),
+        hint = if compression == "zstd" { " (rebuild it with `cargo build --release --features zstd`)" } else { "" }
+    )]
+    Compression { path: PathBuf, compression: String },
     #[error("`{}` has no tactus channels (no `/plan` message): is it a `tactus run --log` file?", path.display())]
     NotTactus { path: PathBuf },
     #[error("`{}`: the `/plan` message is not a plan: {source}", path.display())]
@@ -327,10 +333,7 @@ const MAX_RECORD_BYTES: usize = 64 << 20;
 /// order (from the chunk indexes; a file without them in file order), so a writer that
 /// interleaves topics, or a plan logged at the same time as the first event, reads the same.
 pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Replay, ReplayError> {
-    let mcap_error = |source| ReplayError::Mcap {
-        path: path.to_path_buf(),
-        source,
-    };
+    let mcap_error = |source| mcap_error(path, source);
     if !bytes.starts_with(::mcap::MAGIC) {
         return Err(ReplayError::NotMcap {
             path: path.to_path_buf(),
@@ -398,6 +401,21 @@ enum Stop {
     Replay(ReplayError),
 }
 
+/// What the `mcap` reader's error means for `path`: a compression this build leaves out
+/// (zstd without the `zstd` feature) is not damage, and says how to read the file.
+fn mcap_error(path: &Path, source: ::mcap::McapError) -> ReplayError {
+    match source {
+        ::mcap::McapError::UnsupportedCompression(compression) => ReplayError::Compression {
+            path: path.to_path_buf(),
+            compression,
+        },
+        source => ReplayError::Mcap {
+            path: path.to_path_buf(),
+            source,
+        },
+    }
+}
+
 impl From<ReplayError> for Stop {
     fn from(e: ReplayError) -> Self {
         Stop::Replay(e)
@@ -407,10 +425,7 @@ impl From<ReplayError> for Stop {
 impl Stop {
     fn into_replay(self, path: &Path) -> ReplayError {
         match self {
-            Stop::Mcap(source) => ReplayError::Mcap {
-                path: path.to_path_buf(),
-                source,
-            },
+            Stop::Mcap(source) => mcap_error(path, source),
             Stop::Replay(e) => e,
         }
     }

@@ -225,7 +225,11 @@ fn every_compression_holds_the_same_messages() {
         "uncompressed chunks by default"
     );
     let expected = messages(&default);
-    for (how, name) in [("zstd", "zstd"), ("lz4", "lz4"), ("none", "")] {
+    let mut compressions = vec![("lz4", "lz4"), ("none", "")];
+    if cfg!(feature = "zstd") {
+        compressions.push(("zstd", "zstd"));
+    }
+    for (how, name) in compressions {
         let (_, bytes) = logged_run_with(WIPE, &format!("compression-{how}"), &["--log-compression", how]);
         let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
         assert!(
@@ -245,6 +249,69 @@ fn every_compression_holds_the_same_messages() {
         let replay = tactus::log::replay::from_bytes(Path::new(how), &bytes).expect("the plot reader reads it");
         assert!(!replay.steps.is_empty(), "{how}: the wipe's steps");
     }
+}
+
+/// Without the `zstd` feature (the default build) `--log-compression zstd` is refused as a
+/// usage error before any file is made, and says how to get it; with the feature it is the
+/// compression above.
+#[cfg(not(feature = "zstd"))]
+#[test]
+fn zstd_is_refused_without_the_feature() {
+    let path = scratch("no-zstd");
+    let out = tactus(&[
+        "run",
+        WIPE,
+        "--log",
+        path.to_str().unwrap(),
+        "--log-compression",
+        "zstd",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--features zstd") && stderr.contains("--log-compression lz4"),
+        "{stderr}"
+    );
+    assert!(!path.exists(), "no log file is made");
+}
+
+/// A chunk compressed in a way this build cannot decompress is named as such by
+/// `tactus plot`, not called damage: an lz4 log whose chunks claim `xz4`, the same length,
+/// stands in for a zstd log read without the `zstd` feature.
+#[test]
+fn an_unknown_compression_is_named_by_the_reader() {
+    let (_, bytes) = logged_run_with(WIPE, "xz4", &["--log-compression", "lz4"]);
+    let (from, to) = (b"\x03\x00\x00\x00lz4", b"\x03\x00\x00\x00xz4");
+    let mut crafted = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    let mut replaced = 0;
+    while i < bytes.len() {
+        if bytes[i..].starts_with(from) {
+            crafted.extend_from_slice(to);
+            i += from.len();
+            replaced += 1;
+        } else {
+            crafted.push(bytes[i]);
+            i += 1;
+        }
+    }
+    assert!(replaced >= 2, "the chunks and their indexes name lz4");
+    let err = tactus::log::replay::from_bytes(Path::new("x.mcap"), &crafted).expect_err("xz4 is unknown");
+    let message = err.to_string();
+    assert!(
+        message.contains("`x.mcap` has xz4-compressed chunks, which this tactus cannot read"),
+        "{message}"
+    );
+    let path = scratch("xz4-plot");
+    std::fs::write(&path, &crafted).unwrap();
+    let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("log-test-{}-xz4", std::process::id()));
+    let out = tactus(&["plot", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("xz4-compressed chunks"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let _ = std::fs::remove_file(&path);
+    let _ = std::fs::remove_dir_all(&out_dir);
 }
 
 #[test]

@@ -678,7 +678,7 @@ fn a_log_that_restarts_a_step_thousands_of_times_plots_in_bounded_memory() {
         w.finish().unwrap();
     }
     // 25,000 more messages than the run's log (its bytes say little: the run's log is
-    // uncompressed by default, the crafted one zstd-compressed by mcap's writer).
+    // uncompressed by default, the crafted one written with mcap's default options).
     let count = |b: &[u8]| mcap::MessageStream::new(b).unwrap().count();
     let crafted_bytes = std::fs::read(&crafted).unwrap();
     assert_eq!(count(&crafted_bytes), count(&bytes) + 25_000);
