@@ -218,84 +218,54 @@ fn errors_never_end_the_session() {
 /// and returns the prompt. Skips when tmux is not installed.
 #[test]
 fn a_real_terminal_under_tmux() {
-    if Command::new("tmux").arg("-V").output().is_err() {
-        eprintln!("skipped: tmux is not installed");
-        return;
-    }
     let dir = scratch("tmux");
-    let name = format!("tactus-repl-{}", std::process::id());
-    let tmux = |args: &[&str]| {
-        Command::new("tmux")
-            .args(["-L", &name])
-            .args(args)
-            .output()
-            .expect("tmux")
-    };
     let command = format!(
         "TACTUS_HISTORY={} {} repl --realtime",
         dir.join("history").display(),
         env!("CARGO_BIN_EXE_tactus")
     );
-    let started = tmux(&["new-session", "-d", "-x", "160", "-y", "50", "-s", "t", &command]);
-    assert!(started.status.success(), "{}", String::from_utf8_lossy(&started.stderr));
-    let screen = || String::from_utf8_lossy(&tmux(&["capture-pane", "-p", "-t", "t"]).stdout).into_owned();
-    let wait_for = |what: &str, count: usize| {
-        for _ in 0..600 {
-            if screen().matches(what).count() >= count {
-                return;
-            }
-            std::thread::sleep(std::time::Duration::from_millis(100));
-        }
-        let s = screen();
-        tmux(&["kill-server"]);
-        panic!("`{what}` (×{count}) never appeared:\n{s}");
+    let Some(t) = common::tmux::Tmux::start("tactus-repl", 160, 50, &command) else {
+        return;
     };
-    let keys = |k: &[&str]| {
-        tmux(&[&["send-keys", "-t", "t"][..], k].concat());
-    };
-    wait_for("tactus>", 1);
+    t.wait_for("tactus>", 1);
     // Completion: `wh` + Tab completes to `where`.
-    keys(&["wh", "Tab"]);
-    wait_for("tactus> where", 1);
-    keys(&["Enter"]);
-    wait_for("simulated", 1);
+    t.keys(&["wh", "Tab"]);
+    t.wait_for("tactus> where", 1);
+    t.keys(&["Enter"]);
+    t.wait_for("simulated", 1);
     // History: Up brings `where` back.
-    keys(&["Up"]);
-    wait_for("tactus> where", 2);
-    keys(&["Enter"]);
-    wait_for("simulated", 2);
+    t.keys(&["Up"]);
+    t.wait_for("tactus> where", 2);
+    t.keys(&["Enter"]);
+    t.wait_for("simulated", 2);
     // Names complete too: `ho` + Tab is the pose `home`.
-    keys(&["move to ho", "Tab"]);
-    wait_for("tactus> move to home", 1);
-    keys(&["Enter"]);
+    t.keys(&["move to ho", "Tab"]);
+    t.wait_for("tactus> move to home", 1);
+    t.keys(&["Enter"]);
     // (Lines typed while a command runs are dropped when the editor takes the terminal
     // back, so each waits for the step before.)
-    wait_for("line  26 move", 1);
-    keys(&["move linear to start speed 0.25 m/s", "Enter"]);
-    wait_for("line  27 move linear", 1);
-    keys(&[
+    t.wait_for("line  26 move", 1);
+    t.line("move linear to start speed 0.25 m/s", "line  27 move linear", 1);
+    t.line(
         "contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }",
-        "Enter",
-    ]);
-    wait_for("guard fired", 1);
-    keys(&[
+        "guard fired",
+        1,
+    );
+    t.keys(&[
         "wipe in board { force z 10 N; path line to (0, 0.3, 0) m; speed 0.02 m/s }",
         "Enter",
     ]);
     std::thread::sleep(std::time::Duration::from_secs(2));
-    keys(&["C-c"]);
-    wait_for("interrupted: the arm is at rest", 1);
-    keys(&["where", "Enter"]);
-    wait_for("simulated", 3);
+    t.keys(&["C-c"]);
+    t.wait_for("interrupted: the arm is at rest", 1);
+    t.line("where", "simulated", 3);
     // Between commands the arm stays simulated on a terminal: a second later, `where`
     // shows more simulated time.
     std::thread::sleep(std::time::Duration::from_secs(1));
-    keys(&["where", "Enter"]);
-    wait_for("simulated", 4);
-    let s = screen();
-    keys(&["quit", "Enter"]);
-    std::thread::sleep(std::time::Duration::from_millis(300));
-    tmux(&["kill-server"]);
+    t.line("where", "simulated", 4);
+    let s = t.screen();
+    t.quit();
+    drop(t);
     assert!(s.contains("STOPPED"), "{s}");
     let times: Vec<f64> = s
         .lines()

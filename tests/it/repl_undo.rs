@@ -172,65 +172,34 @@ fn undo_keeps_a_bounded_number_of_snapshots() {
 #[test]
 fn teach_undo_twice_next_save_in_a_real_terminal() {
     use std::process::Command;
-    if Command::new("tmux").arg("-V").output().is_err() {
-        eprintln!("skipped: tmux is not installed");
-        return;
-    }
     let dir = scratch("tmux");
-    let name = format!("tactus-undo-{}", std::process::id());
-    let tmux = |args: &[&str]| {
-        Command::new("tmux")
-            .args(["-L", &name])
-            .args(args)
-            .output()
-            .expect("tmux")
-    };
     let command = format!(
         "cd {} && TACTUS_HISTORY={} {} repl",
         dir.display(),
         dir.join("history").display(),
         env!("CARGO_BIN_EXE_tactus")
     );
-    let started = tmux(&["new-session", "-d", "-x", "200", "-y", "60", "-s", "t", &command]);
-    assert!(started.status.success(), "{}", String::from_utf8_lossy(&started.stderr));
-    let screen = || {
-        let s = tmux(&["capture-pane", "-p", "-S", "-", "-t", "t"]).stdout;
-        String::from_utf8_lossy(&s).into_owned()
+    let Some(t) = crate::common::tmux::Tmux::start("tactus-undo", 200, 60, &command) else {
+        return;
     };
-    let wait_for = |what: &str, count: usize| {
-        for _ in 0..600 {
-            if screen().matches(what).count() >= count {
-                return;
-            }
-            std::thread::sleep(std::time::Duration::from_millis(100));
-        }
-        let s = screen();
-        tmux(&["kill-server"]);
-        panic!("`{what}` (×{count}) never appeared:\n{s}");
-    };
-    let line = |text: &str, then: &str, count: usize| {
-        tmux(&["send-keys", "-t", "t", text, "Enter"]);
-        wait_for(then, count);
-    };
-    wait_for("tactus>", 1);
-    line("jog J1 +10 deg", " done", 1);
-    line("teach p1", "taught: p1", 1);
-    line("jog J2 +5 deg", " done", 2);
-    line("teach p2", "taught: p2", 1);
-    line("move to home", " done", 3);
-    line("move to p1", " done", 4);
-    line("undo", "undone: move to p1", 1);
-    line("undo", "undone: move to home", 1);
-    line("next", "nothing to run", 1);
-    line("where", "simulated", 1);
-    line("save taught.tact", "saved `taught.tact`", 1);
-    line("load taught.tact", "loaded `taught.tact`", 1);
-    line("next", " done", 5);
-    line("next", " done", 6);
-    let s = screen();
-    tmux(&["send-keys", "-t", "t", "quit", "Enter"]);
-    std::thread::sleep(std::time::Duration::from_millis(300));
-    tmux(&["kill-server"]);
+    t.wait_for("tactus>", 1);
+    t.line("jog J1 +10 deg", " done", 1);
+    t.line("teach p1", "taught: p1", 1);
+    t.line("jog J2 +5 deg", " done", 2);
+    t.line("teach p2", "taught: p2", 1);
+    t.line("move to home", " done", 3);
+    t.line("move to p1", " done", 4);
+    t.line("undo", "undone: move to p1", 1);
+    t.line("undo", "undone: move to home", 1);
+    t.line("next", "nothing to run", 1);
+    t.line("where", "simulated", 1);
+    t.line("save taught.tact", "saved `taught.tact`", 1);
+    t.line("load taught.tact", "loaded `taught.tact`", 1);
+    t.line("next", " done", 5);
+    t.line("next", " done", 6);
+    let s = t.screen();
+    t.quit();
+    drop(t);
     assert_eq!(s.matches("the arm is back where it was before it").count(), 2, "{s}");
     assert!(s.contains("it checks clean"), "{s}");
     assert!(!s.contains("error"), "{s}");

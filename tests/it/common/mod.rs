@@ -5,6 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
+pub mod tmux;
+
 /// A bundled program (`programs/NAME.tact`) compiled from disk; panics on any error.
 pub fn program_plan(name: &str) -> tactus::plan::Plan {
     let rel = format!("programs/{name}.tact");
