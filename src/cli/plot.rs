@@ -9,7 +9,8 @@ use std::path::PathBuf;
 #[derive(Args, Debug)]
 #[command(
     after_help = "Exit status: 0 when the figures were written, 2 when the log cannot be read \
-(not MCAP, truncated, not a tactus log) or the folder cannot be written."
+(not MCAP, damaged, not a tactus log) or the folder cannot be written. A log that ends early \
+(a killed run) is drawn up to its last complete chunk, with a note."
 )]
 pub struct PlotArgs {
     /// The MCAP log (`tactus run --log OUT.mcap`).
@@ -33,6 +34,13 @@ pub fn run(args: &PlotArgs) -> u8 {
             return EXIT_USAGE;
         }
     };
+    if let Some(t) = replay.ends_early {
+        tell!(
+            "note: `{}` ends early, without its summary section (was its run killed?): drawn from its \
+             complete chunks, up to t = {t:.3} s",
+            args.log.display()
+        );
+    }
     let overwrite = super::overwrite(args.force);
     let plot = crate::log::plot::prepare_dir(&args.out)
         .and_then(|()| crate::log::plot::write_replay(&args.out, &replay, overwrite));

@@ -24,6 +24,10 @@ pub struct Replay {
     pub plan: Plan,
     /// Each hybrid step that ran, in execution order, with what its header says.
     pub steps: Vec<(StepSeries, StepInfo)>,
+    /// `Some` when the file ends early, without its summary section (a run killed before
+    /// it closed its log, or a copy cut short): the log time, s, of the last message read
+    /// from its complete chunks, which is all it was read up to.
+    pub ends_early: Option<f64>,
 }
 
 #[derive(Debug, Error)]
@@ -43,6 +47,12 @@ pub enum ReplayError {
         hint = if compression == "zstd" { " (rebuild it with `cargo build --release --features zstd`)" } else { "" }
     )]
     Compression { path: PathBuf, compression: String },
+    #[error(
+        "`{}` ends early, before its first complete chunk (was its run killed at the start, or the copy cut short?): \
+         there is nothing to draw",
+        path.display()
+    )]
+    EndsBeforeItsFirstChunk { path: PathBuf },
     #[error("`{}` has no tactus channels (no `/plan` message): is it a `tactus run --log` file?", path.display())]
     NotTactus { path: PathBuf },
     #[error("`{}`: the `/plan` message is not a plan: {source}", path.display())]
@@ -339,8 +349,16 @@ pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Replay, ReplayError> {
             path: path.to_path_buf(),
         });
     }
-    // A complete file ends with its summary section and magic; a truncated one does not.
-    let summary = ::mcap::Summary::read(bytes).map_err(mcap_error)?;
+    // A complete file ends with its summary section and magic. One that does not was cut
+    // short (a killed run): its complete chunks are read in file order up to the first
+    // record that is not whole, so that what the run logged before it died is still drawn.
+    let truncated = !bytes.ends_with(::mcap::MAGIC) || bytes.len() < 2 * ::mcap::MAGIC.len();
+    let summary = if truncated {
+        None
+    } else {
+        ::mcap::Summary::read(bytes).map_err(mcap_error)?
+    };
+    let mut last_time = None;
     let mut reader = Reader {
         path,
         plan: None,
@@ -370,12 +388,28 @@ pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Replay, ReplayError> {
         }
         None => {
             for pass in [true, false] {
-                for message in ::mcap::MessageStream::new(bytes).map_err(mcap_error)? {
-                    let m = message.map_err(mcap_error)?;
+                let options = if truncated {
+                    ::mcap::read::Options::IgnoreEndMagic.into()
+                } else {
+                    Default::default()
+                };
+                for message in ::mcap::MessageStream::new_with_options(bytes, options).map_err(mcap_error)? {
+                    let m = match message {
+                        Ok(m) => m,
+                        // The end of what a cut-short file holds whole.
+                        Err(_) if truncated => break,
+                        Err(e) => return Err(mcap_error(e)),
+                    };
+                    last_time = Some(m.log_time);
                     let is_plan = m.channel.topic == "/plan";
                     if pass == is_plan && !(pass && reader.plan.is_some()) {
                         reader.message(&m.channel.topic, m.log_time, &m.data)?;
                     }
+                }
+                if pass && truncated && reader.plan.is_none() {
+                    return Err(ReplayError::EndsBeforeItsFirstChunk {
+                        path: path.to_path_buf(),
+                    });
                 }
                 if pass {
                     reader.plan()?;
@@ -389,6 +423,7 @@ pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Replay, ReplayError> {
     Ok(Replay {
         plan,
         steps: reader.steps,
+        ends_early: truncated.then(|| last_time.map_or(0.0, |t| t as f64 * 1e-9)),
     })
 }
 

@@ -198,11 +198,17 @@ fn a_file_that_is_not_a_tactus_log_is_refused() {
 
     let (log, _) = logged_run();
     let bytes = std::fs::read(log).unwrap();
-    for cut in [bytes.len() / 2, bytes.len() - 20, 12] {
-        let truncated = scratch("truncated.mcap");
-        std::fs::write(&truncated, &bytes[..cut]).unwrap();
-        refused(&truncated, "is truncated or damaged");
-    }
+    // Cut before the first chunk is whole: nothing to draw.
+    let truncated = scratch("truncated.mcap");
+    std::fs::write(&truncated, &bytes[..12]).unwrap();
+    refused(&truncated, "ends early, before its first complete chunk");
+    // Damaged inside, its summary whole: an error, not a guess.
+    let mut damaged = bytes.clone();
+    let middle = bytes.len() / 2;
+    damaged[middle..middle + 4096].fill(0xff);
+    let damaged_path = scratch("damaged.mcap");
+    std::fs::write(&damaged_path, &damaged).unwrap();
+    refused(&damaged_path, "is truncated or damaged");
 
     // A well-formed MCAP file without tactus's channels.
     let other = scratch("other.mcap");
@@ -220,6 +226,49 @@ fn a_file_that_is_not_a_tactus_log_is_refused() {
     }
     refused(&other, "has no tactus channels");
     refused(&scratch("missing.mcap"), "cannot read");
+}
+
+/// A log cut short (a killed run, a copy cut off) is drawn from its complete chunks, with a
+/// note that says so and how far it goes; cut after its last chunk, it draws what the whole
+/// file draws.
+#[test]
+fn a_log_cut_short_is_drawn_up_to_its_last_complete_chunk() {
+    let (log, _) = logged_run();
+    let bytes = std::fs::read(log).unwrap();
+    let draw = |name: &str, cut: usize| {
+        let path = scratch(&format!("{name}.mcap"));
+        std::fs::write(&path, &bytes[..cut]).unwrap();
+        let out_dir = scratch(&format!("{name}-plots"));
+        let _ = std::fs::remove_dir_all(&out_dir);
+        let out = tactus(&["plot", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(0), "{name}: {stderr}");
+        let mut pngs: Vec<Vec<u8>> = std::fs::read_dir(&out_dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "png"))
+            .map(|p| std::fs::read(p).unwrap())
+            .collect();
+        pngs.sort();
+        (stderr, pngs)
+    };
+    let (whole_err, whole) = draw("whole", bytes.len());
+    assert!(!whole_err.contains("ends early"), "{whole_err}");
+    let (tail_err, tail) = draw("tail-cut", bytes.len() - 20);
+    assert!(
+        tail_err.contains("ends early, without its summary section"),
+        "{tail_err}"
+    );
+    assert_eq!(tail, whole, "every chunk is whole: the same figures");
+    let (half_err, half) = draw("half", bytes.len() / 2);
+    let t: f64 = half_err
+        .split("up to t = ")
+        .nth(1)
+        .and_then(|r| r.split(" s").next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("the note says how far: {half_err}"));
+    assert!(t > 0.5, "half the file is more than half a second of the run: {t}");
+    assert!(!half.is_empty(), "the wipe's figure, as far as the file goes");
 }
 
 // ---- docs/foxglove-layout.json against the log ---------------------------------------
