@@ -229,6 +229,8 @@ codes! {
     E101 => "a direct edge path on a curved or closed edge",
     E102 => "`trim` and `edge` both given in a direct edge path",
     E103 => "a direct edge path without a positive `force z` (along the bisector)",
+    // the collision mesh of a mesh workpiece (docs/meshes.md §6)
+    E104 => "a collision tolerance out of range",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

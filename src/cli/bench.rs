@@ -40,6 +40,10 @@ pub enum Bench {
         /// mesh), dome, slab-2mm, dome-2mm (a 2 mm prediction distance for the mesh).
         #[arg(long, value_delimiter = ',')]
         parts: Option<Vec<String>>,
+        /// The mesh scenes' collision tolerance, µm (the workpiece clause `collision
+        /// tolerance`; 0 keeps the curved facets as loaded; default 10).
+        #[arg(long, value_parser = tolerance_um)]
+        tolerance: Option<f64>,
     },
     /// Load and validate a binary STL of a large part made on the fly (in a temporary
     /// folder, removed after), and find its feature edges: median seconds.
@@ -96,11 +100,20 @@ pub fn run(b: Bench) -> u8 {
                 }
             }
         }
-        Bench::Sim { runs, triangles, parts } => {
+        Bench::Sim {
+            runs,
+            triangles,
+            parts,
+            tolerance,
+        } => {
             if parts.is_none() {
                 sim_bench(runs.max(1));
             }
-            report(super::mesh_bench::sim_mesh_bench(triangles, parts.as_deref()))
+            report(super::mesh_bench::sim_mesh_bench(
+                triangles,
+                parts.as_deref(),
+                tolerance,
+            ))
         }
         Bench::Mesh { triangles, runs } => report(super::mesh_bench::mesh_bench(triangles, runs.max(1))),
         Bench::Policies(args) => super::policies::run(&args),
@@ -112,6 +125,15 @@ pub fn run(b: Bench) -> u8 {
 }
 
 /// A triangle count a generated part may have (the checker's limit is 2,000,000).
+/// A collision tolerance in µm, within the workpiece clause's range.
+fn tolerance_um(s: &str) -> Result<f64, String> {
+    let max = crate::geometry::MAX_COLLISION_TOLERANCE * 1e6;
+    match s.trim_end_matches("um").trim().parse::<f64>() {
+        Ok(t) if (0.0..=max).contains(&t) => Ok(t),
+        _ => Err(format!("a tolerance from 0 to {max} µm")),
+    }
+}
+
 fn triangles(s: &str) -> Result<usize, String> {
     match s.trim().replace('_', "").parse::<usize>() {
         Ok(n) if (1_000..=crate::geometry::MAX_TRIANGLES).contains(&n) => Ok(n),

@@ -246,9 +246,10 @@ const MESH_PREDICTION: f64 = 0.002;
 const PARTS: [&str; 6] = ["box", "loaded", "slab", "dome", "slab-2mm", "dome-2mm"];
 
 /// The wipe on the box and on meshes of its size of about `triangles` triangles (the
-/// scenes of [`PARTS`], or only `parts`): the physics step's median time in and out of
-/// contact (the goal: the mesh's ≤ 1.5× the box's).
-pub fn sim_mesh_bench(triangles: usize, parts: Option<&[String]>) -> Result<(), String> {
+/// scenes of [`PARTS`], or only `parts`), the meshes' collision tolerance `tolerance` µm
+/// (the default when `None`): the physics step's median time in and out of contact (the
+/// goal: the mesh's ≤ 1.5× the box's).
+pub fn sim_mesh_bench(triangles: usize, parts: Option<&[String]>, tolerance: Option<f64>) -> Result<(), String> {
     if let Some(bad) = parts.into_iter().flatten().find(|p| !PARTS.contains(&p.as_str())) {
         return Err(format!("no scene `{bad}`: the scenes are {}", PARTS.join(", ")));
     }
@@ -265,9 +266,11 @@ pub fn sim_mesh_bench(triangles: usize, parts: Option<&[String]>) -> Result<(), 
     let loader = crate::bundled::loader()
         .with_bytes("slab.stl", binary_stl(&slab))
         .with_bytes("dome.stl", binary_stl(&dome));
+    // The workpiece's collision tolerance, µm (the default when not given).
+    let clause = tolerance.map_or(String::new(), |t| format!("; collision tolerance {t} um"));
     let part = |file: &str| {
         compile(
-            &format!("workpiece whiteboard mesh \"{file}\" units m at board {{ friction 0.35 }}"),
+            &format!("workpiece whiteboard mesh \"{file}\" units m at board {{ friction 0.35{clause} }}"),
             &loader,
         )
     };
@@ -277,11 +280,14 @@ pub fn sim_mesh_bench(triangles: usize, parts: Option<&[String]>) -> Result<(), 
         let Some(crate::plan::ShapeSpec::Mesh(m)) = plan.workpieces.first().map(|w| &w.shape) else {
             return String::new();
         };
+        // Built again here to time it (the plan's own was built once, by the check).
         let t = Instant::now();
-        let c = crate::geometry::collision_mesh(&m.mesh);
+        let c = crate::geometry::collision_within(&m.mesh, m.sharp_deg, m.collision_tolerance);
         format!(
-            "{} triangles, built in {:.0} ms",
+            "{} triangles ({} with flat faces merged; {:.1} µm from the mesh), built in {:.0} ms",
             c.mesh.triangles.len(),
+            c.merged_triangles,
+            c.deviation * 1e6,
             t.elapsed().as_secs_f64() * 1e3
         )
     };

@@ -67,6 +67,9 @@ enum Fate {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Merged {
     pub mesh: Mesh,
+    /// Per triangle of `mesh`: whether it re-triangulates a flat region (its corners are the
+    /// region's outline, which `simplify` locks).
+    pub flat: Vec<bool>,
     /// Flat regions re-triangulated, and regions kept as they were.
     pub merged_regions: usize,
     pub kept_regions: usize,
@@ -88,9 +91,11 @@ pub fn collision_mesh(mesh: &Mesh) -> Merged {
         let keep = topo.kept_vertices(mesh, &regions, &fate);
         let mut changed = false;
         let mut out = Vec::new();
+        let mut flat = Vec::new();
         for (r, region) in regions.iter().enumerate() {
             if fate[r] == Fate::Keep {
                 out.extend(region.iter().map(|&t| mesh.triangles[t as usize]));
+                flat.resize(out.len(), false);
                 continue;
             }
             match topo.outline(mesh, region, &keep).and_then(|loops| {
@@ -100,7 +105,10 @@ pub fn collision_mesh(mesh: &Mesh) -> Merged {
                     .then(|| triangulate(mesh, region, &loops, count))
                     .flatten()
             }) {
-                Some(tris) => out.extend(tris),
+                Some(tris) => {
+                    out.extend(tris);
+                    flat.resize(out.len(), true);
+                }
                 None => {
                     fate[r] = Fate::Keep;
                     changed = true;
@@ -111,6 +119,7 @@ pub fn collision_mesh(mesh: &Mesh) -> Merged {
             let merged_regions = fate.iter().filter(|f| **f == Fate::Merge).count();
             return Merged {
                 mesh: compact(mesh, out),
+                flat,
                 merged_regions,
                 kept_regions: fate.len() - merged_regions,
             };

@@ -6,12 +6,12 @@ use super::collision::collision_mesh;
 use super::mesh::{cross, dot, edge_groups, edge_uses, norm, sub, Mesh};
 use super::tests::{binary_stl, cylinder};
 
-fn mesh_of(tris: &[[[f64; 3]; 3]]) -> Mesh {
+pub(super) fn mesh_of(tris: &[[[f64; 3]; 3]]) -> Mesh {
     super::mesh::load(&binary_stl(tris), "part.stl").unwrap().0
 }
 
 /// Every edge has two faces that run it in opposite directions: closed, no T-junction.
-fn closed(mesh: &Mesh) -> bool {
+pub(super) fn closed(mesh: &Mesh) -> bool {
     let uses = edge_uses(mesh);
     let closed = edge_groups(&uses).all(|g| {
         g.len() == 2 && {
@@ -23,7 +23,7 @@ fn closed(mesh: &Mesh) -> bool {
     closed
 }
 
-fn area(mesh: &Mesh) -> f64 {
+pub(super) fn area(mesh: &Mesh) -> f64 {
     (0..mesh.triangles.len())
         .map(|t| {
             let [a, b, c] = mesh.corners(t);
@@ -32,7 +32,7 @@ fn area(mesh: &Mesh) -> f64 {
         .sum()
 }
 
-fn volume(mesh: &Mesh) -> f64 {
+pub(super) fn volume(mesh: &Mesh) -> f64 {
     (0..mesh.triangles.len())
         .map(|t| {
             let [a, b, c] = mesh.corners(t);

@@ -5,6 +5,8 @@
 
 use super::step::{from_pose, ToolSpec, WorkpieceSpec, DEFAULT_COMPLIANCE, MOMENT_DAMPING_INERTIA};
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, OnceLock, Weak};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
@@ -27,7 +29,7 @@ pub enum ShapeSpec {
 
 /// A checked mesh workpiece: the triangles travel in the plan, so nothing after `check`
 /// reads the file (docs/meshes.md).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct MeshShape {
     /// The file as the script wrote it, relative to the script.
     pub file: String,
@@ -37,16 +39,152 @@ pub struct MeshShape {
     pub hash: String,
     /// Dihedral angle above which an edge is a feature edge, degrees.
     pub sharp_deg: f64,
+    /// How far the collision mesh's simplified curved faces may lie from the mesh, m
+    /// (`collision tolerance 10 um`; 0 keeps them as loaded).
+    #[serde(default = "default_collision_tolerance")]
+    pub collision_tolerance: f64,
     /// Smallest and largest corner, m, in the part's frame.
     pub bounds: [[f64; 3]; 2],
-    /// Welded, cleaned, wound outward; m, in the part's frame.
-    pub mesh: crate::geometry::Mesh,
+    /// Welded, cleaned, wound outward; m, in the part's frame. Shared: a clone of the shape
+    /// (the checker takes one per feature reference) does not copy the triangles.
+    #[serde(with = "shared_mesh")]
+    pub mesh: Arc<crate::geometry::Mesh>,
+    /// The feature edges and the collision mesh, each computed once per mesh content and
+    /// shared by every copy of the shape (see [`Derived`]); never serialized.
+    #[serde(skip)]
+    derived: Derived,
+}
+
+fn default_collision_tolerance() -> f64 {
+    crate::geometry::DEFAULT_COLLISION_TOLERANCE
+}
+
+/// Equal when the serialized fields are: the cache is what they determine.
+impl PartialEq for MeshShape {
+    fn eq(&self, o: &Self) -> bool {
+        self.file == o.file
+            && self.units == o.units
+            && self.hash == o.hash
+            && self.sharp_deg == o.sharp_deg
+            && self.collision_tolerance == o.collision_tolerance
+            && self.bounds == o.bounds
+            && self.mesh == o.mesh
+    }
+}
+
+/// A plan's mesh through serde as the mesh itself (serde's `rc` feature is off).
+mod shared_mesh {
+    use crate::geometry::Mesh;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use std::sync::Arc;
+
+    pub fn serialize<S: Serializer>(m: &Arc<Mesh>, s: S) -> Result<S::Ok, S::Error> {
+        m.as_ref().serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Arc<Mesh>, D::Error> {
+        Mesh::deserialize(d).map(Arc::new)
+    }
+}
+
+/// What a mesh workpiece's consumers derive from it, computed on first use and kept: the
+/// feature edges (the checker's edge and face references, the log's drawing) and the
+/// collision mesh (the checker's E076 sweep and the simulator). The checker takes it from a
+/// process-wide table keyed by the mesh's content, its sharp angle and its collision
+/// tolerance, so a REPL session that compiles the script again for every command, and a
+/// `tactus run` that checks and then simulates, build each once; the table holds the
+/// entries weakly, so a dropped plan frees them.
+#[derive(Clone, Default)]
+pub struct Derived(Arc<DerivedParts>);
+
+#[derive(Default)]
+struct DerivedParts {
+    edges: OnceLock<Vec<crate::geometry::FeatureEdge>>,
+    collision: OnceLock<crate::geometry::Collision>,
+    /// How often each was computed (at most once each): for the tests.
+    edge_builds: AtomicUsize,
+    collision_builds: AtomicUsize,
+}
+
+impl std::fmt::Debug for Derived {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Derived")
+    }
+}
+
+/// The content hash, the sharp angle's and the tolerance's bits, and the mesh's size.
+type DerivedKey = (String, u64, u64, usize, usize);
+
+static DERIVED: Mutex<Vec<(DerivedKey, Weak<DerivedParts>)>> = Mutex::new(Vec::new());
+
+impl Derived {
+    fn shared(key: DerivedKey) -> Derived {
+        let mut table = DERIVED.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        table.retain(|(_, w)| w.strong_count() > 0);
+        if let Some(parts) = table.iter().find(|(k, _)| *k == key).and_then(|(_, w)| w.upgrade()) {
+            return Derived(parts);
+        }
+        let parts = Arc::new(DerivedParts::default());
+        table.push((key, Arc::downgrade(&parts)));
+        Derived(parts)
+    }
 }
 
 impl MeshShape {
-    /// The numbered feature edges (m, part frame): the same on every call.
-    pub fn edges(&self) -> Vec<crate::geometry::FeatureEdge> {
-        crate::geometry::feature_edges(&self.mesh, self.sharp_deg)
+    /// A checked mesh (m, part frame) as the plan carries it, sharing what is derived from it
+    /// with every other shape of the same content, sharp angle and tolerance in the process.
+    pub fn new(
+        file: String,
+        units: f64,
+        sharp_deg: f64,
+        collision_tolerance: f64,
+        mesh: crate::geometry::Mesh,
+    ) -> Self {
+        let hash = mesh.content_hash();
+        let (lo, hi) = mesh.bounds();
+        let key = (
+            hash.clone(),
+            sharp_deg.to_bits(),
+            collision_tolerance.to_bits(),
+            mesh.vertices.len(),
+            mesh.triangles.len(),
+        );
+        MeshShape {
+            file,
+            units,
+            hash,
+            sharp_deg,
+            collision_tolerance,
+            bounds: [lo, hi],
+            mesh: Arc::new(mesh),
+            derived: Derived::shared(key),
+        }
+    }
+
+    /// The numbered feature edges (m, part frame): the same on every call, found once.
+    pub fn edges(&self) -> &[crate::geometry::FeatureEdge] {
+        self.derived.0.edges.get_or_init(|| {
+            self.derived.0.edge_builds.fetch_add(1, Ordering::Relaxed);
+            crate::geometry::feature_edges(&self.mesh, self.sharp_deg)
+        })
+    }
+
+    /// The collision mesh (`geometry::collision_within`): flat faces merged, curved ones
+    /// simplified to `collision_tolerance`; built once.
+    pub fn collision(&self) -> &crate::geometry::Collision {
+        self.derived.0.collision.get_or_init(|| {
+            self.derived.0.collision_builds.fetch_add(1, Ordering::Relaxed);
+            crate::geometry::collision_within(&self.mesh, self.sharp_deg, self.collision_tolerance)
+        })
+    }
+
+    /// How many times the feature edges and the collision mesh of this shape's content have
+    /// been computed (each at most once while a shape of it lives).
+    pub fn builds(&self) -> (usize, usize) {
+        (
+            self.derived.0.edge_builds.load(Ordering::Relaxed),
+            self.derived.0.collision_builds.load(Ordering::Relaxed),
+        )
     }
 }
 

@@ -314,17 +314,17 @@ fn face_tilt_stiffness(shape: &ShapeSpec) -> (f64, f64) {
 }
 
 /// A workpiece as a fixed collider at its actual pose; returns it with that pose. A mesh
-/// collides as its collision mesh (flat faces re-triangulated, `geometry::collision`) unless
-/// `merge_flat_regions` is off; the checker's [`super::Clearance`] always builds that one.
+/// collides as its collision mesh (flat faces re-triangulated, curved ones simplified to the
+/// workpiece's collision tolerance: `geometry::collision_within`, built once per mesh and
+/// shared through the plan's `MeshShape`) unless `merge_flat_regions` is off; the checker's
+/// [`super::Clearance`] always uses that one.
 pub(super) fn workpiece_collider(w: &WorkpieceSpec, merge_flat_regions: bool) -> (Collider, Isometry3<f64>) {
     let actual = crate::plan::from_pose(&w.actual);
     if let ShapeSpec::Mesh(m) = &w.shape {
-        let merged;
         let mesh = if merge_flat_regions {
-            merged = crate::geometry::collision_mesh(&m.mesh).mesh;
-            &merged
+            &m.collision().mesh
         } else {
-            &m.mesh
+            &*m.mesh
         };
         return (mesh_collider(mesh, &actual, w.friction), actual);
     }

@@ -201,6 +201,8 @@ pub enum WorkpieceClause {
         cmp: Cmp,
         angle: Quantity,
     },
+    /// `collision tolerance 10 um`: how far a mesh's collision mesh may lie from it.
+    CollisionTolerance(Quantity),
 }
 
 /// `frame NAME at PART.edge(3) rpy (…) deg`.

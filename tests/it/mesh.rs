@@ -268,3 +268,79 @@ fn the_checked_mesh_travels_in_the_plan_and_the_deviation_moves_it() {
     assert!((nominal.translation.vector - actual.translation.vector).norm() > 1.9e-3);
     assert!((nominal.rotation.angle_to(&actual.rotation).to_degrees() - 1.0).abs() < 1e-6);
 }
+
+/// The whiteboard wipe on the bench's dome (R 5 m) as the workpiece `whiteboard`, on a
+/// `nx × ny` grid, with the workpiece clause `extra` (e.g. a collision tolerance).
+fn dome_plan(nx: usize, ny: usize, extra: &str, text_after: &str) -> Plan {
+    let r = tactus::cli::mesh_bench::DOME_RADIUS;
+    let dome =
+        tactus::cli::mesh_bench::curved_slab([0.30, 0.40, 0.02], nx, ny, &|x, y| r - (r * r - x * x - y * y).sqrt());
+    let w = format!("workpiece whiteboard mesh \"dome.stl\" units m at board {{ friction 0.35{extra} }}");
+    let text = BOARD.replace("WORKPIECE", &w) + text_after;
+    let (p, d, src) = compile_with(&text, vec![("dome.stl".into(), binary_stl(&dome))]);
+    p.unwrap_or_else(|| panic!("{}", render_all(&d, &src)))
+}
+
+/// The caching debt of issue 16: a mesh's feature edges and collision mesh are computed once
+/// per mesh content, not once per consumer. Before, `tactus run` built the collision mesh
+/// twice (the checker's E076 `Clearance`, then `World::new`), a REPL command once more for
+/// every recompile, and every feature reference extracted the edges again. Counted by the
+/// shape's own counters (not timed); the dome's grid is unique to this test, so no other
+/// test shares its entry.
+#[test]
+fn a_mesh_is_simplified_and_its_edges_found_once_per_content() {
+    let refs = "frame e1 at whiteboard.edge(1)\nframe e2 at whiteboard.edge(2)\n";
+    let plan = dome_plan(23, 31, "", refs);
+    let ShapeSpec::Mesh(m) = &plan.workpieces[0].shape else {
+        panic!("not a mesh")
+    };
+    let q0 = tactus::runtime::initial_q(&plan, &plan.robot.model);
+    let _world = tactus::sim::World::new(&plan, &q0, tactus::sim::SimConfig::default()).expect("world");
+    let _clearance = tactus::sim::clearance::Clearance::new(&plan.tool, &plan.workpieces);
+    assert_eq!(
+        m.builds(),
+        (1, 1),
+        "(edge extractions, collision meshes) after check and World::new"
+    );
+    // The same script compiled again (what the REPL does for every command) shares them.
+    let again = dome_plan(23, 31, "", refs);
+    let ShapeSpec::Mesh(m2) = &again.workpieces[0].shape else {
+        panic!("not a mesh")
+    };
+    let _world2 = tactus::sim::World::new(&again, &q0, tactus::sim::SimConfig::default()).expect("world");
+    assert_eq!(m2.builds(), (1, 1));
+    assert!(std::ptr::eq(m.collision(), m2.collision()));
+    // Another tolerance is another collision mesh, the same edges' content but its own entry.
+    let other = dome_plan(23, 31, "; collision tolerance 50 um", refs);
+    let ShapeSpec::Mesh(m3) = &other.workpieces[0].shape else {
+        panic!("not a mesh")
+    };
+    assert!(!std::ptr::eq(m3.collision(), m.collision()));
+    assert_eq!(m3.builds().1, 1);
+}
+
+/// The seam test of item 5 on a curved part: the wipe on the dome's collision mesh, its
+/// facets simplified to the default 10 µm, feels what it feels on the facets as loaded
+/// (`collision tolerance 0 um`): the force RMS error within 20 %, and no spike the facets do
+/// not make (largest error at most 1.2 × theirs). Measured: RMS 0.2735 N as loaded, 0.2330 N
+/// simplified (3,106 of 9,886 triangles); largest 1.443 and 1.076 N (fewer seams crossed).
+#[test]
+fn wiping_a_dome_simplified_to_its_tolerance_feels_like_its_facets() {
+    let loaded = dome_plan(60, 80, "; collision tolerance 0 um", "");
+    let simplified = dome_plan(60, 80, "", "");
+    let ShapeSpec::Mesh(m) = &simplified.workpieces[0].shape else {
+        panic!("not a mesh")
+    };
+    let c = m.collision();
+    assert!(
+        c.mesh.triangles.len() * 3 < c.merged_triangles,
+        "{} of {}",
+        c.mesh.triangles.len(),
+        c.merged_triangles
+    );
+    let (rms0, max0) = wipe_errors(&loaded, true);
+    let (rms, max) = wipe_errors(&simplified, true);
+    eprintln!("dome wipe: facets as loaded RMS {rms0:.4} N, max {max0:.4} N; simplified ({} triangles) RMS {rms:.4} N, max {max:.4} N", c.mesh.triangles.len());
+    assert!((rms - rms0).abs() <= 0.2 * rms0, "RMS {rms:.4} vs {rms0:.4} N");
+    assert!(max <= 1.2 * max0, "max {max:.4} vs {max0:.4} N");
+}

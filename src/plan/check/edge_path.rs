@@ -337,7 +337,7 @@ impl Checker<'_> {
             near,
         } = self.feature_pick(f, h.turn.as_ref())?;
         let edges = shape.edges();
-        let e = self.pick_edge(f, &shape, &edges, near)?;
+        let e = self.pick_edge(f, &shape, edges, near)?;
         if straightness(e) > MAX_STRAIGHTNESS {
             let what = if e.closed { "a closed loop" } else { "not straight" };
             return Err(self.error(

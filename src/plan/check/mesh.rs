@@ -25,10 +25,12 @@ impl Checker<'_> {
         file: &Spanned<String>,
         units: Option<&Unit>,
         sharp: Option<(Cmp, &Quantity)>,
+        tolerance: Option<&Quantity>,
         clause: Span,
     ) -> Checked<ShapeSpec> {
         let scale = self.mesh_units(file, units, clause);
         let sharp_deg = self.sharp_threshold(sharp);
+        let tolerance = self.collision_tolerance(tolerance);
         let bytes = self
             .loader
             .read_bytes(&file.node, geometry::MAX_MESH_BYTES)
@@ -55,7 +57,7 @@ impl Checker<'_> {
                     .help("`tactus mesh FILE` reads it the same way"),
             )
         })?;
-        let (scale, sharp_deg) = (scale?, sharp_deg?);
+        let (scale, sharp_deg, tolerance) = (scale?, sharp_deg?, tolerance?);
         for (kind, note) in repairs.notes() {
             let code = match kind {
                 RepairKind::Degenerate => Code::E083,
@@ -86,14 +88,13 @@ impl Checker<'_> {
             }
             return Err(self.error(d));
         }
-        Ok(ShapeSpec::Mesh(Box::new(MeshShape {
-            file: file.node.clone(),
-            units: scale,
-            hash: mesh.content_hash(),
+        Ok(ShapeSpec::Mesh(Box::new(MeshShape::new(
+            file.node.clone(),
+            scale,
             sharp_deg,
-            bounds: [lo, hi],
+            tolerance,
             mesh,
-        })))
+        ))))
     }
 
     /// Metres per unit of the file: `units` is required, STL has none.
@@ -148,6 +149,36 @@ impl Checker<'_> {
             ));
         }
         Ok(a)
+    }
+
+    /// `collision tolerance 10 um`: from 0 (curved faces collide as loaded) to
+    /// [`geometry::MAX_COLLISION_TOLERANCE`] (E104).
+    fn collision_tolerance(&mut self, q: Option<&Quantity>) -> Checked<f64> {
+        let Some(q) = q else {
+            return Ok(geometry::DEFAULT_COLLISION_TOLERANCE);
+        };
+        let t = self.quantity(q, Dimension::Length)?;
+        if !(0.0..=geometry::MAX_COLLISION_TOLERANCE).contains(&t) {
+            return Err(self.error(
+                Diagnostic::error(
+                    Code::E104,
+                    q.span,
+                    format!(
+                        "a collision tolerance of {:.1} µm is out of range",
+                        t * 1e6
+                    ),
+                )
+                .label(format!(
+                    "not between 0 and {:.0} µm",
+                    geometry::MAX_COLLISION_TOLERANCE * 1e6
+                ))
+                .help(format!(
+                    "how far the simulated surface may lie from the mesh; {:.0} µm by default, `0 um` keeps every facet",
+                    geometry::DEFAULT_COLLISION_TOLERANCE * 1e6
+                )),
+            ));
+        }
+        Ok(t)
     }
 
     /// Frames on mesh features, after the workpieces: each is reported where it is wrong
@@ -207,7 +238,7 @@ impl Checker<'_> {
         match r.kind {
             FeatureKind::Edge => {
                 let edges = shape.edges();
-                let e = self.pick_edge(feature, &shape, &edges, near)?;
+                let e = self.pick_edge(feature, &shape, edges, near)?;
                 let local = self.edge_pose(feature, &shape, e)?;
                 Ok(FeaturePlace {
                     world: part * local * turn,

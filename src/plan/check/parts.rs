@@ -27,6 +27,7 @@ struct WorkpieceClauses<'a> {
     friction: Option<Spanned<&'a Quantity>>,
     deviation: Option<Spanned<&'a [Spanned<Deviation>]>>,
     edges: Option<Spanned<(Cmp, &'a Quantity)>>,
+    collision: Option<Spanned<&'a Quantity>>,
 }
 
 impl Checker<'_> {
@@ -202,6 +203,7 @@ impl Checker<'_> {
                 WorkpieceClause::Friction(q) => self.once(&mut c.friction, "friction", q, cl.span),
                 WorkpieceClause::Deviation(list) => self.once(&mut c.deviation, "deviation", list.as_slice(), cl.span),
                 WorkpieceClause::Edges { cmp, angle } => self.once(&mut c.edges, "edges", (*cmp, angle), cl.span),
+                WorkpieceClause::CollisionTolerance(q) => self.once(&mut c.collision, "collision", q, cl.span),
             }
         }
         c
@@ -210,15 +212,26 @@ impl Checker<'_> {
     pub(super) fn workpiece_decl(&mut self, w: &WorkpieceDecl) -> Checked<WorkpieceSpec> {
         let c = self.workpiece_clauses(w);
         let shape = match &w.shape.node {
-            Shape::Mesh { file, units } => {
-                self.mesh_shape(file, units.as_ref(), c.edges.as_ref().map(|e| e.node), w.shape.span)
-            }
+            Shape::Mesh { file, units } => self.mesh_shape(
+                file,
+                units.as_ref(),
+                c.edges.as_ref().map(|e| e.node),
+                c.collision.as_ref().map(|e| e.node),
+                w.shape.span,
+            ),
             s => {
                 if let Some(e) = &c.edges {
                     self.error(
                         Diagnostic::error(Code::E043, e.span, "`edges` belongs to a mesh workpiece")
                             .label("this workpiece is a box, plate or cylinder")
                             .help("its edges are not numbered; declare the part `mesh \"FILE\" units mm`"),
+                    );
+                }
+                if let Some(e) = &c.collision {
+                    self.error(
+                        Diagnostic::error(Code::E043, e.span, "`collision tolerance` belongs to a mesh workpiece")
+                            .label("this workpiece is a box, plate or cylinder")
+                            .help("a box, plate or cylinder collides as its exact shape"),
                     );
                 }
                 self.shape(s).and_then(|shape| {

@@ -193,6 +193,9 @@ impl<'a> Builder<'a> {
                 c.finish()?;
                 WorkpieceClause::Edges { cmp, angle }
             }
+            Rule::workpiece_collision => {
+                WorkpieceClause::CollisionTolerance(self.quantity(self.only(p, Rule::quantity)?)?)
+            }
             _ => return Err(self.unexpected(&p, "a `workpiece_clause`")),
         })
     }

@@ -233,6 +233,7 @@ pub(super) const WORKPIECE_CLAUSES: &[(&str, Rule)] = &[
     ("friction", Rule::workpiece_friction),
     ("deviation", Rule::deviation_clause),
     ("edges", Rule::workpiece_edges),
+    ("collision", Rule::workpiece_collision),
 ];
 pub(super) const CONTACT_CLAUSES: &[(&str, Rule)] = &[
     ("approach", Rule::approach_clause),
