@@ -22,7 +22,8 @@
 //!   non-flat result triangle to the loaded surface), must be within the tolerance, and the
 //!   result must be closed exactly where the input was (each directed edge once, its reverse
 //!   present, the same open border). If not, meshopt is asked again with half the target
-//!   error, up to [`ATTEMPTS`] times; then the curved regions stay as loaded.
+//!   error, up to [`ATTEMPTS`] times; then the curved regions stay as loaded. meshopt works
+//!   on `CHUNK`-sized (50 mm) cubes of the part, twice, to keep its f32 rounding below the bound.
 //! - Deterministic: meshoptimizer is single-threaded and takes the same f32 positions from
 //!   the same f64 ones, and the retries follow the same path: the same mesh and tolerance give
 //!   the same collision mesh, bit for bit.
@@ -34,10 +35,12 @@ use rapier3d_f64::parry::query::PointQuery;
 use rapier3d_f64::parry::shape::TriMesh;
 
 /// The collision mesh's default chordal tolerance, m: how far its simplified curved faces may
-/// lie from the loaded surface. Measured, not guessed (docs/meshes.md §6): on the 100 k dome
-/// and on `programs/grind_casting.tact`, 10 µm moves the wipe's force RMS error by less than
-/// the run-to-run spread of the seams, while the felt (20 kN/m) turns it into at most 0.2 N of
-/// static force error, and it leaves about 15 facets under the bench's eraser on R 5 m.
+/// lie from the loaded surface. Measured (docs/meshes.md §6, docs/performance.md): the wipe's
+/// force RMS error on the 100 k bench dome is 0.332 N on its facets as loaded and 0.320,
+/// 0.188 and 0.245 N at 2, 10 and 50 µm (fewer seams), and `programs/grind_casting.tact` runs
+/// identically at all four, so the force does not pick it; 10 µm is a grinding tolerance,
+/// which the felt turns into at most k δ = 0.2 N of static error on the bench's 20 kN/m
+/// eraser, and it brings the dome's step from 430× to 20× the box's (50 µm: 4×).
 pub const DEFAULT_COLLISION_TOLERANCE: f64 = 10e-6;
 
 /// The largest `collision tolerance` a workpiece may state, m (E104): beyond it a chordal
