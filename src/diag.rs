@@ -231,6 +231,13 @@ codes! {
     E103 => "a direct edge path without a positive `force z` (along the bisector)",
     // the collision mesh of a mesh workpiece (docs/meshes.md §6)
     E104 => "a collision tolerance out of range",
+    // targets against the limits that supervise them
+    E110 => "a force target or force guard the step's force limit would stop",
+    E111 => "a moment target the step's moment limit would stop",
+    E115 => "a force or moment target within the controller's overshoot of its limit",
+    E112 => "a `limit force` above the always-on protective limit, which it cannot raise",
+    E113 => "a moment target the tool's face cannot carry under its normal force",
+    E114 => "an `edge from … to …` point off the edge it follows",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

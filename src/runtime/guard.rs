@@ -41,6 +41,25 @@ pub const SENSOR_DRIFT_LIMIT: f64 = 10.0;
 pub const TIME_BOUND_FACTOR: f64 = 2.0;
 pub const TIME_BOUND_SLACK: f64 = 10.0;
 
+/// The contact-force limit that supervises a step whose own `limit force` is `step_limit`
+/// (`None`: none given), N: a step's limit may lower the always-on one, never raise it.
+/// The checker refuses a force target or guard above it with this same function
+/// (plan/check/supervision.rs), so the two cannot disagree.
+pub fn effective_force_limit(step_limit: Option<f64>) -> f64 {
+    step_limit.map_or(DEFAULT_FORCE_LIMIT, |l| l.min(DEFAULT_FORCE_LIMIT))
+}
+
+/// The contact-force limit the runtime supervises a step with, N: the step's own (a
+/// `contact`'s or a hybrid step's `limit force`, under [`DEFAULT_FORCE_LIMIT`]), the
+/// always-on one for every other command.
+pub fn step_force_limit(kind: &StepKind) -> f64 {
+    effective_force_limit(match kind {
+        StepKind::Contact { limits, .. } => Some(limits.force),
+        StepKind::Hybrid(h) => Some(h.limits.force),
+        _ => None,
+    })
+}
+
 /// The monitors' state across ticks.
 pub(super) struct Guard {
     /// The contact-force limit of the step running now, N.
@@ -74,9 +93,9 @@ impl Guard {
         }
     }
 
-    /// The force limit of a step whose own limit is `step_limit` (`None`: none given).
-    pub fn limit_force(&mut self, step_limit: Option<f64>) {
-        self.force_limit = step_limit.map_or(DEFAULT_FORCE_LIMIT, |l| l.min(DEFAULT_FORCE_LIMIT));
+    /// Supervise the next step with its effective force limit ([`step_force_limit`]).
+    pub fn limit_force(&mut self, kind: &StepKind) {
+        self.force_limit = step_force_limit(kind);
     }
 
     /// Check the sensor before its reading is used: NaN and stale readings.
@@ -430,8 +449,9 @@ mod tests {
             workspace: (Vector3::zeros(), Vector3::zeros()),
         };
         for (step, effective) in [(None, 100.0), (Some(40.0), 40.0), (Some(150.0), 100.0)] {
-            g.limit_force(step);
-            assert_eq!(g.force_limit, effective, "{step:?}");
+            assert_eq!(effective_force_limit(step), effective, "{step:?}");
+            g.limit_force(&StepKind::ZeroSensor);
+            assert_eq!(g.force_limit, DEFAULT_FORCE_LIMIT);
         }
     }
 

@@ -22,7 +22,9 @@ use crate::plant::Plant;
 use crate::robot::dynamics::{JointVector, GRAVITY};
 use crate::robot::RobotModel;
 use crate::sim::{SimConfig, SimError, World};
-pub use guard::{estimate_duration, time_bound, SensorFault, DEFAULT_FORCE_LIMIT};
+pub use guard::{
+    effective_force_limit, estimate_duration, step_force_limit, time_bound, SensorFault, DEFAULT_FORCE_LIMIT,
+};
 pub use motion::PressSample;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6};
 pub use record::{Fanout, Recorder, RunEvent, StepSample, TickRecord};
@@ -321,11 +323,7 @@ impl<'a, P: Plant> Session<'a, P> {
         self.ctrl.reset();
         self.ctrl.gains = self.gains;
         self.ctrl.set_policy(self.policy);
-        self.guard.limit_force(match &step.kind {
-            StepKind::Contact { limits, .. } => Some(limits.force),
-            StepKind::Hybrid(h) => Some(h.limits.force),
-            _ => None,
-        });
+        self.guard.limit_force(&step.kind);
         let done = |r: Result<StepOutcome, StopReason>| (r.unwrap_or_else(StepOutcome::Stopped), None);
         match &step.kind {
             StepKind::MoveJoint {

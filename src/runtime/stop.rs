@@ -13,9 +13,13 @@ pub enum StopReason {
     /// The contact force exceeded the step's `limit force` (or the always-on default).
     /// `axis`: the task-frame axis that carried most of it (`x`, `y`, `z`), so that a stop
     /// from an oscillation says which axis oscillated.
-    #[error("force limit {:.0} N exceeded ({:.1} N, mostly along {axis})", Num(*.limit), Num(*.measured))]
+    /// The limits print as the script wrote them (shortest text, `0.05 Nm`), never rounded
+    /// to a value the script did not say. `axis` for a moment: the task-frame axis that
+    /// carried most of it, which need not be a commanded one (a box face resting on one of
+    /// its edges on a tilted part presses a moment about the other axis).
+    #[error("force limit {} N exceeded ({:.1} N, mostly along {axis})", as_written(*.limit), Num(*.measured))]
     ForceLimit { limit: f64, measured: f64, axis: char },
-    #[error("moment limit {:.1} Nm exceeded ({:.2} Nm, mostly about {axis})", Num(*.limit), Num(*.measured))]
+    #[error("moment limit {} Nm exceeded ({:.2} Nm, mostly about {axis})", as_written(*.limit), Num(*.measured))]
     MomentLimit { limit: f64, measured: f64, axis: char },
     /// Angles in rad; shown in degrees.
     /// `axis`: the task-frame axis the face tipped about.
@@ -105,6 +109,13 @@ pub fn dominant_axis(v: &nalgebra::Vector3<f64>) -> char {
     let size = |x: f64| if x.is_finite() { x.abs() } else { f64::INFINITY };
     let i = (0..3).max_by(|&a, &b| size(v[a]).total_cmp(&size(v[b]))).unwrap_or(0);
     ['x', 'y', 'z'][i]
+}
+
+/// A limit as the script wrote it: six significant digits, then the shortest text (`0.05`,
+/// `40`, `12.5`), so a unit's conversion (`0.1 kN`) prints no float noise and a small limit
+/// is not rounded to one the script did not give (`0.05 Nm` was printed `0.1 Nm`).
+pub fn as_written(v: f64) -> Num {
+    Num(format!("{v:.5e}").parse().unwrap_or(v))
 }
 
 /// A protective stop: the reason, when, and in which step of the script.

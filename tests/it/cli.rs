@@ -124,14 +124,13 @@ fn whiteboard_variant(name: &str, edit: impl Fn(&str) -> String) -> std::path::P
 
 #[test]
 fn a_tripped_force_limit_exits_3_with_an_e060_naming_the_line() {
-    // A 9 N limit under a 10 N target: the supervision must stop the arm during the wipe.
-    let path = whiteboard_variant("force", |t| {
-        t.replace("limit force 40 N, tilt 5 deg", "limit force 9 N, tilt 5 deg")
-    });
-    let out = tactus(&["run", path.to_str().expect("path")]);
+    // A force spike of 60 N at t = 5 s, in the wipe, over its 40 N limit: the supervision
+    // must stop the arm. (A limit under the target is refused at check time, E110.)
+    let path = whiteboard_variant("force", |t| t.to_string());
+    let out = tactus(&["run", path.to_str().expect("path"), "--inject", "spike=60@5.0"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{stderr}");
-    assert!(stderr.contains("error[E060]: force limit 9 N exceeded ("), "{stderr}");
+    assert!(stderr.contains("error[E060]: force limit 40 N exceeded ("), "{stderr}");
     assert!(stderr.contains("x.tact:56:1"), "{stderr}");
     assert!(stderr.contains("protective stop during this `wipe`"), "{stderr}");
     // The script has no error: the closing line says the run stopped (issue 17.7).

@@ -242,3 +242,25 @@ fn the_default_trim_keeps_the_force_steady_at_the_ends() {
     assert!(max < 0.5 * whole_max, "peak {max:.3} N trimmed, {whole_max:.3} N whole");
     assert!(rms < whole_rms, "RMS {rms:.3} N trimmed, {whole_rms:.3} N whole");
 }
+
+/// An `edge from … to …` point past the edge's ends or beside it sends the feed off the
+/// part: refused at the point (E114), not found by a contact-loss stop. Edge 3 is 76 mm long.
+#[test]
+fn an_edge_point_off_the_edge_is_refused_at_the_point() {
+    for (points, at) in [
+        ("(-5, 0, 0) mm to (70, 0, 0) mm", "(-5, 0, 0) mm"),
+        ("(5, 0, 0) mm to (120, 0, 0) mm", "(120, 0, 0) mm"),
+        ("(5, 3, 0) mm to (70, 3, 0) mm", "(5, 3, 0) mm"),
+    ] {
+        assert_eq!(
+            errors(&format!(
+                "follow edge housing.edge(3) {{\n    {FEED}\n    edge from {points}\n}}"
+            )),
+            [(Code::E114, at.to_string())],
+            "{points}"
+        );
+    }
+    plan_of(&format!(
+        "follow edge housing.edge(3) {{\n    {FEED}\n    edge from (70, 0, 0) mm to (5, 0.5, 0) mm\n}}"
+    ));
+}

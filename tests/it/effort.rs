@@ -115,24 +115,29 @@ fn a_violent_joint_move_is_refused_with_an_acceleration_that_runs() {
     assert_eq!(runs_to_the_end(&fixed), 0, "clipped with the suggested acceleration");
 }
 
-/// A hybrid step's torque includes what it presses with (`Jᵀ F`): a `hold` whose twisting
-/// moment target is 19.5 N·m needs `joint6`'s 20 N·m (beyond its 95 %) and is refused, with
-/// no speed to lower; at 5 N·m it checks clean. On main both checked clean.
+/// A `hold` that twists with 19.5 N·m (which would need `joint6`'s whole 20 N·m, E054) is
+/// refused before its torques are estimated, for the reasons the run would meet first: the
+/// moment is over the step's 10 N·m moment limit (E111), and under a raised limit no
+/// eraser pressed at 10 N can twist with it: friction holds at most µ F × its half-diagonal,
+/// 0.35 · 10 N · 65 mm / 1.1 = 0.21 N·m (E113). A 0.1 N·m twist checks clean.
 #[test]
 fn a_hold_that_twists_with_the_wrists_whole_torque_is_refused() {
-    let hold = |moment: f64| {
+    let hold = |moment: f64, limit: &str| {
         common::whiteboard_prelude("twist")
             + &format!(
                 "contact in board {{ approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }}\n\
-                 hold in board {{ force z 10 N; moment x 0 Nm, y 0 Nm, z {moment} Nm; for 1 s }}\n"
+                 hold in board {{ force z 10 N; moment x 0 Nm, y 0 Nm, z {moment} Nm; for 1 s{limit} }}\n"
             )
     };
-    let (d, shown) = effort_error(&hold(19.5));
-    assert!(d.message.contains("joint6"), "{shown}");
-    assert!(d.label.contains("press with the step's force"), "{shown}");
-    assert!(d.help.as_deref().unwrap_or("").contains("no speed helps"), "{shown}");
-    let (plan, diags, src) = compile(&hold(5.0));
-    assert!(plan.is_some(), "{}", render_all(&diags, &src));
+    let first_error = |text: String| {
+        let (plan, diags, src) = compile(&text);
+        assert!(plan.is_none(), "checked clean:\n{}", render_all(&diags, &src));
+        diags.iter().find(|d| d.is_error()).map(|d| d.code)
+    };
+    assert_eq!(first_error(hold(19.5, "")), Some(Code::E111));
+    assert_eq!(first_error(hold(19.5, "; limit moment 25 Nm")), Some(Code::E113));
+    let (plan, diags, src) = compile(&hold(0.1, ""));
+    assert!(plan.is_some() && diags.is_empty(), "{}", render_all(&diags, &src));
 }
 
 /// E045 is documented as retired, and no script — the bundled programs, the new-user jobs,

@@ -45,3 +45,4 @@ mod signals;
 mod sim;
 mod supervision;
 mod surface;
+mod targets;

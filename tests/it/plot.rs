@@ -2,7 +2,6 @@
 //! summary is computed from, and the figures are written as SVG and PNG.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-use crate::common;
 
 use tactus::log::{plot, series::SeriesRecorder};
 use tactus::plan::Policy;
@@ -102,16 +101,17 @@ fn a_stopped_step_is_plotted_up_to_the_stop() {
     assert!(s.rows.iter().filter(|r| r.time > stop.time).all(|r| !r.counted));
 }
 
-/// A whiteboard wipe whose `limit force 9 N` (under a 10 N target) stops it: the step's
-/// limit lowers the always-on one, which judges the tick before the step does.
+/// The bundled whiteboard wipe with its step's force limit lowered to 9 N (under its 10 N
+/// target) in the plan: the step's limit lowers the always-on one, which judges the tick
+/// before the step does. (Written in the script, the checker refuses it: E110.)
 fn force_stopped() -> tactus::plan::Plan {
-    let text = std::fs::read_to_string(common::root().join("programs/wipe_whiteboard.tact"))
-        .unwrap()
-        .replace("limit force 40 N, tilt 5 deg", "limit force 9 N, tilt 5 deg");
-    let src = tactus::diag::SourceFile::new("force_stopped.tact", text);
-    tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")))
-        .0
-        .expect("plan")
+    let mut p = plan("wipe_whiteboard");
+    for s in &mut p.steps {
+        if let tactus::plan::StepKind::Hybrid(h) = &mut s.kind {
+            h.limits.force = 9.0;
+        }
+    }
+    p
 }
 
 /// Issue 17.5: the tick that triggers a stop is in the log and the plot with the value the

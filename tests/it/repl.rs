@@ -83,7 +83,10 @@ fn teaching_transcript_and_the_saved_script() {
     let run = tactus(&["run", "taught.tact", "-q"], &dir, "");
     assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
     let text = std::fs::read_to_string(&saved).expect("saved");
-    assert!(!text.contains("limit force 9 N"), "the stopped wipe was saved:\n{text}");
+    assert!(
+        !text.contains("policy conventional"),
+        "the stopped wipe was saved:\n{text}"
+    );
     assert!(!text.contains("oops"), "the undone pose was saved:\n{text}");
 
     // Run the saved script step by step: at the end of every move to a taught pose, the

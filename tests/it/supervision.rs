@@ -87,7 +87,15 @@ fn a_tare_in_contact_cannot_blind_the_always_on_force_limit() {
 
     // The prelude's tare moved to between the holds: the only one (a second would also be
     // caught as a 90 N drift of the offset).
-    let mut p = plan(&format!("{CONTACT}{press}{press}retreat 30 mm\n"));
+    // (90 N is within the controller's overshoot of the 100 N limit: E115 warns, and the
+    // plan is made.)
+    let (p, src, diags) = compile(&format!("{CONTACT}{press}{press}retreat 30 mm\n"));
+    assert!(
+        diags.iter().all(|d| d.code == Code::E115),
+        "{}",
+        render_all(&diags, &src)
+    );
+    let mut p = p.expect("plan");
     let tare = p.steps.remove(2);
     assert_eq!(tare.kind, StepKind::ZeroSensor);
     p.steps.insert(4, tare);

@@ -209,7 +209,14 @@ fn a_raster_on_the_curved_face_keeps_the_disc_on_its_normal() {
 /// `on` target, each with its code.
 #[test]
 fn paths_that_cannot_lie_on_the_face_are_refused_where_they_are_written() {
-    let cases: [(&str, &str, tactus::diag::Code); 4] = [
+    let cases: [(&str, &str, tactus::diag::Code); 5] = [
+        // A point 40 mm above the crown is near no face: it would lay the path on whatever
+        // surface happens to be nearest (a tester's finding).
+        (
+            "casting.face(near (0, 0, 50) mm)",
+            "casting.face(near (0, 0, 90) mm)",
+            tactus::diag::Code::E088,
+        ),
         // 120 mm of passes from 30 mm past the crown: off the body's rim onto its foot.
         (
             "raster size (60, 40) mm",

@@ -615,6 +615,9 @@ impl Checker<'_> {
         });
         let (frame, direction, speed, guard) = (frame?, direction?, speed?, guard?);
         let (timeout, limits) = (timeout?, limits?);
+        if let Some(g) = &c.until {
+            self.guard_within_limit(&guard, g.node.span, c.limit.as_ref().map(|l| l.node), &limits)?;
+        }
         let mut axis = Vector3::zeros();
         axis[direction.axis.index()] = direction.sign;
         let dir_world = frame.rotation * axis;

@@ -26,6 +26,7 @@ use super::mesh::MAX_STRAIGHTNESS;
 use super::Checker;
 use crate::diag::{Checked, Code, Diagnostic, Span};
 use crate::geometry::edges::straightness;
+use crate::number::Num;
 use crate::plan::step::Step;
 use crate::syntax::ast::*;
 use crate::syntax::units::{self, Dimension};
@@ -34,6 +35,10 @@ use crate::syntax::units::{self, Dimension};
 /// none, m: what the hand-written deburring programs used, clear of a square edge's faces
 /// (at 45° they recede from the tool's face) and of a part's ±5 mm deviation.
 pub const DEFAULT_LEAD: f64 = 0.03;
+/// How far beside the edge (y in its frame) an `edge from … to …` point may lie, m (E114):
+/// the tool presses along the bisector, so a point off the edge line presses beside it.
+pub const MAX_EDGE_OFFSET: f64 = 0.001;
+
 /// Shortest and longest lead (E100), m: below 2 mm a part's deviation puts the tool in
 /// contact before the approach; beyond 200 mm the stand-off is no longer "at the edge".
 pub const MIN_LEAD: f64 = 0.002;
@@ -121,6 +126,11 @@ impl Checker<'_> {
         let length = self.edge_path_frame(h, feature);
         let force = self.edge_force(h, &c);
         let (lead_in, lead_out, length, force) = (lead_in?, lead_out?, length?, force?);
+        let limit = h.clauses.iter().find_map(|cl| match &cl.node {
+            HybridClause::Limit(items) => Some(items.as_slice()),
+            _ => None,
+        });
+        self.edge_feed_within_limit(force, limit)?;
         let header = h.frame.span;
         let m = |v: f64, span: Span| Quantity {
             value: v,
@@ -138,11 +148,13 @@ impl Checker<'_> {
                 ))
             }
             (Some(e), None) => {
-                let first = e.node.first().map(|v| self.vec3(v, Dimension::Length, "an edge point"));
-                match first {
-                    Some(p) => p?[0],
-                    None => 0.0,
+                let mut first = None;
+                for v in e.node {
+                    let p = self.vec3(v, Dimension::Length, "an edge point")?;
+                    self.on_the_edge(p, v.span, length, feature)?;
+                    first.get_or_insert(p[0]);
                 }
+                first.unwrap_or(0.0)
             }
             (None, _) => {
                 let trim = self.trim(c.trim.as_ref(), length, feature)?;
@@ -231,6 +243,33 @@ impl Checker<'_> {
                 along: None,
             })),
         ])
+    }
+
+    /// E114 for an `edge from (…) to (…)` point off the edge: in the edge's frame x runs
+    /// along it from 0 to its `length` and y across it, so a point past an end or beside
+    /// the edge sends the feed off the part (the run would stop on contact loss).
+    fn on_the_edge(&mut self, p: [f64; 3], span: Span, length: f64, feature: &Spanned<FeatureRef>) -> Checked<()> {
+        const ALONG: f64 = 1e-6;
+        let past = p[0] < -ALONG || p[0] > length + ALONG;
+        let beside = p[1].abs() > MAX_EDGE_OFFSET;
+        if !past && !beside {
+            return Ok(());
+        }
+        let what = if past {
+            format!("x = {} mm is past the edge's end", Num(p[0] * 1e3))
+        } else {
+            format!("y = {} mm is beside the edge", Num(p[1] * 1e3))
+        };
+        Err(self.error(
+            Diagnostic::error(Code::E114, span, format!("this edge point is off the edge: {what}"))
+                .label(format!(
+                    "expected x from 0 to {:.1} mm along the edge and |y| ≤ {} mm",
+                    Num(length * 1e3),
+                    Num(MAX_EDGE_OFFSET * 1e3)
+                ))
+                .with_secondary(feature.span, format!("this edge is {:.1} mm long", Num(length * 1e3)))
+                .help("in the edge's frame x runs along the edge from its start and y across it: keep the points on it, or use `trim` to shorten it at both ends"),
+        ))
     }
 
     /// A `lead in`/`lead out` distance, [`DEFAULT_LEAD`] when not given (E100 out of range).

@@ -236,8 +236,19 @@ impl Checker<'_> {
         moment.checked()?;
         free_rotations?;
         c.misplaced.map_or(Ok(()), Err)?;
+        let targets = super::supervision::Targets {
+            force: c.force.as_ref().map(|f| (force.values(), f.span)),
+            moment: c.moment.as_ref().map(|m| (moment.values(), m.span)),
+            command: kind.command(),
+            sliding: kind != HybridKind::Hold,
+            warn: true,
+        };
+        self.within_limits(&targets, c.limit.as_ref().map(|l| l.node), &limits)?;
 
         let rot = rpy_rotation(&orientation.map_or([0.0; 3], |(o, _)| o));
+        if let Some(m) = &c.moment {
+            self.moment_within_support(force.values(), (moment.values(), m.span), rot, kind.command())?;
+        }
         let switching = Switching::from_selected(force.selected(), moment.selected());
         let (at, has_clause) = c.orientation.as_ref().map_or((h.frame.span, false), |o| (o.span, true));
         let speed_span = c.speed.as_ref().map_or(h.frame.span, |q| q.span);
@@ -697,7 +708,12 @@ impl Checker<'_> {
                 }
             };
             match self.positive(&l.value, dim, "a limit") {
-                Ok(v) => *field(&mut limits) = v,
+                Ok(v) => {
+                    if l.name.node == "force" {
+                        self.limit_force_above_always_on(v, l.name.span.to(l.value.span));
+                    }
+                    *field(&mut limits) = v
+                }
                 Err(proof) => checked = Err(proof),
             }
         }

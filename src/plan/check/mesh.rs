@@ -8,12 +8,14 @@ use crate::diag::{Checked, Code, Diagnostic, Span};
 use crate::geometry::edges::{edge_frame, nearest, straightness};
 use crate::geometry::mesh::RepairKind;
 use crate::geometry::{self, FeatureEdge, MeshErrorKind};
+use crate::number::Num;
 use crate::plan::step::*;
 use crate::syntax::ast::*;
 use crate::syntax::units::Dimension;
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 
-/// A `near` point farther than this from every edge picks none, m.
+/// A `near` point farther than this from every edge (from the part's surface) picks no
+/// edge (no face), m.
 pub const MAX_NEAR_DISTANCE: f64 = 0.01;
 /// An edge whose points stray farther than this from its chord is not straight, m.
 pub const MAX_STRAIGHTNESS: f64 = 1e-4;
@@ -247,14 +249,38 @@ impl Checker<'_> {
                 })
             }
             FeatureKind::Face => {
-                let Some((p, _)) = near else {
+                let Some((p, at)) = near else {
                     return Err(self.error(
                         Diagnostic::error(Code::E088, feature.span, "faces are picked by a point near them")
                             .label("no face numbers")
                             .help(format!("write `{}.face(near (x, y, z) mm)`", r.workpiece.node)),
                     ));
                 };
-                let local = face_pose(&shape, p) * turn;
+                let (pose, away) = face_pose(&shape, p);
+                if away > MAX_NEAR_DISTANCE {
+                    let o = pose.translation.vector * 1e3;
+                    return Err(self.error(
+                        Diagnostic::error(
+                            Code::E088,
+                            at,
+                            format!(
+                                "no face of `{}` within {:.0} mm of this point: the nearest surface point, ({:.1}, {:.1}, {:.1}) mm, is {:.1} mm away",
+                                r.workpiece.node,
+                                MAX_NEAR_DISTANCE * 1e3,
+                                Num(o.x),
+                                Num(o.y),
+                                Num(o.z),
+                                away * 1e3
+                            ),
+                        )
+                        .label("in the part's frame (the mesh file's origin and axes)")
+                        .help(format!(
+                            "give a point on the face you mean (`tactus mesh {}` draws the part with its axes)",
+                            shape.file
+                        )),
+                    ));
+                }
+                let local = pose * turn;
                 Ok(FeaturePlace {
                     world: part * local,
                     edge_length: None,
@@ -458,9 +484,12 @@ fn pose_from_axes(origin: [f64; 3], x: [f64; 3], y: [f64; 3], z: [f64; 3]) -> Is
 /// The frame on the face nearest `p` (part frame): origin at the nearest surface point,
 /// z into the part along the smoothed normal there (the area-weighted normal of the faces
 /// within 5 mm), x the part's x laid into the tangent plane (its y if x is the normal).
-fn face_pose(shape: &MeshShape, p: [f64; 3]) -> Isometry3<f64> {
+/// Also how far `p` is from it, m (a `near` point farther than [`MAX_NEAR_DISTANCE`] picks
+/// no face: it would lay a path on whatever surface happens to be nearest).
+fn face_pose(shape: &MeshShape, p: [f64; 3]) -> (Isometry3<f64>, f64) {
     use crate::geometry::mesh::{cross, dot, mul, normalize, sub};
     let (point, n) = crate::geometry::surface::nearest_point(&shape.mesh, p, 0.005);
+    let away = dot(sub(point, p), sub(point, p)).sqrt();
     let z = mul(n, -1.0);
     let mut x = sub([1.0, 0.0, 0.0], mul(z, z[0]));
     if dot(x, x) < 1e-6 {
@@ -468,5 +497,5 @@ fn face_pose(shape: &MeshShape, p: [f64; 3]) -> Isometry3<f64> {
     }
     let x = normalize(x);
     let y = cross(z, x);
-    pose_from_axes(point, x, y, z)
+    (pose_from_axes(point, x, y, z), away)
 }

@@ -22,6 +22,7 @@ mod mesh;
 mod parts;
 mod path_source;
 mod reach;
+mod supervision;
 #[cfg(test)]
 mod tests;
 mod walk;

@@ -1,0 +1,407 @@
+//! A step's commanded targets against the limits that will supervise it: a check that
+//! says clean must not let the run stop on something computable from the script alone.
+//!
+//! Two tiers, because one is certain and the other is a measurement:
+//! - E110 (error): a hybrid step's force target, with the friction it drags along a path
+//!   (`√(1 + µ²)`; a `hold` stands), at or above the step's effective force limit: the settled force itself
+//!   is stopped. Likewise a `contact` whose guard needs the limit's force or more: the
+//!   approach stops before the guard can hold. The effective limit is the runtime's own
+//!   [`effective_force_limit`]: a step's `limit force` under the always-on 100 N.
+//! - E111 (error): a hybrid step's moment target at or above its `limit moment`.
+//! - E115 (warning): a target under its limit, but within the transient the controller is
+//!   measured to overshoot by as the tool lands ([`OVERSHOOT`], [`GUARD_OVERSHOOT`]): the
+//!   run may stop on it. `tests/it/targets.rs` runs the largest target without the warning.
+//! - E112 (warning): a `limit force` above the always-on limit, which it cannot raise.
+//! - E113 (error): a moment target the tool's face cannot carry: pressed on a part with the
+//!   normal force F, a flat face transmits a tipping moment only while its centre of
+//!   pressure stays on the face, |M| ≤ F · (its half-width about that axis); beyond it the
+//!   face tips onto an edge and the run stops on its tilt limit.
+
+use super::Checker;
+use crate::diag::{Checked, Code, Diagnostic, Span};
+use crate::number::Num;
+use crate::plan::step::ShapeSpec;
+use crate::plan::step::{GuardSpec, Limits};
+use crate::runtime::{effective_force_limit, DEFAULT_FORCE_LIMIT};
+use crate::syntax::ast::LimitItem;
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Share by which the sensed force of a hybrid step may overshoot its target (with the
+/// friction's share) before it settles. Measured by `targets::overshoot_survey` (108 runs:
+/// housing edges 1, 3, 5 at 10–40 mm/s and the whiteboard at 0.2–1 m/s, policies case1,
+/// case2 and conventional, with and without a ramp): peak / (target · √(1 + µ²)) is 1.03–1.14
+/// on edges 1 and 5, 1.24–1.32 on edge 3 and up to 1.38 on the whiteboard with case2 (which
+/// tilts off there). 40 % covers every run surveyed.
+pub const OVERSHOOT: f64 = 0.40;
+
+/// Share by which a `contact`'s sensed force passes its guard's threshold before the guard
+/// fires: 0.3–1.8 % in the same survey (approaches at 10–20 mm/s).
+pub const GUARD_OVERSHOOT: f64 = 0.05;
+
+/// Share of a face's half-width its centre of pressure keeps from the edge (E113): at the
+/// edge itself the face is on the point of tipping.
+pub const SUPPORT_MARGIN: f64 = 0.10;
+
+/// What a step commands and where the script says it, for [`Checker::within_limits`].
+pub(super) struct Targets {
+    /// The force target's components (N) and the `force` clause.
+    pub force: Option<([f64; 3], Span)>,
+    /// The moment target's components (N·m) and the `moment` clause.
+    pub moment: Option<([f64; 3], Span)>,
+    /// The step's command, for the message.
+    pub command: &'static str,
+    /// Whether the tool slides while it presses (a path: the friction drags along with
+    /// the normal force), or stands (`hold`).
+    pub sliding: bool,
+    /// Whether to give E115's warning too (a direct edge path's feed is checked before its
+    /// steps are made only for the certain stop: its feed step warns at its own check).
+    pub warn: bool,
+}
+
+/// A `limit force` item's value in N, read without reporting (the step's own check of the
+/// clause reports a bad one).
+fn limit_force_given(items: Option<&[LimitItem]>) -> Option<f64> {
+    let l = items?.iter().find(|l| l.name.node == "force")?;
+    (l.value.value.is_finite() && l.value.value > 0.0).then_some(l.value.value)
+}
+
+/// The span of the `limit` item named `name` (`force`, `moment`), when given.
+fn limit_span(items: Option<&[LimitItem]>, name: &str) -> Option<Span> {
+    items?
+        .iter()
+        .find(|l| l.name.node == name)
+        .map(|l| l.name.span.to(l.value.span))
+}
+
+/// What a target asks against the limit that supervises it.
+struct Asked<'a> {
+    /// `force` or `moment`, and its unit.
+    what: &'a str,
+    unit: &'a str,
+    /// The settled value the limit sees (a force with its friction), and the largest
+    /// target that keeps it under the limit less the transient.
+    settled: f64,
+    largest_clear: f64,
+    limit: f64,
+    /// The step's own limit item, when given; whether the limit is the always-on one.
+    step: Option<Span>,
+    always_on: bool,
+    /// The transient's share, and what it is (for the message).
+    overshoot: f64,
+    transient: &'a str,
+}
+
+impl Checker<'_> {
+    /// The largest friction coefficient of the scene's parts: a tool sliding on a part drags
+    /// µ·F_n along with the normal force, and the force limit supervises the norm.
+    fn largest_friction(&self) -> f64 {
+        self.workpieces.iter().map(|w| w.friction).fold(0.0, f64::max)
+    }
+
+    /// E110/E111, or the E115 warning, for a hybrid step's targets against its limits.
+    pub(super) fn within_limits(&mut self, t: &Targets, items: Option<&[LimitItem]>, limits: &Limits) -> Checked<()> {
+        let mut checked = Ok(());
+        if let Some((f, span)) = t.force {
+            let target = Vector3::from(f).norm();
+            let drag = if t.sliding {
+                (1.0 + self.largest_friction().powi(2)).sqrt()
+            } else {
+                1.0
+            };
+            let step = limit_span(items, "force");
+            let limit = effective_force_limit(step.map(|_| limits.force));
+            let asked = Asked {
+                what: "force",
+                unit: "N",
+                settled: target * drag,
+                largest_clear: limit / (drag * (1.0 + OVERSHOOT)),
+                limit,
+                step,
+                always_on: step.is_none() || limits.force >= DEFAULT_FORCE_LIMIT,
+                overshoot: OVERSHOOT,
+                transient: "as the tool lands and the friction drags along",
+            };
+            if let Err(e) = self.against_limit(t.command, span, target, &asked, t.warn) {
+                checked = Err(e);
+            }
+        }
+        if let Some((m, span)) = t.moment {
+            let target = Vector3::from(m).norm();
+            let asked = Asked {
+                what: "moment",
+                unit: "Nm",
+                settled: target,
+                largest_clear: limits.moment / (1.0 + OVERSHOOT),
+                limit: limits.moment,
+                step: limit_span(items, "moment"),
+                always_on: false,
+                overshoot: OVERSHOOT,
+                transient: "as the tool lands",
+            };
+            if let Err(e) = self.against_limit(t.command, span, target, &asked, t.warn) {
+                checked = Err(e);
+            }
+        }
+        checked
+    }
+
+    /// E110/E111 when the settled value reaches the limit; E115 when the transient may.
+    fn against_limit(&mut self, command: &str, span: Span, target: f64, a: &Asked, warn: bool) -> Checked<()> {
+        let is_guard = command == "contact";
+        let subject = match (is_guard, a.what) {
+            (true, _) => "the guard's force",
+            (false, "force") => "the force target",
+            _ => "the moment target",
+        };
+        let whose = if a.always_on {
+            "the always-on protective force limit"
+        } else if a.what == "force" {
+            "the step's force limit"
+        } else {
+            "the step's moment limit"
+        };
+        let friction = if a.settled > target * (1.0 + 1e-12) {
+            format!(" ({:.1} {} with the friction it drags along)", Num(a.settled), a.unit)
+        } else {
+            String::new()
+        };
+        let (code, certain) = if a.settled >= a.limit {
+            (if a.what == "moment" { Code::E111 } else { Code::E110 }, true)
+        } else if warn && target > a.largest_clear {
+            (Code::E115, false)
+        } else {
+            return Ok(());
+        };
+        let message = if certain {
+            format!(
+                "{subject} of {} {}{friction} would stop the run: {whose} is {} {}",
+                Num(target),
+                a.unit,
+                Num(a.limit),
+                a.unit
+            )
+        } else {
+            format!(
+                "{subject} of {} {} is within {} % of {whose} ({} {}): the run may stop on it",
+                Num(target),
+                a.unit,
+                Num(a.overshoot * 100.0),
+                Num(a.limit),
+                a.unit
+            )
+        };
+        let mut d = if certain {
+            Diagnostic::error(code, span, message)
+        } else {
+            Diagnostic::warning(code, span, message)
+        }
+        .label(format!(
+            "at most {:.1} {} here to stay clear (the {} overshoots by up to {} % {})",
+            Num(a.largest_clear),
+            a.unit,
+            a.what,
+            Num(a.overshoot * 100.0),
+            a.transient
+        ));
+        if let Some(s) = a.step {
+            d = d.with_secondary(s, "the step stops above this");
+        }
+        let raise = target * a.limit / a.largest_clear;
+        let help = if a.what == "force" && (raise > DEFAULT_FORCE_LIMIT || a.always_on) {
+            format!(
+                "lower it to {:.1} {} or less: no `limit` can raise the always-on {} N",
+                Num(a.largest_clear),
+                a.unit,
+                Num(DEFAULT_FORCE_LIMIT)
+            )
+        } else {
+            format!(
+                "lower it to {:.1} {} or less, or raise `limit {}` to {:.1} {}",
+                Num(a.largest_clear),
+                a.unit,
+                a.what,
+                Num(raise),
+                a.unit
+            )
+        };
+        let d = d.help(help);
+        if certain {
+            Err(self.error(d))
+        } else {
+            self.diags.warn(d);
+            Ok(())
+        }
+    }
+
+    /// E113 for a hybrid step's moment target (the tool turned by `rot` in the task frame)
+    /// against the most its face can carry under the normal force F.
+    ///
+    /// Tipping (x, y): the centre of pressure `(M_y, −M_x) / F` must lie on the face, kept
+    /// [`SUPPORT_MARGIN`] from its edge. A box face is a rectangle of half-widths a (x) and
+    /// b (y): |M_x| ≤ F b, |M_y| ≤ F a; a cylinder's a disc of radius r: |M_xy| ≤ F r; a
+    /// ball touches at a point and carries none.
+    /// Twisting (z): only friction holds it, at most µ F times the farthest point of the
+    /// face from its centre (the half-diagonal, the radius), µ the scene's largest; beyond
+    /// that the face spins on the part. A ball carries none.
+    pub(super) fn moment_within_support(
+        &mut self,
+        force: [f64; 3],
+        (moment, span): ([f64; 3], Span),
+        rot: UnitQuaternion<f64>,
+        command: &str,
+    ) -> Checked<()> {
+        let Some(tool) = &self.tool else { return Ok(()) };
+        let f = rot.inverse() * Vector3::from(force);
+        let m = rot.inverse() * Vector3::from(moment);
+        let pressed = f.z.max(0.0);
+        let mu = self.largest_friction();
+        let keep = 1.0 + SUPPORT_MARGIN;
+        // The most the face carries about x, y (tipping) and z (twisting), and the face.
+        let (most, face) = match &tool.shape {
+            ShapeSpec::Box { size } => {
+                let (a, b) = (0.5 * size[0], 0.5 * size[1]);
+                (
+                    [pressed * b, pressed * a, mu * pressed * a.hypot(b)],
+                    format!("its {} × {} mm face", Num(size[0] * 1e3), Num(size[1] * 1e3)),
+                )
+            }
+            ShapeSpec::Cylinder { radius, .. } => (
+                [pressed * radius, pressed * radius, mu * pressed * radius],
+                format!("its face of radius {} mm", Num(radius * 1e3)),
+            ),
+            ShapeSpec::Sphere { .. } => ([0.0; 3], "a ball, which touches at a point".to_string()),
+            ShapeSpec::Mesh(_) => return Ok(()),
+        };
+        let most = most.map(|v| v / keep);
+        let tips = match &tool.shape {
+            ShapeSpec::Box { .. } => m.x.abs() > most[0] || m.y.abs() > most[1],
+            _ => m.x.hypot(m.y) > most[0],
+        };
+        let twists = m.z.abs() > most[2];
+        if !tips && !twists {
+            return Ok(());
+        }
+        let (about, why) = if tips {
+            (
+                format!("at most {:.3} Nm about x and {:.3} Nm about y here", Num(most[0]), Num(most[1])),
+                format!(
+                    "a face tips onto its edge once the centre of pressure leaves it (|M| ≤ F × half-width, {} % of it kept from the edge)",
+                    Num(SUPPORT_MARGIN * 100.0)
+                ),
+            )
+        } else {
+            (
+                format!("at most {:.3} Nm about z here", Num(most[2])),
+                format!(
+                    "only friction holds a twist: |M_z| ≤ µ F × the face's farthest point from its centre (µ {}), beyond it the face spins on the part",
+                    Num(mu)
+                ),
+            )
+        };
+        let d = Diagnostic::error(
+            Code::E113,
+            span,
+            format!(
+                "the tool's face cannot carry this moment under {} N: the tool `{}` presses with {face}",
+                Num(pressed),
+                tool.name
+            ),
+        )
+        .label(about)
+        .help(format!(
+            "{why}: lower the moment or raise the `force` of this `{command}`"
+        ));
+        Err(self.error(d))
+    }
+
+    /// E110 for a direct edge path's feed force (`force z`, `N` in SI) before its four steps
+    /// are made: refused here, the contact's implicit guard (⅔ of it) is not refused too.
+    pub(super) fn edge_feed_within_limit(&mut self, force: (f64, Span), items: Option<&[LimitItem]>) -> Checked<()> {
+        let limits = Limits {
+            force: limit_force_given(items).unwrap_or(DEFAULT_FORCE_LIMIT),
+            ..Limits::default()
+        };
+        let t = Targets {
+            force: Some(([0.0, 0.0, force.0], force.1)),
+            moment: None,
+            command: "follow edge",
+            sliding: true,
+            warn: false,
+        };
+        self.within_limits(&t, items, &limits)
+    }
+
+    /// E110 for a `contact` whose force guard needs the force its limit stops at (the
+    /// run stops on the limit, or times out, before the guard holds); E115 within
+    /// [`GUARD_OVERSHOOT`] of it.
+    pub(super) fn guard_within_limit(
+        &mut self,
+        guard: &GuardSpec,
+        span: Span,
+        items: Option<&[LimitItem]>,
+        limits: &Limits,
+    ) -> Checked<()> {
+        let Some(needs) = force_needed(guard) else {
+            return Ok(());
+        };
+        let step = limit_span(items, "force");
+        let limit = effective_force_limit(step.map(|_| limits.force));
+        let asked = Asked {
+            what: "force",
+            unit: "N",
+            settled: needs,
+            largest_clear: limit / (1.0 + GUARD_OVERSHOOT),
+            limit,
+            step,
+            always_on: step.is_none() || limits.force >= DEFAULT_FORCE_LIMIT,
+            overshoot: GUARD_OVERSHOOT,
+            transient: "before the guard fires",
+        };
+        self.against_limit("contact", span, needs, &asked, true)
+    }
+
+    /// E112: a `limit force` above the always-on limit, which the runtime keeps.
+    pub(super) fn limit_force_above_always_on(&mut self, force: f64, span: Span) {
+        if force > DEFAULT_FORCE_LIMIT {
+            self.diags.warn(
+                Diagnostic::warning(
+                    Code::E112,
+                    span,
+                    format!(
+                        "`limit force {} N` is above the always-on protective limit of {} N",
+                        Num(force),
+                        Num(DEFAULT_FORCE_LIMIT)
+                    ),
+                )
+                .label(format!("the step stops above {} N", Num(DEFAULT_FORCE_LIMIT)))
+                .help(format!(
+                    "a step's limit can lower the always-on {} N, never raise it: write at most `limit force {} N`",
+                    Num(DEFAULT_FORCE_LIMIT),
+                    Num(DEFAULT_FORCE_LIMIT)
+                )),
+            );
+        }
+    }
+}
+
+/// The least contact force a guard needs to hold, N, when only force can make it hold:
+/// `force … >= v` needs v; `or` the least of its branches (none when a branch needs no
+/// force), `and` the most.
+fn force_needed(g: &GuardSpec) -> Option<f64> {
+    use crate::plan::step::Comparison;
+    match g {
+        GuardSpec::Force {
+            cmp: Comparison::Ge | Comparison::Gt,
+            value,
+            ..
+        } => Some(value.abs()),
+        GuardSpec::Any { of } => of
+            .iter()
+            .map(force_needed)
+            .collect::<Option<Vec<f64>>>()?
+            .into_iter()
+            .reduce(f64::min),
+        GuardSpec::All { of } => of.iter().filter_map(force_needed).reduce(f64::max),
+        _ => None,
+    }
+}

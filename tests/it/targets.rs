@@ -1,0 +1,300 @@
+//! A step's commanded targets against the limits that will supervise it (E110–E112): a
+//! script that checks clean must not stop on a force or moment limit its own numbers
+//! already exceed. One test per entry point that commands a force or a moment — `wipe`,
+//! `hold`, a direct `follow edge` path, a `contact`'s guard — and a run at the largest
+//! accepted target, which must finish without a protective stop.
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
+
+use crate::common;
+
+use tactus::diag::{render_all, Code, Diagnostic, Severity, SourceFile};
+use tactus::plan::{FsLoader, Plan};
+use tactus::runtime::RunOptions;
+
+fn compile(text: String) -> (Option<Plan>, SourceFile, Vec<Diagnostic>) {
+    let src = SourceFile::new("targets.tact", text);
+    let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(common::root().join("programs")));
+    (plan, src, diags)
+}
+
+/// The whiteboard scene (friction 0.35) with `body` after its approach.
+fn board(body: &str) -> (Option<Plan>, SourceFile, Vec<Diagnostic>) {
+    compile(format!("{}{body}", common::whiteboard_prelude("targets")))
+}
+
+const CONTACT: &str = "contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }\n";
+
+fn wipe(force: &str, extra: &str) -> String {
+    format!("{CONTACT}wipe in board {{ force z {force}; path line to (0, 0.1, 0) m; speed 0.2 m/s; policy case1{extra} }}\n")
+}
+
+fn hold(force: &str, extra: &str) -> String {
+    format!("{CONTACT}hold in board {{ force z {force}; for 1 s; policy case1{extra} }}\n")
+}
+
+/// The one error of `diags`, its code and the text its span points at.
+fn the_error<'a>(diags: &'a [Diagnostic], src: &'a SourceFile) -> (Code, &'a str, &'a Diagnostic) {
+    let errors: Vec<_> = diags.iter().filter(|d| d.severity == Severity::Error).collect();
+    assert_eq!(errors.len(), 1, "{}", render_all(diags, src));
+    let d = errors[0];
+    (d.code, &src.text[d.span.start..d.span.end], d)
+}
+
+fn clean(r: (Option<Plan>, SourceFile, Vec<Diagnostic>)) -> Plan {
+    let (plan, src, diags) = r;
+    assert!(diags.is_empty(), "{}", render_all(&diags, &src));
+    plan.expect("plan")
+}
+
+/// The one warning of `diags`, its code and the text its span points at.
+fn the_warning<'a>(diags: &'a [Diagnostic], src: &'a SourceFile) -> (Code, &'a str) {
+    assert_eq!(diags.len(), 1, "{}", render_all(diags, src));
+    assert_eq!(diags[0].severity, Severity::Warning, "{}", render_all(diags, src));
+    (diags[0].code, &src.text[diags[0].span.start..diags[0].span.end])
+}
+
+/// On the board (µ 0.35, `√(1 + µ²)` = 1.0595) a wipe's target settles at 1.0595 times
+/// itself: 95 N at 100.65 N, over the always-on 100 N (an error); 70 N is under it but
+/// within the 40 % overshoot (a warning, the plan still made); 67 N is clear (100 / (1.4 ·
+/// 1.0595) = 67.4 N). Under `limit force 40 N`: 38 N an error, 30 N a warning, 26 N clear.
+/// A `hold` does not slide, so nothing drags: 100 N and 40 N are the errors, 75 N and
+/// 30 N the warnings, 71 N and 28 N clear (100 / 1.4 = 71.4 N, 40 / 1.4 = 28.6 N).
+#[test]
+fn a_hybrid_force_target_the_limit_would_stop_is_refused_at_its_clause() {
+    type Cmd = fn(&str, &str) -> String;
+    let cases: [(&str, Cmd, [&str; 6]); 2] = [
+        ("wipe", wipe, ["95 N", "38 N", "70 N", "30 N", "67 N", "26 N"]),
+        ("hold", hold, ["100 N", "40 N", "75 N", "30 N", "71 N", "28 N"]),
+    ];
+    let step_limit = "; limit force 40 N";
+    for (name, cmd, [over, over_step, near, near_step, clear, clear_step]) in cases {
+        for (force, extra) in [(over, ""), (over_step, step_limit)] {
+            let (plan, src, diags) = board(&cmd(force, extra));
+            assert!(plan.is_none());
+            let (code, at, d) = the_error(&diags, &src);
+            let text = render_all(&diags, &src);
+            assert_eq!(code, Code::E110, "{name} {force}{extra}: {text}");
+            assert_eq!(at, format!("force z {force}"), "{name}");
+            assert!(text.contains("would stop the run"), "{text}");
+            // With a step limit the diagnostic points at it too, and says how far to raise it.
+            if extra.is_empty() {
+                assert!(text.contains("no `limit` can raise the always-on 100 N"), "{text}");
+            } else {
+                assert!(!d.secondary.is_empty(), "{text}");
+                assert!(text.contains("raise `limit force`"), "{text}");
+            }
+        }
+        for (force, extra) in [(near, ""), (near_step, step_limit)] {
+            let (plan, src, diags) = board(&cmd(force, extra));
+            assert!(plan.is_some(), "{}", render_all(&diags, &src));
+            let (code, at) = the_warning(&diags, &src);
+            assert_eq!((code, at), (Code::E115, format!("force z {force}").as_str()), "{name}");
+        }
+        clean(board(&cmd(clear, "")));
+        clean(board(&cmd(clear_step, step_limit)));
+    }
+}
+
+#[test]
+fn a_moment_target_the_moment_limit_would_stop_is_refused() {
+    let body = |limit: &str| {
+        format!(
+            "{CONTACT}wipe in board {{ force z 20 N; moment x 0.3 Nm, y 0 Nm; path line to (0, 0.1, 0) m; speed 0.2 m/s; policy case1; limit moment {limit} }}\n"
+        )
+    };
+    let (_, src, diags) = board(&body("0.2 Nm"));
+    let (code, at, _) = the_error(&diags, &src);
+    assert_eq!(code, Code::E111, "{}", render_all(&diags, &src));
+    assert!(at.starts_with("moment x 0.3 Nm"), "{at}");
+    // 0.3 Nm is within 40 % of 0.4 Nm, and clear of 0.5 Nm.
+    let (_, src, diags) = board(&body("0.4 Nm"));
+    assert_eq!(the_warning(&diags, &src).0, Code::E115);
+    clean(board(&body("0.5 Nm")));
+}
+
+/// The eraser's 120 × 50 mm face pressed at 10 N carries at most 10 · 0.025 / 1.1 =
+/// 0.227 Nm about x and 10 · 0.06 / 1.1 = 0.545 Nm about y: beyond that it tips.
+#[test]
+fn a_moment_the_tool_face_cannot_carry_is_refused() {
+    let wipe_m = |m: &str| {
+        format!("{CONTACT}wipe in board {{ force z 10 N; moment {m}; path line to (0, 0.1, 0) m; speed 0.2 m/s; policy case1 }}\n")
+    };
+    for m in ["x 0.3 Nm, y 0 Nm", "x 0 Nm, y 0.6 Nm"] {
+        let (_, src, diags) = board(&wipe_m(m));
+        let (code, at, _) = the_error(&diags, &src);
+        assert_eq!(code, Code::E113, "{m}: {}", render_all(&diags, &src));
+        assert!(at.starts_with("moment"), "{at}");
+    }
+    clean(board(&wipe_m("x 0.2 Nm, y 0.5 Nm")));
+}
+
+/// A `contact` whose guard needs the force its limit stops at would stop on the limit
+/// before the guard holds; within 5 % of it, it may.
+#[test]
+fn a_contact_guard_beyond_its_force_limit_is_refused() {
+    let contact = |guard: &str, limit: &str| {
+        format!("contact in board {{ approach +z speed 0.02 m/s; until force z >= {guard} within 5 s{limit} }}\n")
+    };
+    for (guard, limit) in [("100 N", ""), ("8 N", "; limit force 5 N")] {
+        let (_, src, diags) = board(&contact(guard, limit));
+        let (code, at, _) = the_error(&diags, &src);
+        assert_eq!(code, Code::E110, "{}", render_all(&diags, &src));
+        assert_eq!(at, format!("force z >= {guard}"));
+    }
+    let (_, src, diags) = board(&contact("96 N", ""));
+    assert_eq!(the_warning(&diags, &src), (Code::E115, "force z >= 96 N"));
+    // An `or` needs only its least branch.
+    clean(board(
+        "contact in board { approach +z speed 0.02 m/s; until force z >= 100 N or force z >= 8 N within 5 s }\n",
+    ));
+}
+
+/// A step's `limit force` can lower the always-on limit, never raise it: above it is a
+/// warning that says so, and the plan is still made.
+#[test]
+fn a_limit_force_above_the_always_on_limit_is_warned_about() {
+    let (plan, src, diags) = board(&wipe("10 N", "; limit force 150 N"));
+    assert!(plan.is_some(), "{}", render_all(&diags, &src));
+    assert_eq!(diags.len(), 1, "{}", render_all(&diags, &src));
+    assert_eq!((diags[0].code, diags[0].severity), (Code::E112, Severity::Warning));
+    assert_eq!(&src.text[diags[0].span.start..diags[0].span.end], "force 150 N");
+}
+
+/// The housing of `programs/deburr_housing.tact` at friction `mu`, then `body`.
+fn housing(mu: f64, body: &str) -> (Option<Plan>, SourceFile, Vec<Diagnostic>) {
+    compile(format!(
+        "task \"targets\"\nrobot rpy6 from \"robots/rpy6.urdf\"\n\
+         tool file {{ mass 0.4 kg; tcp (0, 0, 0.08) m; shape cylinder radius 0.02 m length 0.01 m }}\n\
+         frame fixture at (0.66, 0, 0.10) m\n\
+         workpiece housing mesh \"parts/housing.stl\" units mm at fixture {{ friction {mu} }}\n\
+         friction {mu}\nready = joints (0, 30, 95, 0, -40, 0) deg\n\
+         move to ready speed 30 deg/s\nzero sensor\n{body}"
+    ))
+}
+
+fn edge(number: usize, force: &str) -> String {
+    format!("follow edge housing.edge({number}) {{ force z {force}; speed 15 mm/s; policy case1 }}\n")
+}
+
+/// A direct edge path's feed force is checked once, at its `force z` (not again at the
+/// implicit contact's guard it makes from it).
+#[test]
+fn a_direct_edge_path_feed_force_beyond_the_limit_is_refused_once() {
+    // 98 N at µ 0.3 settles at 102.3 N.
+    let (_, src, diags) = housing(0.3, &edge(1, "98 N"));
+    let (code, at, _) = the_error(&diags, &src);
+    assert_eq!(code, Code::E110, "{}", render_all(&diags, &src));
+    assert_eq!(at, "98 N");
+}
+
+/// The margin is what the runs need. At friction 0.3 the largest target clear of the
+/// overshoot is 100 / (1.4 · √1.09) = 68.4 N: on edge 3, whose landing overshoots most
+/// (24–32 % in the survey), 68 N checks clean and finishes every step without a protective
+/// stop. 87 N on edge 1 is under the limit settled (90.8 N) but warned about, and the
+/// warning is earned: its landing peaks at 101 N and stops the run.
+#[test]
+fn the_largest_target_clear_of_the_overshoot_runs_without_a_stop() {
+    let plan = clean(housing(0.3, &edge(3, "68 N")));
+    let summary = tactus::runtime::run(&plan, RunOptions::default()).expect("run");
+    assert!(summary.stop.is_none(), "stopped: {:?}", summary.stop);
+    assert_eq!(summary.steps.len(), plan.steps.len());
+
+    let (plan, src, diags) = housing(0.3, &edge(1, "87 N"));
+    assert_eq!(the_warning(&diags, &src), (Code::E115, "force z 87 N"));
+    let summary = tactus::runtime::run(&plan.expect("plan"), RunOptions::default()).expect("run");
+    let stop = summary.stop.expect("87 N on edge 1 stops on its landing's overshoot");
+    assert!(
+        matches!(stop.reason, tactus::runtime::StopReason::ForceLimit { measured, .. } if measured > 100.0),
+        "{stop:?}"
+    );
+}
+
+/// Peak force of each step (the norm of the sensed force), N.
+#[derive(Default)]
+struct Peaks(Vec<f64>);
+
+impl tactus::runtime::Recorder for Peaks {
+    fn tick(&mut self, r: &tactus::runtime::TickRecord) {
+        if self.0.len() <= r.step {
+            self.0.resize(r.step + 1, 0.0);
+        }
+        let f = r.measured.fixed_rows::<3>(0).norm();
+        self.0[r.step] = self.0[r.step].max(f);
+    }
+    fn event(&mut self, _: &tactus::runtime::RunEvent) {}
+}
+
+/// How far the sensed force overshoots a hybrid step's target (its norm with the friction
+/// it drags, `√(1 + µ²)`) and a contact's guard: the survey [`OVERSHOOT`] is set from.
+/// `cargo test --release --test it -- --ignored targets::overshoot_survey --nocapture`
+#[test]
+#[ignore = "a calibration survey (about a minute), not a check"]
+fn overshoot_survey() {
+    let mut worst: (f64, String) = (0.0, String::new());
+    let mut worst_guard: (f64, String) = (0.0, String::new());
+    let mut cases = Vec::new();
+    for e in [1, 3, 5] {
+        for sp in [10, 20, 40] {
+            for ramp in ["", "; ramp 0.3 s"] {
+                for policy in ["case1", "case2", "conventional"] {
+                    cases.push((
+                        format!("edge {e} {sp} mm/s {policy}{ramp}"),
+                        housing(
+                            0.3,
+                            &format!("follow edge housing.edge({e}) {{ force z 50 N; speed {sp} mm/s; policy {policy}{ramp} }}\n"),
+                        ),
+                        50.0_f64,
+                        0.3_f64,
+                    ));
+                }
+            }
+        }
+    }
+    for sp in ["0.2", "0.5", "1.0"] {
+        for policy in ["case1", "case2", "conventional"] {
+            cases.push((
+                format!("board {sp} m/s {policy}"),
+                board(&format!("{CONTACT}wipe in board {{ force z 30 N; moment x 0 Nm, y 0 Nm; path line to (0, 0.3, 0) m; speed {sp} m/s; policy {policy} }}\n")),
+                30.0,
+                0.35,
+            ));
+        }
+    }
+    for (name, compiled, target, mu) in cases {
+        let plan = clean(compiled);
+        let mut peaks = Peaks::default();
+        let mut session = tactus::runtime::Session::simulated(&plan, RunOptions::default()).unwrap();
+        session.record_to(&mut peaks);
+        let stop = session.steps(&plan.steps).err().map(|s| s.reason);
+        drop(session);
+        for (i, s) in plan.steps.iter().enumerate() {
+            let peak = peaks.0.get(i).copied().unwrap_or(0.0);
+            match &s.kind {
+                tactus::plan::StepKind::Hybrid(_) => {
+                    let r = peak / (target * (1.0 + mu * mu).sqrt());
+                    println!("{name:40} hybrid peak {peak:7.2} N  ratio {r:.3}  {stop:?}");
+                    if r > worst.0 {
+                        worst = (r, name.clone());
+                    }
+                }
+                tactus::plan::StepKind::Contact { guard, .. } => {
+                    let threshold = if name.starts_with("edge") {
+                        target * 2.0 / 3.0
+                    } else {
+                        8.0
+                    };
+                    let r = peak / threshold;
+                    println!("{name:40} contact peak {peak:7.2} N  ratio {r:.3} {guard:?}");
+                    if r > worst_guard.0 {
+                        worst_guard = (r, name.clone());
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    println!(
+        "worst hybrid ratio {:.3} ({}); worst contact ratio {:.3} ({})",
+        worst.0, worst.1, worst_guard.0, worst_guard.1
+    );
+}
