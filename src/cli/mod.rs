@@ -258,6 +258,11 @@ fn load_plan(file: &Path) -> Result<plan::Plan, u8> {
 
 /// Load and compile, keeping the source for run-time diagnostics.
 pub(crate) fn load(file: &Path) -> Result<(SourceFile, plan::Plan), u8> {
+    load_overridden(file, plan::check::Overrides::default())
+}
+
+/// [`load`] with the command line's changes to every step checked as part of the script.
+pub(crate) fn load_overridden(file: &Path, overrides: plan::check::Overrides) -> Result<(SourceFile, plan::Plan), u8> {
     let source = match load_source(file) {
         Ok(s) => s,
         Err(LoadError::Io(msg)) => {
@@ -270,8 +275,14 @@ pub(crate) fn load(file: &Path) -> Result<(SourceFile, plan::Plan), u8> {
             return Err(EXIT_FAILED);
         }
     };
-    let (plan, diags) = plan::compile(&source, &plan::FsLoader::for_script(file));
+    let (plan, diags) = plan::compile_overridden(&source, &plan::FsLoader::for_script(file), overrides);
     print_diags(&diags, &source);
+    if let (None, Some(v)) = (&plan, overrides.speed) {
+        tell!(
+            "note: checked with every path at --speed {} m/s, as the run would drive it",
+            crate::number::Num(v)
+        );
+    }
     plan.map(|p| (source, p)).ok_or(EXIT_FAILED)
 }
 

@@ -1,7 +1,7 @@
 //! `tactus run`: execute a script on the simulated arm and report the run.
 
 use super::outputs::Outputs;
-use super::{load, progress, run_outcome, signals, EXIT_CODES, EXIT_STOPPED, EXIT_USAGE};
+use super::{progress, run_outcome, signals, EXIT_CODES, EXIT_STOPPED, EXIT_USAGE};
 use crate::plan;
 use clap::Args;
 use std::path::PathBuf;
@@ -114,7 +114,8 @@ pub fn run(args: &RunArgs) -> u8 {
             return EXIT_USAGE;
         }
     }
-    let (source, plan) = match load(&args.file) {
+    let overrides = crate::plan::check::Overrides { speed: args.speed };
+    let (source, plan) = match super::load_overridden(&args.file, overrides) {
         Ok(p) => p,
         Err(code) => return code,
     };

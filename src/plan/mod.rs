@@ -34,6 +34,16 @@ pub fn setup(source: &SourceFile, loader: &dyn Loader) -> Result<check::Setup, V
 /// Parse and check a script; `loader` reads the files it refers to (the URDF).
 /// Returns the plan when there are no errors, and every diagnostic either way.
 pub fn compile(source: &SourceFile, loader: &dyn Loader) -> (Option<Plan>, Vec<Diagnostic>) {
+    compile_overridden(source, loader, check::Overrides::default())
+}
+
+/// [`compile`] with the command line's changes to every step (`tactus run --speed`)
+/// applied before the check, so the check sees the plan the arm will run.
+pub fn compile_overridden(
+    source: &SourceFile,
+    loader: &dyn Loader,
+    overrides: check::Overrides,
+) -> (Option<Plan>, Vec<Diagnostic>) {
     let (program, diags) = crate::syntax::parse(source);
     // Input refused as a whole (too large, too deeply nested, characters or names or lines
     // it cannot hold) has nothing to check.
@@ -44,5 +54,5 @@ pub fn compile(source: &SourceFile, loader: &dyn Loader) -> (Option<Plan>, Vec<D
         return (None, diags);
     }
     // The checker is told what the parser reported, so it does not report it again.
-    check::check_parsed(source, &program, diags, loader)
+    check::check_overridden(source, &program, diags, loader, overrides)
 }

@@ -272,3 +272,23 @@ fn robot_ik_uses_a_script_that_does_not_check_clean() {
     ]);
     assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// `tactus run --speed V` drives every path at V, so it is checked at V: the bundled wipe at
+/// 2 m/s would turn `joint4` too fast (on the arm: a protective stop at t = 5.1 s), and is
+/// refused before the run like a script saying `speed 2 m/s`, with a note saying why the
+/// check differs from `tactus check`; at 0.3 m/s it runs.
+#[test]
+fn a_speed_override_is_checked_before_the_run() {
+    let out = tactus(&["run", "programs/wipe_whiteboard.tact", "--speed", "2", "-q"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("error[E049]"), "{stderr}");
+    assert!(stderr.contains("joint4"), "{stderr}");
+    assert!(
+        stderr.contains("note: checked with every path at --speed 2 m/s"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("protective stop"), "{stderr}");
+    let out = tactus(&["run", "programs/wipe_whiteboard.tact", "--speed", "0.3", "-q"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+}

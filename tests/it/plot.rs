@@ -2,7 +2,6 @@
 //! summary is computed from, and the figures are written as SVG and PNG.
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a test may panic on its own fixtures
 
-
 use tactus::log::{plot, series::SeriesRecorder};
 use tactus::plan::Policy;
 use tactus::runtime::{Fanout, Recorder, RunEvent, RunOptions, RunSummary, Session, StepSample, TickRecord};

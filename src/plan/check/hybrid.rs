@@ -230,6 +230,11 @@ impl Checker<'_> {
 
         let (frame, face) = frame?;
         let (speed, accel, policy, gains, ramp, settle) = (speed?, accel?, policy?, gains?, ramp?, settle?);
+        // `tactus run --speed V` runs every path at V: check it at V.
+        let speed = match (self.overrides.speed, kind) {
+            (Some(v), HybridKind::Wipe | HybridKind::FollowEdge) => v,
+            _ => speed,
+        };
         let on_contact_lost = on_contact_lost?;
         let (path_clause, force_span, orientation, limits) = (path_clause?, force_clause?, orientation?, limits?);
         force.checked()?;

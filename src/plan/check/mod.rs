@@ -134,6 +134,18 @@ pub struct Checker<'a> {
     expectations: Vec<ExpectationSpec>,
     /// Motions walked clean, and the reach samples spent (bounded by design).
     memo: reach::ReachMemo,
+    /// What the command line changes before the run (`tactus run --speed`), checked as if
+    /// the script said it.
+    overrides: Overrides,
+}
+
+/// What `tactus run` changes in every step before running it, so that the check sees the
+/// plan the arm will run: a run whose joints would be too fast at `--speed 2` is refused
+/// at check time like a script that says `speed 2 m/s`, not stopped on the arm.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Cruise speed of every hybrid step with a path, m/s (`--speed`).
+    pub speed: Option<f64>,
 }
 
 /// Check a parsed program. Returns the plan when there is no error, and all diagnostics.
@@ -150,7 +162,19 @@ pub fn check_parsed(
     parsed: Vec<Diagnostic>,
     loader: &dyn Loader,
 ) -> (Option<Plan>, Vec<Diagnostic>) {
+    check_overridden(source, program, parsed, loader, Overrides::default())
+}
+
+/// [`check_parsed`] with the command line's [`Overrides`] applied to every step first.
+pub fn check_overridden(
+    source: &SourceFile,
+    program: &Program,
+    parsed: Vec<Diagnostic>,
+    loader: &dyn Loader,
+    overrides: Overrides,
+) -> (Option<Plan>, Vec<Diagnostic>) {
     let mut c = Checker::new(source, loader, parsed);
+    c.overrides = overrides;
     c.failed.extend(program.failed.iter().cloned());
     if c.failed.contains("robot") || c.failed.contains("tool") {
         c.missing_arm = c.diags.reported();
@@ -336,6 +360,7 @@ impl<'a> Checker<'a> {
             failed: HashSet::new(),
             expectations: Vec::new(),
             memo: reach::ReachMemo::default(),
+            overrides: Overrides::default(),
         }
     }
 }

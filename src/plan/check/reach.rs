@@ -383,8 +383,10 @@ impl Checker<'_> {
             Code::E049,
             span,
             format!(
-                "{what} turns `{joint}` at {:.2} {unit}, too fast for its limit {limit:.2} {unit}",
-                f.speed
+                "{what} turns `{joint}` at {:.2} {unit}, over the {:.2} {unit} a plan may ask ({:.0} % of its limit {limit:.2} {unit})",
+                f.speed,
+                walk::VELOCITY_SHARE * limit,
+                walk::VELOCITY_SHARE * 100.0
             ),
         )
         .label(format!(
