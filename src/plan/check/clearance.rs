@@ -26,6 +26,9 @@ const LINE_SAMPLE: f64 = 0.002;
 /// Samples per motion at most (a 2 m line at 2 mm, a 180° joint move at 1° fit).
 const MAX_SAMPLES: usize = 1000;
 
+/// The deepest overlap of a motion: the part, the depth (m) and the TCP pose there.
+pub(super) type Overlap = Option<(usize, f64, Isometry3<f64>)>;
+
 /// The TCP pose a fraction of the way along a motion.
 type PoseAlong<'a> = Box<dyn Fn(f64) -> Isometry3<f64> + 'a>;
 
@@ -75,13 +78,24 @@ impl Checker<'_> {
 
     /// The sample of `motion` (after its start) where the tool overlaps a part deepest: the
     /// part, the depth (m) and the TCP pose there.
-    fn first_overlap(&mut self, motion: FreeMotion<'_>) -> Option<(usize, f64, Isometry3<f64>)> {
+    fn first_overlap(&mut self, motion: FreeMotion<'_>) -> Overlap {
+        if self.robot.is_none() || self.tool.is_none() || self.workpieces.is_empty() {
+            return None;
+        }
+        let key = motion_key(&motion);
+        if let Some(known) = self.overlaps.get(&key) {
+            return *known;
+        }
+        let found = self.sweep(motion);
+        self.overlaps.insert(key, found);
+        found
+    }
+
+    /// [`Self::first_overlap`] computed: the motion sampled against the parts.
+    fn sweep(&mut self, motion: FreeMotion<'_>) -> Overlap {
         let (Some(robot), Some(tool)) = (&self.robot, &self.tool) else {
             return None;
         };
-        if self.workpieces.is_empty() {
-            return None;
-        }
         let tcp = crate::plan::from_pose(&tool.tcp);
         let clearance = self
             .clearance
@@ -155,7 +169,7 @@ impl Checker<'_> {
             clearance.overlap(&at_start, 0.0).map_or(0.0, |(_, depth)| depth)
         };
         let tolerance = start + OVERLAP_TOLERANCE;
-        let mut deepest: Option<(usize, f64, Isometry3<f64>)> = None;
+        let mut deepest: Overlap = None;
         let mut k = 1;
         while k <= count {
             let at = pose_at(k as f64 / count as f64);
@@ -181,5 +195,29 @@ impl Checker<'_> {
             k += 1;
         }
         deepest
+    }
+}
+
+/// Every bit a motion's sweep depends on besides the arm, the tool and the parts (which do
+/// not change while the commands are checked): its kind and both ends.
+fn motion_key(motion: &FreeMotion<'_>) -> Vec<u64> {
+    let pose = |p: &Isometry3<f64>| {
+        let (t, r) = (p.translation.vector, p.rotation.coords);
+        [t.x, t.y, t.z, r.x, r.y, r.z, r.w].map(f64::to_bits)
+    };
+    match motion {
+        FreeMotion::Joints { from, to } => {
+            let mut k = Vec::with_capacity(2 + from.len() + to.len());
+            k.extend([0, from.len() as u64]);
+            k.extend(from.iter().chain(to.iter()).map(|v| v.to_bits()));
+            k
+        }
+        FreeMotion::Line { from, to } => {
+            let mut k = Vec::with_capacity(15);
+            k.push(1);
+            k.extend(pose(from));
+            k.extend(pose(to));
+            k
+        }
     }
 }

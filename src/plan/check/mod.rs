@@ -105,6 +105,10 @@ pub struct Checker<'a> {
     workpieces: Vec<WorkpieceSpec>,
     /// The tool and the parts as colliders, made at the first free motion (E076).
     clearance: Option<crate::sim::clearance::Clearance>,
+    /// E076's verdicts by the motion's bits (`clearance::motion_key`): the arm, the tool and
+    /// the parts are fixed once the commands are checked, so the same motion has the same
+    /// deepest overlap (a `move to home` repeated from the same joints is swept once).
+    overlaps: HashMap<Vec<u64>, clearance::Overlap>,
     friction: FrictionModel,
     policy: Policy,
     gains: Gains,
@@ -321,6 +325,7 @@ impl<'a> Checker<'a> {
             poses: HashMap::new(),
             workpieces: Vec::new(),
             clearance: None,
+            overlaps: HashMap::new(),
             friction: FrictionModel::Fixed { mu: DEFAULT_FRICTION },
             policy: Policy::Case1,
             gains: Gains::default(),
