@@ -106,7 +106,9 @@ fn key(
         let (t, r) = (p.translation.vector, p.rotation.coords);
         [t.x, t.y, t.z, r.x, r.y, r.z, r.w]
     };
-    let mut k: Vec<u64> = pose(from).iter().map(|v| v.to_bits()).collect();
+    // Sized once: growing it by doubling cost more than the walk it saves on a repeat.
+    let mut k: Vec<u64> = Vec::with_capacity(7 + MAX_DOF + 11 * stretches.len() + 6);
+    k.extend(pose(from).map(f64::to_bits));
     k.extend(
         q.map_or([f64::NAN; MAX_DOF], |q| std::array::from_fn(|i| q[i]))
             .map(f64::to_bits),
