@@ -42,6 +42,23 @@ pub fn scan(text: &str) -> Vec<Diagnostic> {
         if out.len() >= MAX_REPORTED {
             break;
         }
+        // Two runs the walk below would take byte by byte with no effect but where it goes
+        // on, taken whole (a third of the parse benchmark's scan): a name's ASCII
+        // characters in code (only its start is noted), and a line comment up to its
+        // newline. Only where the run ends within the line limit, so E072 stays where the
+        // walk reports it.
+        let run = match ctx {
+            Context::Code if is_ident(bytes[i]) => bytes[i..].iter().take_while(|b| is_ident(**b)).count(),
+            Context::LineComment => bytes[i..].iter().position(|b| *b == b'\n').unwrap_or(bytes.len() - i),
+            _ => 0,
+        };
+        if run > 0 && i + run - 1 - line_start <= MAX_LINE_BYTES {
+            if ctx == Context::Code && name_start.is_none() && !bytes[i].is_ascii_digit() && !follows_ident(bytes, i) {
+                name_start = Some(i);
+            }
+            i += run;
+            continue;
+        }
         let c = match bytes[i] {
             b if b.is_ascii() => char::from(b),
             _ => text[i..].chars().next().unwrap_or('\0'),
@@ -117,6 +134,10 @@ pub fn scan(text: &str) -> Vec<Diagnostic> {
         out.extend(long_name(text, s, text.len()));
     }
     out
+}
+
+fn is_ident(b: u8) -> bool {
+    b.is_ascii_alphanumeric() || b == b'_'
 }
 
 fn follows_ident(bytes: &[u8], i: usize) -> bool {
