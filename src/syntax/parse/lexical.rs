@@ -42,18 +42,27 @@ pub fn scan(text: &str) -> Vec<Diagnostic> {
         if out.len() >= MAX_REPORTED {
             break;
         }
-        // Two runs the walk below would take byte by byte with no effect but where it goes
-        // on, taken whole (a third of the parse benchmark's scan): a name's ASCII
-        // characters in code (only its start is noted), and a line comment up to its
+        // Runs the walk below would take byte by byte with no effect but where it goes
+        // on, taken whole: a name's ASCII characters in code (only its start is noted),
+        // spaces and plain punctuation in code after no name, and a line comment up to its
         // newline. Only where the run ends within the line limit, so E072 stays where the
         // walk reports it.
         let run = match ctx {
             Context::Code if is_ident(bytes[i]) => bytes[i..].iter().take_while(|b| is_ident(**b)).count(),
+            // Spaces and punctuation that neither open nor close anything, after no name.
+            Context::Code if name_start.is_none() && is_plain(bytes[i]) => {
+                bytes[i..].iter().take_while(|b| is_plain(**b)).count()
+            }
             Context::LineComment => bytes[i..].iter().position(|b| *b == b'\n').unwrap_or(bytes.len() - i),
             _ => 0,
         };
         if run > 0 && i + run - 1 - line_start <= MAX_LINE_BYTES {
-            if ctx == Context::Code && name_start.is_none() && !bytes[i].is_ascii_digit() && !follows_ident(bytes, i) {
+            if ctx == Context::Code
+                && is_ident(bytes[i])
+                && name_start.is_none()
+                && !bytes[i].is_ascii_digit()
+                && !follows_ident(bytes, i)
+            {
                 name_start = Some(i);
             }
             i += run;
@@ -134,6 +143,14 @@ pub fn scan(text: &str) -> Vec<Diagnostic> {
         out.extend(long_name(text, s, text.len()));
     }
     out
+}
+
+/// A byte of code the walk passes over without a word: a space, a tab, a carriage return
+/// (as the walk's `' ' | '\t' | '\n' | '\r'`, less the newline) or punctuation other than
+/// quotes, comments' `/` and brackets.
+fn is_plain(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\r')
+        || (b.is_ascii_punctuation() && !matches!(b, b'"' | b'/' | b'{' | b'(' | b'}' | b')' | b'_'))
 }
 
 fn is_ident(b: u8) -> bool {
