@@ -2,6 +2,7 @@
 
 pub mod ast;
 pub mod parse;
+mod shift;
 pub mod units;
 
 pub use parse::{parse, MAX_LINE_BYTES, MAX_NAME_LEN, MAX_NESTING, MAX_SOURCE_BYTES};

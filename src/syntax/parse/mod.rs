@@ -22,6 +22,7 @@ mod recovery;
 mod tests;
 
 use super::ast::Program;
+use super::shift::Shift;
 use crate::diag::{Code, Diagnostic, Diagnostics, SourceFile, Span};
 use builder::Builder;
 use pest::Parser;
@@ -104,6 +105,7 @@ fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>
     };
     let mut pos = skip_trivia(text, bom, diags);
     let mut ends = Ends::default();
+    let mut parsed = Parsed::default();
     while pos < text.len() {
         if text.as_bytes()[pos] == b'}' {
             // A `}` with no block open (the grammar's `err_stray_brace`, its last
@@ -113,7 +115,13 @@ fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>
             continue;
         }
         let end = ends.get(text, pos);
-        match TactusParser::parse(Rule::item, &text[pos..end]) {
+        let slice = &text[pos..end];
+        if let Some((item, len)) = parsed.get(slice, pos) {
+            items.push(item);
+            pos = skip_trivia(text, pos + len, diags);
+            continue;
+        }
+        match TactusParser::parse(Rule::item, slice) {
             Ok(mut pairs) => {
                 let builder = Builder::new(pos, text, diags);
                 let Some(item) = pairs.next() else {
@@ -122,8 +130,14 @@ fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>
                     break;
                 };
                 let end = pos + item.as_span().end();
+                let reported = diags.borrow().len();
                 match builder.item(item) {
-                    Ok(item) => items.push(item),
+                    Ok(built) => {
+                        if end > pos && diags.borrow().len() == reported {
+                            parsed.keep(slice, pos, end - pos, &built);
+                        }
+                        items.push(built);
+                    }
                     Err(_) => failed.extend(declared_name(&text[pos..])),
                 }
                 pos = if end <= pos {
@@ -145,6 +159,51 @@ fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>
         }
     }
     items
+}
+
+/// The statements built so far, by their text up to [`statement_end`]: a statement written
+/// again (`move to home`, `zero sensor`, the same `contact` block between passes) is not
+/// parsed and built again but copied, its spans moved by the distance between the two
+/// ([`Shift`]). pest's parse of a statement depends on nothing but that text (each parse
+/// starts afresh on its own slice, its positions relative to the slice), so the builder
+/// would read the same pairs and the same text. Only statements built without a diagnostic
+/// are kept: those never read the text outside their pairs (the error rules' re-parses and
+/// "missing `}`" look further), so building them again gives the same statement at its own
+/// spans. `tests::a_statement_written_again_is_built_alike` compares it with building each.
+#[derive(Default)]
+struct Parsed<'a> {
+    /// The statement, where it started and how many bytes it took.
+    clean: HashMap<&'a str, (super::ast::Item, usize, usize)>,
+}
+
+impl<'a> Parsed<'a> {
+    /// The statement `slice` (starting at `pos`) holds, when it was built before, and its
+    /// length.
+    fn get(&self, slice: &str, pos: usize) -> Option<(super::ast::Item, usize)> {
+        #[cfg(test)]
+        if NO_MEMO.with(|off| off.get()) {
+            return None;
+        }
+        let (item, at, len) = self.clean.get(slice)?;
+        #[cfg(test)]
+        COPIED.with(|n| n.set(n.get() + 1));
+        let mut item = item.clone();
+        item.shift(pos - at);
+        Some((item, *len))
+    }
+
+    /// `item`, `len` bytes from `pos`, was built from `slice` without a diagnostic.
+    fn keep(&mut self, slice: &'a str, pos: usize, len: usize, item: &super::ast::Item) {
+        self.clean.entry(slice).or_insert_with(|| (item.clone(), pos, len));
+    }
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Tests build every statement afresh with this set, to compare.
+    pub(super) static NO_MEMO: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    /// Statements copied instead of built.
+    pub(super) static COPIED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 /// The name a statement starting `text` declares: `frame NAME`, `NAME =`, and `robot` or

@@ -315,3 +315,68 @@ fn reserved_words_are_the_old_list() {
 fn name_reserved_words_are_the_old_list() {
     same_language(Rule::name_reserved, OLD_NAME_RESERVED);
 }
+
+/// Every script of the repository, the parse benchmark's and one that writes each kind of
+/// statement twice (with comments, blank lines and `;` in between), parsed with the memo
+/// of statements written again and with every statement built afresh: the same program and
+/// the same diagnostics, spans included.
+#[test]
+fn a_statement_written_again_is_built_alike() {
+    let mut scripts: Vec<(String, String)> = Vec::new();
+    for dir in ["programs", "tests/new_user", "tests/golden/diag", "fuzz/seeds/script"] {
+        let mut names: Vec<_> = std::fs::read_dir(dir)
+            .unwrap_or_else(|e| panic!("{dir}: {e}"))
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "tact"))
+            .collect();
+        names.sort();
+        for p in names {
+            let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            scripts.push((p.display().to_string(), text));
+        }
+    }
+    scripts.push(("bench".into(), crate::cli::bench::generate_script(2_000)));
+    let twice = "task \"t\"\nrobot r from \"robots/rpy6.urdf\" { tip \"tool0\" }\n\
+        tool t { mass 1 kg; tcp (0, 0, 0.1) m rpy (0, 0, 90) deg\n shape cylinder radius 2 cm length 4 cm }\n\
+        frame f at (1, 0, 0) m rpy (0, 90, 0) deg in world\n\
+        workpiece w plate (1, 1) m thickness 2 cm at f deviation tilt 1 deg about -x { friction 0.3; edges sharp > 40 deg }\n\
+        home = joints (0, 40, 85, 0, -35, 0) deg\n\
+        move to home speed 30 deg/s accel 100 deg/s^2 // a comment\n\
+        move to home speed 30 deg/s accel 100 deg/s^2 // a comment\n\
+        contact in f {\n  approach +z speed 2 cm/s\n  until (force z >= 8 N and time > 1 s) or distance >= 5 mm within 5 s\n  limit force 40 N\n}\n\
+        contact in f {\n  approach +z speed 2 cm/s\n  until (force z >= 8 N and time > 1 s) or distance >= 5 mm within 5 s\n  limit force 40 N\n}\n\
+        wipe in f { force z 10 N; moment x 0 Nm, y 0 Nm\n path raster size (0.2, 0.1) m pitch 1 cm angle 30 deg\n speed 0.1 m/s; policy case1\n\
+          gains { kp 100 N/m, 1 N/m; kd (1, 2, 3) Ns/m }\n on contact_lost retry 2\n ramp 1 s; settle 0.5 s; orientation rpy (0, 0, 1) deg }\n\n\
+        wipe in f { force z 10 N; moment x 0 Nm, y 0 Nm\n path raster size (0.2, 0.1) m pitch 1 cm angle 30 deg\n speed 0.1 m/s; policy case1\n\
+          gains { kp 100 N/m, 1 N/m; kd (1, 2, 3) Ns/m }\n on contact_lost retry 2\n ramp 1 s; settle 0.5 s; orientation rpy (0, 0, 1) deg }\n\n\
+        hold in f { force z 5 N; for 2 s }\nhold in f { force z 5 N; for 2 s }\n\
+        retreat 5 cm along -z in f speed 0.1 m/s\nretreat 5 cm along -z in f speed 0.1 m/s\n\
+        repeat 2 { wait 1 s\n set policy case1\n zero sensor }\nrepeat 2 { wait 1 s\n set policy case1\n zero sensor }\n\
+        set gains { kp 10 N/m }\nset gains { kp 10 N/m }\nset friction sensor\nset friction sensor\n\
+        expect rms force_error < 2 N, max tilt < 5 deg\nexpect rms force_error < 2 N, max tilt < 5 deg\n\
+        move linear to pose in f (0, 0, -5) cm rpy (0, 0, 0) deg\nmove linear to pose in f (0, 0, -5) cm rpy (0, 0, 0) deg\n\
+        move to x3\nmove to x3\nmove to oops oops\nmove to oops oops\nwait 1 furlong\nwait 1 furlong\n";
+    scripts.push(("twice".into(), twice.into()));
+    let parse_with = |text: &str, memo: bool| {
+        super::NO_MEMO.with(|off| off.set(!memo));
+        let parsed = crate::syntax::parse(&SourceFile::new("t.tact", text.to_string()));
+        super::NO_MEMO.with(|off| off.set(false));
+        parsed
+    };
+    let mut statements = 0;
+    for (name, text) in &scripts {
+        let (fresh, fresh_diags) = parse_with(text, false);
+        let (memo, memo_diags) = parse_with(text, true);
+        // As text: a number the parser could not use is NaN, never equal to itself.
+        assert_eq!(format!("{memo:?}"), format!("{fresh:?}"), "{name}");
+        assert_eq!(format!("{memo_diags:?}"), format!("{fresh_diags:?}"), "{name}");
+        statements += fresh.items.len();
+    }
+    assert!(statements > 1000, "{statements}");
+    // The memo is used: each statement of the twice-written script written again is a copy
+    // but `wait 1 furlong` (the builder reports the unit; the declarations are not repeated).
+    super::COPIED.with(|n| n.set(0));
+    let (p, _) = parse_with(twice, true);
+    let copied = super::COPIED.with(|n| n.get());
+    assert_eq!(copied, 12, "{copied} of {} statements copied", p.items.len());
+}
