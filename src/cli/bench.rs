@@ -1,6 +1,7 @@
 //! `tactus bench …`: performance figures, printed, never asserted.
 
 use crate::diag::SourceFile;
+use crate::number::Num;
 use clap::Subcommand;
 use std::time::Instant;
 
@@ -85,7 +86,11 @@ pub fn count<const MAX: usize>(s: &str) -> Result<usize, String> {
 pub fn run(b: Bench) -> u8 {
     match b {
         Bench::Parse { lines, runs } => {
-            let r = parse_bench(lines, runs.max(1));
+            let r = parse_bench(lines, runs.max(1), Statements::Repeated);
+            say!("{r}");
+            // The same script with a number in every statement varied per pass: what the
+            // parser's statement memo and the checker's motion memos cannot shorten.
+            let r = parse_bench(lines, runs.max(1), Statements::Distinct);
             say!("{r}");
             0
         }
@@ -324,9 +329,23 @@ pub fn tick_bench(ticks: usize, samples: usize, core: Option<usize>) {
     say!("  Λ from M and J      {med:>6.2} / {p99:>6.2}   (M⁻¹ by Cholesky, then (J M⁻¹ Jᵀ)⁻¹)");
 }
 
+/// Whether the bench's script repeats its statements (`move to home`, `zero sensor`, the
+/// same `contact`, ten `wipe` lanes) as a hand-written program does, or varies a number in
+/// each per pass so that no two statements are alike.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Statements {
+    Repeated,
+    Distinct,
+}
+
 /// A realistic script of about `lines` lines: the usual declarations, then blocks of
 /// moves, contacts and wipes with comments.
 pub fn generate_script(lines: usize) -> String {
+    generate_script_with(lines, Statements::Repeated)
+}
+
+/// [`generate_script`], its statements repeated or each distinct.
+pub fn generate_script_with(lines: usize, statements: Statements) -> String {
     let mut s = String::from(
         "task \"generated\"\nrobot rpy6 from \"robots/rpy6.urdf\"\n\
          tool eraser {\n    mass 0.15 kg\n    tcp (0, 0, 0.045) m\n    shape box (0.12, 0.05, 0.03) m\n}\n\
@@ -341,13 +360,23 @@ pub fn generate_script(lines: usize) -> String {
     let mut n = s.matches('\n').count();
     while n < lines {
         let y = -0.25 + 0.05 * (i % 10) as f64;
+        // A distinct pass differs in the last digits of each number (1e-4 of it per pass).
+        let d = match statements {
+            Statements::Repeated => 0.0,
+            Statements::Distinct => 1e-4 * i as f64,
+        };
         let block = format!(
-            "// pass {i}\np{i} = pose in board (0, {y:.2}, -0.05) m\nmove to home speed 30 deg/s\n\
-             move linear to p{i} speed 0.25 m/s\nzero sensor\ncontact in board {{\n    approach +z speed 0.02 m/s\n\
-             \x20   until force z >= 8 N within 5 s\n}}\nwipe in board {{\n    force z 10 N\n    moment x 0 Nm, y 0 Nm\n\
-             \x20   path line to (0, {:.2}, 0) m\n    speed 0.5 m/s\n    policy case1\n    limit force 40 N, tilt 5 deg\n}}\n\
+            "// pass {i}\np{i} = pose in board (0, {y:.2}, -0.05) m\nmove to home speed {} deg/s\n\
+             move linear to p{i} speed 0.25 m/s\nzero sensor\ncontact in board {{\n    approach +z speed {} m/s\n\
+             \x20   until force z >= {} N within 5 s\n}}\nwipe in board {{\n    force z {} N\n    moment x 0 Nm, y 0 Nm\n\
+             \x20   path line to (0, {:.2}, 0) m\n    speed {} m/s\n    policy case1\n    limit force 40 N, tilt 5 deg\n}}\n\
              retreat 0.05 m speed 0.1 m/s\n",
-            y + 0.1
+            Num(30.0 + d),
+            Num(0.02 + d * 1e-3),
+            Num(8.0 + d),
+            Num(10.0 + d),
+            y + 0.1,
+            Num(0.5 + d * 1e-2)
         );
         n += block.matches('\n').count();
         s.push_str(&block);
@@ -357,6 +386,7 @@ pub fn generate_script(lines: usize) -> String {
 }
 
 pub struct ParseReport {
+    pub statements: Statements,
     pub lines: usize,
     pub bytes: usize,
     pub median_s: f64,
@@ -368,8 +398,14 @@ impl std::fmt::Display for ParseReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "parse+check+compile of {} lines ({} bytes, {} steps)",
-            self.lines, self.bytes, self.steps
+            "parse+check+compile of {} lines ({} bytes, {} steps), {}",
+            self.lines,
+            self.bytes,
+            self.steps,
+            match self.statements {
+                Statements::Repeated => "statements repeated as a program repeats them",
+                Statements::Distinct => "every statement distinct (no memo can help)",
+            }
         )?;
         writeln!(
             f,
@@ -395,8 +431,8 @@ impl std::fmt::Display for ParseReport {
     }
 }
 
-pub fn parse_bench(lines: usize, runs: usize) -> ParseReport {
-    let text = generate_script(lines);
+pub fn parse_bench(lines: usize, runs: usize, statements: Statements) -> ParseReport {
+    let text = generate_script_with(lines, statements);
     let source = SourceFile::new("generated.tact", text);
     let loader = crate::bundled::loader();
     let mut times = Vec::with_capacity(runs);
@@ -410,6 +446,7 @@ pub fn parse_bench(lines: usize, runs: usize) -> ParseReport {
     }
     times.sort_by(f64::total_cmp);
     ParseReport {
+        statements,
         lines: source.text.lines().count(),
         bytes: source.text.len(),
         median_s: times[times.len() / 2],

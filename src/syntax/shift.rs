@@ -207,6 +207,7 @@ impl Shift for WorkpieceClause {
     fn shift(&mut self, by: usize) {
         match self {
             WorkpieceClause::Friction(v) => v.shift(by),
+            WorkpieceClause::CollisionTolerance(v) => v.shift(by),
             WorkpieceClause::Deviation(v) => v.shift(by),
             WorkpieceClause::Edges { cmp, angle } => {
                 cmp.shift(by);

@@ -161,6 +161,12 @@ fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>
     items
 }
 
+/// Longest statement slice the memo keys on, bytes. The slice runs to [`statement_end`],
+/// which after text that starts no statement (`polish the board` on every line) can be the
+/// rest of the file: hashing it for every statement made the parse quadratic
+/// (hardening::cost_is_linear_in_input_size). Real statements are far shorter.
+const MAX_MEMO_SLICE: usize = 4096;
+
 /// The statements built so far, by their text up to [`statement_end`]: a statement written
 /// again (`move to home`, `zero sensor`, the same `contact` block between passes) is not
 /// parsed and built again but copied, its spans moved by the distance between the two
@@ -180,6 +186,9 @@ impl<'a> Parsed<'a> {
     /// The statement `slice` (starting at `pos`) holds, when it was built before, and its
     /// length.
     fn get(&self, slice: &str, pos: usize) -> Option<(super::ast::Item, usize)> {
+        if slice.len() > MAX_MEMO_SLICE {
+            return None;
+        }
         #[cfg(test)]
         if NO_MEMO.with(|off| off.get()) {
             return None;
@@ -194,6 +203,9 @@ impl<'a> Parsed<'a> {
 
     /// `item`, `len` bytes from `pos`, was built from `slice` without a diagnostic.
     fn keep(&mut self, slice: &'a str, pos: usize, len: usize, item: &super::ast::Item) {
+        if slice.len() > MAX_MEMO_SLICE {
+            return;
+        }
         self.clean.entry(slice).or_insert_with(|| (item.clone(), pos, len));
     }
 }
