@@ -15,6 +15,10 @@ pub enum Bench {
         /// Timed repetitions (the median is reported).
         #[arg(long, default_value_t = 30, value_parser = count::<1_000>)]
         runs: usize,
+        /// Which script: statements repeated as a program repeats them, every statement
+        /// distinct (no memo can shorten it), or both.
+        #[arg(long, value_enum, default_value_t = Scripts::Both)]
+        statements: Scripts,
     },
     /// IK (eq. 6) on random reachable poses, TRAC-IK protocol: success at 1e-5, mean and p99 time.
     Ik {
@@ -85,13 +89,21 @@ pub fn count<const MAX: usize>(s: &str) -> Result<usize, String> {
 
 pub fn run(b: Bench) -> u8 {
     match b {
-        Bench::Parse { lines, runs } => {
-            let r = parse_bench(lines, runs.max(1), Statements::Repeated);
-            say!("{r}");
-            // The same script with a number in every statement varied per pass: what the
+        Bench::Parse {
+            lines,
+            runs,
+            statements,
+        } => {
+            // The distinct script varies a number in every statement per pass: what the
             // parser's statement memo and the checker's motion memos cannot shorten.
-            let r = parse_bench(lines, runs.max(1), Statements::Distinct);
-            say!("{r}");
+            let which: &[Statements] = match statements {
+                Scripts::Repeated => &[Statements::Repeated],
+                Scripts::Distinct => &[Statements::Distinct],
+                Scripts::Both => &[Statements::Repeated, Statements::Distinct],
+            };
+            for s in which {
+                say!("{}", parse_bench(lines, runs.max(1), *s));
+            }
             0
         }
         Bench::Ik { urdf, tip, poses } => {
@@ -327,6 +339,14 @@ pub fn tick_bench(ticks: usize, samples: usize, core: Option<usize>) {
         std::hint::black_box(m_inv.and_then(|mi| crate::robot::dynamics::task_inertia(&jac, &mi)));
     });
     say!("  Λ from M and J      {med:>6.2} / {p99:>6.2}   (M⁻¹ by Cholesky, then (J M⁻¹ Jᵀ)⁻¹)");
+}
+
+/// `bench parse --statements`: which of the two scripts to time.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scripts {
+    Repeated,
+    Distinct,
+    Both,
 }
 
 /// Whether the bench's script repeats its statements (`move to home`, `zero sensor`, the
