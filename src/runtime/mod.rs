@@ -26,6 +26,17 @@ pub use guard::{
     effective_force_limit, estimate_duration, step_force_limit, time_bound, SensorFault, DEFAULT_FORCE_LIMIT,
 };
 pub use motion::PressSample;
+
+/// The law of every free motion (`move`, `move linear`, `retreat`, a `contact`'s approach,
+/// `wait`, the rest after a stop), whatever the policy: case 1 with every axis under
+/// position control, Khatib's operational-space law (docs/method.md, "Baselines"). A
+/// policy is a law for contact (`--policy` is documented as "the control law for every
+/// hybrid step"), so comparing policies compares contact, not free motion. Run across a
+/// whole free move, a frozen-gain law (Raibert & Craig) keeps the gains of the move's first
+/// tick while the arm's configuration changes under them: with the 0.4 kg file of
+/// `programs/deburr_edge.tact` its wrist went unstable and `joint6` saturated for 0.25 s in
+/// the first `move linear`, before any contact (a tester's finding).
+pub const FREE_MOTION_POLICY: Policy = Policy::Case1;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6};
 pub use record::{Fanout, Recorder, RunEvent, StepSample, TickRecord};
 pub use recovery::Recovery;
@@ -322,7 +333,8 @@ impl<'a, P: Plant> Session<'a, P> {
     fn step(&mut self, step: &Step) -> (StepOutcome, Option<HybridMetrics>) {
         self.ctrl.reset();
         self.ctrl.gains = self.gains;
-        self.ctrl.set_policy(self.policy);
+        // A hybrid step sets its own policy; every other step is free motion.
+        self.ctrl.set_policy(FREE_MOTION_POLICY);
         self.guard.limit_force(&step.kind);
         let done = |r: Result<StepOutcome, StopReason>| (r.unwrap_or_else(StepOutcome::Stopped), None);
         match &step.kind {

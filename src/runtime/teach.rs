@@ -141,7 +141,7 @@ impl<'a, P: Plant> Session<'a, P> {
     pub fn come_to_rest(&mut self) -> Result<(), super::StopReason> {
         self.ctrl.reset();
         self.ctrl.gains = self.gains;
-        self.ctrl.set_policy(self.policy);
+        self.ctrl.set_policy(super::FREE_MOTION_POLICY);
         self.hold = self.current_pose();
         self.hold_for(REST)
     }
@@ -184,7 +184,7 @@ impl<'a, P: Plant> Session<'a, P> {
             }
             None => {
                 self.ctrl.gains = self.gains;
-                self.ctrl.set_policy(self.policy);
+                self.ctrl.set_policy(super::FREE_MOTION_POLICY);
                 self.motion_target(self.hold, Vector6::zeros(), Vector6::zeros())
             }
         };

@@ -547,3 +547,53 @@ fn friction_compensation_is_added_once() {
         assert!((diff - f_d).amax() < 1e-9, "{policy:?}: {diff}");
     }
 }
+
+/// Every free motion runs the same law whatever the policy (docs/method.md §11.6, "Free
+/// motion is the same for every policy"): `--policy conventional` on the deburring program
+/// once saturated `joint6` in its first `move linear`, before any contact. Now its free
+/// steps end where case 1's do, bit for bit, and the run reaches the edge.
+#[test]
+fn free_motion_is_the_same_under_every_policy() {
+    use tactus::plan::{Policy, StepKind};
+    use tactus::runtime::{Recorder, RunEvent, RunOptions, Session, TickRecord};
+    #[derive(Default)]
+    struct Ends(Vec<(usize, Vec<f64>)>);
+    impl Recorder for Ends {
+        fn tick(&mut self, r: &TickRecord) {
+            match self.0.last_mut() {
+                Some((step, q)) if *step == r.step => *q = r.q.as_slice().to_vec(),
+                _ => self.0.push((r.step, r.q.as_slice().to_vec())),
+            }
+        }
+        fn event(&mut self, _: &RunEvent) {}
+    }
+    let plan = crate::common::program_plan("deburr_edge");
+    let first_hybrid = plan
+        .steps
+        .iter()
+        .position(|s| matches!(s.kind, StepKind::Hybrid(_)))
+        .expect("a hybrid step");
+    let ends = |policy: Policy| {
+        let mut ends = Ends::default();
+        let options = RunOptions {
+            policy: Some(policy),
+            ..Default::default()
+        };
+        let mut session = Session::simulated(&plan, options).expect("session");
+        session.record_to(&mut ends);
+        let steps = &plan.steps[..first_hybrid];
+        let result = session.steps(steps);
+        drop(session);
+        assert!(result.is_ok(), "{policy:?}: {:?}", result.err());
+        ends.0
+    };
+    let case1 = ends(Policy::Case1);
+    for policy in [
+        Policy::RaibertCraig,
+        Policy::JointHybrid,
+        Policy::JointPd,
+        Policy::Case2,
+    ] {
+        assert_eq!(ends(policy), case1, "{policy:?}");
+    }
+}
