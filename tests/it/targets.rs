@@ -298,3 +298,32 @@ fn overshoot_survey() {
         worst.0, worst.1, worst_guard.0, worst_guard.1
     );
 }
+
+/// The next hybrid step starts pressing with what the command before left: a `contact`
+/// stopping at 45 N, then a wipe supervised at 40 N, stops on its first tick (a tester's
+/// finding). Refused at the wipe's limit, pointing at the guard; 39 N is within the 5 % a
+/// guard passes its threshold by (a warning); 30 N is clear. A wipe after a wipe likewise.
+#[test]
+fn the_force_a_step_arrives_with_is_checked_against_its_limit() {
+    let after = |guard: &str, limit: &str| {
+        format!(
+            "contact in board {{ approach +z speed 0.02 m/s; until force z >= {guard} within 5 s }}\n\
+             wipe in board {{ force z 20 N; path line to (0, 0.1, 0) m; speed 0.2 m/s; policy case1; limit force {limit} }}\n"
+        )
+    };
+    let (_, src, diags) = board(&after("45 N", "40 N"));
+    let (code, at, d) = the_error(&diags, &src);
+    assert_eq!((code, at), (Code::E110, "force 40 N"), "{}", render_all(&diags, &src));
+    assert_eq!(
+        &src.text[d.secondary[0].span.start..d.secondary[0].span.end],
+        "force z >= 45 N"
+    );
+    let (_, src, diags) = board(&after("39 N", "40 N"));
+    assert_eq!(the_warning(&diags, &src), (Code::E115, "force 40 N"));
+    clean(board(&after("30 N", "40 N")));
+    let (_, src, diags) = board(&format!(
+        "{}wipe in board {{ force z 20 N; path line to (0, 0.2, 0) m; speed 0.2 m/s; policy case1; limit force 15 N }}\n",
+        after("8 N", "40 N")
+    ));
+    assert_eq!(the_error(&diags, &src).0, Code::E110, "{}", render_all(&diags, &src));
+}

@@ -232,9 +232,12 @@ impl Checker<'_> {
         };
         // What leaves the tool pressed on the part, and what takes it away.
         match &kind {
-            StepKind::Contact { .. } | StepKind::Hybrid(_) => self.pressed_by = Some(span),
+            StepKind::Contact { .. } => self.pressed_by = Some(span),
+            // (`hybrid` keeps what the step leaves the tool pressing with.)
+            StepKind::Hybrid(_) => self.pressed_by = Some(span),
             StepKind::MoveJoint { .. } | StepKind::MoveLinear { .. } | StepKind::Retreat { .. } => {
-                self.pressed_by = None
+                self.pressed_by = None;
+                self.left_pressing = None;
             }
             _ => {}
         }
@@ -617,6 +620,7 @@ impl Checker<'_> {
         let (timeout, limits) = (timeout?, limits?);
         if let Some(g) = &c.until {
             self.guard_within_limit(&guard, g.node.span, c.limit.as_ref().map(|l| l.node), &limits)?;
+            self.left_pressing = super::supervision::force_needed(&guard).map(|f| (f, g.node.span));
         }
         let mut axis = Vector3::zeros();
         axis[direction.axis.index()] = direction.sign;

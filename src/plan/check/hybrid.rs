@@ -248,6 +248,17 @@ impl Checker<'_> {
             sliding: kind != HybridKind::Hold,
             warn: true,
         };
+        // The step starts pressing with what the command before left (its ramp starts there).
+        let arriving = self.left_pressing.take();
+        self.left_pressing = c.force.as_ref().map(|f| (Vector3::from(force.values()).norm(), f.span));
+        if let Some(arriving) = arriving {
+            self.arriving_within_limit(
+                arriving,
+                c.limit.as_ref().map(|l| l.node),
+                &limits,
+                (h.frame.span, kind.command()),
+            )?;
+        }
         self.within_limits(&targets, c.limit.as_ref().map(|l| l.node), &limits)?;
 
         let rot = rpy_rotation(&orientation.map_or([0.0; 3], |(o, _)| o));

@@ -127,6 +127,9 @@ pub struct Checker<'a> {
     /// The command that left the tool pressed on a part (a `contact` or a hybrid step) with
     /// no motion away since: a `zero sensor` now would tare the contact force away (E074).
     pressed_by: Option<Span>,
+    /// The force the tool is left pressing with (N) and where the script says it: a
+    /// `contact`'s guard, a hybrid step's target. The next hybrid step starts from it.
+    left_pressing: Option<(f64, Span)>,
     /// Proof that a missing or unusable robot or tool is reported, so that commands do not
     /// each complain.
     missing_arm: Option<Reported>,
@@ -360,6 +363,7 @@ impl<'a> Checker<'a> {
             size: PlanSize::default(),
             last_approach: None,
             pressed_by: None,
+            left_pressing: None,
             missing_arm: None,
             arm_declared: Vec::new(),
             failed: HashSet::new(),

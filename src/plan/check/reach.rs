@@ -385,7 +385,7 @@ impl Checker<'_> {
             Code::E049,
             span,
             format!(
-                "{what} turns `{joint}` at {:.2} {unit}, over the {:.2} {unit} a plan may ask ({:.0} % of its limit {limit:.2} {unit})",
+                "{what} turns `{joint}` at {:.3} {unit}, over the {:.3} {unit} a plan may ask ({:.0} % of its limit {limit:.2} {unit})",
                 f.speed,
                 walk::VELOCITY_SHARE * limit,
                 walk::VELOCITY_SHARE * 100.0

@@ -58,6 +58,32 @@ pub(super) struct Targets {
     pub warn: bool,
 }
 
+/// A computed figure as a message shows it: five significant digits, then the shortest
+/// text (`0.42426`, `68.4`), no float noise and no digits the script did not give rounded away.
+fn sig(v: f64) -> Num {
+    Num(format!("{v:.4e}").parse().unwrap_or(v))
+}
+
+/// `v` rounded down (up) to three significant digits: a suggested target that still fits
+/// (a suggested limit that still covers), never rounded back to what the script has.
+fn floor_sig(v: f64) -> f64 {
+    round_sig(v, f64::floor)
+}
+
+fn ceil_sig(v: f64) -> f64 {
+    round_sig(v, f64::ceil)
+}
+
+fn round_sig(v: f64, round: fn(f64) -> f64) -> f64 {
+    if !(v.is_finite() && v > 0.0) {
+        return v;
+    }
+    let scale = 10f64.powi(2 - v.log10().floor() as i32);
+    let r = round(v * scale) / scale;
+    // The division can land a hair off the decimal (0.357 as 0.35700000000000004).
+    format!("{r:.10e}").parse().unwrap_or(r)
+}
+
 /// A `limit force` item's value in N, read without reporting (the step's own check of the
 /// clause reports a bad one).
 fn limit_force_given(items: Option<&[LimitItem]>) -> Option<f64> {
@@ -161,7 +187,7 @@ impl Checker<'_> {
             "the step's moment limit"
         };
         let friction = if a.settled > target * (1.0 + 1e-12) {
-            format!(" ({:.1} {} with the friction it drags along)", Num(a.settled), a.unit)
+            format!(" ({} {} with the friction it drags along)", sig(a.settled), a.unit)
         } else {
             String::new()
         };
@@ -175,17 +201,16 @@ impl Checker<'_> {
         let message = if certain {
             format!(
                 "{subject} of {} {}{friction} would stop the run: {whose} is {} {}",
-                Num(target),
+                sig(target),
                 a.unit,
                 Num(a.limit),
                 a.unit
             )
         } else {
             format!(
-                "{subject} of {} {} is within {} % of {whose} ({} {}): the run may stop on it",
-                Num(target),
+                "{subject} of {} {}{friction} is close enough to {whose} ({} {}) that the overshoot may reach it: the run may stop on it",
+                sig(target),
                 a.unit,
-                Num(a.overshoot * 100.0),
                 Num(a.limit),
                 a.unit
             )
@@ -196,8 +221,8 @@ impl Checker<'_> {
             Diagnostic::warning(code, span, message)
         }
         .label(format!(
-            "at most {:.1} {} here to stay clear (the {} overshoots by up to {} % {})",
-            Num(a.largest_clear),
+            "at most {} {} here to stay clear (the {} overshoots by up to {} % {})",
+            Num(floor_sig(a.largest_clear)),
             a.unit,
             a.what,
             Num(a.overshoot * 100.0),
@@ -209,18 +234,18 @@ impl Checker<'_> {
         let raise = target * a.limit / a.largest_clear;
         let help = if a.what == "force" && (raise > DEFAULT_FORCE_LIMIT || a.always_on) {
             format!(
-                "lower it to {:.1} {} or less: no `limit` can raise the always-on {} N",
-                Num(a.largest_clear),
+                "lower it to {} {} or less: no `limit` can raise the always-on {} N",
+                Num(floor_sig(a.largest_clear)),
                 a.unit,
                 Num(DEFAULT_FORCE_LIMIT)
             )
         } else {
             format!(
-                "lower it to {:.1} {} or less, or raise `limit {}` to {:.1} {}",
-                Num(a.largest_clear),
+                "lower it to {} {} or less, or raise `limit {}` to {} {}",
+                Num(floor_sig(a.largest_clear)),
                 a.unit,
                 a.what,
-                Num(raise),
+                Num(ceil_sig(raise)),
                 a.unit
             )
         };
@@ -262,12 +287,12 @@ impl Checker<'_> {
                 let (a, b) = (0.5 * size[0], 0.5 * size[1]);
                 (
                     [pressed * b, pressed * a, mu * pressed * a.hypot(b)],
-                    format!("its {} × {} mm face", Num(size[0] * 1e3), Num(size[1] * 1e3)),
+                    format!("its {} × {} mm face", sig(size[0] * 1e3), sig(size[1] * 1e3)),
                 )
             }
             ShapeSpec::Cylinder { radius, .. } => (
                 [pressed * radius, pressed * radius, mu * pressed * radius],
-                format!("its face of radius {} mm", Num(radius * 1e3)),
+                format!("its face of radius {} mm", sig(radius * 1e3)),
             ),
             ShapeSpec::Sphere { .. } => ([0.0; 3], "a ball, which touches at a point".to_string()),
             ShapeSpec::Mesh(_) => return Ok(()),
@@ -303,7 +328,7 @@ impl Checker<'_> {
             span,
             format!(
                 "the tool's face cannot carry this moment under {} N: the tool `{}` presses with {face}",
-                Num(pressed),
+                sig(pressed),
                 tool.name
             ),
         )
@@ -360,6 +385,53 @@ impl Checker<'_> {
         self.against_limit("contact", span, needs, &asked, true)
     }
 
+    /// E110 for a hybrid step whose force limit is at or under the force the command before
+    /// left the tool pressing with (a `contact`'s guard, a hybrid step's target): the step's
+    /// first tick already exceeds it. E115 within [`GUARD_OVERSHOOT`] of it (a guard fires
+    /// a little past its threshold).
+    pub(super) fn arriving_within_limit(
+        &mut self,
+        (arriving, pressed_at): (f64, Span),
+        items: Option<&[LimitItem]>,
+        limits: &Limits,
+        (header, command): (Span, &str),
+    ) -> Checked<()> {
+        let step = limit_span(items, "force");
+        let limit = effective_force_limit(step.map(|_| limits.force));
+        let certain = arriving >= limit;
+        if !certain && arriving * (1.0 + GUARD_OVERSHOOT) <= limit {
+            return Ok(());
+        }
+        let message = format!(
+            "this `{command}` starts pressing with the {} N the command before left, {} its force limit of {} N",
+            sig(arriving),
+            if certain { "at or over" } else { "within 5 % of" },
+            Num(limit)
+        );
+        let at = step.unwrap_or(header);
+        let d = if certain {
+            Diagnostic::error(Code::E110, at, message)
+        } else {
+            Diagnostic::warning(Code::E115, at, message)
+        }
+        .label(if step.is_some() {
+            "the step stops above this".to_string()
+        } else {
+            format!("supervised by the always-on {} N", Num(DEFAULT_FORCE_LIMIT))
+        })
+        .with_secondary(pressed_at, "the tool is left pressing with this")
+        .help(format!(
+            "end the command before with less force (at most {} N), or raise this step's `limit force`",
+            Num(floor_sig(limit / (1.0 + GUARD_OVERSHOOT)))
+        ));
+        if certain {
+            Err(self.error(d))
+        } else {
+            self.diags.warn(d);
+            Ok(())
+        }
+    }
+
     /// E112: a `limit force` above the always-on limit, which the runtime keeps.
     pub(super) fn limit_force_above_always_on(&mut self, force: f64, span: Span) {
         if force > DEFAULT_FORCE_LIMIT {
@@ -387,7 +459,7 @@ impl Checker<'_> {
 /// The least contact force a guard needs to hold, N, when only force can make it hold:
 /// `force … >= v` needs v; `or` the least of its branches (none when a branch needs no
 /// force), `and` the most.
-fn force_needed(g: &GuardSpec) -> Option<f64> {
+pub(super) fn force_needed(g: &GuardSpec) -> Option<f64> {
     use crate::plan::step::Comparison;
     match g {
         GuardSpec::Force {
