@@ -327,3 +327,60 @@ fn the_force_a_step_arrives_with_is_checked_against_its_limit() {
     ));
     assert_eq!(the_error(&diags, &src).0, Code::E110, "{}", render_all(&diags, &src));
 }
+
+/// How far a `contact`'s sensed force passes its guard's threshold, by approach speed: the
+/// survey [`GUARD_OVERSHOOT`] and the approach-speed rule of E115 are set from.
+/// `cargo test --release --test it -- --ignored targets::approach_survey --nocapture`
+#[test]
+#[ignore = "a calibration survey, not a check"]
+fn approach_survey() {
+    for speed in ["0.005", "0.01", "0.02", "0.03", "0.05", "0.1"] {
+        for guard in [10.0, 30.0] {
+            let scenes = [
+                ("board", board(&format!("contact in board {{ approach +z speed {speed} m/s; until force z >= {guard} N within 20 s }}\n"))),
+                ("housing", housing(0.3, &format!("frame e at housing.edge(3)\nmove linear to pose in e (0.03, 0, -0.03) m speed 0.1 m/s\ncontact in e {{ approach +z speed {speed} m/s; until force z >= {guard} N within 20 s }}\n"))),
+            ];
+            for (scene, compiled) in scenes {
+                let (plan, src, diags) = compiled;
+                let Some(plan) = plan else {
+                    println!("{scene} {speed} m/s guard {guard} N: {}", render_all(&diags, &src));
+                    continue;
+                };
+                let mut peaks = Peaks::default();
+                let mut session = tactus::runtime::Session::simulated(&plan, RunOptions::default()).unwrap();
+                session.record_to(&mut peaks);
+                let stop = session.steps(&plan.steps).err().map(|s| s.reason);
+                drop(session);
+                let i = plan
+                    .steps
+                    .iter()
+                    .rposition(|s| matches!(s.kind, tactus::plan::StepKind::Contact { .. }))
+                    .unwrap();
+                let peak = peaks.0.get(i).copied().unwrap_or(0.0);
+                println!(
+                    "{scene:8} {speed:>6} m/s guard {guard:4} N: peak {peak:7.2} N  ratio {:.3}  over {:6.2} N  {stop:?}",
+                    peak / guard,
+                    peak - guard
+                );
+            }
+        }
+    }
+}
+
+/// A fast approach strikes the part with the tool's momentum before it can stop: E115
+/// when the guard plus `m v / 1 ms` reaches the limit (the eraser's 0.15 kg at 0.1 m/s:
+/// 15 N), clear at 0.02 m/s (3 N).
+#[test]
+fn a_fast_approach_is_warned_about_its_strike() {
+    let contact = |speed: &str| {
+        format!("contact in board {{ approach +z speed {speed} m/s; until force z >= 30 N within 5 s; limit force 40 N }}\n")
+    };
+    let (plan, src, diags) = board(&contact("0.1"));
+    assert!(plan.is_some());
+    assert_eq!(the_warning(&diags, &src), (Code::E115, "force z >= 30 N"));
+    let text = render_all(&diags, &src);
+    assert!(text.contains("strikes with up to 15 N more"), "{text}");
+    // 10 N of room at 1 ms: 0.15 kg may approach at 0.0666 m/s.
+    assert!(text.contains("approach at 0.0666 m/s or slower"), "{text}");
+    clean(board(&contact("0.02")));
+}

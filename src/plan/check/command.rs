@@ -619,7 +619,7 @@ impl Checker<'_> {
         let (frame, direction, speed, guard) = (frame?, direction?, speed?, guard?);
         let (timeout, limits) = (timeout?, limits?);
         if let Some(g) = &c.until {
-            self.guard_within_limit(&guard, g.node.span, c.limit.as_ref().map(|l| l.node), &limits)?;
+            self.guard_within_limit(&guard, (g.node.span, speed), c.limit.as_ref().map(|l| l.node), &limits)?;
             self.left_pressing = super::supervision::force_needed(&guard).map(|f| (f, g.node.span));
         }
         let mut axis = Vector3::zeros();

@@ -38,6 +38,14 @@ pub const OVERSHOOT: f64 = 0.40;
 /// fires: 0.3–1.8 % in the same survey (approaches at 10–20 mm/s).
 pub const GUARD_OVERSHOOT: f64 = 0.05;
 
+/// Time in which the part stops the tool's momentum when it strikes, s: the impact adds
+/// up to `m v / IMPACT_TIME` to the guard's force before the approach stops. From
+/// `targets::approach_survey` (approaches at 5–100 mm/s, guards of 10 and 30 N): under
+/// 0.65 N over the guard up to 30 mm/s; at 100 mm/s 12 N over with the 0.15 kg eraser
+/// (m v / ΔF = 1.25 ms) and 8 N with the 0.4 kg file (5 ms); a tester's 1.5 kg disc at
+/// 100 mm/s went 136 N over (1.1 ms). 1 ms bounds them all.
+pub const IMPACT_TIME: f64 = 0.001;
+
 /// Share of a face's half-width its centre of pressure keeps from the edge (E113): at the
 /// edge itself the face is on the point of tipping.
 pub const SUPPORT_MARGIN: f64 = 0.10;
@@ -112,9 +120,8 @@ struct Asked<'a> {
     /// The step's own limit item, when given; whether the limit is the always-on one.
     step: Option<Span>,
     always_on: bool,
-    /// The transient's share, and what it is (for the message).
-    overshoot: f64,
-    transient: &'a str,
+    /// What the transient is (for the label).
+    transient: String,
 }
 
 impl Checker<'_> {
@@ -144,8 +151,10 @@ impl Checker<'_> {
                 limit,
                 step,
                 always_on: step.is_none() || limits.force >= DEFAULT_FORCE_LIMIT,
-                overshoot: OVERSHOOT,
-                transient: "as the tool lands and the friction drags along",
+                transient: format!(
+                    "the force overshoots by up to {} % as the tool lands and the friction drags along",
+                    Num(OVERSHOOT * 100.0)
+                ),
             };
             if let Err(e) = self.against_limit(t.command, span, target, &asked, t.warn) {
                 checked = Err(e);
@@ -161,8 +170,10 @@ impl Checker<'_> {
                 limit: limits.moment,
                 step: limit_span(items, "moment"),
                 always_on: false,
-                overshoot: OVERSHOOT,
-                transient: "as the tool lands",
+                transient: format!(
+                    "the moment overshoots by up to {} % as the tool lands",
+                    Num(OVERSHOOT * 100.0)
+                ),
             };
             if let Err(e) = self.against_limit(t.command, span, target, &asked, t.warn) {
                 checked = Err(e);
@@ -221,11 +232,9 @@ impl Checker<'_> {
             Diagnostic::warning(code, span, message)
         }
         .label(format!(
-            "at most {} {} here to stay clear (the {} overshoots by up to {} % {})",
+            "at most {} {} here to stay clear ({})",
             Num(floor_sig(a.largest_clear)),
             a.unit,
-            a.what,
-            Num(a.overshoot * 100.0),
             a.transient
         ));
         if let Some(s) = a.step {
@@ -362,7 +371,7 @@ impl Checker<'_> {
     pub(super) fn guard_within_limit(
         &mut self,
         guard: &GuardSpec,
-        span: Span,
+        (span, approach_speed): (Span, f64),
         items: Option<&[LimitItem]>,
         limits: &Limits,
     ) -> Checked<()> {
@@ -371,6 +380,7 @@ impl Checker<'_> {
         };
         let step = limit_span(items, "force");
         let limit = effective_force_limit(step.map(|_| limits.force));
+        let always_on = step.is_none() || limits.force >= DEFAULT_FORCE_LIMIT;
         let asked = Asked {
             what: "force",
             unit: "N",
@@ -378,11 +388,41 @@ impl Checker<'_> {
             largest_clear: limit / (1.0 + GUARD_OVERSHOOT),
             limit,
             step,
-            always_on: step.is_none() || limits.force >= DEFAULT_FORCE_LIMIT,
-            overshoot: GUARD_OVERSHOOT,
-            transient: "before the guard fires",
+            always_on,
+            transient: format!("the force passes the guard by up to {} %", Num(GUARD_OVERSHOOT * 100.0)),
         };
-        self.against_limit("contact", span, needs, &asked, true)
+        if needs > asked.largest_clear {
+            return self.against_limit("contact", span, needs, &asked, true);
+        }
+        // The tool strikes the part with its momentum before the approach can stop.
+        let mass = self.tool.as_ref().map_or(0.0, |t| t.mass);
+        let strike = mass * approach_speed / IMPACT_TIME;
+        if needs + strike <= limit {
+            return Ok(());
+        }
+        let slowest = (limit - needs) * IMPACT_TIME / mass.max(1e-9);
+        let mut d = Diagnostic::warning(
+            Code::E115,
+            span,
+            format!(
+                "the approach may strike past {}: the tool's {} kg at {} m/s strikes with up to {:.0} N more than the guard's {} N",
+                if always_on { "the always-on protective force limit" } else { "the step's force limit" },
+                sig(mass),
+                sig(approach_speed),
+                Num(strike),
+                sig(needs)
+            ),
+        )
+        .label(format!("{} N of room under the {} N limit", sig(limit - needs), sig(limit)));
+        if let Some(s) = step {
+            d = d.with_secondary(s, "the step stops above this");
+        }
+        self.diags.warn(d.help(format!(
+            "approach at {} m/s or slower (the strike is about m v / {} ms), or lower the guard",
+            Num(floor_sig(slowest)),
+            Num(IMPACT_TIME * 1e3)
+        )));
+        Ok(())
     }
 
     /// E110 for a hybrid step whose force limit is at or under the force the command before
