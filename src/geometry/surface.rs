@@ -6,28 +6,6 @@
 
 use super::mesh::{add, cross, dot, mul, norm, normalize, sub, Mesh};
 
-/// The point of the surface nearest `p` and the smoothed outward normal there: the
-/// area-weighted mean of the normals of the faces within `radius` of that point.
-pub fn nearest_point(mesh: &Mesh, p: [f64; 3], radius: f64) -> ([f64; 3], [f64; 3]) {
-    let mut best = (f64::INFINITY, p);
-    for t in 0..mesh.triangles.len() {
-        let q = closest_on_triangle(p, mesh.corners(t));
-        let d = norm(sub(p, q));
-        if d < best.0 {
-            best = (d, q);
-        }
-    }
-    let point = best.1;
-    let mut n = [0.0; 3];
-    for t in 0..mesh.triangles.len() {
-        let [a, b, c] = mesh.corners(t);
-        if norm(sub(closest_on_triangle(point, [a, b, c]), point)) <= radius {
-            n = add(n, cross(sub(b, a), sub(c, a)));
-        }
-    }
-    (point, normalize(n))
-}
-
 /// Where the line `origin + s·dir` (any `s`) meets the surface, the hit nearest `origin`
 /// along the line, as `s`; `None` when it misses.
 pub fn hit(mesh: &Mesh, origin: [f64; 3], dir: [f64; 3]) -> Option<f64> {
@@ -114,6 +92,26 @@ impl<'m> Surface<'m> {
         }
     }
 
+    /// The point of the surface nearest `p`, with the normal there as a path laid onto the
+    /// face would have it ([`Surface::normal_at`]: smoothed across a tessellated curve,
+    /// never across a sharp edge). A frame picked 2 mm from a flat top's sharp edge once
+    /// took the mean of every face within 5 mm, the side's too: 45° off the top.
+    pub fn nearest(&self, p: [f64; 3]) -> Option<OnSurface> {
+        let mut best: Option<(f64, usize, [f64; 3])> = None;
+        for t in 0..self.mesh.triangles.len() {
+            let q = closest_on_triangle(p, self.mesh.corners(t));
+            let d = norm(sub(p, q));
+            if best.is_none_or(|(bd, _, _)| d < bd) {
+                best = Some((d, t, q));
+            }
+        }
+        let (_, t, point) = best?;
+        Some(OnSurface {
+            point,
+            normal: self.normal_at(t, barycentric(point, self.mesh.corners(t))),
+        })
+    }
+
     /// Where the line through `origin` along `dir` meets the surface (the hit nearest
     /// `origin`), among the triangles `among` (all when `None`), with the normal there.
     pub fn project(&self, origin: [f64; 3], dir: [f64; 3], among: Option<&[u32]>) -> Option<OnSurface> {
@@ -170,6 +168,21 @@ impl<'m> Surface<'m> {
         }
         (dot(a, b) / (na * nb)).clamp(-1.0, 1.0).acos()
     }
+}
+
+/// The barycentric weights of `p` (on the triangle's plane) on the corners `a`, `b`, `c`
+/// (Ericson §3.4); a degenerate triangle weighs its corners alike.
+fn barycentric(p: [f64; 3], [a, b, c]: [[f64; 3]; 3]) -> [f64; 3] {
+    let (v0, v1, v2) = (sub(b, a), sub(c, a), sub(p, a));
+    let (d00, d01, d11) = (dot(v0, v0), dot(v0, v1), dot(v1, v1));
+    let (d20, d21) = (dot(v2, v0), dot(v2, v1));
+    let den = d00 * d11 - d01 * d01;
+    if den.abs() < 1e-30 {
+        return [1.0 / 3.0; 3];
+    }
+    let v = (d11 * d20 - d01 * d21) / den;
+    let w = (d00 * d21 - d01 * d20) / den;
+    [1.0 - v - w, v, w]
 }
 
 /// The point of triangle `abc` nearest `p` (Ericson, Real-Time Collision Detection §5.1.5).

@@ -264,3 +264,20 @@ fn an_edge_point_off_the_edge_is_refused_at_the_point() {
         "follow edge housing.edge(3) {{\n    {FEED}\n    edge from (70, 0, 0) mm to (5, 0.5, 0) mm\n}}"
     ));
 }
+
+/// A face frame picked near a sharp edge has its face's normal: 2 mm from the housing
+/// top's edge at x = 60 mm (and 3 mm from the pocket's rim) the frame once took the mean
+/// of every face within 5 mm, the side's too, and leaned 45° (5.8°) off the top (a tester's
+/// finding). Now it has the normal a path has there: straight down into the part.
+#[test]
+fn a_face_frame_near_a_sharp_edge_keeps_its_faces_normal() {
+    for near in ["(58, 0, 40)", "(23, 0, 40)", "(40, 0, 40)"] {
+        let plan = plan_of(&format!("frame top at housing.face(near {near} mm)"));
+        let top = plan.frames.iter().find(|f| f.name == "top").expect("frame top");
+        let z = tactus::plan::from_pose(&top.pose).rotation * nalgebra::Vector3::z();
+        assert!(
+            (z - nalgebra::Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-9,
+            "{near}: z {z:?}"
+        );
+    }
+}

@@ -482,13 +482,14 @@ fn pose_from_axes(origin: [f64; 3], x: [f64; 3], y: [f64; 3], z: [f64; 3]) -> Is
 }
 
 /// The frame on the face nearest `p` (part frame): origin at the nearest surface point,
-/// z into the part along the smoothed normal there (the area-weighted normal of the faces
-/// within 5 mm), x the part's x laid into the tangent plane (its y if x is the normal).
-/// Also how far `p` is from it, m (a `near` point farther than [`MAX_NEAR_DISTANCE`] picks
+/// z into the part along the normal a path has there (`Surface::nearest`: smoothed across
+/// a tessellated curve, never across a sharp edge), x the part's x laid into the tangent
+/// plane (its y if x is the normal). Also how far `p` is from it, m (a `near` point farther than [`MAX_NEAR_DISTANCE`] picks
 /// no face: it would lay a path on whatever surface happens to be nearest).
 fn face_pose(shape: &MeshShape, p: [f64; 3]) -> (Isometry3<f64>, f64) {
     use crate::geometry::mesh::{cross, dot, mul, normalize, sub};
-    let (point, n) = crate::geometry::surface::nearest_point(&shape.mesh, p, 0.005);
+    let surface = crate::geometry::surface::Surface::new(&shape.mesh, shape.sharp_deg);
+    let (point, n) = surface.nearest(p).map_or((p, [0.0, 0.0, 1.0]), |s| (s.point, s.normal));
     let away = dot(sub(point, p), sub(point, p)).sqrt();
     let z = mul(n, -1.0);
     let mut x = sub([1.0, 0.0, 0.0], mul(z, z[0]));
