@@ -158,6 +158,11 @@ impl Stop {
 
     fn help(&self) -> String {
         match &self.reason {
+            // The always-on force limit cannot be raised by any `limit`.
+            StopReason::ForceLimit { limit, .. } if *limit >= super::DEFAULT_FORCE_LIMIT => format!(
+                "lower the speed, the force target or a `contact`'s approach speed: the always-on {} N limit cannot be raised",
+                Num(super::DEFAULT_FORCE_LIMIT)
+            ),
             StopReason::ForceLimit { .. } | StopReason::MomentLimit { .. } => {
                 "lower the speed or the force target, or raise the step's `limit`".into()
             }

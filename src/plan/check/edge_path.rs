@@ -35,6 +35,12 @@ use crate::syntax::units::{self, Dimension};
 /// none, m: what the hand-written deburring programs used, clear of a square edge's faces
 /// (at 45° they recede from the tool's face) and of a part's ±5 mm deviation.
 pub const DEFAULT_LEAD: f64 = 0.03;
+/// A length in mm as the script wrote it (no `-5.000000000000001` from the unit's factor).
+fn mm(v: f64) -> Num {
+    let v = v * 1e3;
+    Num(format!("{v:.6e}").parse().unwrap_or(v))
+}
+
 /// How far beside the edge (y in its frame) an `edge from … to …` point may lie, m (E114):
 /// the tool presses along the bisector, so a point off the edge line presses beside it.
 pub const MAX_EDGE_OFFSET: f64 = 0.001;
@@ -255,10 +261,12 @@ impl Checker<'_> {
         if !past && !beside {
             return Ok(());
         }
-        let what = if past {
-            format!("x = {} mm is past the edge's end", Num(p[0] * 1e3))
+        let what = if p[0] < -ALONG {
+            format!("x = {} mm is before the edge's start", mm(p[0]))
+        } else if past {
+            format!("x = {} mm is past the edge's end", mm(p[0]))
         } else {
-            format!("y = {} mm is beside the edge", Num(p[1] * 1e3))
+            format!("y = {} mm is beside the edge", mm(p[1]))
         };
         Err(self.error(
             Diagnostic::error(Code::E114, span, format!("this edge point is off the edge: {what}"))
