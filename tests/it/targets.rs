@@ -384,3 +384,45 @@ fn a_fast_approach_is_warned_about_its_strike() {
     assert!(text.contains("approach at 0.0666 m/s or slower"), "{text}");
     clean(board(&contact("0.02")));
 }
+
+/// What a step leaves the tool pressing with reaches every next command that presses
+/// (tester findings, second round): a `contact` after a wipe starts at the wipe's force
+/// (E110 against the contact's limit); a hold's moment reaches the next step's moment limit
+/// (E111); a contact's strike, not only its guard, reaches the next step's limit (E115).
+#[test]
+fn what_a_step_leaves_reaches_every_next_pressing_command() {
+    let wipe = |force: &str, limit: &str| {
+        format!("wipe in board {{ force z {force}; path line to (0, 0.05, 0) m; speed 0.1 m/s; policy case1; limit {limit} }}\n")
+    };
+    // A contact after a 30 N wipe, under its own 25 N limit.
+    let body = format!(
+        "{CONTACT}{}contact in board {{ approach +z speed 0.01 m/s; until force z >= 10 N within 5 s; limit force 25 N }}\n",
+        wipe("30 N", "force 40 N")
+    );
+    let (_, src, diags) = board(&body);
+    let (code, at, _) = the_error(&diags, &src);
+    assert_eq!((code, at), (Code::E110, "force 25 N"), "{}", render_all(&diags, &src));
+    // A hold pressing 0.2 Nm, then a wipe limited to 0.1 Nm.
+    let body = format!(
+        "{CONTACT}hold in board {{ force z 20 N; moment x 0.2 Nm, y 0 Nm; for 1 s; policy case1 }}\n{}",
+        wipe("20 N", "moment 0.1 Nm")
+    );
+    let (_, src, diags) = board(&body);
+    let (code, at, _) = the_error(&diags, &src);
+    assert_eq!(
+        (code, at),
+        (Code::E111, "moment 0.1 Nm"),
+        "{}",
+        render_all(&diags, &src)
+    );
+    // A 20 N guard approached at 0.1 m/s: the eraser strikes with up to 15 N more than
+    // the 30 N the next wipe is limited to leaves room for.
+    let body = format!(
+        "contact in board {{ approach +z speed 0.1 m/s; until force z >= 20 N within 5 s }}\n{}",
+        wipe("20 N", "force 30 N")
+    );
+    let (plan, src, diags) = board(&body);
+    assert!(plan.is_some());
+    let (code, at) = the_warning(&diags, &src);
+    assert_eq!((code, at), (Code::E115, "force 30 N"), "{}", render_all(&diags, &src));
+}

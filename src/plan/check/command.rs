@@ -238,6 +238,7 @@ impl Checker<'_> {
             StepKind::MoveJoint { .. } | StepKind::MoveLinear { .. } | StepKind::Retreat { .. } => {
                 self.pressed_by = None;
                 self.left_pressing = None;
+                self.left_moment = None;
             }
             _ => {}
         }
@@ -619,8 +620,17 @@ impl Checker<'_> {
         let (frame, direction, speed, guard) = (frame?, direction?, speed?, guard?);
         let (timeout, limits) = (timeout?, limits?);
         if let Some(g) = &c.until {
+            // A contact after a pressing step starts at that step's force.
+            let items = c.limit.as_ref().map(|l| l.node);
+            if let Some(arriving) = self.left_pressing.take() {
+                self.arriving_within_limit(arriving, items, &limits, (cmd.frame.span, "contact"))?;
+            }
+            if let Some(arriving) = self.left_moment.take() {
+                self.arriving_moment_within_limit(arriving, items, &limits, (cmd.frame.span, "contact"))?;
+            }
             self.guard_within_limit(&guard, (g.node.span, speed), c.limit.as_ref().map(|l| l.node), &limits)?;
-            self.left_pressing = super::supervision::force_needed(&guard).map(|f| (f, g.node.span));
+            let strike = self.tool.as_ref().map_or(0.0, |t| t.mass) * speed / super::supervision::IMPACT_TIME;
+            self.left_pressing = super::supervision::force_needed(&guard).map(|f| (f, f + strike, g.node.span));
         }
         let mut axis = Vector3::zeros();
         axis[direction.axis.index()] = direction.sign;

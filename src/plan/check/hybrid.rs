@@ -250,7 +250,10 @@ impl Checker<'_> {
         };
         // The step starts pressing with what the command before left (its ramp starts there).
         let arriving = self.left_pressing.take();
-        self.left_pressing = c.force.as_ref().map(|f| (Vector3::from(force.values()).norm(), f.span));
+        self.left_pressing = c.force.as_ref().map(|f| {
+            let n = Vector3::from(force.values()).norm();
+            (n, n, f.span)
+        });
         if let Some(arriving) = arriving {
             self.arriving_within_limit(
                 arriving,
@@ -258,6 +261,15 @@ impl Checker<'_> {
                 &limits,
                 (h.frame.span, kind.command()),
             )?;
+        }
+        let arriving_moment = self.left_moment.take();
+        self.left_moment = c
+            .moment
+            .as_ref()
+            .map(|m| (Vector3::from(moment.values()).norm(), m.span));
+        if let Some(arriving) = arriving_moment {
+            let at = (h.frame.span, kind.command());
+            self.arriving_moment_within_limit(arriving, c.limit.as_ref().map(|l| l.node), &limits, at)?;
         }
         self.within_limits(&targets, c.limit.as_ref().map(|l| l.node), &limits)?;
 

@@ -127,9 +127,13 @@ pub struct Checker<'a> {
     /// The command that left the tool pressed on a part (a `contact` or a hybrid step) with
     /// no motion away since: a `zero sensor` now would tare the contact force away (E074).
     pressed_by: Option<Span>,
-    /// The force the tool is left pressing with (N) and where the script says it: a
-    /// `contact`'s guard, a hybrid step's target. The next hybrid step starts from it.
-    left_pressing: Option<(f64, Span)>,
+    /// The force the tool is left pressing with (N), the most it may reach on the way there
+    /// (a contact's strike, N), and where the script says it: a `contact`'s guard, a hybrid
+    /// step's target. The next `contact` or hybrid step starts from it.
+    left_pressing: Option<(f64, f64, Span)>,
+    /// The moment a hybrid step leaves the tool pressing with (N·m, the norm of its
+    /// target) and its clause: the next step starts from it.
+    left_moment: Option<(f64, Span)>,
     /// Proof that a missing or unusable robot or tool is reported, so that commands do not
     /// each complain.
     missing_arm: Option<Reported>,
@@ -364,6 +368,7 @@ impl<'a> Checker<'a> {
             last_approach: None,
             pressed_by: None,
             left_pressing: None,
+            left_moment: None,
             missing_arm: None,
             arm_declared: Vec::new(),
             failed: HashSet::new(),

@@ -359,7 +359,13 @@ impl Checker<'_> {
             } else {
                 format!("the point or the frame `{}`", leg.place.frame)
             },
-            leg.place.frame
+            // `robot ik` knows the script's named frames; a frame on a part's edge or face
+            // (`housing.edge(4)`) it does not: the pose in the world (the label's) works.
+            if leg.place.frame.contains(['.', '(']) {
+                "world"
+            } else {
+                leg.place.frame
+            }
         ))
     }
 

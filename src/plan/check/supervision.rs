@@ -431,7 +431,7 @@ impl Checker<'_> {
     /// a little past its threshold).
     pub(super) fn arriving_within_limit(
         &mut self,
-        (arriving, pressed_at): (f64, Span),
+        (arriving, peak, pressed_at): (f64, f64, Span),
         items: Option<&[LimitItem]>,
         limits: &Limits,
         (header, command): (Span, &str),
@@ -439,13 +439,24 @@ impl Checker<'_> {
         let step = limit_span(items, "force");
         let limit = effective_force_limit(step.map(|_| limits.force));
         let certain = arriving >= limit;
-        if !certain && arriving * (1.0 + GUARD_OVERSHOOT) <= limit {
+        let near = arriving * (1.0 + GUARD_OVERSHOOT) > limit;
+        if !certain && !near && peak <= limit {
             return Ok(());
         }
+        let how = if certain {
+            "at or over".to_string()
+        } else if near {
+            "within 5 % of".to_string()
+        } else {
+            format!(
+                "and it may arrive with up to {:.0} N (the approach's strike, m v / {} ms), over",
+                Num(peak),
+                Num(IMPACT_TIME * 1e3)
+            )
+        };
         let message = format!(
-            "this `{command}` starts pressing with the {} N the command before left, {} its force limit of {} N",
+            "this `{command}` starts pressing with the {} N the command before left, {how} its force limit of {} N",
             sig(arriving),
-            if certain { "at or over" } else { "within 5 % of" },
             Num(limit)
         );
         let at = step.unwrap_or(header);
@@ -470,6 +481,34 @@ impl Checker<'_> {
             self.diags.warn(d);
             Ok(())
         }
+    }
+
+    /// E111 for a step whose moment limit is at or under the moment the hybrid step before
+    /// left the tool pressing with (its `moment` target): the step's first tick exceeds it.
+    pub(super) fn arriving_moment_within_limit(
+        &mut self,
+        (arriving, pressed_at): (f64, Span),
+        items: Option<&[LimitItem]>,
+        limits: &Limits,
+        (header, command): (Span, &str),
+    ) -> Checked<()> {
+        if arriving < limits.moment {
+            return Ok(());
+        }
+        let step = limit_span(items, "moment");
+        let d = Diagnostic::error(
+            Code::E111,
+            step.unwrap_or(header),
+            format!(
+                "this `{command}` starts with the {} Nm the step before left the tool pressing with, at or over its moment limit of {} Nm",
+                sig(arriving),
+                sig(limits.moment)
+            ),
+        )
+        .label(if step.is_some() { "the step stops above this" } else { "the default 10 Nm moment limit" })
+        .with_secondary(pressed_at, "the tool is left pressing with this")
+        .help("end the step before with a smaller moment (or move away between them), or raise this step's `limit moment`");
+        Err(self.error(d))
     }
 
     /// E112: a `limit force` above the always-on limit, which the runtime keeps.
