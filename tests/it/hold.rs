@@ -96,7 +96,13 @@ fn hold_refuses_a_path_and_needs_a_time() {
 /// "no contact". An approach that never touches still says "no contact".
 #[test]
 fn a_guard_timeout_in_contact_is_not_no_contact() {
-    let touching = plan("contact in board { approach +z speed 0.02 m/s; until force z >= 8 N and time > 60 s within 2.7 s; limit force 100 N }\n");
+    // (A guard on force and time together pushes on after the touch: E115 warns, and the
+    // plan is made.)
+    let (touching, diags) = compile(
+        "contact in board { approach +z speed 0.02 m/s; until force z >= 8 N and time > 60 s within 2.7 s; limit force 100 N }\n",
+    );
+    assert!(diags.contains("warning[E115]") && !diags.contains("error["), "{diags}");
+    let touching = touching.expect("plan");
     let summary = tactus::runtime::run(&touching, Default::default()).expect("run");
     let stop = summary.stop.as_ref().expect("the guard never held");
     let StopReason::GuardTimeout { within, force } = stop.reason else {

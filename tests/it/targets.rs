@@ -426,3 +426,14 @@ fn what_a_step_leaves_reaches_every_next_pressing_command() {
     let (code, at) = the_warning(&diags, &src);
     assert_eq!((code, at), (Code::E115, "force 30 N"), "{}", render_all(&diags, &src));
 }
+
+/// A guard that waits on force and time together pushes on after the touch: warned about
+/// at the guard, and the next step's limit is checked against the contact's own.
+#[test]
+fn a_guard_that_pushes_on_after_the_touch_is_warned_about() {
+    let body = "contact in board { approach +z speed 0.02 m/s; until force z >= 8 N and time > 4 s within 8 s }\n";
+    let (plan, src, diags) = board(body);
+    assert!(plan.is_some());
+    assert_eq!(the_warning(&diags, &src), (Code::E115, "force z >= 8 N and time > 4 s"));
+    clean(board(CONTACT));
+}

@@ -630,7 +630,13 @@ impl Checker<'_> {
             }
             self.guard_within_limit(&guard, (g.node.span, speed), c.limit.as_ref().map(|l| l.node), &limits)?;
             let strike = self.tool.as_ref().map_or(0.0, |t| t.mass) * speed / super::supervision::IMPACT_TIME;
-            self.left_pressing = super::supervision::force_needed(&guard).map(|f| (f, f + strike, g.node.span));
+            // A guard that also waits on time or distance goes on pushing after the touch:
+            // it may end at anything up to its own limit.
+            let own_limit = crate::runtime::effective_force_limit(c.limit.as_ref().map(|_| limits.force));
+            self.pushing_guard(&guard, g.node.span, own_limit);
+            let most = (!super::supervision::ends_at_its_force(&guard)).then_some(own_limit);
+            self.left_pressing = super::supervision::force_needed(&guard)
+                .map(|f| (f, most.unwrap_or(f + strike).max(f + strike), g.node.span));
         }
         let mut axis = Vector3::zeros();
         axis[direction.axis.index()] = direction.sign;

@@ -425,6 +425,27 @@ impl Checker<'_> {
         Ok(())
     }
 
+    /// E115 for a guard that holds on force and on time or distance together: after the
+    /// touch the approach pushes on until the rest holds, and the force climbs towards the
+    /// limit (a tester's `force z >= 20 N and time > 4.5 s` stopped on the 100 N).
+    pub(super) fn pushing_guard(&mut self, guard: &GuardSpec, span: Span, limit: f64) {
+        if ends_at_its_force(guard) || force_needed(guard).is_none() {
+            return;
+        }
+        self.diags.warn(
+            Diagnostic::warning(
+                Code::E115,
+                span,
+                format!(
+                    "after the touch this guard waits on time or distance too: the approach pushes on and the force may climb to the {} N limit",
+                    Num(limit)
+                ),
+            )
+            .label("force and time (or distance) together")
+            .help("stop on force alone (`until force z >= 8 N within 5 s`), or `or` the other condition instead of `and`"),
+        );
+    }
+
     /// E110 for a hybrid step whose force limit is at or under the force the command before
     /// left the tool pressing with (a `contact`'s guard, a hybrid step's target): the step's
     /// first tick already exceeds it. E115 within [`GUARD_OVERSHOOT`] of it (a guard fires
@@ -449,7 +470,7 @@ impl Checker<'_> {
             "within 5 % of".to_string()
         } else {
             format!(
-                "and it may arrive with up to {:.0} N (the approach's strike, m v / {} ms), over",
+                "and it may arrive with up to {:.0} N (the approach's strike, m v / {} ms, or a guard that waits on time or distance and pushes on after the touch), over",
                 Num(peak),
                 Num(IMPACT_TIME * 1e3)
             )
@@ -532,6 +553,21 @@ impl Checker<'_> {
                 )),
             );
         }
+    }
+}
+
+/// Whether a guard holds on force alone once the tool touches: an `and` with a time or a
+/// distance keeps the approach pushing after the touch until that holds too (`force z >=
+/// 8 N and time > 3 s`), so the force it ends at is not the guard's but anything up to the
+/// limit.
+pub(super) fn ends_at_its_force(g: &GuardSpec) -> bool {
+    match g {
+        GuardSpec::Force { .. } => true,
+        GuardSpec::Any { of } => of.iter().all(ends_at_its_force),
+        GuardSpec::All { of } => of
+            .iter()
+            .all(|x| matches!(x, GuardSpec::Force { .. } | GuardSpec::Moment { .. })),
+        _ => false,
     }
 }
 
