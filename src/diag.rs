@@ -235,6 +235,7 @@ codes! {
     E110 => "a force target or force guard the step's force limit would stop",
     E111 => "a moment target the step's moment limit would stop",
     E115 => "a force or moment target within the controller's overshoot of its limit",
+    E116 => "an approach whose `within` ends before it can reach the surface",
     E112 => "a `limit force` above the always-on protective limit, which it cannot raise",
     E113 => "a moment target the tool's face cannot carry under its normal force",
     E114 => "an `edge from … to …` point off the edge it follows",

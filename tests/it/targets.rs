@@ -437,3 +437,16 @@ fn a_guard_that_pushes_on_after_the_touch_is_warned_about() {
     assert_eq!(the_warning(&diags, &src), (Code::E115, "force z >= 8 N and time > 4 s"));
     clean(board(CONTACT));
 }
+
+/// An approach whose `within` ends before it can touch (30 mm at 5 mm/s in 3 s) is refused
+/// at the `within` (E116), not stopped with "no contact within 3 s".
+#[test]
+fn an_approach_that_cannot_reach_in_time_is_refused() {
+    let contact = |within: &str| {
+        format!("move linear to pose in board (0, -0.3, -0.03) m speed 0.1 m/s\ncontact in board {{ approach +z speed 0.005 m/s; until force z >= 8 N within {within} }}\n")
+    };
+    let (_, src, diags) = board(&contact("3 s"));
+    let (code, at, _) = the_error(&diags, &src);
+    assert_eq!((code, at), (Code::E116, "3 s"), "{}", render_all(&diags, &src));
+    clean(board(&contact("8 s")));
+}

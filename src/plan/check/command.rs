@@ -647,6 +647,9 @@ impl Checker<'_> {
             let mut end = cur.pose;
             let p = end.translation.vector;
             let along = (frame.translation.vector - p).dot(&dir_world);
+            if let (Some(within), Some(w)) = (timeout, &c.within) {
+                self.approach_in_time((along, speed), (within, w.span))?;
+            }
             end.translation.vector = p + dir_world * along;
             let place = Place {
                 span: cmd.frame.span,

@@ -38,6 +38,10 @@ pub const OVERSHOOT: f64 = 0.40;
 /// fires: 0.3–1.8 % in the same survey (approaches at 10–20 mm/s).
 pub const GUARD_OVERSHOOT: f64 = 0.05;
 
+/// How much nearer than its frame declares a part may be when an approach's time is
+/// judged (E116), m: a deviation towards the tool shortens the way.
+pub const APPROACH_REACH_MARGIN: f64 = 0.005;
+
 /// Time in which the part stops the tool's momentum when it strikes, s: the impact adds
 /// up to `m v / IMPACT_TIME` to the guard's force before the approach stops. From
 /// `targets::approach_survey` (approaches at 5–100 mm/s, guards of 10 and 30 N): under
@@ -444,6 +448,35 @@ impl Checker<'_> {
             .label("force and time (or distance) together")
             .help("stop on force alone (`until force z >= 8 N within 5 s`), or `or` the other condition instead of `and`"),
         );
+    }
+
+    /// E116 for an approach whose `within` ends before it can reach the surface the frame
+    /// declares: `along` m to go at `speed` m/s needs `along / speed` s (less
+    /// [`APPROACH_REACH_MARGIN`] for a part that deviates towards the tool); the run would stop
+    /// with "no contact within …".
+    pub(super) fn approach_in_time(&mut self, (along, speed): (f64, f64), (within, span): (f64, Span)) -> Checked<()> {
+        let needs = (along - APPROACH_REACH_MARGIN) / speed;
+        if needs <= within {
+            return Ok(());
+        }
+        Err(self.error(
+            Diagnostic::error(
+                Code::E116,
+                span,
+                format!(
+                    "the approach cannot reach the surface within {} s: it is {:.1} mm away at {} m/s, at least {:.1} s",
+                    sig(within),
+                    Num(along * 1e3),
+                    sig(speed),
+                    Num(needs)
+                ),
+            )
+            .label("the run would stop with \"no contact within …\"")
+            .help(format!(
+                "give it `within {:.0} s` or more, approach faster, or start the approach nearer the surface",
+                Num(along / speed + 1.0)
+            )),
+        ))
     }
 
     /// E110 for a hybrid step whose force limit is at or under the force the command before
