@@ -26,7 +26,7 @@ pub enum StopReason {
     #[error("tilt limit {:.1}° exceeded ({:.2}° about {})", Num(.limit.to_degrees()), Num(.measured.to_degrees()), .axis)]
     TiltLimit { limit: f64, measured: f64, axis: char },
     /// Distances in m; shown in mm.
-    #[error("path deviation {:.1} mm exceeds {:.1} mm", Num(.measured * 1e3), Num(.limit * 1e3))]
+    #[error("path deviation {:.2} mm exceeds {} mm", Num(.measured * 1e3), as_written(.limit * 1e3))]
     PathDeviation { limit: f64, measured: f64 },
     /// `on contact_lost abort` (the default).
     #[error("contact lost")]

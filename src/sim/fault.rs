@@ -152,6 +152,9 @@ pub(super) fn compute_time(plan: &FaultPlan, time: f64) -> f64 {
 }
 
 /// `KIND@T`, as `tactus run --inject` takes it: `sensor-nan@1.5`, `sensor-frozen@1.5`,
+/// Largest magnitude a fault's value may have (N, N/s, s, m).
+pub const MAX_FAULT_VALUE: f64 = 1e6;
+
 /// `spike@1.5` (500 N), `drift@1.5` (20 N/s), `joint-load@1.5` (joint 2, 300 N·m over 3 s),
 /// `vanish@1.5`, `overrun@1.5` (2 ms cycles), `unreachable@1.5` (2 m). A kind may carry
 /// its magnitude: `spike=200@1.5`, `drift=5@1.5`, `joint-load=1:80:2@1.5` (joint, N·m,
@@ -170,10 +173,12 @@ impl FromStr for Fault {
         let (name, value) = kind.split_once('=').map_or((kind, None), |(k, v)| (k, Some(v)));
         let number = |default: f64| -> Result<f64, String> {
             value.map_or(Ok(default), |v| {
+                // Bounded: a spike of 1e308 N overflowed the reading to inf, a fault of its
+                // own rather than the one asked for.
                 v.parse::<f64>()
                     .ok()
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| format!("`{v}` is not a finite number"))
+                    .filter(|x| x.is_finite() && x.abs() <= MAX_FAULT_VALUE)
+                    .ok_or_else(|| format!("`{v}` is not a number from -{MAX_FAULT_VALUE:e} to {MAX_FAULT_VALUE:e}"))
             })
         };
         // A value the fault would ignore, or one that makes it do nothing, is refused: the
@@ -282,6 +287,8 @@ mod tests {
             "spike@-1",
             "spike@inf",
             "spike=x@1",
+            "spike=1e308@1",
+            "drift=-2e6@1",
             "joint-load=0:1:1@1",
             "joint-load=1:0:1@1",
             "sensor-nan@NaN",
