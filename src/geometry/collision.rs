@@ -118,7 +118,7 @@ pub fn collision_mesh(mesh: &Mesh) -> Merged {
         if !changed {
             let merged_regions = fate.iter().filter(|f| **f == Fate::Merge).count();
             return Merged {
-                mesh: compact(mesh, out),
+                mesh: super::mesh::compact(mesh, &out).0,
                 flat,
                 merged_regions,
                 kept_regions: fate.len() - merged_regions,
@@ -502,24 +502,4 @@ fn triangulate(mesh: &Mesh, region: &[u32], loops: &[Vec<u32>], count: usize) ->
         dot(cross(sub(b, a), sub(c, a)), normal) > 0.0
     });
     (agrees && outward).then_some(tris)
-}
-
-/// The mesh of `triangles` with only the vertices they use, numbered in order of first use.
-fn compact(mesh: &Mesh, triangles: Vec<[u32; 3]>) -> Mesh {
-    let mut new_id = vec![u32::MAX; mesh.vertices.len()];
-    let mut vertices = Vec::new();
-    let triangles = triangles
-        .into_iter()
-        .map(|t| {
-            t.map(|v| {
-                let id = &mut new_id[v as usize];
-                if *id == u32::MAX {
-                    *id = vertices.len() as u32;
-                    vertices.push(mesh.vertices[v as usize]);
-                }
-                *id
-            })
-        })
-        .collect();
-    Mesh { vertices, triangles }
 }

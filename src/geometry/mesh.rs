@@ -331,6 +331,27 @@ pub(super) fn too_many(n: usize) -> MeshError {
     )
 }
 
+/// A mesh of some of `mesh`'s triangles with only the vertices they use, numbered in order
+/// of first use, and each old vertex's new number (`u32::MAX`: unused).
+pub(crate) fn compact(mesh: &Mesh, triangles: &[[u32; 3]]) -> (Mesh, Vec<u32>) {
+    let mut id = vec![u32::MAX; mesh.vertices.len()];
+    let mut vertices = Vec::new();
+    let triangles = triangles
+        .iter()
+        .map(|t| {
+            t.map(|v| {
+                let n = &mut id[v as usize];
+                if *n == u32::MAX {
+                    *n = vertices.len() as u32;
+                    vertices.push(mesh.vertices[v as usize]);
+                }
+                *n
+            })
+        })
+        .collect();
+    (Mesh { vertices, triangles }, id)
+}
+
 /// The faces around each edge: `(a, b, face)` with `a < b`, sorted, so the faces of one
 /// edge stand together.
 pub(crate) fn edge_uses(mesh: &Mesh) -> Vec<(u32, u32, u32)> {

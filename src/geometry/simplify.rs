@@ -112,22 +112,19 @@ pub fn collision_within(mesh: &Mesh, sharp_deg: f64, tolerance: f64) -> Collisio
         if triangles.len() >= merged.mesh.triangles.len() {
             break;
         }
-        let candidate = compact(&merged.mesh, &triangles);
+        let (candidate, id) = super::mesh::compact(&merged.mesh, &triangles);
         // Closed exactly where the input was: the same open border (its vertices are
         // locked, so it keeps its numbers through `compact`), nothing else open.
-        let mut border: Vec<(u32, u32)> = open
-            .iter()
-            .map(|&(a, b)| (candidate.id[a as usize], candidate.id[b as usize]))
-            .collect();
+        let mut border: Vec<(u32, u32)> = open.iter().map(|&(a, b)| (id[a as usize], id[b as usize])).collect();
         border.sort_unstable();
-        if !manifold(&candidate.mesh) || open_edges(&candidate.mesh) != border {
+        if !manifold(&candidate) || open_edges(&candidate) != border {
             continue;
         }
         let flat = flat_of(&merged, &triangles);
-        let deviation = two_sided_distance(mesh, &loaded, &candidate.mesh, &flat, tolerance);
+        let deviation = two_sided_distance(mesh, &loaded, &candidate, &flat, tolerance);
         if deviation <= tolerance {
             return Collision {
-                mesh: candidate.mesh,
+                mesh: candidate,
                 deviation,
                 attempts: attempt,
                 ..base
@@ -227,14 +224,20 @@ fn flat_of(merged: &Merged, triangles: &[[u32; 3]]) -> Vec<bool> {
         .collect()
 }
 
-/// The directed edges run by one face only (an open mesh's border), sorted.
-fn open_edges(m: &Mesh) -> Vec<(u32, u32)> {
+/// Every face's edges as it runs them, a → b, sorted.
+fn directed_edges(m: &Mesh) -> Vec<(u32, u32)> {
     let mut directed: Vec<(u32, u32)> = m
         .triangles
         .iter()
         .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
         .collect();
     directed.sort_unstable();
+    directed
+}
+
+/// The directed edges run by one face only (an open mesh's border), sorted.
+fn open_edges(m: &Mesh) -> Vec<(u32, u32)> {
+    let directed = directed_edges(m);
     directed
         .iter()
         .filter(|&&(a, b)| directed.binary_search(&(b, a)).is_err())
@@ -244,43 +247,8 @@ fn open_edges(m: &Mesh) -> Vec<(u32, u32)> {
 
 /// Each directed edge at most once (manifold and consistently wound), no degenerate triangle.
 fn manifold(m: &Mesh) -> bool {
-    let mut directed: Vec<(u32, u32)> = m
-        .triangles
-        .iter()
-        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
-        .collect();
-    directed.sort_unstable();
-    directed.windows(2).all(|w| w[0] != w[1])
+    directed_edges(m).windows(2).all(|w| w[0] != w[1])
         && m.triangles.iter().all(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
-}
-
-/// A mesh of some of `m`'s triangles with only the vertices they use, numbered in order of
-/// first use, and each old vertex's new number (`u32::MAX`: unused).
-struct Compacted {
-    mesh: Mesh,
-    id: Vec<u32>,
-}
-
-fn compact(m: &Mesh, triangles: &[[u32; 3]]) -> Compacted {
-    let mut id = vec![u32::MAX; m.vertices.len()];
-    let mut vertices = Vec::new();
-    let triangles = triangles
-        .iter()
-        .map(|t| {
-            t.map(|v| {
-                let n = &mut id[v as usize];
-                if *n == u32::MAX {
-                    *n = vertices.len() as u32;
-                    vertices.push(m.vertices[v as usize]);
-                }
-                *n
-            })
-        })
-        .collect();
-    Compacted {
-        mesh: Mesh { vertices, triangles },
-        id,
-    }
 }
 
 /// `m` as parry's triangle mesh, for distance queries (its BVH); `None` if parry refuses it.
