@@ -20,6 +20,17 @@ pub const AXIS_MAX: f64 = f64::MAX / 4.0;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Num(pub f64);
 
+impl Num {
+    /// `v` rounded to `digits` significant digits and shown as the shortest text that reads
+    /// back as that: a figure computed from the script's numbers (`0.1 kN` in N, the norm of
+    /// two moments, a length in mm) without the float noise of the arithmetic
+    /// (`-5.000000000000001`, `0.4242640687119285`).
+    pub fn significant(v: f64, digits: usize) -> Num {
+        let decimals = digits.clamp(1, 17) - 1;
+        Num(format!("{v:.decimals$e}").parse().unwrap_or(v))
+    }
+}
+
 impl fmt::Display for Num {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let v = self.0;

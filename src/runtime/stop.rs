@@ -115,7 +115,7 @@ pub fn dominant_axis(v: &nalgebra::Vector3<f64>) -> char {
 /// `40`, `12.5`), so a unit's conversion (`0.1 kN`) prints no float noise and a small limit
 /// is not rounded to one the script did not give (`0.05 Nm` was printed `0.1 Nm`).
 pub fn as_written(v: f64) -> Num {
-    Num(format!("{v:.5e}").parse().unwrap_or(v))
+    Num::significant(v, 6)
 }
 
 /// A protective stop: the reason, when, and in which step of the script.

@@ -632,7 +632,7 @@ impl Checker<'_> {
             let strike = self.tool.as_ref().map_or(0.0, |t| t.mass) * speed / super::supervision::IMPACT_TIME;
             // A guard that also waits on time or distance goes on pushing after the touch:
             // it may end at anything up to its own limit.
-            let own_limit = crate::runtime::effective_force_limit(c.limit.as_ref().map(|_| limits.force));
+            let (own_limit, _) = super::supervision::force_limit(&limits);
             self.pushing_guard(&guard, g.node.span, own_limit);
             let most = (!super::supervision::ends_at_its_force(&guard)).then_some(own_limit);
             self.left_pressing = super::supervision::force_needed(&guard)

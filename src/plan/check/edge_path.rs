@@ -37,8 +37,7 @@ use crate::syntax::units::{self, Dimension};
 pub const DEFAULT_LEAD: f64 = 0.03;
 /// A length in mm as the script wrote it (no `-5.000000000000001` from the unit's factor).
 fn mm(v: f64) -> Num {
-    let v = v * 1e3;
-    Num(format!("{v:.6e}").parse().unwrap_or(v))
+    Num::significant(v * 1e3, 7)
 }
 
 /// How far beside the edge (y in its frame) an `edge from … to …` point may lie, m (E114):

@@ -73,7 +73,7 @@ pub(super) struct Targets {
 /// A computed figure as a message shows it: five significant digits, then the shortest
 /// text (`0.42426`, `68.4`), no float noise and no digits the script did not give rounded away.
 fn sig(v: f64) -> Num {
-    Num(format!("{v:.4e}").parse().unwrap_or(v))
+    Num::significant(v, 5)
 }
 
 /// `v` rounded down (up) to three significant digits: a suggested target that still fits
@@ -93,7 +93,15 @@ fn round_sig(v: f64, round: fn(f64) -> f64) -> f64 {
     let scale = 10f64.powi(2 - v.log10().floor() as i32);
     let r = round(v * scale) / scale;
     // The division can land a hair off the decimal (0.357 as 0.35700000000000004).
-    format!("{r:.10e}").parse().unwrap_or(r)
+    Num::significant(r, 11).0
+}
+
+/// The force limit a step is supervised at, N, and whether it is the always-on one: the
+/// runtime's own rule ([`effective_force_limit`]) on the step's checked `limits`, in which a
+/// step without `limit force` has the default, the always-on limit.
+pub(super) fn force_limit(limits: &Limits) -> (f64, bool) {
+    let limit = effective_force_limit(Some(limits.force));
+    (limit, limit >= DEFAULT_FORCE_LIMIT)
 }
 
 /// A `limit force` item's value in N, read without reporting (the step's own check of the
@@ -146,7 +154,7 @@ impl Checker<'_> {
                 1.0
             };
             let step = limit_span(items, "force");
-            let limit = effective_force_limit(step.map(|_| limits.force));
+            let (limit, always_on) = force_limit(limits);
             let asked = Asked {
                 what: "force",
                 unit: "N",
@@ -154,7 +162,7 @@ impl Checker<'_> {
                 largest_clear: limit / (drag * (1.0 + OVERSHOOT)),
                 limit,
                 step,
-                always_on: step.is_none() || limits.force >= DEFAULT_FORCE_LIMIT,
+                always_on,
                 transient: format!(
                     "the force overshoots by up to {} % as the tool lands and the friction drags along",
                     Num(OVERSHOOT * 100.0)
@@ -262,8 +270,12 @@ impl Checker<'_> {
                 a.unit
             )
         };
-        let d = d.help(help);
-        if certain {
+        self.stop_or_warn(d.help(help))
+    }
+
+    /// Report `d`: an error is the proof that the step is refused, a warning lets it pass.
+    fn stop_or_warn(&mut self, d: Diagnostic) -> Checked<()> {
+        if d.is_error() {
             Err(self.error(d))
         } else {
             self.diags.warn(d);
@@ -383,8 +395,7 @@ impl Checker<'_> {
             return Ok(());
         };
         let step = limit_span(items, "force");
-        let limit = effective_force_limit(step.map(|_| limits.force));
-        let always_on = step.is_none() || limits.force >= DEFAULT_FORCE_LIMIT;
+        let (limit, always_on) = force_limit(limits);
         let asked = Asked {
             what: "force",
             unit: "N",
@@ -491,7 +502,7 @@ impl Checker<'_> {
         (header, command): (Span, &str),
     ) -> Checked<()> {
         let step = limit_span(items, "force");
-        let limit = effective_force_limit(step.map(|_| limits.force));
+        let (limit, _) = force_limit(limits);
         let certain = arriving >= limit;
         let near = arriving * (1.0 + GUARD_OVERSHOOT) > limit;
         if !certain && !near && peak <= limit {
@@ -529,12 +540,7 @@ impl Checker<'_> {
             "end the command before with less force (at most {} N), or raise this step's `limit force`",
             Num(floor_sig(limit / (1.0 + GUARD_OVERSHOOT)))
         ));
-        if certain {
-            Err(self.error(d))
-        } else {
-            self.diags.warn(d);
-            Ok(())
-        }
+        self.stop_or_warn(d)
     }
 
     /// E111 for a step whose moment limit is at or under the moment the hybrid step before
