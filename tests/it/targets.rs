@@ -224,6 +224,16 @@ impl tactus::runtime::Recorder for Peaks {
     fn event(&mut self, _: &tactus::runtime::RunEvent) {}
 }
 
+/// Run `plan`: each step's peak force and the stop, if any.
+fn run_peaks(plan: &Plan) -> (Peaks, Option<tactus::runtime::StopReason>) {
+    let mut peaks = Peaks::default();
+    let mut session = tactus::runtime::Session::simulated(plan, RunOptions::default()).unwrap();
+    session.record_to(&mut peaks);
+    let stop = session.steps(&plan.steps).err().map(|s| s.reason);
+    drop(session);
+    (peaks, stop)
+}
+
 /// How far the sensed force overshoots a hybrid step's target (its norm with the friction
 /// it drags, `√(1 + µ²)`) and a contact's guard: the survey [`OVERSHOOT`] is set from.
 /// `cargo test --release --test it -- --ignored targets::overshoot_survey --nocapture`
@@ -262,11 +272,7 @@ fn overshoot_survey() {
     }
     for (name, compiled, target, mu) in cases {
         let plan = clean(compiled);
-        let mut peaks = Peaks::default();
-        let mut session = tactus::runtime::Session::simulated(&plan, RunOptions::default()).unwrap();
-        session.record_to(&mut peaks);
-        let stop = session.steps(&plan.steps).err().map(|s| s.reason);
-        drop(session);
+        let (peaks, stop) = run_peaks(&plan);
         for (i, s) in plan.steps.iter().enumerate() {
             let peak = peaks.0.get(i).copied().unwrap_or(0.0);
             match &s.kind {
@@ -346,11 +352,7 @@ fn approach_survey() {
                     println!("{scene} {speed} m/s guard {guard} N: {}", render_all(&diags, &src));
                     continue;
                 };
-                let mut peaks = Peaks::default();
-                let mut session = tactus::runtime::Session::simulated(&plan, RunOptions::default()).unwrap();
-                session.record_to(&mut peaks);
-                let stop = session.steps(&plan.steps).err().map(|s| s.reason);
-                drop(session);
+                let (peaks, stop) = run_peaks(&plan);
                 let i = plan
                     .steps
                     .iter()
