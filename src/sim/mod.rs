@@ -11,6 +11,7 @@ pub mod clearance;
 mod convert;
 pub mod fault;
 mod inspect;
+mod rim;
 mod seams;
 pub mod sensor;
 mod snapshot;

@@ -49,6 +49,8 @@ const FLAT_VERTEX: u8 = 8;
 struct MeshSeams {
     key: (usize, usize),
     flags: Vec<u8>,
+    /// Its sharp convex edges ([`super::rim`]).
+    rims: super::rim::Rims,
 }
 
 /// parry's dispatcher with the tessellation's seam points taken out of the contact manifolds
@@ -83,11 +85,28 @@ impl SeamFilter {
         self.meshes.push(MeshSeams {
             key: key(mesh),
             flags: seam_flags(&shape),
+            rims: super::rim::Rims::of(&shape),
         });
     }
 
     pub fn is_empty(&self) -> bool {
         self.meshes.is_empty()
+    }
+
+    /// Drop the manifolds of a wall below a rim that the tool's face has sunk past
+    /// ([`super::rim`]).
+    fn drop_walls_below_rims<M, C>(
+        &self,
+        pos12: &Pose,
+        mesh: &TriMesh,
+        tool: &dyn Shape,
+        mesh_first: bool,
+        manifolds: &mut [ContactManifold<M, C>],
+    ) {
+        let k = key(mesh);
+        if let Some(m) = self.meshes.iter().find(|m| m.key == k) {
+            super::rim::drop_walls_below_rims(pos12, mesh, &m.rims, tool, mesh_first, manifolds);
+        }
     }
 
     fn seams(&self, mesh: &TriMesh) -> Option<&[u8]> {
@@ -387,6 +406,11 @@ where
         };
         DefaultQueryDispatcher.contact_manifolds(pos12, g1, g2, prediction, manifolds, workspace)?;
         self.filter(pos12, g1, g2, manifolds);
+        match (g1.as_trimesh(), g2.as_trimesh()) {
+            (Some(mesh), None) => self.drop_walls_below_rims(pos12, mesh, g2, true, manifolds),
+            (None, Some(mesh)) => self.drop_walls_below_rims(pos12, mesh, g1, false, manifolds),
+            _ => {}
+        }
         Ok(())
     }
 

@@ -249,3 +249,64 @@ fn paths_that_cannot_lie_on_the_face_are_refused_where_they_are_written() {
         );
     }
 }
+
+/// A disc rastering on the housing's top beside its pocket, overhanging the pocket's rim and
+/// the rim of its corner fillet by up to 5 mm (tester round 2, finding 3). The contact's
+/// softness sinks the pressed disc about 0.3 mm into the top, so its side reaches below the
+/// rim; the walls below the rim, each triangle alone, pushed it sideways there, a hook that
+/// held the disc while its reference ran on, and the run stopped at 357 N (19.5 mm wide:
+/// 351 N; 18 mm: a 20 mm path deviation; 14 mm: 213 N). It now slides over the rim as over
+/// the top (`sim::rim`).
+#[test]
+fn a_raster_overhanging_a_pocket_slides_over_its_rim() {
+    for width in [20, 14] {
+        let text = format!(
+            r#"task "wipe housing top beside its pocket"
+robot rpy6 from "robots/rpy6.urdf"
+tool pad {{
+    mass 0.5 kg
+    tcp (0, 0, 0.08) m
+    shape cylinder radius 0.015 m length 0.01 m
+    compliance stiffness 30000 N/m damping 300 Ns/m
+}}
+frame fixture at (0.66, 0, 0.10) m
+workpiece housing mesh "parts/housing.stl" units mm at fixture {{ friction 0.3 }}
+friction 0.3
+frame top at housing.face(near (40, -10, 40) mm) rpy (0, 0, 180) deg
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+move to pose in top (0, 0, -0.03) m speed 30 deg/s
+zero sensor
+contact in top {{
+    approach +z speed 0.01 m/s
+    until force z >= 8 N within 6 s
+}}
+wipe on top {{
+    force z 15 N
+    path raster size ({width}, 30) mm pitch 5 mm
+    speed 20 mm/s
+}}
+retreat 30 mm speed 0.05 m/s
+"#
+        );
+        let src = SourceFile::new("programs/pocket_test.tact", text);
+        let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(root().join("programs")));
+        let plan = plan.unwrap_or_else(|| panic!("{}", render_all(&diags, &src)));
+        let summary = tactus::runtime::run(&plan, RunOptions::default()).expect("run");
+        assert!(summary.stop.is_none(), "{width} mm: {:?}", summary.stop);
+        let wipe = summary
+            .steps
+            .iter()
+            .find_map(|s| s.metrics.as_ref())
+            .expect("the wipe's metrics");
+        // Flat on the top as on an open face (0.015° on the same top clear of the pocket),
+        // on its path, and dragging the part's own friction: the hook had held the disc
+        // 15 mm off its path at a sensed μ of 0.9.
+        let tilt = wipe.peak_tilt().to_degrees();
+        assert!(tilt < 0.1, "{width} mm: tilt {tilt:.3}°");
+        let off_path = 1e3 * wipe.max_deviation();
+        assert!(off_path < 1.0, "{width} mm: path deviation {off_path:.2} mm");
+        let mu = wipe.friction_ratio().expect("a sensed friction");
+        assert!((mu - 0.3).abs() < 0.03, "{width} mm: sensed μ {mu:.3}");
+    }
+}
