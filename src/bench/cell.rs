@@ -35,8 +35,9 @@ pub const MAX_STABLE_CONTACT_LOSS: f64 = 0.01;
 pub const MAX_STABLE_FORCE_OSCILLATION: f64 = 0.10;
 pub const MAX_STABLE_MOMENT_OSCILLATION: f64 = 0.05;
 pub const MAX_STABLE_TORQUE_OSCILLATION: f64 = 1.0;
-/// A cell "reaches its speed" when the TCP's peak speed is within 5 % of the nominal.
-pub const SPEED_REACHED: f64 = 0.95;
+/// A cell "reaches its speed" when the TCP's peak speed is within 5 % of the nominal (the
+/// run summary's rule for a path's reference).
+pub use crate::runtime::summary::SPEED_REACHED;
 
 impl Verdict {
     pub fn name(self) -> &'static str {

@@ -416,6 +416,7 @@ impl<P: Plant> Session<'_, P> {
     /// Add one measured tick to the step's metrics.
     fn count_tick(metrics: &mut HybridMetrics, m: &Measured, deviation: f64, a: f64, v: f64, dt: f64) {
         metrics.record(&m.applied, m.tilt, m.touching, deviation, dt);
+        metrics.peak_speed = metrics.peak_speed.max(v);
         if let (true, Some(c)) = (m.touching, m.corners) {
             metrics.record_corners(c);
         }

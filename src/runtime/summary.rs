@@ -16,6 +16,9 @@ pub enum StepOutcome {
     Stopped(super::StopReason),
 }
 
+/// A path's reference reached its speed if it came within 5 % of it (the bench's criterion).
+pub const SPEED_REACHED: f64 = 0.95;
+
 /// Force error, tilt and contact of one hybrid step, over its moving phase (the landing
 /// and settling are kept out): each signal's full statistics, per tick.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,6 +56,9 @@ pub struct HybridMetrics {
     /// Σ tangential and Σ normal contact force while cruising at constant speed.
     pub friction_tangential: f64,
     pub friction_normal: f64,
+    /// The fastest the path's reference moved over the counted ticks, m/s: below `speed`
+    /// where the path is too short for its profile to reach it.
+    pub peak_speed: f64,
 }
 
 impl HybridMetrics {
@@ -76,6 +82,7 @@ impl HybridMetrics {
             axis_error: [Stats::default(); 3],
             friction_tangential: 0.0,
             friction_normal: 0.0,
+            peak_speed: 0.0,
         }
     }
 
@@ -121,6 +128,11 @@ impl HybridMetrics {
     pub fn record_friction(&mut self, tangential: f64, normal: f64) {
         self.friction_tangential += tangential;
         self.friction_normal += normal;
+    }
+
+    /// Whether the path's reference fell short of the commanded speed (under 95 % of it).
+    pub fn speed_not_reached(&self) -> bool {
+        self.speed > 0.0 && self.peak_speed < SPEED_REACHED * self.speed
     }
 
     /// Sensed friction coefficient while cruising (`None` before any cruise sample, and
@@ -308,7 +320,13 @@ impl RunSummary {
                 f,
                 "      policy {} {}: normal force mean {:.3} N (target {:.1} N), error mean {:.3} N, RMS {:.3} N ({:.1} %), max {:.3} N",
                 m.policy.name(),
-                if m.speed > 0.0 {
+                if m.speed_not_reached() {
+                    format!(
+                        "at {} (the path is too short to reach it: its reference peaks at {})",
+                        m.speed_unit.show(m.speed),
+                        m.speed_unit.show(m.peak_speed)
+                    )
+                } else if m.speed > 0.0 {
                     format!("at {}", m.speed_unit.show(m.speed))
                 } else {
                     "holding still".to_string()

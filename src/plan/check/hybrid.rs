@@ -248,7 +248,7 @@ impl Checker<'_> {
             sliding: kind != HybridKind::Hold,
             warn: true,
         };
-        // The step starts pressing with what the command before left (its ramp starts there).
+        // The step starts pressing with what the last pressing command left (its ramp starts there).
         let arriving = self.left_pressing.take();
         self.left_pressing = c.force.as_ref().map(|f| {
             let n = Vector3::from(force.values()).norm();

@@ -134,6 +134,8 @@ struct Asked<'a> {
     always_on: bool,
     /// What the transient is (for the label).
     transient: String,
+    /// The target has more than one axis: the limit supervises its norm, and the message says so.
+    axes: usize,
 }
 
 impl Checker<'_> {
@@ -167,6 +169,7 @@ impl Checker<'_> {
                     "the force overshoots by up to {} % as the tool lands and the friction drags along",
                     Num(OVERSHOOT * 100.0)
                 ),
+                axes: f.iter().filter(|v| **v != 0.0).count(),
             };
             if let Err(e) = self.against_limit(t.command, span, target, &asked, t.warn) {
                 checked = Err(e);
@@ -186,6 +189,7 @@ impl Checker<'_> {
                     "the moment overshoots by up to {} % as the tool lands",
                     Num(OVERSHOOT * 100.0)
                 ),
+                axes: m.iter().filter(|v| **v != 0.0).count(),
             };
             if let Err(e) = self.against_limit(t.command, span, target, &asked, t.warn) {
                 checked = Err(e);
@@ -197,11 +201,15 @@ impl Checker<'_> {
     /// E110/E111 when the settled value reaches the limit; E115 when the transient may.
     fn against_limit(&mut self, command: &str, span: Span, target: f64, a: &Asked, warn: bool) -> Checked<()> {
         let is_guard = command == "contact";
-        let subject = match (is_guard, a.what) {
-            (true, _) => "the guard's force",
-            (false, "force") => "the force target",
-            _ => "the moment target",
+        let subject = match (is_guard, a.what, a.axes > 1) {
+            (true, _, _) => "the guard's force",
+            (false, "force", false) => "the force target",
+            (false, "force", true) => "the force target's norm",
+            (false, _, false) => "the moment target",
+            (false, _, true) => "the moment target's norm",
         };
+        // What to lower: a target of several axes is supervised by its norm.
+        let it = if a.axes > 1 { "its norm" } else { "it" };
         let whose = if a.always_on {
             "the always-on protective force limit"
         } else if a.what == "force" {
@@ -244,7 +252,8 @@ impl Checker<'_> {
             Diagnostic::warning(code, span, message)
         }
         .label(format!(
-            "at most {} {} here to stay clear ({})",
+            "{} {} {} here to stay clear ({})",
+            if a.axes > 1 { "a norm of at most" } else { "at most" },
             Num(floor_sig(a.largest_clear)),
             a.unit,
             a.transient
@@ -255,14 +264,14 @@ impl Checker<'_> {
         let raise = target * a.limit / a.largest_clear;
         let help = if a.what == "force" && (raise > DEFAULT_FORCE_LIMIT || a.always_on) {
             format!(
-                "lower it to {} {} or less: no `limit` can raise the always-on {} N",
+                "lower {it} to {} {} or less: no `limit` can raise the always-on {} N",
                 Num(floor_sig(a.largest_clear)),
                 a.unit,
                 Num(DEFAULT_FORCE_LIMIT)
             )
         } else {
             format!(
-                "lower it to {} {} or less, or raise `limit {}` to {} {}",
+                "lower {it} to {} {} or less, or raise `limit {}` to {} {}",
                 Num(floor_sig(a.largest_clear)),
                 a.unit,
                 a.what,
@@ -405,6 +414,7 @@ impl Checker<'_> {
             step,
             always_on,
             transient: format!("the force passes the guard by up to {} %", Num(GUARD_OVERSHOOT * 100.0)),
+            axes: 1,
         };
         if needs > asked.largest_clear {
             return self.against_limit("contact", span, needs, &asked, true);
@@ -490,8 +500,8 @@ impl Checker<'_> {
         ))
     }
 
-    /// E110 for a hybrid step whose force limit is at or under the force the command before
-    /// left the tool pressing with (a `contact`'s guard, a hybrid step's target): the step's
+    /// E110 for a hybrid step whose force limit is at or under the force an earlier command
+    /// (the last that pressed: a `wait` or a tare between them leaves it pressing) left the tool pressing with (a `contact`'s guard, a hybrid step's target): the step's
     /// first tick already exceeds it. E115 within [`GUARD_OVERSHOOT`] of it (a guard fires
     /// a little past its threshold).
     pub(super) fn arriving_within_limit(
@@ -520,7 +530,7 @@ impl Checker<'_> {
             )
         };
         let message = format!(
-            "this `{command}` starts pressing with the {} N the command before left, {how} its force limit of {} N",
+            "this `{command}` starts with the tool pressing {} N, left by an earlier command, {how} its force limit of {} N",
             sig(arriving),
             Num(limit)
         );
@@ -537,7 +547,7 @@ impl Checker<'_> {
         })
         .with_secondary(pressed_at, "the tool is left pressing with this")
         .help(format!(
-            "end the command before with less force (at most {} N), or raise this step's `limit force`",
+            "press less in the command that left it (at most {} N), or raise this step's `limit force`",
             Num(floor_sig(limit / (1.0 + GUARD_OVERSHOOT)))
         ));
         self.stop_or_warn(d)
@@ -560,14 +570,14 @@ impl Checker<'_> {
             Code::E111,
             step.unwrap_or(header),
             format!(
-                "this `{command}` starts with the {} Nm the step before left the tool pressing with, at or over its moment limit of {} Nm",
+                "this `{command}` starts with the tool pressing {} Nm, left by an earlier step, at or over its moment limit of {} Nm",
                 sig(arriving),
                 sig(limits.moment)
             ),
         )
         .label(if step.is_some() { "the step stops above this" } else { "the default 10 Nm moment limit" })
         .with_secondary(pressed_at, "the tool is left pressing with this")
-        .help("end the step before with a smaller moment (or move away between them), or raise this step's `limit moment`");
+        .help("press a smaller moment in the step that left it (or move away between them), or raise this step's `limit moment`");
         Err(self.error(d))
     }
 
