@@ -164,31 +164,28 @@ pub fn drop_walls_below_rims<M, C>(
             continue;
         }
         let out_of_tool = if mesh_first { m.local_n2 } else { m.local_n1 };
-        let sunk_face = faces.iter().find(|&&(n, offset, thickness)| {
-            let band = SINK_BAND.min(thickness / 3.0);
-            out_of_tool.dot(n) < WALL_COS
-                && m.points.iter().all(|p| {
-                    let at = if mesh_first { p.local_p2 } else { p.local_p1 };
-                    let inward = offset - at.dot(n);
-                    (-1e-9..=band).contains(&inward)
-                })
-        });
-        let Some(&(n, _, thickness)) = sunk_face else {
-            continue;
-        };
-        let band = SINK_BAND.min(thickness / 3.0);
         let triangle = if mesh_first { m.subshape1 } else { m.subshape2 };
         let Some(&corners) = mesh.indices().get(triangle as usize) else {
             continue;
         };
-        let below_a_rim = rims.near(corners).any(|&([a, b], faces)| {
-            let rests_on = faces.iter().any(|&f| (mesh_to_tool.rotation * f).dot(-n) >= FACING_COS);
-            let (a, b) = (vertices[a as usize], vertices[b as usize]);
-            rests_on
+        // Any flat face of the tool for which it is that geometry (a box's points on its
+        // bottom's edge lie within the band of its side too: each face is asked).
+        let below_a_rim = faces.iter().any(|&(n, offset, thickness)| {
+            let band = SINK_BAND.min(thickness / 3.0);
+            let sunk = out_of_tool.dot(n) < WALL_COS
                 && m.points.iter().all(|p| {
-                    let at = if mesh_first { p.local_p1 } else { p.local_p2 };
-                    to_segment(at, a, b) <= band
-                })
+                    let at = if mesh_first { p.local_p2 } else { p.local_p1 };
+                    (-1e-9..=band).contains(&(offset - at.dot(n)))
+                });
+            sunk && rims.near(corners).any(|&([a, b], faces)| {
+                let rests_on = faces.iter().any(|&f| (mesh_to_tool.rotation * f).dot(-n) >= FACING_COS);
+                let (a, b) = (vertices[a as usize], vertices[b as usize]);
+                rests_on
+                    && m.points.iter().all(|p| {
+                        let at = if mesh_first { p.local_p1 } else { p.local_p2 };
+                        to_segment(at, a, b) <= band
+                    })
+            })
         });
         if below_a_rim {
             m.points.clear();

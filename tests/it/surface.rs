@@ -250,29 +250,52 @@ fn paths_that_cannot_lie_on_the_face_are_refused_where_they_are_written() {
     }
 }
 
-/// A disc rastering on the housing's top beside its pocket, overhanging the pocket's rim and
-/// the rim of its corner fillet by up to 5 mm (tester round 2, finding 3). The contact's
-/// softness sinks the pressed disc about 0.3 mm into the top, so its side reaches below the
-/// rim; the walls below the rim, each triangle alone, pushed it sideways there, a hook that
-/// held the disc while its reference ran on, and the run stopped at 357 N (19.5 mm wide:
-/// 351 N; 18 mm: a 20 mm path deviation; 14 mm: 213 N). It now slides over the rim as over
-/// the top (`sim::rim`).
+/// A pressed tool overhanging the housing's pocket, beside it on the top (tester round 2,
+/// finding 3; round 4, finding 1). The contact's softness sinks the pressed face about
+/// 0.3–0.6 mm into the top, so the tool's side reaches below the rim; the walls below the rim
+/// (and the top's slivers beyond a corner fillet, met by a box's leading face), each triangle
+/// alone, pushed it sideways there, a hook that held the tool while its reference ran on:
+/// a 15 mm disc rastering across the rim stopped at 357 N (14 mm wide: 213 N), a 16 mm box
+/// sliding along the rim into the corner fillet at 279 N. They now slide over the rim as
+/// over the top (`sim::rim`).
 #[test]
-fn a_raster_overhanging_a_pocket_slides_over_its_rim() {
-    for width in [20, 14] {
+fn a_tool_overhanging_a_pocket_slides_over_its_rim() {
+    let cases = [
+        // A disc rastering across the rim of the pocket's corner fillet, 5 mm over.
+        (
+            "cylinder radius 0.015 m length 0.01 m",
+            "(40, -10, 40) mm) rpy (0, 0, 180) deg",
+            "raster size (20, 30) mm pitch 5 mm",
+            15,
+        ),
+        (
+            "cylinder radius 0.015 m length 0.01 m",
+            "(40, -10, 40) mm) rpy (0, 0, 180) deg",
+            "raster size (14, 30) mm pitch 5 mm",
+            15,
+        ),
+        // A box 2 mm over the −y rim, sliding along it into the corner fillet at (20, −24).
+        (
+            "box (0.016, 0.016, 0.01) m",
+            "(0, -30, 40) mm)",
+            "line to (0.03, 0, 0) m",
+            40,
+        ),
+    ];
+    for (shape, near, path, force) in cases {
         let text = format!(
             r#"task "wipe housing top beside its pocket"
 robot rpy6 from "robots/rpy6.urdf"
 tool pad {{
     mass 0.5 kg
     tcp (0, 0, 0.08) m
-    shape cylinder radius 0.015 m length 0.01 m
+    shape {shape}
     compliance stiffness 30000 N/m damping 300 Ns/m
 }}
 frame fixture at (0.66, 0, 0.10) m
 workpiece housing mesh "parts/housing.stl" units mm at fixture {{ friction 0.3 }}
 friction 0.3
-frame top at housing.face(near (40, -10, 40) mm) rpy (0, 0, 180) deg
+frame top at housing.face(near {near}
 ready = joints (0, 30, 95, 0, -40, 0) deg
 move to ready speed 30 deg/s
 move to pose in top (0, 0, -0.03) m speed 30 deg/s
@@ -281,19 +304,26 @@ contact in top {{
     approach +z speed 0.01 m/s
     until force z >= 8 N within 6 s
 }}
-wipe on top {{
-    force z 15 N
-    path raster size ({width}, 30) mm pitch 5 mm
+wipe in top {{
+    force z {force} N
+    path {path}
     speed 20 mm/s
+    limit force 90 N
 }}
 retreat 30 mm speed 0.05 m/s
 "#
         );
+        let case = format!("{shape}, {path}, {force} N");
+        let text = if path.starts_with("raster") {
+            text.replace("wipe in top", "wipe on top")
+        } else {
+            text
+        };
         let src = SourceFile::new("programs/pocket_test.tact", text);
         let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(root().join("programs")));
-        let plan = plan.unwrap_or_else(|| panic!("{}", render_all(&diags, &src)));
+        let plan = plan.unwrap_or_else(|| panic!("{case}: {}", render_all(&diags, &src)));
         let summary = tactus::runtime::run(&plan, RunOptions::default()).expect("run");
-        assert!(summary.stop.is_none(), "{width} mm: {:?}", summary.stop);
+        assert!(summary.stop.is_none(), "{case}: {:?}", summary.stop);
         let wipe = summary
             .steps
             .iter()
@@ -303,10 +333,10 @@ retreat 30 mm speed 0.05 m/s
         // on its path, and dragging the part's own friction: the hook had held the disc
         // 15 mm off its path at a sensed μ of 0.9.
         let tilt = wipe.peak_tilt().to_degrees();
-        assert!(tilt < 0.1, "{width} mm: tilt {tilt:.3}°");
+        assert!(tilt < 0.1, "{case}: tilt {tilt:.3}°");
         let off_path = 1e3 * wipe.max_deviation();
-        assert!(off_path < 1.0, "{width} mm: path deviation {off_path:.2} mm");
+        assert!(off_path < 1.0, "{case}: path deviation {off_path:.2} mm");
         let mu = wipe.friction_ratio().expect("a sensed friction");
-        assert!((mu - 0.3).abs() < 0.03, "{width} mm: sensed μ {mu:.3}");
+        assert!((mu - 0.3).abs() < 0.03, "{case}: sensed μ {mu:.3}");
     }
 }
