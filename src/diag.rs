@@ -239,6 +239,8 @@ codes! {
     E112 => "a `limit force` above the always-on protective limit, which it cannot raise",
     E113 => "a moment target the tool's face cannot carry under its normal force",
     E114 => "an `edge from … to …` point off the edge it follows",
+    E117 => "a moment about the edge a `follow edge` presses on, which a face on an edge cannot hold",
+    E118 => "a moment across the edge a `follow edge` presses on, carried only by tilting the tool",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

@@ -452,3 +452,45 @@ fn an_approach_that_cannot_reach_in_time_is_refused() {
     assert_eq!((code, at), (Code::E116, "3 s"), "{}", render_all(&diags, &src));
     clean(board(&contact("8 s")));
 }
+
+/// A `follow edge` presses a face on an edge, which it touches along the edge: a moment
+/// about the edge is refused where it is written (E117; tester round 4: `moment x 0 Nm`
+/// tipped to the tilt limit in 1.1 s), and one across it is warned about (E118: it tilts
+/// the tool onto the line's end), while the same moment on a face checks clean.
+#[test]
+fn a_moment_about_the_edge_a_follow_edge_presses_on_is_refused() {
+    let text = std::fs::read_to_string(common::root().join("programs/deburr_housing.tact")).unwrap();
+    let with = |moment: &str| {
+        let edited = text.replacen(
+            "    force z 15 N\n",
+            &format!("    force z 15 N\n    moment {moment}\n"),
+            1,
+        );
+        assert_ne!(edited, text);
+        compile(edited)
+    };
+    for moment in ["x 0 Nm", "x 0.05 Nm", "x 0 Nm, y 0 Nm"] {
+        let (plan, src, diags) = with(moment);
+        assert!(plan.is_none(), "`moment {moment}` checked clean");
+        let e = diags.iter().find(|d| d.is_error()).expect("an error");
+        assert_eq!(e.code, Code::E117, "{}", render_all(&diags, &src));
+        assert!(
+            src.text[e.span.start..e.span.end].starts_with("x 0"),
+            "{}",
+            render_all(&diags, &src)
+        );
+    }
+    let (plan, src, diags) = with("y 0.2 Nm");
+    assert!(plan.is_some(), "{}", render_all(&diags, &src));
+    assert!(
+        diags.iter().any(|d| d.code == Code::E118),
+        "{}",
+        render_all(&diags, &src)
+    );
+    let (plan, src, diags) = with("y 0 Nm");
+    assert!(
+        plan.is_some() && diags.iter().all(|d| d.code != Code::E118),
+        "{}",
+        render_all(&diags, &src)
+    );
+}

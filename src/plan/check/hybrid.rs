@@ -275,6 +275,9 @@ impl Checker<'_> {
 
         let rot = rpy_rotation(&orientation.map_or([0.0; 3], |(o, _)| o));
         if let Some(m) = &c.moment {
+            if kind == HybridKind::FollowEdge {
+                self.moment_on_an_edge(moment.given)?;
+            }
             self.moment_within_support(force.values(), (moment.values(), m.span), rot, kind.command())?;
         }
         let switching = Switching::from_selected(force.selected(), moment.selected());

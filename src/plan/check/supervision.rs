@@ -373,6 +373,43 @@ impl Checker<'_> {
         Err(self.error(d))
     }
 
+    /// E117 for a `follow edge` moment target about the edge (x of the edge's frame), E118
+    /// for one across it (y). A face pressed on an edge touches it along a line, the edge:
+    /// a rotation about that line meets nothing, so a moment loop about it turns the tool
+    /// freely (measured: `moment x 0 Nm` on the housing's edge 1 at 50 N tipped to the 10°
+    /// tilt limit in 1.1 s). Across it the line carries the moment only as the contact's
+    /// softness lets the face roll onto the line's end: the same pass tilted 2.0° at
+    /// 0.1 Nm, 4.5° at 0.2 Nm, 7.8° at 0.3 Nm, and stopped on the tilt limit at 0.4 Nm.
+    pub(super) fn moment_on_an_edge(&mut self, given: [Option<(f64, Span)>; 3]) -> Checked<()> {
+        if let Some((_, span)) = given[0] {
+            let d = Diagnostic::error(
+                Code::E117,
+                span,
+                "a face pressed on an edge touches it along the edge, and holds no moment about it",
+            )
+            .label("a moment loop about the edge turns the tool freely until it tips (the tilt limit stops the run)")
+            .help("leave the rotation about the edge to the position loop: drop `x` from this `moment`");
+            return Err(self.error(d));
+        }
+        if let Some((m, span)) = given[1].filter(|(m, _)| *m != 0.0) {
+            self.diags.warn(
+                Diagnostic::warning(
+                    Code::E118,
+                    span,
+                    format!(
+                        "the edge carries a moment of {} Nm across it only by tilting the tool onto the line's end",
+                        sig(m.abs())
+                    ),
+                )
+                .label(
+                    "measured on the housing's edge at 50 N: 2° at 0.1 Nm, 4.5° at 0.2 Nm, the 10° tilt stop at 0.4 Nm",
+                )
+                .help("keep it small, or give `moment y 0 Nm` to let the tool settle across the edge"),
+            );
+        }
+        Ok(())
+    }
+
     /// E110 for a direct edge path's feed force (`force z`, `N` in SI) before its four steps
     /// are made: refused here, the contact's implicit guard (⅔ of it) is not refused too.
     pub(super) fn edge_feed_within_limit(&mut self, force: (f64, Span), items: Option<&[LimitItem]>) -> Checked<()> {
