@@ -241,6 +241,7 @@ codes! {
     E114 => "an `edge from … to …` point off the edge it follows",
     E117 => "a moment about the edge a `follow edge` presses on, which a face on an edge cannot hold",
     E118 => "a moment across the edge a `follow edge` presses on, carried only by tilting the tool",
+    E119 => "a `wipe in` a face frame whose path leaves the face it was picked on",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

@@ -340,3 +340,59 @@ retreat 30 mm speed 0.05 m/s
         assert!((mu - 0.3).abs() < 0.03, "{case}: sensed μ {mu:.3}");
     }
 }
+
+/// `wipe in` a frame picked on a mesh face runs its path in the frame's plane: where that
+/// path leaves the face, `wipe on` would refuse it (E094), and `wipe in` is warned about it
+/// (E119), naming what the tool meets there (tester round 4: both runs checked clean and
+/// stopped, on contact loss past the top's end and on a 20 mm path deviation against the
+/// pocket's wall). A path that stays on the face is not warned about.
+#[test]
+fn a_wipe_in_a_face_frame_that_leaves_the_face_is_warned_about() {
+    let script = |near: &str, path: &str, on: &str| {
+        format!(
+            r#"task "wipe in a face frame"
+robot rpy6 from "robots/rpy6.urdf"
+tool pad {{ mass 0.5 kg; tcp (0, 0, 0.08) m; shape cylinder radius 0.008 m length 0.01 m }}
+frame fixture at (0.66, 0, 0.10) m
+workpiece housing mesh "parts/housing.stl" units mm at fixture {{ friction 0.3 }}
+friction 0.3
+frame top at housing.face(near {near} mm)
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+move to pose in top (0, 0, -0.03) m speed 30 deg/s
+zero sensor
+contact in top {{ approach +z speed 0.01 m/s; until force z >= 8 N within 6 s }}
+wipe {on} top {{ force z 15 N; path {path}; speed 20 mm/s }}
+"#
+        )
+    };
+    let cases = [
+        ("(40, 0, 40)", "line to (0.04, 0, 0) m", "runs off `housing`"),
+        ("(0, -4, 25)", "line to (0.035, 0, 0) m", "runs into a wall"),
+    ];
+    for (near, path, what) in cases {
+        let check = |on: &str| {
+            let src = SourceFile::new("programs/face_frame_test.tact", script(near, path, on));
+            let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(root().join("programs")));
+            (plan, render_all(&diags, &src), diags)
+        };
+        let (plan, text, diags) = check("in");
+        assert!(plan.is_some(), "{text}");
+        let w = diags
+            .iter()
+            .find(|d| d.code == tactus::diag::Code::E119)
+            .unwrap_or_else(|| panic!("no E119: {text}"));
+        assert!(w.message.contains(what), "{text}");
+        let (plan, text, diags) = check("on");
+        assert!(
+            plan.is_none() && diags.iter().any(|d| d.code == tactus::diag::Code::E094),
+            "{text}"
+        );
+    }
+    let src = SourceFile::new(
+        "programs/face_frame_test.tact",
+        script("(40, 0, 40)", "line to (0.01, 0, 0) m", "in"),
+    );
+    let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(root().join("programs")));
+    assert!(plan.is_some() && diags.is_empty(), "{}", render_all(&diags, &src));
+}

@@ -354,6 +354,8 @@ impl Checker<'_> {
         let mut path = self.path(clause, start.map(|s| s.translation.vector), force_sel, force_span)?;
         if let Some(face) = face {
             path = self.drape(face, path, clause, (force_sel, force_span))?;
+        } else {
+            self.warn_if_it_leaves_its_face(frame_name, &path, clause, force_sel);
         }
         // On a face the frame turns with its normal along the path (plan/surface.rs).
         let turns = crate::plan::surface::turns(&path);

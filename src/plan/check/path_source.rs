@@ -300,6 +300,74 @@ impl Checker<'_> {
         draped.map_err(|e| self.drape_error(e, &face.workpiece, clause.span))
     }
 
+    /// E119 (a warning) for a `wipe in` a frame picked on a mesh face whose path, run in the
+    /// frame's plane, leaves that face: where `wipe on` would refuse the path (E094, E095),
+    /// the tool runs off the part and loses contact, or runs into a wall (tester round 4:
+    /// a disc run along the housing's top past its end stopped on contact loss, one run from
+    /// the pocket's floor into its wall on a 20 mm path deviation; both had checked clean).
+    pub(super) fn warn_if_it_leaves_its_face(
+        &mut self,
+        frame_name: &str,
+        flat: &PathPlan,
+        clause: &Spanned<PathSource>,
+        force: ForceAxes,
+    ) {
+        if force != [false, false, true] || matches!(flat.pattern, PathPattern::Hold { .. } | PathPattern::Edge) {
+            return;
+        }
+        let Some(face) = self.face_frames.get(frame_name) else {
+            return;
+        };
+        let Some(m) = self
+            .workpieces
+            .iter()
+            .find(|w| w.name == face.workpiece)
+            .and_then(|w| match &w.shape {
+                ShapeSpec::Mesh(m) => Some(m),
+                _ => None,
+            })
+        else {
+            return;
+        };
+        let mm = |at: [f64; 2]| format!("({:.1}, {:.1}) mm", at[0] * 1e3, at[1] * 1e3);
+        let part = &face.workpiece;
+        let what = match surface::drape(&m.mesh, m.sharp_deg, &face.local, flat) {
+            Ok(_) | Err(DrapeError::TooMuch { .. }) => return,
+            Err(DrapeError::OffPart { at }) => format!("runs off `{part}` at {}: the tool loses contact", mm(at)),
+            Err(DrapeError::Drop { at, height }) if height > 0.0 => format!(
+                "leaves the face at {}, where the part falls away by {:.1} mm: the tool loses contact",
+                mm(at),
+                height * 1e3
+            ),
+            Err(DrapeError::Drop { at, height }) => format!(
+                "runs into a wall at {}, where the part rises by {:.1} mm: the wall holds the tool back",
+                mm(at),
+                -height * 1e3
+            ),
+            Err(DrapeError::Edge { at, angle }) => format!(
+                "crosses a sharp edge of `{part}` ({angle:.1}°) at {}, onto another face",
+                mm(at)
+            ),
+            Err(DrapeError::Steep { at, angle }) => {
+                format!(
+                    "meets the face turned {angle:.1}° from the frame's normal at {}",
+                    mm(at)
+                )
+            }
+        };
+        self.diags.warn(
+            Diagnostic::warning(
+                Code::E119,
+                clause.span,
+                format!("run in the plane of `{frame_name}`, the path {what} (in the face's frame)"),
+            )
+            .label(format!("`{frame_name}` was picked on a face of `{part}`; `wipe in` does not follow it"))
+            .help(format!(
+                "keep the pattern on the face (`tactus mesh` draws the part's edges), or write `wipe on {frame_name}`, which lays the path onto the face and refuses what leaves it"
+            )),
+        );
+    }
+
     fn drape_error(&mut self, e: DrapeError, part: &str, span: Span) -> Reported {
         let mm = |at: [f64; 2]| format!("({:.1}, {:.1}) mm", at[0] * 1e3, at[1] * 1e3);
         let d = match e {
