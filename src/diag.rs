@@ -242,6 +242,7 @@ codes! {
     E117 => "a moment about the edge a `follow edge` presses on, which a face on an edge cannot hold",
     E118 => "a moment across the edge a `follow edge` presses on, carried only by tilting the tool",
     E119 => "a `wipe in` a face frame whose path leaves the face it was picked on",
+    E120 => "a part declared tilted by a hybrid step's tilt limit or more, which stops it as it touches",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

@@ -63,7 +63,14 @@ impl Checker<'_> {
                     self.task = Some(name.node.clone());
                 }
                 ItemKind::Workpiece(w) => match self.workpiece_decl(w) {
-                    Ok(spec) => self.workpieces.push(spec),
+                    Ok(spec) => {
+                        let deviation_at = w.clauses.iter().rev().find_map(|c| match c.node {
+                            crate::syntax::ast::WorkpieceClause::Deviation(_) => Some(c.span),
+                            _ => None,
+                        });
+                        self.workpieces.push(spec);
+                        self.deviation_at.push(deviation_at);
+                    }
                     Err(_) => {
                         self.failed.insert(w.name.node.clone());
                     }

@@ -104,6 +104,8 @@ pub struct Checker<'a> {
     face_frames: HashMap<String, mesh::OnFace>,
     poses: HashMap<String, (PoseValue, Span)>,
     workpieces: Vec<WorkpieceSpec>,
+    /// Where each workpiece's `deviation` clause is written (E120).
+    deviation_at: Vec<Option<Span>>,
     /// The tool and the parts as colliders, made at the first free motion (E076).
     clearance: Option<crate::sim::clearance::Clearance>,
     /// E076's verdicts by the motion's bits (`clearance::motion_key`): the arm, the tool and
@@ -356,6 +358,7 @@ impl<'a> Checker<'a> {
             face_frames: HashMap::new(),
             poses: HashMap::new(),
             workpieces: Vec::new(),
+            deviation_at: Vec::new(),
             clearance: None,
             overlaps: HashMap::new(),
             friction: FrictionModel::Fixed { mu: DEFAULT_FRICTION },

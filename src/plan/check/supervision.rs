@@ -22,9 +22,10 @@ use crate::diag::{Checked, Code, Diagnostic, Span};
 use crate::number::Num;
 use crate::plan::step::ShapeSpec;
 use crate::plan::step::{GuardSpec, Limits};
+use crate::plan::{from_pose, WorkpieceSpec};
 use crate::runtime::{effective_force_limit, DEFAULT_FORCE_LIMIT};
 use crate::syntax::ast::LimitItem;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 /// Share by which the sensed force of a hybrid step may overshoot its target (with the
 /// friction's share) before it settles. Measured by `targets::overshoot_survey` (108 runs:
@@ -370,6 +371,62 @@ impl Checker<'_> {
         .help(format!(
             "{why}: lower the moment or raise the `force` of this `{command}`"
         ));
+        Err(self.error(d))
+    }
+
+    /// E120 for a hybrid step pressing on a part whose declared `deviation` tilts its
+    /// surface from the step's frame by the step's tilt limit or more: the controller presses
+    /// the tool flat in the nominal frame, so the tool stands that far off the real surface
+    /// and the tilt limit stops the run as it touches (tester round 4: 30° about x under the
+    /// 10° limit stopped 0.2 s into the pass). The part is the one the simulator measures the
+    /// tilt against: the nearest by its frame's origin (`sim::World::actual_surface`). A
+    /// moment loop about both x and y lets the tool turn onto the real surface: not refused.
+    pub(super) fn deviation_within_tilt(
+        &mut self,
+        frame: &Isometry3<f64>,
+        moments: [bool; 3],
+        limits: &Limits,
+        (header, command): (Span, &str),
+    ) -> Checked<()> {
+        if moments[0] && moments[1] {
+            return Ok(());
+        }
+        let distance = |w: &WorkpieceSpec| (Vector3::from(w.nominal.position) - frame.translation.vector).norm();
+        let Some((i, w)) = self
+            .workpieces
+            .iter()
+            .enumerate()
+            .min_by(|a, b| distance(a.1).total_cmp(&distance(b.1)))
+        else {
+            return Ok(());
+        };
+        let (n, a) = (from_pose(&w.nominal), from_pose(&w.actual));
+        let normal = frame.rotation * Vector3::z();
+        let real = (a * n.inverse()).rotation * normal;
+        let tilt = normal.angle(&real);
+        if tilt < limits.tilt {
+            return Ok(());
+        }
+        let at = self.deviation_at.get(i).copied().flatten();
+        let mut d = Diagnostic::error(
+            Code::E120,
+            header,
+            format!(
+                "`{}` is declared tilted {:.1}° from where the controller believes it, at or over this `{command}`'s tilt limit of {:.1}°",
+                w.name,
+                tilt.to_degrees(),
+                limits.tilt.to_degrees()
+            ),
+        )
+        .label("presses the tool flat in the nominal frame: it stands that far off the real surface, and the run stops as it touches")
+        .help(if command == "follow edge" {
+            "a deviation tests how the law copes with a part that is not where it is believed: give it less tilt, or raise `limit tilt`"
+        } else {
+            "a deviation tests how the law copes with a part that is not where it is believed: give it less tilt, raise `limit tilt`, or let the tool turn onto the surface with `moment x 0 Nm, y 0 Nm`"
+        });
+        if let Some(at) = at {
+            d = d.with_secondary(at, "the declared deviation");
+        }
         Err(self.error(d))
     }
 
