@@ -527,3 +527,22 @@ fn a_part_tilted_past_the_tilt_limit_is_refused_at_the_step() {
     );
     let _ = plan;
 }
+
+/// An edge number the parser found out of range (E008, read as 0) is not also "no edge 0"
+/// (E088; tester round 4); `edge(0)` written as such still is.
+#[test]
+fn an_out_of_range_edge_number_is_one_error() {
+    let text = std::fs::read_to_string(common::root().join("programs/deburr_housing.tact")).unwrap();
+    for (edge, code) in [("18446744073709551617", Code::E008), ("0", Code::E088)] {
+        // The command, not the comment that names it.
+        let edited = text.replacen(
+            "\nfollow edge housing.edge(3) {",
+            &format!("\nfollow edge housing.edge({edge}) {{"),
+            1,
+        );
+        let (plan, src, diags) = compile(edited);
+        assert!(plan.is_none());
+        let errors: Vec<Code> = diags.iter().filter(|d| d.is_error()).map(|d| d.code).collect();
+        assert_eq!(errors, [code], "{}", render_all(&diags, &src));
+    }
+}

@@ -190,7 +190,9 @@ impl Checker<'_> {
             }
             ItemKind::Contact(c) => {
                 self.require_arm(span)?;
-                self.contact(c)?
+                // A refused contact still says which way a later `retreat` backs away.
+                self.contact(c)
+                    .inspect_err(|proof| self.approach_refused = Some(*proof))?
             }
             ItemKind::Wipe(h) | ItemKind::FollowEdge(h) | ItemKind::Hold(h) => {
                 self.require_arm(span)?;
@@ -732,15 +734,19 @@ impl Checker<'_> {
                 Ok(frame.rotation * axis)
             }
             (None, Some(approach)) => Ok(-approach),
-            (None, None) => Err(self.error(
-                Diagnostic::error(
-                    Code::E036,
-                    span,
-                    "`retreat` without a preceding `contact` needs a direction",
-                )
-                .label("which way?")
-                .help("write `retreat 0.05 m along -z in board`"),
-            )),
+            // The contact before was refused: its diagnostic stands for this one.
+            (None, None) => Err(match self.approach_refused {
+                Some(proof) => proof,
+                None => self.error(
+                    Diagnostic::error(
+                        Code::E036,
+                        span,
+                        "`retreat` without a preceding `contact` needs a direction",
+                    )
+                    .label("which way?")
+                    .help("write `retreat 0.05 m along -z in board`"),
+                ),
+            }),
         };
         let (distance, speed, direction) = (distance?, speed?, direction?);
         if let Some(cur) = self.cursor {

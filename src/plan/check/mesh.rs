@@ -361,15 +361,21 @@ impl Checker<'_> {
         match edges.get((n.node as usize).wrapping_sub(1)) {
             Some(e) => Ok(e),
             None if edges.is_empty() => Err(self.no_edges(f, shape)),
-            None => Err(self.error(
-                Diagnostic::error(
+            None => {
+                let d = Diagnostic::error(
                     Code::E088,
                     n.span,
                     format!("`{part}` has edges 1 to {}; there is no edge {}", edges.len(), n.node),
                 )
                 .label("no such edge")
-                .help(format!("`tactus mesh {}` lists and draws them", shape.file)),
-            )),
+                .help(format!("`tactus mesh {}` lists and draws them", shape.file));
+                // An out-of-range count reads as 0 once the parser reported it (E008).
+                Err(if n.node == 0 {
+                    self.parser_reported(n.span, || d)
+                } else {
+                    self.error(d)
+                })
+            }
         }
     }
 

@@ -126,6 +126,9 @@ pub struct Checker<'a> {
     size: PlanSize,
     /// Direction of the last approach (world), the default retreat direction is its opposite.
     last_approach: Option<Vector3<f64>>,
+    /// Proof that a `contact` was refused with no approach checked since: a `retreat` after
+    /// it does not also complain that it has no direction.
+    approach_refused: Option<Reported>,
     /// The command that left the tool pressed on a part (a `contact` or a hybrid step) with
     /// no motion away since: a `zero sensor` now would tare the contact force away (E074).
     pressed_by: Option<Span>,
@@ -369,6 +372,7 @@ impl<'a> Checker<'a> {
             moved: false,
             size: PlanSize::default(),
             last_approach: None,
+            approach_refused: None,
             pressed_by: None,
             left_pressing: None,
             left_moment: None,

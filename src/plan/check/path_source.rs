@@ -122,11 +122,17 @@ impl Checker<'_> {
         let s = from(i);
         let (label, to) = if s.abs() > SAME {
             (
-                format!("{axis} component {} m; the path starts at {axis} = {s:.4} m", p[i]),
+                format!(
+                    "{axis} component {} m; the path starts at {axis} = {s:.4} m",
+                    crate::number::Num::significant(p[i], 6)
+                ),
                 format!("{s:.4} (the start) or 0 (the surface)"),
             )
         } else {
-            (format!("{axis} component {} m", p[i]), "0".to_string())
+            (
+                format!("{axis} component {} m", crate::number::Num::significant(p[i], 6)),
+                "0".to_string(),
+            )
         };
         Err(self.error(
             Diagnostic::error(

@@ -609,3 +609,16 @@ fn a_retreat_into_a_part_is_refused() {
     let away = compiled(&text.replace("along +z", "along -z"));
     assert!(away.1.is_empty(), "{:?}", away.1);
 }
+
+/// Tester round 4: one mistake, one error. A refused `contact` does not make the `retreat`
+/// after it complain that it has no direction (E036).
+#[test]
+fn a_refused_contact_is_not_reported_again_by_the_retreat_after_it() {
+    let text = format!(
+        "{ARM}{ABOVE_BOARD}contact in board {{ approach +z speed 0.02 m/s; until force z >= 5 N within 4 s; limit force 0 N }}\nretreat 30 mm speed 0.05 m/s\n"
+    );
+    let (plan, diags) = compiled(&text);
+    assert!(plan.is_none());
+    assert!(!codes(&diags).contains(&Code::E036), "{diags:?}");
+    assert_eq!(codes(&diags).len(), 1, "{diags:?}");
+}
