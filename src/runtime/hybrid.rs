@@ -227,6 +227,7 @@ impl<P: Plant> Session<'_, P> {
         let dt = self.plant.period();
         let metrics = out.insert(HybridMetrics::new(policy, speed, h.force_ref, h.switching));
         metrics.min_corners = self.plant.observer().map(|_| 4);
+        metrics.path_length = layout.path.length();
         metrics.face_tool = matches!(self.plan.tool.shape, crate::plan::ShapeSpec::Box { .. });
         let mut phase = Phase::first(h, &layout, dt);
         self.watch = Some(Watch {

@@ -19,6 +19,10 @@ pub enum StepOutcome {
 /// A path's reference reached its speed if it came within 5 % of it (the bench's criterion).
 pub const SPEED_REACHED: f64 = 0.95;
 
+/// A tool whose path deviation reaches this share of its path's length was held back (by a
+/// wall, by a face resting beyond the part): it did not do the path.
+pub const HELD_BACK: f64 = 0.5;
+
 /// Force error, tilt and contact of one hybrid step, over its moving phase (the landing
 /// and settling are kept out): each signal's full statistics, per tick.
 #[derive(Clone, Debug, PartialEq)]
@@ -59,6 +63,8 @@ pub struct HybridMetrics {
     /// The fastest the path's reference moved over the counted ticks, m/s: below `speed`
     /// where the path is too short for its profile to reach it.
     pub peak_speed: f64,
+    /// The length of the step's path, m (0 for a hold).
+    pub path_length: f64,
 }
 
 impl HybridMetrics {
@@ -83,6 +89,7 @@ impl HybridMetrics {
             friction_tangential: 0.0,
             friction_normal: 0.0,
             peak_speed: 0.0,
+            path_length: 0.0,
         }
     }
 
@@ -128,6 +135,13 @@ impl HybridMetrics {
     pub fn record_friction(&mut self, tangential: f64, normal: f64) {
         self.friction_tangential += tangential;
         self.friction_normal += normal;
+    }
+
+    /// Whether the tool was held back along its path: its deviation reached half the path's
+    /// length (a tester's disc resting beyond an edge's ends fell 7.8 mm behind an 8 mm path
+    /// and the step read "done" with a sensed μ of 2.2 for the part's 0.25).
+    pub fn held_back(&self) -> bool {
+        self.path_length > 0.0 && self.max_deviation() >= HELD_BACK * self.path_length
     }
 
     /// Whether the path's reference fell short of the commanded speed (under 95 % of it).
@@ -345,9 +359,23 @@ impl RunSummary {
                 contact_text(m),
                 Num(m.contact_loss),
                 Num(m.max_deviation() * 1e3),
-                m.friction_ratio()
-                    .map_or(String::new(), |mu| format!(", sensed friction μ {:.3}", Num(mu)))
+                m.friction_ratio().map_or(String::new(), |mu| {
+                    let held = if m.held_back() {
+                        " (the tool held back: not the part's)"
+                    } else {
+                        ""
+                    };
+                    format!(", sensed friction μ {:.3}{held}", Num(mu))
+                })
             )?;
+            if m.held_back() {
+                writeln!(
+                    f,
+                    "      held back: the tool fell {:.2} mm behind its {:.2} mm path (a wall, or a face resting beyond the part, holds it)",
+                    Num(m.max_deviation() * 1e3),
+                    Num(m.path_length * 1e3)
+                )?;
+            }
             if m.force_axes() > 1 {
                 let axes: Vec<String> = (0..3)
                     .filter(|i| m.switching.s_f[*i] == 1)
@@ -502,5 +530,26 @@ fn contact_text(m: &HybridMetrics) -> String {
         Some((lo, hi)) if lo == hi => format!("{lo} contact point(s)"),
         Some((lo, hi)) => format!("{lo} to {hi} contact points"),
         None => "contact points not observed".to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector6;
+
+    /// A step whose tool fell half its path behind was held back; one that kept to its path,
+    /// and a hold (no path), was not.
+    #[test]
+    fn a_tool_half_a_path_behind_was_held_back() {
+        let metrics = |length: f64, deviation: f64| {
+            let mut m = HybridMetrics::new(Policy::Case1, 0.02, [0.0, 0.0, 15.0], Switching::motion_only());
+            m.path_length = length;
+            m.record(&Vector6::zeros(), 0.0, true, deviation, 1e-3);
+            m
+        };
+        assert!(metrics(8e-3, 7.84e-3).held_back());
+        assert!(!metrics(8e-3, 0.2e-3).held_back());
+        assert!(!metrics(0.0, 1e-3).held_back());
     }
 }
