@@ -88,6 +88,8 @@ pub(super) struct ReachMemo {
     /// What the command about to hand over its motion knows of it (taken by the next
     /// [`Checker::reach_motion`]).
     pub context: Option<MotionContext>,
+    /// The IK solutions found so far (the same poses walked at another pace or load).
+    pub ik: walk::IkMemo,
 }
 
 /// The same pose to within a micrometre and a microradian.
@@ -146,6 +148,7 @@ impl Checker<'_> {
                 model: &loaded,
                 wrench: context.wrench,
             }),
+            ik: Some(&self.memo.ik),
         };
         // After a motion that was refused, the arm never gets to where it was to end, so
         // the way from there is unknown: this motion is walked from its first point away
@@ -209,6 +212,9 @@ impl Checker<'_> {
                     model: &loaded,
                     wrench: context.wrench,
                 }),
+                // The search for a fix is rare (a refused motion) and walks from other
+                // starts: not memoized.
+                ik: None,
             },
             from,
             q,

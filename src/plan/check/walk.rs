@@ -69,6 +69,38 @@ pub(super) struct Arm<'m> {
     pub tcp: Isometry3<f64>,
     /// What it carries and presses with, for the torques (`None`: kinematics only).
     pub load: Option<Load<'m>>,
+    /// The IK solutions found so far for this arm and tool (`None`: solve every sample).
+    pub ik: Option<&'m IkMemo>,
+}
+
+/// The IK solutions of a check, by the bits of the pose, the tool's TCP, the warm start and
+/// whether it was solved cold. [`solve`] is a pure function of those, so a hit is the
+/// solution bit for bit. A script that runs the same poses at another speed or force (a
+/// path wiped again harder, the same approach slower) walks them again, and the walk's own
+/// memo (by the whole motion, pace and load included) cannot help: measured on `tactus bench
+/// parse --statements distinct`, 191 distinct solves of 5,000.
+#[derive(Default)]
+pub(super) struct IkMemo {
+    solved: std::cell::RefCell<std::collections::HashMap<IkKey, (JointVector, Jacobian)>>,
+}
+
+type IkKey = [u64; 3 + 4 + 3 + 4 + MAX_DOF + 1];
+
+/// At most this many solutions are kept (about 500 bytes each): a script has fewer distinct
+/// poses than its 1 MiB allows steps.
+const MAX_IK_MEMO: usize = 100_000;
+
+impl IkMemo {
+    fn key(at: &Isometry3<f64>, tcp: &Isometry3<f64>, warm: &[f64], cold: bool) -> IkKey {
+        let mut k = [0u64; 3 + 4 + 3 + 4 + MAX_DOF + 1];
+        let parts = at.translation.vector.iter().chain(at.rotation.coords.iter());
+        let tool = tcp.translation.vector.iter().chain(tcp.rotation.coords.iter());
+        for (slot, v) in k.iter_mut().zip(parts.chain(tool).chain(warm.iter())) {
+            *slot = v.to_bits();
+        }
+        k[3 + 4 + 3 + 4 + MAX_DOF] = u64::from(cold) | (warm.len() as u64) << 1;
+        k
+    }
 }
 
 /// Where on the motion a sample is: its stretch, the fraction of it, the pose.
@@ -282,6 +314,23 @@ pub(super) fn walk(
 /// IK at `at` from `warm`, warm-started only (the arm moves continuously), or cold with
 /// restarts. A warm start that fails where a cold one succeeds is a turn-over.
 fn solve(arm: Arm, at: &Isometry3<f64>, warm: &[f64], cold: bool) -> Result<(JointVector, Jacobian), Failure> {
+    let Some(memo) = arm.ik else {
+        return solve_now(arm, at, warm, cold);
+    };
+    let key = IkMemo::key(at, &arm.tcp, warm, cold);
+    if let Some(hit) = memo.solved.borrow().get(&key) {
+        return Ok(*hit);
+    }
+    let solved = solve_now(arm, at, warm, cold)?;
+    let mut kept = memo.solved.borrow_mut();
+    if kept.len() < MAX_IK_MEMO {
+        kept.insert(key, solved);
+    }
+    Ok(solved)
+}
+
+/// [`solve`] without the memo.
+fn solve_now(arm: Arm, at: &Isometry3<f64>, warm: &[f64], cold: bool) -> Result<(JointVector, Jacobian), Failure> {
     let model = arm.model;
     let continuous = IkOptions {
         restarts: if cold { IkOptions::default().restarts } else { 0 },
@@ -428,6 +477,7 @@ mod tests {
             model: &model,
             tcp: Isometry3::translation(0.0, 0.0, 0.045),
             load: None,
+            ik: None,
         };
         let q0 = joint_vector(&[0.3, 0.6, 1.2, 0.0, 0.05, 0.0]);
         let q1 = joint_vector(&[-0.3, 0.6, 1.2, 0.0, -0.05, 0.0]);
