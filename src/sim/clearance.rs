@@ -177,10 +177,57 @@ impl Clearance {
     }
 }
 
+/// The part a work frame at `origin` (world) lies on: the one whose surface is nearest it
+/// (`colliders`: each part's collider where it stands), and with a single part that part,
+/// with no query. The simulator measures the tilt against it ([`super::World`]'s
+/// `actual_surface`) and the checker asks it of the parts where it believes them (E120), so
+/// the two name the same part. A tester's scene with a second, untouched block nearer by its
+/// frame's origin had the wipe on the housing measured against the block's tilt.
+pub fn part_under<'c>(colliders: impl ExactSizeIterator<Item = &'c Collider>, origin: &Vector3<f64>) -> Option<usize> {
+    if colliders.len() <= 1 {
+        return (colliders.len() == 1).then_some(0);
+    }
+    let p = vec_to_glam(origin);
+    colliders
+        .enumerate()
+        .map(|(i, c)| (i, c.shape().distance_to_point(c.position(), p, true)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
+}
+
+impl Clearance {
+    /// [`part_under`] the parts where the plan believes them.
+    pub fn part_under(&self, origin: &Vector3<f64>) -> Option<usize> {
+        part_under(self.parts.iter(), origin)
+    }
+}
+
 /// The gap between the tool, its TCP at `tcp_pose` (world), and the nearest workpiece at its
 /// actual pose, m; negative where they overlap (the penetration depth). It is measured on the
 /// very colliders [`super::World::new`] builds, so a scene can check that a pose is out of
 /// contact on the real parts, whatever their deviation (`bench::scene`'s stand-off test).
 pub fn tool_clearance(plan: &Plan, tcp_pose: &Isometry3<f64>) -> f64 {
     Clearance::new(&plan.tool, &plan.workpieces).signed_gap(tcp_pose)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The part under a frame's origin is the one whose surface is nearest it, not the one
+    /// whose own frame's origin is nearest (a tester's untouched block beside the housing).
+    #[test]
+    fn the_part_under_a_point_is_the_nearest_surface() {
+        // A long slab whose centre is 0.3 m away, and a small block 0.1 m away.
+        let slab = ColliderBuilder::cuboid(0.5, 0.5, 0.01)
+            .translation(vec_to_glam(&Vector3::new(0.3, 0.0, -0.01)))
+            .build();
+        let block = ColliderBuilder::cuboid(0.02, 0.02, 0.02)
+            .translation(vec_to_glam(&Vector3::new(0.0, 0.1, 0.05)))
+            .build();
+        let on_slab = Vector3::zeros();
+        assert_eq!(part_under([&slab, &block].into_iter(), &on_slab), Some(0));
+        assert_eq!(part_under([&block].into_iter(), &on_slab), Some(0));
+        assert_eq!(part_under(std::iter::empty::<&Collider>(), &on_slab), None);
+    }
 }

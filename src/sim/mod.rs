@@ -395,13 +395,13 @@ impl Observer for World {
         self.face_pose()
     }
 
-    /// The real part is the workpiece whose nominal surface frame is nearest the given
-    /// frame's origin; the frame moves with that part's deviation.
+    /// The real part is the workpiece whose surface is nearest the given frame's origin
+    /// ([`clearance::part_under`], the checker's rule too); the frame moves with that part's
+    /// deviation.
     fn actual_surface(&self, nominal: &Isometry3<f64>) -> Isometry3<f64> {
-        let distance = |p: &Isometry3<f64>| (p.translation.vector - nominal.translation.vector).norm();
-        self.workpieces
-            .iter()
-            .min_by(|a, b| distance(&a.1).total_cmp(&distance(&b.1)))
+        let colliders = self.workpieces.iter().map(|(h, _, _)| &self.physics.colliders[*h]);
+        clearance::part_under(colliders, &nominal.translation.vector)
+            .and_then(|i| self.workpieces.get(i))
             .map_or(*nominal, |(_, n, a)| a * n.inverse() * nominal)
     }
 }

@@ -498,34 +498,39 @@ fn a_moment_about_the_edge_a_follow_edge_presses_on_is_refused() {
 /// A part declared tilted by the step's tilt limit or more stops the step as it touches (the
 /// tool is pressed flat in the nominal frame): refused at the step, with the deviation shown
 /// (E120; tester round 4: 30° about x stopped 0.2 s into the pass). Under a 4° limit, 5° is
-/// refused and 3° runs; a moment loop about x and y, which turns the tool onto the real
-/// surface, is not refused.
+/// refused (it stopped 0.3 s into the wipe), 3° runs, and a moment loop about x and y does
+/// not save it (a tester's 12° under one stopped at 0.16 s). With a second part in the scene,
+/// tilted, the part under the wipe is the one that counts.
 #[test]
 fn a_part_tilted_past_the_tilt_limit_is_refused_at_the_step() {
-    let tilted = |deg: f64, body: &str| {
+    let tilted = |deg: f64, block: f64, body: &str| {
         let prelude = common::whiteboard_prelude("tilted").replace(
             "{ friction 0.35 }",
-            &format!("{{ friction 0.35; deviation tilt {deg} deg about x }}"),
+            &format!(
+                "{{ friction 0.35; deviation tilt {deg} deg about x }}\nframe stand at (0.70, 0.30, 0.30) m\nworkpiece block box (0.05, 0.05, 0.02) m at stand {{ deviation tilt {block} deg about x }}"
+            ),
         );
         compile(format!("{prelude}{CONTACT}{body}"))
     };
     let wipe =
         "wipe in board { force z 10 N; path line to (0, 0.1, 0) m; speed 0.1 m/s; policy case1; limit tilt 4 deg }\n";
-    let (plan, src, diags) = tilted(5.0, wipe);
+    let (plan, src, diags) = tilted(5.0, 0.0, wipe);
     assert!(plan.is_none(), "{}", render_all(&diags, &src));
     let (code, at, d) = the_error(&diags, &src);
     assert_eq!((code, at), (Code::E120, "board"), "{}", render_all(&diags, &src));
     assert!(render_all(std::slice::from_ref(d), &src).contains("deviation tilt 5 deg about x"));
-    let (plan, src, diags) = tilted(3.0, wipe);
+    let (plan, src, diags) = tilted(3.0, 0.0, wipe);
     assert!(plan.is_some(), "{}", render_all(&diags, &src));
     let free = "wipe in board { force z 10 N; moment x 0 Nm, y 0 Nm; path line to (0, 0.1, 0) m; speed 0.1 m/s; policy case1; limit tilt 4 deg }\n";
-    let (plan, src, diags) = tilted(5.0, free);
+    let (_, src, diags) = tilted(5.0, 0.0, free);
     assert!(
-        diags.iter().all(|d| d.code != Code::E120),
+        diags.iter().any(|d| d.code == Code::E120),
         "{}",
         render_all(&diags, &src)
     );
-    let _ = plan;
+    // The block is tilted, not the board the wipe presses on (`sim::clearance::part_under`).
+    let (plan, src, diags) = tilted(0.0, 30.0, wipe);
+    assert!(plan.is_some(), "{}", render_all(&diags, &src));
 }
 
 /// An edge number the parser found out of range (E008, read as 0) is not also "no edge 0"

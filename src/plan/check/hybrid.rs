@@ -272,7 +272,7 @@ impl Checker<'_> {
             self.arriving_moment_within_limit(arriving, c.limit.as_ref().map(|l| l.node), &limits, at)?;
         }
         self.within_limits(&targets, c.limit.as_ref().map(|l| l.node), &limits)?;
-        self.deviation_within_tilt(&frame, moment.selected(), &limits, (h.frame.span, kind.command()))?;
+        self.deviation_within_tilt(&frame, &limits, (h.frame.span, kind.command()))?;
 
         let rot = rpy_rotation(&orientation.map_or([0.0; 3], |(o, _)| o));
         if let Some(m) = &c.moment {

@@ -20,9 +20,9 @@
 use super::Checker;
 use crate::diag::{Checked, Code, Diagnostic, Span};
 use crate::number::Num;
+use crate::plan::from_pose;
 use crate::plan::step::ShapeSpec;
 use crate::plan::step::{GuardSpec, Limits};
-use crate::plan::{from_pose, WorkpieceSpec};
 use crate::runtime::{effective_force_limit, DEFAULT_FORCE_LIMIT};
 use crate::syntax::ast::LimitItem;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
@@ -384,20 +384,19 @@ impl Checker<'_> {
     pub(super) fn deviation_within_tilt(
         &mut self,
         frame: &Isometry3<f64>,
-        moments: [bool; 3],
         limits: &Limits,
         (header, command): (Span, &str),
     ) -> Checked<()> {
-        if moments[0] && moments[1] {
-            return Ok(());
-        }
-        let distance = |w: &WorkpieceSpec| (Vector3::from(w.nominal.position) - frame.translation.vector).norm();
-        let Some((i, w)) = self
-            .workpieces
-            .iter()
-            .enumerate()
-            .min_by(|a, b| distance(a.1).total_cmp(&distance(b.1)))
-        else {
+        // The part the simulator will measure the tilt against (`sim::clearance::part_under`).
+        let part = match (self.workpieces.len(), &self.tool) {
+            (0, _) | (_, None) => None,
+            (1, _) => Some(0),
+            (_, Some(tool)) => self
+                .clearance
+                .get_or_insert_with(|| crate::sim::clearance::Clearance::new(tool, &self.workpieces))
+                .part_under(&frame.translation.vector),
+        };
+        let Some((i, w)) = part.and_then(|i| self.workpieces.get(i).map(|w| (i, w))) else {
             return Ok(());
         };
         let (n, a) = (from_pose(&w.nominal), from_pose(&w.actual));
@@ -419,11 +418,7 @@ impl Checker<'_> {
             ),
         )
         .label("presses the tool flat in the nominal frame: it stands that far off the real surface, and the run stops as it touches")
-        .help(if command == "follow edge" {
-            "a deviation tests how the law copes with a part that is not where it is believed: give it less tilt, or raise `limit tilt`"
-        } else {
-            "a deviation tests how the law copes with a part that is not where it is believed: give it less tilt, raise `limit tilt`, or let the tool turn onto the surface with `moment x 0 Nm, y 0 Nm`"
-        });
+        .help("a deviation tests how the law copes with a part that is not where it is believed: give it less tilt, or raise `limit tilt`");
         if let Some(at) = at {
             d = d.with_secondary(at, "the declared deviation");
         }
