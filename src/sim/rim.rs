@@ -19,9 +19,9 @@
 //!   above it);
 //! - the manifold's normal is more than 45° from that face's normal (a wall, not a face the
 //!   tool rests on: a tilted face under a tilted tool keeps its contact);
-//! - the manifold's triangle has a sharp convex edge (a crease of 30° or more) whose other face
-//!   faces the tool's face within 30°, and every mesh point of the manifold lies within
-//!   [`SINK_BAND`] of that edge.
+//! - a corner of the manifold's triangle lies on sharp convex edges (creases of 30° or more)
+//!   with a face that faces the tool's face within 30°, and every mesh point of the manifold
+//!   lies within [`SINK_BAND`] of one of those edges.
 //!
 //! The dropped wall carries nothing the rim does not: the face beyond the edge is clipped
 //! against the tool face along the edge, and pushes the tool along the face's normal there.
@@ -177,15 +177,19 @@ pub fn drop_walls_below_rims<M, C>(
                     let at = if mesh_first { p.local_p2 } else { p.local_p1 };
                     (-1e-9..=band).contains(&(offset - at.dot(n)))
                 });
-            sunk && rims.near(corners).any(|&([a, b], faces)| {
-                let rests_on = faces.iter().any(|&f| (mesh_to_tool.rotation * f).dot(-n) >= FACING_COS);
-                let (a, b) = (vertices[a as usize], vertices[b as usize]);
-                rests_on
-                    && m.points.iter().all(|p| {
-                        let at = if mesh_first { p.local_p1 } else { p.local_p2 };
-                        to_segment(at, a, b) <= band
-                    })
-            })
+            // Each mesh point at a rim the tool rests on; not necessarily the same one (a
+            // sliver of the top between the part's outer edge and the pocket's fillet has
+            // its corners on both).
+            let resting: Vec<(Vector, Vector)> = rims
+                .near(corners)
+                .filter(|(_, faces)| faces.iter().any(|&f| (mesh_to_tool.rotation * f).dot(-n) >= FACING_COS))
+                .map(|&([a, b], _)| (vertices[a as usize], vertices[b as usize]))
+                .collect();
+            sunk && !resting.is_empty()
+                && m.points.iter().all(|p| {
+                    let at = if mesh_first { p.local_p1 } else { p.local_p2 };
+                    resting.iter().any(|&(a, b)| to_segment(at, a, b) <= band)
+                })
         });
         if below_a_rim {
             m.points.clear();

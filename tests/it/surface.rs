@@ -281,6 +281,22 @@ fn a_tool_overhanging_a_pocket_slides_over_its_rim() {
             "line to (0.03, 0, 0) m",
             40,
         ),
+        // A box spanning the land from the part's end (flush with it) to 10 mm over the pocket,
+        // along the straight rim, and one 10 mm over the −y rim into the (−40, −24) corner
+        // (tester round 5: held 4.8 mm of 10 mm; stopped at 225 N): the top's slivers there
+        // have corners on the outer edge and on the fillet.
+        (
+            "box (0.03, 0.01, 0.01) m",
+            "(-45, 0, 40) mm)",
+            "line to (0, -0.01, 0) m",
+            20,
+        ),
+        (
+            "box (0.01, 0.026, 0.01) m",
+            "(0, -27, 40) mm)",
+            "line to (-0.05, 0, 0) m",
+            40,
+        ),
     ];
     for (shape, near, path, force) in cases {
         let text = format!(
