@@ -39,11 +39,8 @@ fn tactus(args: &[&str], dir: &Path, stdin: &str) -> std::process::Output {
     child.wait_with_output().expect("run tactus")
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tactus-repl-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
+fn scratch(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("repl-{name}"))
 }
 
 fn golden(name: &str) -> (String, PathBuf) {

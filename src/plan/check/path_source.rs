@@ -260,6 +260,17 @@ impl Checker<'_> {
         }
     }
 
+    /// The mesh of the part a face frame was picked on.
+    fn face_mesh(&self, face: &OnFace) -> Option<&MeshShape> {
+        self.workpieces
+            .iter()
+            .find(|w| w.name == face.workpiece)
+            .and_then(|w| match &w.shape {
+                ShapeSpec::Mesh(m) => Some(&**m),
+                _ => None,
+            })
+    }
+
     /// Lay the flat path (built in the face frame's plane) onto the face: the tool
     /// presses along the face's normal, so the force is on z alone.
     pub(super) fn drape(
@@ -286,15 +297,7 @@ impl Checker<'_> {
                     .label("not a path pattern"),
             ));
         }
-        let shape = self
-            .workpieces
-            .iter()
-            .find(|w| w.name == face.workpiece)
-            .and_then(|w| match &w.shape {
-                ShapeSpec::Mesh(m) => Some(m),
-                _ => None,
-            });
-        let Some(m) = shape else {
+        let Some(m) = self.face_mesh(face) else {
             // The face was found on it a moment ago.
             return Err(self.error(Diagnostic::error(
                 Code::E092,
@@ -324,15 +327,7 @@ impl Checker<'_> {
         let Some(face) = self.face_frames.get(frame_name) else {
             return;
         };
-        let Some(m) = self
-            .workpieces
-            .iter()
-            .find(|w| w.name == face.workpiece)
-            .and_then(|w| match &w.shape {
-                ShapeSpec::Mesh(m) => Some(m),
-                _ => None,
-            })
-        else {
+        let Some(m) = self.face_mesh(face) else {
             return;
         };
         let mm = |at: [f64; 2]| format!("({:.1}, {:.1}) mm", at[0] * 1e3, at[1] * 1e3);
