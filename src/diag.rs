@@ -240,7 +240,7 @@ codes! {
     E113 => "a moment target the tool's face cannot carry under its normal force",
     E114 => "an `edge from … to …` point off the edge it follows",
     E117 => "a moment about the edge a `follow edge` presses on, which a face on an edge cannot hold",
-    E118 => "a moment across the edge a `follow edge` presses on, carried only by tilting the tool",
+    E118 => "a moment loop across the edge a `follow edge` presses on, which lets the tool tilt",
     E119 => "a `wipe in` a face frame whose path leaves the face it was picked on",
     E120 => "a part declared tilted by a hybrid step's tilt limit or more, which stops it as it touches",
     // run time

@@ -455,8 +455,8 @@ fn an_approach_that_cannot_reach_in_time_is_refused() {
 
 /// A `follow edge` presses a face on an edge, which it touches along the edge: a moment
 /// about the edge is refused where it is written (E117; tester round 4: `moment x 0 Nm`
-/// tipped to the tilt limit in 1.1 s), and one across it is warned about (E118: it tilts
-/// the tool onto the line's end), while the same moment on a face checks clean.
+/// tipped to the tilt limit in 1.1 s), and a loop across it is warned about, at 0 Nm too
+/// (E118: it lets the tool roll onto the line's end).
 #[test]
 fn a_moment_about_the_edge_a_follow_edge_presses_on_is_refused() {
     let text = std::fs::read_to_string(common::root().join("programs/deburr_housing.tact")).unwrap();
@@ -487,9 +487,10 @@ fn a_moment_about_the_edge_a_follow_edge_presses_on_is_refused() {
         "{}",
         render_all(&diags, &src)
     );
+    // A loop at 0 Nm lets the tool roll too (3.8° measured, 0.3° without one).
     let (plan, src, diags) = with("y 0 Nm");
     assert!(
-        plan.is_some() && diags.iter().all(|d| d.code != Code::E118),
+        plan.is_some() && diags.iter().any(|d| d.code == Code::E118),
         "{}",
         render_all(&diags, &src)
     );

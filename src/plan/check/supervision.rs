@@ -429,9 +429,10 @@ impl Checker<'_> {
     /// for one across it (y). A face pressed on an edge touches it along a line, the edge:
     /// a rotation about that line meets nothing, so a moment loop about it turns the tool
     /// freely (measured: `moment x 0 Nm` on the housing's edge 1 at 50 N tipped to the 10°
-    /// tilt limit in 1.1 s). Across it the line carries the moment only as the contact's
-    /// softness lets the face roll onto the line's end: the same pass tilted 2.0° at
-    /// 0.1 Nm, 4.5° at 0.2 Nm, 7.8° at 0.3 Nm, and stopped on the tilt limit at 0.4 Nm.
+    /// tilt limit in 1.1 s). Across it the line carries a moment only as the contact's
+    /// softness lets the face roll onto the line's end, and a loop there lets it roll: the
+    /// same pass tilted 0.3° with no `moment y`, 3.8° at 0 Nm (tester round 5), 2.0° at
+    /// 0.1 Nm, 4.4° at −0.1 Nm, 7.8° at 0.3 Nm, and stopped on the tilt limit at 0.4 Nm.
     pub(super) fn moment_on_an_edge(&mut self, given: [Option<(f64, Span)>; 3]) -> Checked<()> {
         if let Some((_, span)) = given[0] {
             let d = Diagnostic::error(
@@ -443,20 +444,18 @@ impl Checker<'_> {
             .help("leave the rotation about the edge to the position loop: drop `x` from this `moment`");
             return Err(self.error(d));
         }
-        if let Some((m, span)) = given[1].filter(|(m, _)| *m != 0.0) {
+        if let Some((m, span)) = given[1] {
             self.diags.warn(
                 Diagnostic::warning(
                     Code::E118,
                     span,
                     format!(
-                        "the edge carries a moment of {} Nm across it only by tilting the tool onto the line's end",
-                        sig(m.abs())
+                        "a moment loop across the edge ({} Nm) lets the tool roll on the line it touches: it tilts",
+                        sig(m)
                     ),
                 )
-                .label(
-                    "measured on the housing's edge at 50 N: 2° at 0.1 Nm, 4.5° at 0.2 Nm, the 10° tilt stop at 0.4 Nm",
-                )
-                .help("keep it small, or give `moment y 0 Nm` to let the tool settle across the edge"),
+                .label("measured on the housing's edge 1 at 50 N: 3.8° at 0 Nm, 2.0° at 0.1 Nm, 4.4° at −0.1 Nm, 7.8° at 0.3 Nm, the 10° tilt stop at 0.4 Nm (0.3° with no `moment y`)")
+                .help("leave the rotation across the edge to the position loop: drop `y` from this `moment`"),
             );
         }
         Ok(())
