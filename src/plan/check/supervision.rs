@@ -435,11 +435,13 @@ impl Checker<'_> {
     /// 0.1 Nm, 4.4° at −0.1 Nm, 7.8° at 0.3 Nm, and stopped on the tilt limit at 0.4 Nm.
     pub(super) fn moment_on_an_edge(&mut self, given: [Option<(f64, Span)>; 3]) -> Checked<()> {
         if let Some((_, span)) = given[0] {
-            let d = Diagnostic::error(
-                Code::E117,
-                span,
-                "a face pressed on an edge touches it along the edge, and holds no moment about it",
-            )
+            let ball = matches!(self.tool.as_ref().map(|t| &t.shape), Some(ShapeSpec::Sphere { .. }));
+            let touches = if ball {
+                "a ball pressed on an edge touches it at a point"
+            } else {
+                "a face pressed on an edge touches it along the edge"
+            };
+            let d = Diagnostic::error(Code::E117, span, format!("{touches}, and holds no moment about it"))
             .label("a moment loop about the edge turns the tool freely until it tips (the tilt limit stops the run)")
             .help("leave the rotation about the edge to the position loop: drop `x` from this `moment`");
             return Err(self.error(d));
