@@ -442,8 +442,10 @@ impl Checker<'_> {
                 "a face pressed on an edge touches it along the edge"
             };
             let d = Diagnostic::error(Code::E117, span, format!("{touches}, and holds no moment about it"))
-            .label("a moment loop about the edge turns the tool freely until it tips (the tilt limit stops the run)")
-            .help("leave the rotation about the edge to the position loop: drop `x` from this `moment`");
+                .label(
+                    "a moment loop about the edge turns the tool freely until it tips (the tilt limit stops the run)",
+                )
+                .help("leave the rotation about the edge to the position loop: drop `x` from this `moment`");
             return Err(self.error(d));
         }
         if let Some((m, span)) = given[1] {
