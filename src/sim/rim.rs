@@ -111,23 +111,31 @@ impl Rims {
     }
 }
 
-/// The flat faces of a box or cylinder tool (its own frame): outward normal and how far the
-/// face lies from the centre, with the tool's thickness across it.
-fn flat_faces(tool: &dyn Shape) -> Vec<(Vector, f64, f64)> {
+/// A flat face of a tool (its own frame): outward normal, how far it lies from the centre,
+/// and the tool's thickness across it.
+type FlatFace = (Vector, f64, f64);
+
+/// The flat faces of a box (six) or cylinder (two) tool; none for any other shape. A fixed
+/// array: this runs for every tool–mesh pair at every step.
+fn flat_faces(tool: &dyn Shape) -> ([FlatFace; 6], usize) {
+    let mut faces = [(Vector::ZERO, 0.0, 0.0); 6];
     if let Some(b) = tool.as_cuboid() {
         let h = b.half_extents;
-        return [(Vector::X, h.x), (Vector::Y, h.y), (Vector::Z, h.z)]
+        for (k, (n, e)) in [(Vector::X, h.x), (Vector::Y, h.y), (Vector::Z, h.z)]
             .into_iter()
-            .flat_map(|(n, e)| [(n, e, 2.0 * e), (-n, e, 2.0 * e)])
-            .collect();
+            .enumerate()
+        {
+            faces[2 * k] = (n, e, 2.0 * e);
+            faces[2 * k + 1] = (-n, e, 2.0 * e);
+        }
+        return (faces, 6);
     }
-    match tool.as_cylinder() {
-        Some(c) => vec![
-            (Vector::Y, c.half_height, 2.0 * c.half_height),
-            (-Vector::Y, c.half_height, 2.0 * c.half_height),
-        ],
-        None => Vec::new(),
-    }
+    let Some(c) = tool.as_cylinder() else {
+        return (faces, 0);
+    };
+    faces[0] = (Vector::Y, c.half_height, 2.0 * c.half_height);
+    faces[1] = (-Vector::Y, c.half_height, 2.0 * c.half_height);
+    (faces, 2)
 }
 
 /// Distance from `p` to the segment `a`–`b`.
@@ -152,7 +160,8 @@ pub fn drop_walls_below_rims<M, C>(
     mesh_first: bool,
     manifolds: &mut [ContactManifold<M, C>],
 ) {
-    let faces = flat_faces(tool);
+    let (faces, count) = flat_faces(tool);
+    let faces = &faces[..count];
     if faces.is_empty() || rims.is_empty() {
         return;
     }
@@ -179,17 +188,15 @@ pub fn drop_walls_below_rims<M, C>(
                 });
             // Each mesh point at a rim the tool rests on; not necessarily the same one (a
             // sliver of the top between the part's outer edge and the pocket's fillet has
-            // its corners on both).
-            let resting: Vec<(Vector, Vector)> = rims
-                .near(corners)
-                .filter(|(_, faces)| faces.iter().any(|&f| (mesh_to_tool.rotation * f).dot(-n) >= FACING_COS))
-                .map(|&([a, b], _)| (vertices[a as usize], vertices[b as usize]))
-                .collect();
-            sunk && !resting.is_empty()
-                && m.points.iter().all(|p| {
-                    let at = if mesh_first { p.local_p1 } else { p.local_p2 };
-                    resting.iter().any(|&(a, b)| to_segment(at, a, b) <= band)
+            // its corners on both). The manifold has points, so some such rim exists.
+            let rests_on =
+                |faces: &[Vector; 2]| faces.iter().any(|&f| (mesh_to_tool.rotation * f).dot(-n) >= FACING_COS);
+            sunk && m.points.iter().all(|p| {
+                let at = if mesh_first { p.local_p1 } else { p.local_p2 };
+                rims.near(corners).any(|([a, b], faces)| {
+                    rests_on(faces) && to_segment(at, vertices[*a as usize], vertices[*b as usize]) <= band
                 })
+            })
         });
         if below_a_rim {
             m.points.clear();

@@ -93,47 +93,20 @@ impl SeamFilter {
         self.meshes.is_empty()
     }
 
-    /// Drop the manifolds of a wall below a rim that the tool's face has sunk past
-    /// ([`super::rim`]).
-    fn drop_walls_below_rims<M, C>(
-        &self,
-        pos12: &Pose,
-        mesh: &TriMesh,
-        tool: &dyn Shape,
-        mesh_first: bool,
-        manifolds: &mut [ContactManifold<M, C>],
-    ) {
+    /// What this filter found of `mesh`, if it was built for it.
+    fn of(&self, mesh: &TriMesh) -> Option<&MeshSeams> {
         let k = key(mesh);
-        if let Some(m) = self.meshes.iter().find(|m| m.key == k) {
-            super::rim::drop_walls_below_rims(pos12, mesh, &m.rims, tool, mesh_first, manifolds);
-        }
+        self.meshes.iter().find(|m| m.key == k)
     }
 
-    fn seams(&self, mesh: &TriMesh) -> Option<&[u8]> {
-        let k = key(mesh);
-        self.meshes.iter().find(|m| m.key == k).map(|m| m.flags.as_slice())
-    }
-
-    /// Drop the seam points from the manifolds of a mesh (`g1` or `g2`) against a box or
-    /// cylinder tool (a ball's one point per triangle always stays).
+    /// Drop the seam points (`flags`, [`seam_flags`]) from the manifolds of a mesh against a
+    /// box or cylinder tool; `mesh_first`: the mesh is the pair's shape 1.
     fn filter<M, C: Copy>(
-        &self,
         pos12: &Pose,
-        g1: &dyn Shape,
-        g2: &dyn Shape,
+        (tool, mesh_first): (&dyn Shape, bool),
+        flags: &[u8],
         manifolds: &mut [ContactManifold<M, C>],
     ) {
-        let (mesh, tool, mesh_first) = match (g1.as_trimesh(), g2.as_trimesh()) {
-            (Some(m), None) => (m, g2, true),
-            (None, Some(m)) => (m, g1, false),
-            _ => return,
-        };
-        if tool.as_cuboid().is_none() && tool.as_cylinder().is_none() {
-            return;
-        }
-        let Some(flags) = self.seams(mesh) else {
-            return;
-        };
         let mut corners = BoxCorners::new(tool);
         for (i, m) in manifolds.iter_mut().enumerate() {
             let triangle = if mesh_first { m.subshape1 } else { m.subshape2 };
@@ -405,11 +378,19 @@ where
             _ => prediction,
         };
         DefaultQueryDispatcher.contact_manifolds(pos12, g1, g2, prediction, manifolds, workspace)?;
-        self.filter(pos12, g1, g2, manifolds);
-        match (g1.as_trimesh(), g2.as_trimesh()) {
-            (Some(mesh), None) => self.drop_walls_below_rims(pos12, mesh, g2, true, manifolds),
-            (None, Some(mesh)) => self.drop_walls_below_rims(pos12, mesh, g1, false, manifolds),
-            _ => {}
+        // A mesh this filter was built for, against a box or cylinder tool (a ball's one
+        // point per triangle always stays, and it has no flat face to sink).
+        let (mesh, tool, mesh_first) = match (g1.as_trimesh(), g2.as_trimesh()) {
+            (Some(m), None) => (m, g2, true),
+            (None, Some(m)) => (m, g1, false),
+            _ => return Ok(()),
+        };
+        if tool.as_cuboid().is_none() && tool.as_cylinder().is_none() {
+            return Ok(());
+        }
+        if let Some(found) = self.of(mesh) {
+            Self::filter(pos12, (tool, mesh_first), &found.flags, manifolds);
+            super::rim::drop_walls_below_rims(pos12, mesh, &found.rims, tool, mesh_first, manifolds);
         }
         Ok(())
     }
