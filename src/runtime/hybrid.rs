@@ -286,7 +286,7 @@ impl<P: Plant> Session<'_, P> {
                 .norm();
             let held = phase.held_before + (t - phase.settle).max(0.0);
             let tcp = self.current_pose().translation.vector;
-            let lost = loss.tick(m.touching, tcp, dt, pushed, along, held);
+            let lost = loss.tick(pressing(&m, &target.wrench), tcp, dt, pushed, along, held);
             if counted {
                 Self::count_tick(metrics, &m, deviation, a, v, dt);
             }
@@ -570,6 +570,19 @@ fn ramp_start(applied: &Vector6<f64>, target: &Vector6<f64>) -> Vector6<f64> {
 
 /// The contact normal, task frame: the direction the tool presses in (the force targets on
 /// the force-controlled axes), the frame's z without one.
+/// Whether the tool still presses on the part, as a force controller can tell: it touches
+/// something and the sensor feels at least [`CONTACT_FRACTION`] of the force commanded now
+/// (the ramped reference), along that force. A tool sliding off a part's end rubs its rim
+/// with its side as it falls (tester round 5, n3f: the contact came and went for 120 ms
+/// while the tool fell 28 mm onto the flange below and stopped at 310 N); a touch that
+/// carries no pressing force is not a contact the step can work with, so it does not reset
+/// the loss debounce. A step commanding no force (`force z 0 N`) presses when it touches.
+fn pressing(m: &Measured, wrench: &Vector6<f64>) -> bool {
+    let commanded = wrench.fixed_rows::<3>(0).into_owned();
+    let wanted = commanded.norm();
+    m.touching && (wanted == 0.0 || m.applied.fixed_rows::<3>(0).dot(&commanded) >= CONTACT_FRACTION * wanted * wanted)
+}
+
 fn contact_normal(h: &HybridStep) -> Vector3<f64> {
     let f = Vector3::from(h.force_ref).component_mul(&Vector3::from(h.switching.s_f.map(f64::from)));
     if f.norm() > 0.0 {

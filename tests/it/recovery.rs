@@ -193,3 +193,56 @@ fn each_attempt_is_on_the_logs_events() {
         assert_eq!(*level, expected as i32, "{text}");
     }
 }
+
+/// A disc wipes off the end of the casting's crown, 30 mm above its flange, its side
+/// rubbing the crown's rim as it falls (tester round 5, n3h): the contact came and went
+/// while the tool fell, so the debounce never ran out and the run stopped at 310 N on the
+/// flange. A touch that carries no pressing force is no contact: it stops on the loss,
+/// before the tool lands, with `abort` written or by default.
+#[test]
+fn running_off_a_parts_end_stops_on_contact_loss_not_on_the_landing() {
+    for on_lost in ["on contact_lost abort", ""] {
+        let src = SourceFile::new(
+            "off_the_end.tact",
+            format!(
+                r#"task "off the end"
+robot rpy6 from "robots/rpy6.urdf"
+tool grinder {{
+    mass 0.8 kg
+    tcp (0, 0, 0.08) m
+    shape cylinder radius 0.01 m length 0.01 m
+}}
+frame fixture at (0.62, 0, 0.10) m
+workpiece casting mesh "parts/casting.stl" units mm at fixture {{ friction 0.4 }}
+friction 0.4
+frame crown at casting.face(near (0, 0, 50) mm) rpy (0, 0, 180) deg
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+move to pose in crown (0, 0, -0.03) m speed 30 deg/s
+zero sensor
+contact in crown {{ approach +z speed 0.01 m/s; until force z >= 8 N within 6 s }}
+wipe in crown {{
+    force z 30 N
+    path line to (0.062, 0, 0) m
+    speed 20 mm/s
+    limit force 80 N
+    {on_lost}
+}}
+retreat 30 mm speed 0.05 m/s
+"#
+            ),
+        );
+        let (plan, diags) = tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")));
+        assert!(
+            !diags.iter().any(|d| d.is_error()),
+            "{}",
+            tactus::diag::render_all(&diags, &src)
+        );
+        let s = tactus::runtime::run(&plan.expect("plan"), Default::default()).expect("run");
+        let stop = s.stop.as_ref().expect("a stop");
+        assert_eq!(stop.reason, StopReason::ContactLost, "{on_lost:?}: {s}");
+        // The TCP pressed the crown's top at z = 0.149 m and lands on the flange at 0.111 m
+        // (it did, at 310 N): stopped and braked, the tool is still well above it.
+        assert!(stop.arm.tcp[2] > 0.12, "{on_lost:?}: {s}");
+    }
+}
