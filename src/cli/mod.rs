@@ -33,7 +33,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Exit status: the task ran to the end and every `expect` holds, or the script is clean.
+/// Exit status: the task ran to the end, every step did its path and every `expect` holds, or
+/// the script is clean.
 pub const EXIT_OK: u8 = 0;
 /// The script has errors (nothing was run).
 pub const EXIT_FAILED: u8 = 1;
@@ -41,7 +42,8 @@ pub const EXIT_FAILED: u8 = 1;
 pub const EXIT_USAGE: u8 = 2;
 /// The run ended in a protective stop (`E060`): a limit was violated or the arm could not go on.
 pub const EXIT_STOPPED: u8 = 3;
-/// The run completed but an `expect` did not hold (`E061`).
+/// The run completed but did not do what the script says: a step's tool was held back along
+/// its path (`E121`), or an `expect` did not hold (`E061`).
 pub const EXIT_EXPECT_FAILED: u8 = 4;
 /// Ctrl-C (SIGINT) stopped the run (`E060`, "interrupted"): 128 + 2, as shells report it.
 pub const EXIT_INTERRUPTED: u8 = 130;
@@ -50,9 +52,9 @@ pub const EXIT_TERMINATED: u8 = 143;
 
 /// The exit codes as `--help` and the README state them.
 const EXIT_CODES: &str =
-    "Exit status:\n    0  done: the script is clean, or the run completed and every `expect` holds\n    \
+    "Exit status:\n    0  done: the script is clean, or the run completed, every step did its path and every `expect` holds\n    \
 1  errors in the script\n    2  bad usage, or a file that cannot be read or written\n    \
-3  protective stop during the run (error E060)\n    4  the run completed but an `expect` failed (error E061)\n  \
+3  protective stop during the run (error E060)\n    4  the run completed but a step was held back along its path (error E121) or an `expect` failed (error E061)\n  \
 130  interrupted by Ctrl-C (SIGINT; error E060 \"interrupted\")\n  143  interrupted by SIGTERM (error E060 \"interrupted\")";
 
 #[derive(Parser)]
@@ -64,7 +66,7 @@ const EXIT_CODES: &str =
 commands into a step plan, and runs them with a decoupled hybrid force/position controller \
 on a simulated arm.\n\n\
 Exit status: 0 done, 1 errors in the script, 2 bad usage or an unreadable file, 3 protective stop, \
-4 a failed `expect`, 130/143 interrupted by SIGINT/SIGTERM.",
+4 a step held back along its path or a failed `expect`, 130/143 interrupted by SIGINT/SIGTERM.",
     after_help = "Examples:\n  tactus run programs/wipe_whiteboard.tact\n  tactus run programs/wipe_whiteboard.tact --policy conventional --speed 0.2\n  tactus check programs/*.tact\n  tactus compile programs/wipe_whiteboard.tact -o plan.json\n  tactus robot info programs/robots/rpy6.urdf --json\n  tactus bench sim"
 )]
 struct Cli {
@@ -367,16 +369,32 @@ pub(crate) fn run_outcome(summary: &crate::runtime::RunSummary, source: &SourceF
         print_diags_closing(&[stop.diagnostic()], source, Some(closing));
         return EXIT_STOPPED;
     }
-    let failed: Vec<Diagnostic> = summary.failed_expectations().collect();
-    if failed.is_empty() {
+    let held: Vec<Diagnostic> = summary.held_back_steps().collect();
+    let expected: Vec<Diagnostic> = summary.failed_expectations().collect();
+    if held.is_empty() && expected.is_empty() {
         EXIT_OK
     } else {
-        let n = failed.len();
+        let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+        let what: Vec<String> = [
+            (!held.is_empty()).then(|| {
+                plural(
+                    held.len(),
+                    "step was held back along its path",
+                    "steps were held back along their paths",
+                )
+            }),
+            (!expected.is_empty())
+                .then(|| plural(expected.len(), "expectation was not met", "expectations were not met")),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
         let closing = format!(
-            "error: the run of `{}` completed, but {n} expectation{} not met",
+            "error: the run of `{}` completed, but {}",
             source.name,
-            if n == 1 { " was" } else { "s were" }
+            what.join(" and ")
         );
+        let failed: Vec<Diagnostic> = held.into_iter().chain(expected).collect();
         print_diags_closing(&failed, source, Some(closing));
         EXIT_EXPECT_FAILED
     }

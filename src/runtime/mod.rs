@@ -312,6 +312,7 @@ impl<'a, P: Plant> Session<'a, P> {
             self.reports.push(StepReport {
                 command: command.to_string(),
                 line: step.span.line,
+                source: step.span,
                 outcome,
                 duration: self.plant.time() - start,
                 metrics,

@@ -189,6 +189,9 @@ impl HybridMetrics {
 pub struct StepReport {
     pub command: String,
     pub line: usize,
+    /// The command in the script (the JSON has its `line`).
+    #[serde(skip)]
+    pub source: crate::plan::SourceRef,
     pub outcome: StepOutcome,
     pub duration: f64,
     pub metrics: Option<HybridMetrics>,
@@ -269,9 +272,44 @@ impl RunSummary {
             })
     }
 
-    /// The run completed and every expectation holds.
+    /// The hybrid steps whose tool was held back along its path, each as an `E121`
+    /// diagnostic at its command: the arm did not stop, but the step did not do its path, so
+    /// the run did not do what the script says (exit status 4, as a failed `expect`).
+    pub fn held_back_steps(&self) -> impl Iterator<Item = crate::diag::Diagnostic> + '_ {
+        self.steps.iter().filter_map(|r| {
+            let m = r.metrics.as_ref().filter(|m| m.held_back())?;
+            // The command's first word, as a protective stop marks it.
+            let keyword = r.command.split(' ').next().map_or(0, str::len);
+            let end = (r.source.start + keyword).min(r.source.end);
+            Some(
+                crate::diag::Diagnostic::error(
+                    crate::diag::Code::E121,
+                    crate::diag::Span::new(r.source.start, end),
+                    format!(
+                        "the tool was held back: it fell {:.2} mm behind its {:.2} mm path",
+                        Num(m.max_deviation() * 1e3),
+                        Num(m.path_length * 1e3)
+                    ),
+                )
+                .label(format!("this `{}` did not do its path", r.command))
+                .help(
+                    "something holds the tool: a wall the path runs into, or the tool's face resting on a part beyond \
+                     the path's end (`tactus mesh` draws the part's edges); move the path, or `limit deviation` to stop there",
+                ),
+            )
+        })
+    }
+
+    /// The run completed, no step was held back along its path, and every expectation
+    /// holds.
     pub fn ok(&self) -> bool {
-        self.stop.is_none() && self.expectations.iter().all(|e| e.holds)
+        self.stop.is_none() && !self.held_back() && self.expectations.iter().all(|e| e.holds)
+    }
+
+    fn held_back(&self) -> bool {
+        self.steps
+            .iter()
+            .any(|r| r.metrics.as_ref().is_some_and(HybridMetrics::held_back))
     }
 }
 
@@ -444,6 +482,9 @@ impl fmt::Display for RunSummary {
 pub enum Status {
     Completed,
     Stopped,
+    /// Completed, but a step's tool was held back along its path (and perhaps an
+    /// expectation failed too).
+    HeldBack,
     ExpectationFailed,
 }
 
@@ -462,6 +503,7 @@ impl RunSummary {
         match &self.stop {
             Some(_) => Status::Stopped,
             None if self.ok() => Status::Completed,
+            None if self.held_back() => Status::HeldBack,
             None => Status::ExpectationFailed,
         }
     }
@@ -471,6 +513,7 @@ impl RunSummary {
         match &self.stop {
             Some(s) => format!("protective stop at t = {:.3} s: {}", Num(s.time), s.reason),
             None if self.ok() => "completed".to_string(),
+            None if self.held_back() => "completed, but a step's tool was held back along its path".to_string(),
             None => "completed, but an expectation failed".to_string(),
         }
     }

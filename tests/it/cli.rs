@@ -103,7 +103,7 @@ fn run_exit_status_says_whether_the_task_completed() {
         "case4",
         "conventional",
         "3  protective stop",
-        "4  the run completed but an `expect` failed",
+        "4  the run completed but a step was held back along its path (error E121) or an `expect` failed",
     ] {
         assert!(help.contains(word), "`{word}` missing from run --help:\n{help}");
     }
@@ -160,6 +160,84 @@ fn a_failed_expect_exits_4_with_an_e061_at_the_expect() {
     assert!(stderr.contains("completed, but 1 expectation was not met"), "{stderr}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("FAILED"));
     let _ = std::fs::remove_dir_all(path.parent().expect("dir"));
+}
+
+/// A 40 mm disc follows an 8 mm stretch of the housing's pocket rim while its face rests on
+/// the top beyond it (tester round 4, t21): nothing stops the arm, but the tool falls 7.8 mm
+/// behind its 8 mm path. The run completes and says so, and exits 4 with an E121 at the
+/// step, in the text and the JSON (it had read "done", exit 0).
+#[test]
+fn a_step_held_back_along_its_path_exits_4_with_an_e121_at_the_step() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("programs");
+    let dir = std::env::temp_dir().join(format!("tactus-cli-{}-held", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let script = format!(
+        r#"task "held back"
+robot rpy6 from "{robots}/rpy6.urdf"
+tool file {{
+    mass 0.4 kg
+    tcp (0, 0, 0.08) m
+    shape cylinder radius 0.02 m length 0.01 m
+}}
+frame fixture at (0.66, 0, 0.10) m
+workpiece housing mesh "{parts}/housing.stl" units mm at fixture {{ friction 0.25 }}
+friction 0.25
+frame rimx at (20, -4, 40) mm rpy (135, 0, 90) deg in fixture
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+move linear to pose in rimx (0, 0, -0.03) m speed 0.1 m/s
+zero sensor
+contact in rimx {{ approach +z speed 0.01 m/s; until force z >= 8 N within 6 s }}
+follow edge in rimx {{
+    edge from (0, 0, 0) m to (8, 0, 0) mm
+    force z 15 N
+    speed 20 mm/s
+    limit force 80 N
+}}
+retreat 30 mm
+move to ready speed 30 deg/s
+"#,
+        robots = root.join("robots").display(),
+        parts = root.join("parts").display()
+    );
+    let path = dir.join("held.tact");
+    std::fs::write(&path, script).expect("write script");
+    let json = dir.join("held.json");
+    let out = tactus(&[
+        "run",
+        path.to_str().expect("path"),
+        "--summary",
+        json.to_str().expect("path"),
+    ]);
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert_eq!(out.status.code(), Some(4), "{stdout}{stderr}");
+    assert!(
+        stderr.contains("error[E121]: the tool was held back: it fell "),
+        "{stderr}"
+    );
+    assert!(stderr.contains("held.tact:17:1"), "{stderr}");
+    assert!(
+        stderr.contains("completed, but 1 step was held back along its path"),
+        "{stderr}"
+    );
+    assert!(
+        stdout.contains("completed, but a step's tool was held back along its path"),
+        "{stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
+    assert_eq!(summary["status"], "held_back");
+    let step = &summary["steps"][4];
+    assert_eq!(step["command"], "follow edge");
+    assert_eq!(step["metrics"]["held_back"], true);
+    assert!(
+        step["metrics"]["path_error"]["max"].as_f64().expect("max")
+            >= 0.5 * step["metrics"]["path_length"].as_f64().expect("length")
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

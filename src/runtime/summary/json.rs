@@ -34,7 +34,8 @@ impl Serialize for RunSummary {
 #[derive(Serialize)]
 struct SummaryJson<'a> {
     task: &'a str,
-    /// `completed`, `stopped` or `expectation_failed`.
+    /// `completed`, `stopped`, `held_back` (a step's tool fell behind its path) or
+    /// `expectation_failed`.
     status: Status,
     /// The summary's last line.
     status_text: String,
@@ -316,6 +317,8 @@ impl Serialize for HybridMetrics {
             moment: (&self.moment).into(),
             tilt: (&self.tilt).into(),
             path_error: (&self.path_error).into(),
+            path_length: self.path_length,
+            held_back: self.held_back(),
             contact_loss: self.contact_loss,
             min_corners: self.min_corners.filter(|_| self.face_tool),
             contact_points: self.contact_points,
@@ -348,6 +351,11 @@ struct MetricsJson {
     moment: StatsJson,
     tilt: StatsJson,
     path_error: StatsJson,
+    /// The path's length, m (0 for a `hold`).
+    path_length: f64,
+    /// The tool fell behind its path by half the path's length or more: the step did not do
+    /// its path (the run ends `held_back`, exit status 4).
+    held_back: bool,
     /// s.
     contact_loss: f64,
     /// Fewest face corners in contact at one tick (`null`: the plant cannot tell, or the
