@@ -21,8 +21,26 @@ struct Hit {
     weights: [f64; 3],
 }
 
+/// Where the line `origin + s·dir` (any `s`) first meets the triangles `among`, coming from
+/// `s = −∞`: the least `s`. Against a part's triangles turned towards a tool that comes
+/// along `dir`, the surface the tool rests on at that point.
+pub fn first_hit(mesh: &Mesh, among: &[u32], origin: [f64; 3], dir: [f64; 3]) -> Option<f64> {
+    hit_by(mesh, among.iter().map(|t| *t as usize), origin, dir, |s, best| s < best).map(|h| h.along)
+}
+
 /// Möller–Trumbore over the triangles `among`: the hit nearest `origin` along the line.
 fn line_hit(mesh: &Mesh, among: impl Iterator<Item = usize>, origin: [f64; 3], dir: [f64; 3]) -> Option<Hit> {
+    hit_by(mesh, among, origin, dir, |s, best| s.abs() < best.abs())
+}
+
+/// Möller–Trumbore over the triangles `among`: the hit `better` prefers.
+fn hit_by(
+    mesh: &Mesh,
+    among: impl Iterator<Item = usize>,
+    origin: [f64; 3],
+    dir: [f64; 3],
+    better: impl Fn(f64, f64) -> bool,
+) -> Option<Hit> {
     let mut best: Option<Hit> = None;
     for t in among {
         let [a, b, c] = mesh.corners(t);
@@ -44,7 +62,7 @@ fn line_hit(mesh: &Mesh, among: impl Iterator<Item = usize>, origin: [f64; 3], d
             continue;
         }
         let along = f * dot(e2, q);
-        if best.is_none_or(|b| along.abs() < b.along.abs()) {
+        if best.is_none_or(|b| better(along, b.along)) {
             best = Some(Hit {
                 along,
                 triangle: t,

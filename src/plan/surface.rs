@@ -13,7 +13,7 @@
 
 use super::step::{clean, PathPlan};
 use crate::geometry::mesh::Mesh;
-use crate::geometry::surface::Surface;
+use crate::geometry::surface::{first_hit, Surface};
 use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
 
 /// Longest straight stretch of a draped path, m: a chord this long on a face of radius
@@ -126,6 +126,78 @@ pub fn drape(mesh: &Mesh, sharp_deg: f64, local: &Isometry3<f64>, flat: &PathPla
         length: clean(length),
         normals: normals.iter().map(c3).collect(),
     })
+}
+
+/// Run the flat path `flat` in the face frame's plane (`local`, in the part's frame) with a
+/// flat tool face whose outline is `footprint` (points in the frame's plane, relative to
+/// the path point; the centre alone for a ball), pressed along the frame's z: what it meets
+/// (E119). At each sample the tool rests on the highest point of the part under its face;
+/// it loses contact where no point of the part is under it ([`DrapeError::OffPart`]), and
+/// falls away or is held back by a wall where that resting height drops or rises between
+/// two samples by more than a face within [`MAX_SURFACE_TURN_DEG`] could
+/// ([`DrapeError::Drop`], as [`drape`] reports it). A face that still rests on the part
+/// past the edge its centre crossed keeps its contact (a disc bridging a pocket), and one
+/// whose rim reaches a wall before its centre does is held there (tester round 5).
+pub fn footprint_run(
+    mesh: &Mesh,
+    local: &Isometry3<f64>,
+    flat: &PathPlan,
+    footprint: &[[f64; 2]],
+) -> Result<(), DrapeError> {
+    let flat_pts: Vec<Vector3<f64>> = flat.waypoints.iter().map(|w| Vector3::new(w[0], w[1], 0.0)).collect();
+    let samples = resample(&flat_pts);
+    let too_much = |triangles: usize| DrapeError::TooMuch {
+        samples: samples.len() * footprint.len(),
+        triangles,
+    };
+    if samples.len() * footprint.len() > MAX_SURFACE_SAMPLES * 64 {
+        return Err(too_much(mesh.triangles.len()));
+    }
+    let into = local.rotation * Vector3::z();
+    // The shadow of the whole face along the path picks the candidate triangles.
+    let reach = footprint.iter().map(|f| f[0].hypot(f[1])).fold(0.0, f64::max);
+    let corners: Vec<Vector3<f64>> = samples
+        .iter()
+        .flat_map(|s| [[-1.0, -1.0], [1.0, 1.0]].map(|[a, b]| s + Vector3::new(a * reach, b * reach, 0.0)))
+        .collect();
+    let candidates = candidates(mesh, local, &corners, into);
+    if (samples.len() * footprint.len()) as u64 * candidates.len() as u64 > MAX_DRAPE_WORK {
+        return Err(too_much(candidates.len()));
+    }
+    let rise = MAX_SURFACE_TURN_DEG.to_radians().tan();
+    let mut prev: Option<(Vector3<f64>, f64)> = None;
+    for s in &samples {
+        let at = [s.x, s.y];
+        let rest = footprint
+            .iter()
+            .filter_map(|f| {
+                // The whole line, from above the part: its first hit is where the face
+                // comes down on the part, as far along z (frame) as the hit is along it.
+                let origin = (local * Point3::new(s.x + f[0], s.y + f[1], 0.0)).coords;
+                first_hit(mesh, &candidates, origin.into(), into.into())
+            })
+            .fold(None, |lo: Option<f64>, z| Some(lo.map_or(z, |lo| lo.min(z))))
+            .ok_or(DrapeError::OffPart { at })?;
+        if prev.is_none() {
+            // A face that starts resting above the part under its centre (its rim on a
+            // wall's top) is not where the script has it: a step before left it held back
+            // there, and that step's warning says so; its way back is not measured from a
+            // place the tool never reached.
+            let centre = (local * Point3::new(s.x, s.y, 0.0)).coords;
+            if first_hit(mesh, &candidates, centre.into(), into.into()).is_some_and(|z| z - rest > 1e-4) {
+                return Ok(());
+            }
+        }
+        if let Some((p, z)) = prev {
+            let across = Vector3::new(s.x - p.x, s.y - p.y, 0.0).norm();
+            let height = rest - z;
+            if height.abs() > across * rise + 1e-4 {
+                return Err(DrapeError::Drop { at, height });
+            }
+        }
+        prev = Some((*s, rest));
+    }
+    Ok(())
 }
 
 /// The flat path's corners with samples between them at most [`SURFACE_CHORD`] apart.

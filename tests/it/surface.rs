@@ -412,3 +412,65 @@ wipe {on} top {{ force z 15 N; path {path}; speed 20 mm/s }}
     let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(root().join("programs")));
     assert!(plan.is_some() && diags.is_empty(), "{}", render_all(&diags, &src));
 }
+
+/// E119 tests the tool's face, not its centre (tester round 5): a 50 mm box run from the
+/// housing's top over the pocket still rests on the top on both sides of it and keeps its
+/// contact (the run: 0.11 mm off the path), so it is not warned about; a 15 mm disc run
+/// along the pocket's floor to 2 mm short of its wall has its rim against the wall 13 mm
+/// before the centre gets there (the run: held back 12.8 mm of 18 mm), so it is.
+#[test]
+fn the_face_frame_warning_tests_the_tools_face_not_its_centre() {
+    let script = |shape: &str, near: &str, path: &str| {
+        format!(
+            r#"task "wipe in a face frame, the face"
+robot rpy6 from "robots/rpy6.urdf"
+tool pad {{ mass 0.5 kg; tcp (0, 0, 0.08) m; shape {shape} }}
+frame fixture at (0.66, 0, 0.10) m
+workpiece housing mesh "parts/housing.stl" units mm at fixture {{ friction 0.3 }}
+friction 0.3
+frame top at housing.face(near {near} mm)
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+move to pose in top (0, 0, -0.03) m speed 30 deg/s
+zero sensor
+contact in top {{ approach +z speed 0.01 m/s; until force z >= 8 N within 6 s }}
+wipe in top {{ force z 20 N; path {path}; speed 20 mm/s; limit force 90 N }}
+"#
+        )
+    };
+    let warning = |text: String| {
+        let src = SourceFile::new("programs/face_frame_test.tact", text);
+        let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(root().join("programs")));
+        assert!(plan.is_some(), "{}", render_all(&diags, &src));
+        diags
+            .into_iter()
+            .find(|d| d.code == tactus::diag::Code::E119)
+            .map(|d| d.message)
+    };
+    // The centre crosses the pocket (it would fall 15 mm there), the box's face does not.
+    let bridge = script("box (0.05, 0.05, 0.01) m", "(40, -4, 40)", "line to (-0.03, 0, 0) m");
+    assert_eq!(warning(bridge), None);
+    // The same path with a 10 mm disc, which fits into the pocket: it falls in.
+    let small = script(
+        "cylinder radius 0.005 m length 0.01 m",
+        "(40, -4, 40)",
+        "line to (-0.03, 0, 0) m",
+    );
+    let w = warning(small).expect("a 10 mm disc falls into the pocket");
+    assert!(w.contains("falls away by 15.0 mm"), "{w}");
+    // The centre stops 2 mm short of the wall, the disc's rim does not.
+    let wall = script(
+        "cylinder radius 0.015 m length 0.01 m",
+        "(0, -4, 25)",
+        "line to (0.018, 0, 0) m",
+    );
+    let w = warning(wall).expect("the rim meets the wall");
+    assert!(w.contains("runs into a wall"), "{w}");
+    // A 2 mm disc, the same path: its centre stops 2 mm short, and so does its rim.
+    let clear = script(
+        "cylinder radius 0.001 m length 0.01 m",
+        "(0, -4, 25)",
+        "line to (0.018, 0, 0) m",
+    );
+    assert_eq!(warning(clear), None);
+}

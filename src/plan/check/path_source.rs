@@ -14,7 +14,7 @@ use crate::plan::step::*;
 use crate::plan::surface::{self, DrapeError, MAX_DRAPE_WORK, MAX_SURFACE_SAMPLES, MAX_SURFACE_TURN_DEG};
 use crate::syntax::ast::*;
 use crate::syntax::units::Dimension;
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 const AXES: [char; 3] = ['x', 'y', 'z'];
 
@@ -314,12 +314,17 @@ impl Checker<'_> {
     /// the tool runs off the part and loses contact, or runs into a wall (tester round 4:
     /// a disc run along the housing's top past its end stopped on contact loss, one run from
     /// the pocket's floor into its wall on a 20 mm path deviation; both had checked clean).
+    /// The tool's face is tested, not its centre ([`surface::footprint_run`]): a disc whose
+    /// centre crosses an edge while its face still rests on the part keeps its contact, and
+    /// one whose rim meets a wall first is held there (tester round 5: false warnings on a
+    /// disc bridging a pocket, none on a disc held by the pocket's wall).
     pub(super) fn warn_if_it_leaves_its_face(
         &mut self,
         frame_name: &str,
         flat: &PathPlan,
         clause: &Spanned<PathSource>,
         force: ForceAxes,
+        rot: UnitQuaternion<f64>,
     ) {
         if force != [false, false, true] || matches!(flat.pattern, PathPattern::Hold { .. } | PathPattern::Edge) {
             return;
@@ -332,29 +337,26 @@ impl Checker<'_> {
         };
         let mm = |at: [f64; 2]| format!("({:.1}, {:.1}) mm", at[0] * 1e3, at[1] * 1e3);
         let part = &face.workpiece;
-        let what = match surface::drape(&m.mesh, m.sharp_deg, &face.local, flat) {
-            Ok(_) | Err(DrapeError::TooMuch { .. }) => return,
-            Err(DrapeError::OffPart { at }) => format!("runs off `{part}` at {}: the tool loses contact", mm(at)),
+        let footprint = self
+            .tool
+            .as_ref()
+            .map_or_else(|| vec![[0.0, 0.0]], |t| face_outline(&t.shape, rot));
+        let what = match surface::footprint_run(&m.mesh, &face.local, flat, &footprint) {
+            Ok(()) | Err(DrapeError::TooMuch { .. } | DrapeError::Edge { .. } | DrapeError::Steep { .. }) => return,
+            Err(DrapeError::OffPart { at }) => format!(
+                "runs off `{part}` at {}: no part is under the tool's face there, and it loses contact",
+                mm(at)
+            ),
             Err(DrapeError::Drop { at, height }) if height > 0.0 => format!(
-                "leaves the face at {}, where the part falls away by {:.1} mm: the tool loses contact",
+                "leaves the face at {}, where the part under the tool's face falls away by {:.1} mm: the tool loses contact",
                 mm(at),
                 height * 1e3
             ),
             Err(DrapeError::Drop { at, height }) => format!(
-                "runs into a wall at {}, where the part rises by {:.1} mm: the wall holds the tool back",
+                "runs into a wall at {}, where the part under the tool's face rises by {:.1} mm: the wall holds the tool back",
                 mm(at),
                 -height * 1e3
             ),
-            Err(DrapeError::Edge { at, angle }) => format!(
-                "crosses a sharp edge of `{part}` ({angle:.1}°) at {}, onto another face",
-                mm(at)
-            ),
-            Err(DrapeError::Steep { at, angle }) => {
-                format!(
-                    "meets the face turned {angle:.1}° from the frame's normal at {}",
-                    mm(at)
-                )
-            }
         };
         self.diags.warn(
             Diagnostic::warning(
@@ -423,4 +425,57 @@ impl Checker<'_> {
         };
         self.error(d)
     }
+}
+
+/// The outline of the tool's working face in the step frame's plane, relative to the TCP,
+/// for a tool turned by `rot` in the frame: a disc's rim and half-rim and a box face's edges
+/// and their half-size copy, about 5 mm apart, and the centre; the centre alone for a ball
+/// (it touches at a point). The rim is taken [`OVERLAP`] in from the face's edge: a face that
+/// overlaps the part by less carries no force there (a tester's 5 mm disc whose rim reached
+/// just to the housing's end lost its contact).
+fn face_outline(shape: &crate::plan::ShapeSpec, rot: UnitQuaternion<f64>) -> Vec<[f64; 2]> {
+    use crate::plan::ShapeSpec;
+    const SPACING: f64 = 0.005;
+    const OVERLAP: f64 = 0.001;
+    // In by the overlap, but never past half the face.
+    let inset = |half: f64| (half - OVERLAP).max(0.5 * half);
+    let mut out = vec![[0.0, 0.0]];
+    let mut push = |x: f64, y: f64| {
+        let p = rot * nalgebra::Vector3::new(x, y, 0.0);
+        out.push([p.x, p.y]);
+    };
+    match shape {
+        ShapeSpec::Cylinder { radius, .. } => {
+            for r in [0.5 * radius, inset(*radius)] {
+                let n = ((std::f64::consts::TAU * r / SPACING).ceil() as usize).clamp(8, 64);
+                for k in 0..n {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    push(r * a.cos(), r * a.sin());
+                }
+            }
+        }
+        ShapeSpec::Box { size } => {
+            for (a, b) in [
+                (0.25 * size[0], 0.25 * size[1]),
+                (inset(0.5 * size[0]), inset(0.5 * size[1])),
+            ] {
+                let (nx, ny) = (
+                    ((2.0 * a / SPACING).ceil() as usize).clamp(1, 32),
+                    ((2.0 * b / SPACING).ceil() as usize).clamp(1, 32),
+                );
+                for k in 0..nx {
+                    let x = -a + 2.0 * a * k as f64 / nx as f64;
+                    push(x, -b);
+                    push(-x, b);
+                }
+                for k in 0..ny {
+                    let y = -b + 2.0 * b * k as f64 / ny as f64;
+                    push(a, y);
+                    push(-a, -y);
+                }
+            }
+        }
+        ShapeSpec::Sphere { .. } | ShapeSpec::Mesh(_) => {}
+    }
+    out
 }
