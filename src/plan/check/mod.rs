@@ -111,7 +111,7 @@ pub struct Checker<'a> {
     /// E076's verdicts by the motion's bits (`clearance::motion_key`): the arm, the tool and
     /// the parts are fixed once the commands are checked, so the same motion has the same
     /// deepest overlap (a `move to home` repeated from the same joints is swept once).
-    overlaps: HashMap<Vec<u64>, clearance::Overlap>,
+    overlaps: HashMap<Vec<u64>, clearance::Overlap, foldhash::fast::RandomState>,
     friction: FrictionModel,
     policy: Policy,
     gains: Gains,
@@ -363,7 +363,7 @@ impl<'a> Checker<'a> {
             workpieces: Vec::new(),
             deviation_at: Vec::new(),
             clearance: None,
-            overlaps: HashMap::new(),
+            overlaps: HashMap::default(),
             friction: FrictionModel::Fixed { mu: DEFAULT_FRICTION },
             policy: Policy::Case1,
             gains: Gains::default(),

@@ -75,7 +75,7 @@ pub(super) struct Asked {
 /// spent.
 #[derive(Default)]
 pub(super) struct ReachMemo {
-    clean: std::collections::HashMap<Vec<u64>, JointVector>,
+    clean: std::collections::HashMap<Vec<u64>, JointVector, foldhash::fast::RandomState>,
     pub samples: usize,
     /// E050 is reported once.
     pub exhausted: bool,
@@ -84,7 +84,7 @@ pub(super) struct ReachMemo {
     /// The arm with the tool attached, for the torques (`Checker::loaded`).
     pub loaded: Option<std::rc::Rc<RobotModel>>,
     /// Joint moves whose torques were found clean (start, target, pace).
-    pub joint_moves: std::collections::HashSet<Vec<u64>>,
+    pub joint_moves: std::collections::HashSet<Vec<u64>, foldhash::fast::RandomState>,
     /// What the command about to hand over its motion knows of it (taken by the next
     /// [`Checker::reach_motion`]).
     pub context: Option<MotionContext>,

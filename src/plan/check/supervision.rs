@@ -133,8 +133,9 @@ struct Asked<'a> {
     /// The step's own limit item, when given; whether the limit is the always-on one.
     step: Option<Span>,
     always_on: bool,
-    /// What the transient is (for the label).
-    transient: String,
+    /// What the transient is (for the label: written only when a diagnostic is; the
+    /// checker asks this of every hybrid step and guard).
+    transient: fn() -> String,
     /// The target has more than one axis: the limit supervises its norm, and the message says so.
     axes: usize,
 }
@@ -166,10 +167,12 @@ impl Checker<'_> {
                 limit,
                 step,
                 always_on,
-                transient: format!(
-                    "the force overshoots by up to {} % as the tool lands and the friction drags along",
-                    Num(OVERSHOOT * 100.0)
-                ),
+                transient: || {
+                    format!(
+                        "the force overshoots by up to {} % as the tool lands and the friction drags along",
+                        Num(OVERSHOOT * 100.0)
+                    )
+                },
                 axes: f.iter().filter(|v| **v != 0.0).count(),
             };
             if let Err(e) = self.against_limit(t.command, span, target, &asked, t.warn) {
@@ -186,10 +189,12 @@ impl Checker<'_> {
                 limit: limits.moment,
                 step: limit_span(items, "moment"),
                 always_on: false,
-                transient: format!(
-                    "the moment overshoots by up to {} % as the tool lands",
-                    Num(OVERSHOOT * 100.0)
-                ),
+                transient: || {
+                    format!(
+                        "the moment overshoots by up to {} % as the tool lands",
+                        Num(OVERSHOOT * 100.0)
+                    )
+                },
                 axes: m.iter().filter(|v| **v != 0.0).count(),
             };
             if let Err(e) = self.against_limit(t.command, span, target, &asked, t.warn) {
@@ -257,7 +262,7 @@ impl Checker<'_> {
             if a.axes > 1 { "a norm of at most" } else { "at most" },
             Num(floor_sig(a.largest_clear)),
             a.unit,
-            a.transient
+            (a.transient)()
         ));
         if let Some(s) = a.step {
             d = d.with_secondary(s, "the step stops above this");
@@ -317,19 +322,13 @@ impl Checker<'_> {
         let mu = self.largest_friction();
         let keep = 1.0 + SUPPORT_MARGIN;
         // The most the face carries about x, y (tipping) and z (twisting), and the face.
-        let (most, face) = match &tool.shape {
+        let most = match &tool.shape {
             ShapeSpec::Box { size } => {
                 let (a, b) = (0.5 * size[0], 0.5 * size[1]);
-                (
-                    [pressed * b, pressed * a, mu * pressed * a.hypot(b)],
-                    format!("its {} × {} mm face", sig(size[0] * 1e3), sig(size[1] * 1e3)),
-                )
+                [pressed * b, pressed * a, mu * pressed * a.hypot(b)]
             }
-            ShapeSpec::Cylinder { radius, .. } => (
-                [pressed * radius, pressed * radius, mu * pressed * radius],
-                format!("its face of radius {} mm", sig(radius * 1e3)),
-            ),
-            ShapeSpec::Sphere { .. } => ([0.0; 3], "a ball, which touches at a point".to_string()),
+            ShapeSpec::Cylinder { radius, .. } => [pressed * radius, pressed * radius, mu * pressed * radius],
+            ShapeSpec::Sphere { .. } => [0.0; 3],
             ShapeSpec::Mesh(_) => return Ok(()),
         };
         let most = most.map(|v| v / keep);
@@ -341,6 +340,11 @@ impl Checker<'_> {
         if !tips && !twists {
             return Ok(());
         }
+        let face = match &tool.shape {
+            ShapeSpec::Box { size } => format!("its {} × {} mm face", sig(size[0] * 1e3), sig(size[1] * 1e3)),
+            ShapeSpec::Cylinder { radius, .. } => format!("its face of radius {} mm", sig(radius * 1e3)),
+            _ => "a ball, which touches at a point".to_string(),
+        };
         let (about, why) = if tips {
             (
                 format!("at most {:.3} Nm about x and {:.3} Nm about y here", Num(most[0]), Num(most[1])),
@@ -505,7 +509,7 @@ impl Checker<'_> {
             limit,
             step,
             always_on,
-            transient: format!("the force passes the guard by up to {} %", Num(GUARD_OVERSHOOT * 100.0)),
+            transient: || format!("the force passes the guard by up to {} %", Num(GUARD_OVERSHOOT * 100.0)),
             axes: 1,
         };
         if needs > asked.largest_clear {

@@ -81,7 +81,7 @@ pub(super) struct Arm<'m> {
 /// parse --statements distinct`, 191 distinct solves of 5,000.
 #[derive(Default)]
 pub(super) struct IkMemo {
-    solved: std::cell::RefCell<std::collections::HashMap<IkKey, (JointVector, Jacobian)>>,
+    solved: std::cell::RefCell<std::collections::HashMap<IkKey, (JointVector, Jacobian), foldhash::fast::RandomState>>,
 }
 
 type IkKey = [u64; 3 + 4 + 3 + 4 + MAX_DOF + 1];

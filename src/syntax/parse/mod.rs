@@ -179,7 +179,7 @@ const MAX_MEMO_SLICE: usize = 4096;
 #[derive(Default)]
 struct Parsed<'a> {
     /// The statement, where it started and how many bytes it took.
-    clean: HashMap<&'a str, (super::ast::Item, usize, usize)>,
+    clean: HashMap<&'a str, (super::ast::Item, usize, usize), foldhash::fast::RandomState>,
 }
 
 impl<'a> Parsed<'a> {
@@ -389,7 +389,7 @@ fn walk(text: &str, mut i: usize, mut depth: usize, item_indent: usize, until: u
 /// indentations statements start at (a handful; never more than √(2 × length)).
 #[derive(Default)]
 struct Ends {
-    last: HashMap<usize, LastScan>,
+    last: HashMap<usize, LastScan, foldhash::fast::RandomState>,
 }
 
 struct LastScan {
