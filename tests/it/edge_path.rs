@@ -281,3 +281,19 @@ fn a_face_frame_near_a_sharp_edge_keeps_its_faces_normal() {
         );
     }
 }
+
+/// A force along x on a direct edge path is E030 at the force, with advice that names what
+/// the script wrote (tester round 5: the help said to set the path's x component to 0.0050,
+/// a path the script never wrote).
+#[test]
+fn a_force_along_the_feed_of_a_direct_path_is_refused_at_the_force() {
+    let (src, plan, diags) = compile(&script(
+        "follow edge housing.edge(1) {\n    force z 50 N, x 5 N; speed 60 mm/s; limit force 90 N\n}",
+    ));
+    assert!(plan.is_none());
+    let e: Vec<_> = diags.iter().filter(|d| d.is_error()).collect();
+    assert_eq!(e.len(), 1, "{}", render_all(&diags, &src));
+    assert_eq!((e[0].code, src.slice(e[0].span)), (Code::E030, "x 5 N"));
+    let help = e[0].help.as_deref().unwrap_or_default();
+    assert!(help.contains("drop `force x`") && !help.contains("component"), "{help}");
+}

@@ -74,6 +74,8 @@ struct EdgePathClauses<'a> {
     force_z: Option<(f64, Span)>,
     /// The `force` clause's span, when it names no z.
     force: Option<Span>,
+    /// A force along x (the feed), where it is written.
+    force_x: Option<Span>,
 }
 
 impl Checker<'_> {
@@ -121,10 +123,24 @@ impl Checker<'_> {
                         if let Some(z) = list.iter().find(|a| a.axis.node == Axis::Z) {
                             c.force_z = Some((z.value.value, z.value.span));
                         }
+                        if let Some(x) = list.iter().find(|a| a.axis.node == Axis::X && a.value.value != 0.0) {
+                            c.force_x = Some(Span::new(x.axis.span.start, x.value.span.end));
+                        }
                     }
                     rest.push(cl.clone());
                 }
             }
+        }
+        if let (Some(x), Some(_)) = (c.force_x, c.force_z) {
+            // The feed runs along the edge frame's x, which the script never wrote as a path:
+            // E030's usual advice (set the path's x component) would name nothing in it.
+            // (Without a `force z`, E103 says what the direct path needs first.)
+            return Err(self.error(
+                Diagnostic::error(Code::E030, x, "axis `x` is force-controlled, but a direct edge path feeds along it")
+                    .label("force along the feed")
+                    .with_secondary(feature.span, "this edge's frame: x runs along the edge")
+                    .help("drop `force x`: the direct path feeds along x and presses with `force z`, along the bisector into the edge"),
+            ));
         }
         let lead_in = self.lead(c.lead_in.as_ref());
         let lead_out = self.lead(c.lead_out.as_ref());

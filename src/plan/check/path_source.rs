@@ -120,19 +120,24 @@ impl Checker<'_> {
         };
         let axis = AXES[i];
         let s = from(i);
+        // In the unit the script wrote the point in (`(11.5, 0, 0) mm` says 11.5 mm, not
+        // 0.0115 m), to ten significant digits (the division's float noise is below).
+        let (unit, scale) = match v.unit.as_ref().and_then(|u| u.def.map(|d| (u.text.as_str(), d.to_si))) {
+            Some((text, scale)) if scale > 0.0 => (text, scale),
+            _ => ("m", 1.0),
+        };
+        let shown = |x: f64| crate::number::Num::significant(x / scale, 10);
         let (label, to) = if s.abs() > SAME {
             (
                 format!(
-                    "{axis} component {} m; the path starts at {axis} = {s:.4} m",
-                    crate::number::Num::significant(p[i], 6)
+                    "{axis} component {} {unit}; the path starts at {axis} = {} {unit}",
+                    shown(p[i]),
+                    shown(s)
                 ),
-                format!("{s:.4} (the start) or 0 (the surface)"),
+                format!("{} (the start) or 0 (the surface)", shown(s)),
             )
         } else {
-            (
-                format!("{axis} component {} m", crate::number::Num::significant(p[i], 6)),
-                "0".to_string(),
-            )
+            (format!("{axis} component {} {unit}", shown(p[i])), "0".to_string())
         };
         Err(self.error(
             Diagnostic::error(

@@ -274,7 +274,7 @@ fn a_path_may_keep_the_start_on_a_force_axis() {
     }
     let (_, diags) = compiled(&wipe("0.02"));
     assert_eq!(codes(&diags), [Code::E030]);
-    assert!(diags[0].label.contains("starts at z = -0.0500 m"), "{}", diags[0].label);
+    assert!(diags[0].label.contains("starts at z = -0.05 m"), "{}", diags[0].label);
 }
 
 #[test]
@@ -621,4 +621,19 @@ fn a_refused_contact_is_not_reported_again_by_the_retreat_after_it() {
     assert!(plan.is_none());
     assert!(!codes(&diags).contains(&Code::E036), "{diags:?}");
     assert_eq!(codes(&diags).len(), 1, "{diags:?}");
+}
+
+/// E030 speaks the unit the path was written in (tester round 5: a path point written in mm
+/// was reported as `0.0115 m`).
+#[test]
+fn a_path_along_a_force_axis_is_reported_in_its_own_unit() {
+    let (_, diags) = compiled(&format!(
+        "{ARM}{ABOVE_BOARD}wipe in board {{ force z 10 N, x 5 N; path line to (11.499999, -200, -50) mm; speed 0.1 m/s }}\n"
+    ));
+    assert_eq!(codes(&diags), [Code::E030], "{diags:?}");
+    assert!(
+        diags[0].label.contains("x component 11.499999 mm"),
+        "{}",
+        diags[0].label
+    );
 }
