@@ -178,16 +178,6 @@ pub fn footprint_run(
             })
             .fold(None, |lo: Option<f64>, z| Some(lo.map_or(z, |lo| lo.min(z))))
             .ok_or(DrapeError::OffPart { at })?;
-        if prev.is_none() {
-            // A face that starts resting above the part under its centre (its rim on a
-            // wall's top) is not where the script has it: a step before left it held back
-            // there, and that step's warning says so; its way back is not measured from a
-            // place the tool never reached.
-            let centre = (local * Point3::new(s.x, s.y, 0.0)).coords;
-            if first_hit(mesh, &candidates, centre.into(), into.into()).is_some_and(|z| z - rest > 1e-4) {
-                return Ok(());
-            }
-        }
         if let Some((p, z)) = prev {
             let across = Vector3::new(s.x - p.x, s.y - p.y, 0.0).norm();
             let height = rest - z;

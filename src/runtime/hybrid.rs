@@ -125,7 +125,22 @@ struct Loss {
     n: Vector3<f64>,
     lost_along: f64,
     lost_held: f64,
+    /// The TCP on the tick before, and the ticks it has been falling (a leaky count: a
+    /// tick that is not falling takes one off, so a rim bump does not start it afresh).
+    last_tcp: Vector3<f64>,
+    falling_for: u32,
 }
+
+/// A tool moving into the part along its normal faster than this beyond the path's own
+/// speed (a face within 45° carries a tool down at most at the path's speed), m/s, ...
+const FALL_SPEED: f64 = 0.05;
+/// ... while the sensor feels less than this share of the commanded force ...
+const FALL_FEEL: f64 = 0.5;
+/// ... for this many ticks (net of the ticks it did not), is falling off the part: the
+/// contact is lost now, not after the debounce (tester round 6: a disc run off the
+/// casting's end rubbed the end face with its rim, the sensor read 7.7 N of its 60 N and a
+/// rim bump restarted the debounce, so it fell 17 mm and landed at 278 N).
+const FALL_TICKS: u32 = 5;
 
 impl Loss {
     fn new(pressed: bool, start: Vector3<f64>, n: Vector3<f64>) -> Loss {
@@ -138,7 +153,36 @@ impl Loss {
             n,
             lost_along: 0.0,
             lost_held: 0.0,
+            last_tcp: start,
+            falling_for: 0,
         }
+    }
+
+    /// One tick's fall test, with the TCP now, the path's reference speed `v` and the share
+    /// of the commanded force the sensor feels (`None`: none commanded): true on the tick
+    /// the tool counts as falling off the part (a new loss event). Only once the watch is
+    /// armed: a step begun in the air searches for its surface within its own bound.
+    fn falling(&mut self, tcp: Vector3<f64>, dt: f64, v: f64, feels: Option<f64>, (along, held): (f64, f64)) -> bool {
+        let sinking = self.n.dot(&(tcp - self.last_tcp)) / dt;
+        self.last_tcp = tcp;
+        let falls = self.watch.armed() && sinking > FALL_SPEED + v && feels.is_some_and(|f| f < FALL_FEEL);
+        self.falling_for = if falls {
+            self.falling_for + 1
+        } else {
+            self.falling_for.saturating_sub(1)
+        };
+        if self.falling_for < FALL_TICKS {
+            return false;
+        }
+        self.falling_for = 0;
+        if !self.missing {
+            self.missing = true;
+            self.lost_along = along;
+            self.lost_held = held;
+        }
+        self.losses += 1;
+        self.watch.lost();
+        true
     }
 
     /// The tool touches the part with its TCP at `tcp`.
@@ -286,7 +330,8 @@ impl<P: Plant> Session<'_, P> {
                 .norm();
             let held = phase.held_before + (t - phase.settle).max(0.0);
             let tcp = self.current_pose().translation.vector;
-            let lost = loss.tick(pressing(&m, &target.wrench), tcp, dt, pushed, along, held);
+            let lost = loss.tick(pressing(&m, &target.wrench), tcp, dt, pushed, along, held)
+                || loss.falling(tcp, dt, v, feels(&m, &target.wrench), (along, held));
             if counted {
                 Self::count_tick(metrics, &m, deviation, a, v, dt);
             }
@@ -568,8 +613,6 @@ fn ramp_start(applied: &Vector6<f64>, target: &Vector6<f64>) -> Vector6<f64> {
     f0
 }
 
-/// The contact normal, task frame: the direction the tool presses in (the force targets on
-/// the force-controlled axes), the frame's z without one.
 /// Whether the tool still presses on the part, as a force controller can tell: it touches
 /// something and the sensor feels at least [`CONTACT_FRACTION`] of the force commanded now
 /// (the ramped reference), along that force. A tool sliding off a part's end rubs its rim
@@ -577,12 +620,20 @@ fn ramp_start(applied: &Vector6<f64>, target: &Vector6<f64>) -> Vector6<f64> {
 /// while the tool fell 28 mm onto the flange below and stopped at 310 N); a touch that
 /// carries no pressing force is not a contact the step can work with, so it does not reset
 /// the loss debounce. A step commanding no force (`force z 0 N`) presses when it touches.
+fn feels(m: &Measured, wrench: &Vector6<f64>) -> Option<f64> {
+    let commanded = wrench.fixed_rows::<3>(0).into_owned();
+    let wanted = commanded.norm();
+    (wanted > 0.0).then(|| m.applied.fixed_rows::<3>(0).dot(&commanded) / (wanted * wanted))
+}
+
 fn pressing(m: &Measured, wrench: &Vector6<f64>) -> bool {
     let commanded = wrench.fixed_rows::<3>(0).into_owned();
     let wanted = commanded.norm();
     m.touching && (wanted == 0.0 || m.applied.fixed_rows::<3>(0).dot(&commanded) >= CONTACT_FRACTION * wanted * wanted)
 }
 
+/// The contact normal, task frame: the direction the tool presses in (the force targets on
+/// the force-controlled axes), the frame's z without one.
 fn contact_normal(h: &HybridStep) -> Vector3<f64> {
     let f = Vector3::from(h.force_ref).component_mul(&Vector3::from(h.switching.s_f.map(f64::from)));
     if f.norm() > 0.0 {

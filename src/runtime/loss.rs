@@ -32,6 +32,18 @@ impl LossWatch {
         }
     }
 
+    /// The watch is on: the step began pressed, or the tool has touched during it.
+    pub(super) fn armed(&self) -> bool {
+        self.armed
+    }
+
+    /// A loss found another way (the tool falling off the part): counted, and the debounce
+    /// starts afresh.
+    pub(super) fn lost(&mut self) {
+        self.losses += 1;
+        self.lost_for = 0.0;
+    }
+
     /// One tick: whether the tool touches the part now, and how far (m) it has moved along
     /// the force-controlled axes since the step began. Returns the count of losses so far
     /// on the tick a loss event happens: the contact missing for [`LOSS_DEBOUNCE`] once

@@ -199,9 +199,19 @@ fn each_attempt_is_on_the_logs_events() {
 /// while the tool fell, so the debounce never ran out and the run stopped at 310 N on the
 /// flange. A touch that carries no pressing force is no contact: it stops on the loss,
 /// before the tool lands, with `abort` written or by default.
+/// The other end, at 60 N (tester round 6): the disc's rim rubbed the end face, the sensor
+/// read 7.7 N of the 60 N, and a rim bump restarted the debounce, so it fell 17 mm and landed
+/// at 278 N. A tool sinking faster than its path could carry it while it feels under half
+/// its force is falling off the part: the contact is lost then.
 #[test]
 fn running_off_a_parts_end_stops_on_contact_loss_not_on_the_landing() {
-    for on_lost in ["on contact_lost abort", ""] {
+    let cases = [
+        ("rpy (0, 0, 180) deg", "30 N", "80 N", "on contact_lost abort"),
+        ("rpy (0, 0, 180) deg", "30 N", "80 N", ""),
+        ("", "60 N", "100 N", "on contact_lost abort"),
+        ("", "60 N", "100 N", "on contact_lost skip"),
+    ];
+    for (turn, force, limit, on_lost) in cases {
         let src = SourceFile::new(
             "off_the_end.tact",
             format!(
@@ -215,17 +225,17 @@ tool grinder {{
 frame fixture at (0.62, 0, 0.10) m
 workpiece casting mesh "parts/casting.stl" units mm at fixture {{ friction 0.4 }}
 friction 0.4
-frame crown at casting.face(near (0, 0, 50) mm) rpy (0, 0, 180) deg
+frame crown at casting.face(near (0, 0, 50) mm) {turn}
 ready = joints (0, 30, 95, 0, -40, 0) deg
 move to ready speed 30 deg/s
 move to pose in crown (0, 0, -0.03) m speed 30 deg/s
 zero sensor
 contact in crown {{ approach +z speed 0.01 m/s; until force z >= 8 N within 6 s }}
 wipe in crown {{
-    force z 30 N
+    force z {force}
     path line to (0.062, 0, 0) m
     speed 20 mm/s
-    limit force 80 N
+    limit force {limit}
     {on_lost}
 }}
 retreat 30 mm speed 0.05 m/s
@@ -239,10 +249,16 @@ retreat 30 mm speed 0.05 m/s
             tactus::diag::render_all(&diags, &src)
         );
         let s = tactus::runtime::run(&plan.expect("plan"), Default::default()).expect("run");
-        let stop = s.stop.as_ref().expect("a stop");
-        assert_eq!(stop.reason, StopReason::ContactLost, "{on_lost:?}: {s}");
         // The TCP pressed the crown's top at z = 0.149 m and lands on the flange at 0.111 m
-        // (it did, at 310 N): stopped and braked, the tool is still well above it.
-        assert!(stop.arm.tcp[2] > 0.12, "{on_lost:?}: {s}");
+        // (it did, at 310 N and 278 N): stopped and braked, the tool is still well above it.
+        if on_lost.ends_with("skip") {
+            let w = s.steps.iter().find(|r| r.command == "wipe").expect("the wipe");
+            assert!(matches!(w.outcome, tactus::runtime::StepOutcome::Skipped(_)), "{s}");
+            assert!(s.stop.is_none(), "{s}");
+            continue;
+        }
+        let stop = s.stop.as_ref().expect("a stop");
+        assert_eq!(stop.reason, StopReason::ContactLost, "{turn} {force} {on_lost:?}: {s}");
+        assert!(stop.arm.tcp[2] > 0.12, "{turn} {force} {on_lost:?}: {s}");
     }
 }
