@@ -129,8 +129,9 @@ pub fn drape(mesh: &Mesh, sharp_deg: f64, local: &Isometry3<f64>, flat: &PathPla
 }
 
 /// Run the flat path `flat` in the face frame's plane (`local`, in the part's frame) with a
-/// flat tool face whose outline is `footprint` (points in the frame's plane, relative to
-/// the path point; the centre alone for a ball), pressed along the frame's z: what it meets
+/// tool face whose outline is `footprint` (points in the frame's plane, relative to the path
+/// point, each with how far the face there stands back from its lowest point: 0 on a flat
+/// face, `r − √(r² − d²)` on a ball), pressed along the frame's z: what it meets
 /// (E119). At each sample the tool rests on the highest point of the part under its face;
 /// it loses contact where no point of the part is under it ([`DrapeError::OffPart`]), and
 /// falls away or is held back by a wall where that resting height drops or rises between
@@ -142,7 +143,7 @@ pub fn footprint_run(
     mesh: &Mesh,
     local: &Isometry3<f64>,
     flat: &PathPlan,
-    footprint: &[[f64; 2]],
+    footprint: &[[f64; 3]],
 ) -> Result<(), DrapeError> {
     let flat_pts: Vec<Vector3<f64>> = flat.waypoints.iter().map(|w| Vector3::new(w[0], w[1], 0.0)).collect();
     let samples = resample(&flat_pts);
@@ -173,8 +174,10 @@ pub fn footprint_run(
             .filter_map(|f| {
                 // The whole line, from above the part: its first hit is where the face
                 // comes down on the part, as far along z (frame) as the hit is along it.
+                // The face's own height there (`f[2]`: a ball's surface rises from its
+                // lowest point, a flat face's does not).
                 let origin = (local * Point3::new(s.x + f[0], s.y + f[1], 0.0)).coords;
-                first_hit(mesh, &candidates, origin.into(), into.into())
+                first_hit(mesh, &candidates, origin.into(), into.into()).map(|z| z - f[2])
             })
             .fold(None, |lo: Option<f64>, z| Some(lo.map_or(z, |lo| lo.min(z))))
             .ok_or(DrapeError::OffPart { at })?;

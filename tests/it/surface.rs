@@ -473,4 +473,11 @@ wipe in top {{ force z 20 N; path {path}; speed 20 mm/s; limit force 90 N }}
         "line to (0.018, 0, 0) m",
     );
     assert_eq!(warning(clear), None);
+    // A 20 mm ball, the same path: its side meets the wall (tester round 6: it was held
+    // 7.7 mm of 14 mm with its centre alone tested); a 2 mm ball's does not.
+    let ball = script("sphere radius 0.01 m", "(0, -4, 25)", "line to (0.018, 0, 0) m");
+    let w = warning(ball).expect("the ball's side meets the wall");
+    assert!(w.contains("runs into a wall"), "{w}");
+    let small = script("sphere radius 0.001 m", "(0, -4, 25)", "line to (0.018, 0, 0) m");
+    assert_eq!(warning(small), None);
 }

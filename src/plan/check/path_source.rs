@@ -345,7 +345,7 @@ impl Checker<'_> {
         let footprint = self
             .tool
             .as_ref()
-            .map_or_else(|| vec![[0.0, 0.0]], |t| face_outline(&t.shape, rot));
+            .map_or_else(|| vec![[0.0; 3]], |t| face_outline(&t.shape, rot));
         let what = match surface::footprint_run(&m.mesh, &face.local, flat, &footprint) {
             Ok(()) | Err(DrapeError::TooMuch { .. } | DrapeError::Edge { .. } | DrapeError::Steep { .. }) => return,
             Err(DrapeError::OffPart { at }) => format!(
@@ -434,20 +434,22 @@ impl Checker<'_> {
 
 /// The outline of the tool's working face in the step frame's plane, relative to the TCP,
 /// for a tool turned by `rot` in the frame: a disc's rim and half-rim and a box face's edges
-/// and their half-size copy, about 5 mm apart, and the centre; the centre alone for a ball
-/// (it touches at a point). The rim is taken [`OVERLAP`] in from the face's edge: a face that
-/// overlaps the part by less carries no force there (a tester's 5 mm disc whose rim reached
-/// just to the housing's end lost its contact).
-fn face_outline(shape: &crate::plan::ShapeSpec, rot: UnitQuaternion<f64>) -> Vec<[f64; 2]> {
+/// and their half-size copy, about 5 mm apart, and the centre, each with how far the face
+/// stands back there (0: flat). The rim is taken [`OVERLAP`] in from the face's edge: a face
+/// that overlaps the part by less carries no force there (a tester's 5 mm disc whose rim
+/// reached just to the housing's end lost its contact). A ball rests on its centre, and its
+/// side, rising `r − √(r² − d²)` at `d` from it, meets a wall before its centre does (rings
+/// at half and nine tenths of its radius: a tester's ball was held at the pocket's wall).
+fn face_outline(shape: &crate::plan::ShapeSpec, rot: UnitQuaternion<f64>) -> Vec<[f64; 3]> {
     use crate::plan::ShapeSpec;
     const SPACING: f64 = 0.005;
     const OVERLAP: f64 = 0.001;
     // In by the overlap, but never past half the face.
     let inset = |half: f64| (half - OVERLAP).max(0.5 * half);
-    let mut out = vec![[0.0, 0.0]];
-    let mut push = |x: f64, y: f64| {
+    let mut out = vec![[0.0; 3]];
+    let mut push = |x: f64, y: f64, lift: f64| {
         let p = rot * nalgebra::Vector3::new(x, y, 0.0);
-        out.push([p.x, p.y]);
+        out.push([p.x, p.y, lift]);
     };
     match shape {
         ShapeSpec::Cylinder { radius, .. } => {
@@ -455,7 +457,7 @@ fn face_outline(shape: &crate::plan::ShapeSpec, rot: UnitQuaternion<f64>) -> Vec
                 let n = ((std::f64::consts::TAU * r / SPACING).ceil() as usize).clamp(8, 64);
                 for k in 0..n {
                     let a = std::f64::consts::TAU * k as f64 / n as f64;
-                    push(r * a.cos(), r * a.sin());
+                    push(r * a.cos(), r * a.sin(), 0.0);
                 }
             }
         }
@@ -470,17 +472,27 @@ fn face_outline(shape: &crate::plan::ShapeSpec, rot: UnitQuaternion<f64>) -> Vec
                 );
                 for k in 0..nx {
                     let x = -a + 2.0 * a * k as f64 / nx as f64;
-                    push(x, -b);
-                    push(-x, b);
+                    push(x, -b, 0.0);
+                    push(-x, b, 0.0);
                 }
                 for k in 0..ny {
                     let y = -b + 2.0 * b * k as f64 / ny as f64;
-                    push(a, y);
-                    push(-a, -y);
+                    push(a, y, 0.0);
+                    push(-a, -y, 0.0);
                 }
             }
         }
-        ShapeSpec::Sphere { .. } | ShapeSpec::Mesh(_) => {}
+        ShapeSpec::Sphere { radius } => {
+            for d in [0.5 * radius, 0.9 * radius] {
+                let n = ((std::f64::consts::TAU * d / SPACING).ceil() as usize).clamp(8, 64);
+                let lift = radius - (radius * radius - d * d).sqrt();
+                for k in 0..n {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    push(d * a.cos(), d * a.sin(), lift);
+                }
+            }
+        }
+        ShapeSpec::Mesh(_) => {}
     }
     out
 }
