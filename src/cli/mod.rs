@@ -366,7 +366,10 @@ pub(crate) fn run_outcome(summary: &crate::runtime::RunSummary, source: &SourceF
             "error: the run of `{}` ended in a protective stop at t = {:.3} s (line {})",
             source.name, stop.time, stop.source.line
         );
-        print_diags_closing(&[stop.diagnostic()], source, Some(closing));
+        // A step held back before the stop is reported too: the stop's exit status says
+        // the run did not complete, the E121 what an earlier step did not do.
+        let diags: Vec<Diagnostic> = summary.held_back_steps().chain([stop.diagnostic()]).collect();
+        print_diags_closing(&diags, source, Some(closing));
         return EXIT_STOPPED;
     }
     let held: Vec<Diagnostic> = summary.held_back_steps().collect();

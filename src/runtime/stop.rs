@@ -33,7 +33,7 @@ pub enum StopReason {
     ContactLost,
     /// `on contact_lost retry N` used its `retries` re-approaches and the contact is lost
     /// again (`losses` in the step), or the last re-approach found no surface.
-    #[error("contact lost {losses} times and not regained (retry {retries})")]
+    #[error("contact lost {} and not regained (retry {retries})", times(*.losses))]
     ContactLostTooOften { losses: u64, retries: u64 },
     /// A guarded approach whose `until` never held within its time.
     #[error("no contact within {:.1} s (the guard never held)", Num(*.within))]
@@ -385,5 +385,14 @@ mod advice_tests {
         );
         let help = tilt_stop(None).help();
         assert!(!help.contains("case1"), "{help}");
+    }
+}
+
+/// A count of events as a sentence says it: `once`, `twice`, `3 times`.
+fn times(n: u64) -> String {
+    match n {
+        1 => "once".into(),
+        2 => "twice".into(),
+        n => format!("{n} times"),
     }
 }

@@ -277,6 +277,10 @@ impl RunSummary {
     /// the run did not do what the script says (exit status 4, as a failed `expect`).
     pub fn held_back_steps(&self) -> impl Iterator<Item = crate::diag::Diagnostic> + '_ {
         self.steps.iter().filter_map(|r| {
+            // A step that stopped says why in its own E060.
+            if matches!(r.outcome, StepOutcome::Stopped(_)) {
+                return None;
+            }
             let m = r.metrics.as_ref().filter(|m| m.held_back())?;
             // The command's first word, as a protective stop marks it.
             let keyword = r.command.split(' ').next().map_or(0, str::len);
@@ -293,8 +297,9 @@ impl RunSummary {
                 )
                 .label(format!("this `{}` did not do its path", r.command))
                 .help(
-                    "something holds the tool: a wall the path runs into, or the tool's face resting on a part beyond \
-                     the path's end (`tactus mesh` draws the part's edges); move the path, or `limit deviation` to stop there",
+                    "something holds the tool: a wall the path runs into, the tool's face resting on a part beyond \
+                     the path's end (`tactus mesh` draws the part's edges), or a part with more friction than the script \
+                     declares; move the path or declare the friction, or `limit deviation` to stop there",
                 ),
             )
         })
@@ -307,9 +312,15 @@ impl RunSummary {
     }
 
     fn held_back(&self) -> bool {
+        self.held_back_count() > 0
+    }
+
+    fn held_back_count(&self) -> usize {
         self.steps
             .iter()
-            .any(|r| r.metrics.as_ref().is_some_and(HybridMetrics::held_back))
+            .filter(|r| !matches!(r.outcome, StepOutcome::Stopped(_)))
+            .filter(|r| r.metrics.as_ref().is_some_and(HybridMetrics::held_back))
+            .count()
     }
 }
 
@@ -409,7 +420,7 @@ impl RunSummary {
             if m.held_back() {
                 writeln!(
                     f,
-                    "      held back: the tool fell {:.2} mm behind its {:.2} mm path (a wall, or a face resting beyond the part, holds it)",
+                    "      held back: the tool fell {:.2} mm behind its {:.2} mm path (a wall, a face resting beyond the part, or more friction than declared holds it)",
                     Num(m.max_deviation() * 1e3),
                     Num(m.path_length * 1e3)
                 )?;
@@ -513,8 +524,20 @@ impl RunSummary {
         match &self.stop {
             Some(s) => format!("protective stop at t = {:.3} s: {}", Num(s.time), s.reason),
             None if self.ok() => "completed".to_string(),
-            None if self.held_back() => "completed, but a step's tool was held back along its path".to_string(),
-            None => "completed, but an expectation failed".to_string(),
+            None => {
+                let held = match self.held_back_count() {
+                    0 => None,
+                    1 => Some("a step's tool was held back along its path".to_string()),
+                    n => Some(format!("{n} steps' tools were held back along their paths")),
+                };
+                let failed = match self.expectations.iter().filter(|e| !e.holds).count() {
+                    0 => None,
+                    1 => Some("an expectation failed".to_string()),
+                    n => Some(format!("{n} expectations failed")),
+                };
+                let what: Vec<String> = held.into_iter().chain(failed).collect();
+                format!("completed, but {}", what.join(" and "))
+            }
         }
     }
 

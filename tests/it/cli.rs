@@ -237,6 +237,34 @@ move to ready speed 30 deg/s
         step["metrics"]["path_error"]["max"].as_f64().expect("max")
             >= 0.5 * step["metrics"]["path_length"].as_f64().expect("length")
     );
+
+    // With a failed `expect` too, the last line names both (tester round 6: it named one).
+    let both = dir.join("both.tact");
+    let text = std::fs::read_to_string(&path).expect("script");
+    std::fs::write(&both, format!("{text}expect rms force_error < 0.0001 N\n")).expect("write");
+    let out = tactus(&["run", both.to_str().expect("path")]);
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert_eq!(out.status.code(), Some(4), "{stdout}{stderr}");
+    assert!(
+        stdout.contains("completed, but a step's tool was held back along its path and an expectation failed"),
+        "{stdout}"
+    );
+    assert!(
+        stderr.contains("error[E121]") && stderr.contains("error[E061]"),
+        "{stderr}"
+    );
+
+    // A stop later in the run: exit 3, and the held step's E121 is still reported.
+    let out = tactus(&["run", path.to_str().expect("path"), "--inject", "spike=500@9.0"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("error[E121]") && stderr.contains("error[E060]"),
+        "{stderr}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
