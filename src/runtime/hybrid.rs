@@ -5,6 +5,7 @@
 use super::loss::LossWatch;
 use super::{HybridMetrics, Session, StepOutcome, StepSample, StopReason, MOVE_SETTLE};
 use crate::control::{Command, Target};
+use crate::number::Num;
 use crate::plan::profile::{Polyline, Profile};
 use crate::plan::{from_pose, HybridKind, HybridStep, OnContactLost, PathPattern, Switching};
 use crate::plant::Plant;
@@ -330,13 +331,30 @@ impl<P: Plant> Session<'_, P> {
                 .norm();
             let held = phase.held_before + (t - phase.settle).max(0.0);
             let tcp = self.current_pose().translation.vector;
-            let lost = loss.tick(pressing(&m, &target.wrench), tcp, dt, pushed, along, held)
-                || loss.falling(tcp, dt, v, feels(&m, &target.wrench), (along, held));
+            let feel = feels(&m, &target.wrench);
+            let (waited, fell) = (
+                loss.tick(pressing(&m, &target.wrench), tcp, dt, pushed, along, held),
+                loss.falling(tcp, dt, v, feel, (along, held)),
+            );
             if counted {
                 Self::count_tick(metrics, &m, deviation, a, v, dt);
             }
-            if !lost {
+            if !(waited || fell) {
                 continue;
+            }
+            if !matches!(h.on_contact_lost, OnContactLost::Retry { .. }) {
+                // Which watch saw it: the summary's "contact lost … s" counts the ticks with
+                // no touch at all, which a light touch or a fall need not have.
+                let felt = feel.map_or(String::new(), |f| {
+                    format!(", feeling {:.0} % of its force", Num(100.0 * f))
+                });
+                self.notes.push(if fell {
+                    format!("the contact was lost as the tool fell off the part{felt}")
+                } else if m.touching {
+                    format!("the contact was lost: the tool touched with under 10 % of its force for 50 ms{felt}")
+                } else {
+                    "the contact was lost: nothing touched the tool for 50 ms".to_string()
+                });
             }
             match h.on_contact_lost {
                 OnContactLost::Abort => return Err(StopReason::ContactLost),

@@ -259,6 +259,9 @@ retreat 30 mm speed 0.05 m/s
         }
         let stop = s.stop.as_ref().expect("a stop");
         assert_eq!(stop.reason, StopReason::ContactLost, "{turn} {force} {on_lost:?}: {s}");
+        // The step says which watch saw it.
+        let w = s.steps.iter().find(|r| r.command == "wipe").expect("the wipe");
+        assert!(w.notes.iter().any(|n| n.starts_with("the contact was lost")), "{s}");
         assert!(stop.arm.tcp[2] > 0.12, "{turn} {force} {on_lost:?}: {s}");
     }
 }
