@@ -29,6 +29,8 @@ struct Layout {
     turns: Vec<UnitQuaternion<f64>>,
     s: Vector6<f64>,
     wrench_ref: Vector6<f64>,
+    /// The force the step before left the tool pressing with, N ([`ramp_start`]).
+    left: f64,
     /// Force the approach left, task frame: the ramp starts here (no step input to the
     /// force loop; docs/method.md §10).
     f0: Vector6<f64>,
@@ -104,7 +106,7 @@ impl Phase {
             PathPattern::Hold { duration } => (Profile::dwell(duration - loss.lost_held), loss.lost_held),
             _ => (Profile::new((l.path.length() - along).max(0.0), l.speed, h.accel), 0.0),
         };
-        Phase::new(h, ramp_start(applied, &l.wrench_ref), along, profile, held, dt)
+        Phase::new(h, ramp_start(applied, &l.wrench_ref, l.left), along, profile, held, dt)
     }
 }
 
@@ -532,7 +534,8 @@ impl<P: Plant> Session<'_, P> {
             turns,
             s,
             wrench_ref,
-            f0: ramp_start(&self.applied_wrench(&frame.rotation), &wrench_ref),
+            f0: ramp_start(&self.applied_wrench(&frame.rotation), &wrench_ref, self.left),
+            left: self.left,
             path,
             profile,
             speed,
@@ -619,13 +622,17 @@ impl<P: Plant> Session<'_, P> {
 }
 
 /// Where the force ramp starts: the force the approach left, but on the force axes never
-/// beyond the target (nor past zero): a heavy tool's touchdown reads as an impact spike of
+/// beyond the target or the force the step before left the tool pressing with (`left`, N),
+/// whichever is larger, nor past zero: a heavy tool's touchdown reads as an impact spike of
 /// about `m v / dt` on the sensor (40 N for 2 kg at 20 mm/s), which is no force to start
-/// pressing from (docs/method.md §10). Moments start where they are.
-fn ramp_start(applied: &Vector6<f64>, target: &Vector6<f64>) -> Vector6<f64> {
+/// pressing from (docs/method.md §10), while a lighter target after a harder press ramps
+/// down to it (a 1 N hold after an 8 N guard had jumped to 1 N, the felt sprang off and
+/// the contact was lost: tester round 6). Moments start where they are.
+fn ramp_start(applied: &Vector6<f64>, target: &Vector6<f64>, left: f64) -> Vector6<f64> {
     let mut f0 = *applied;
     for i in 0..3 {
-        let (lo, hi) = (target[i].min(0.0), target[i].max(0.0));
+        let reach = |t: f64| if t == 0.0 { 0.0 } else { t.signum() * t.abs().max(left) };
+        let (lo, hi) = (reach(target[i]).min(0.0), reach(target[i]).max(0.0));
         f0[i] = f0[i].clamp(lo, hi);
     }
     f0

@@ -155,6 +155,10 @@ pub struct Session<'a, P: Plant> {
     /// it away since: the next hybrid step watches for contact loss from its first tick
     /// ([`loss`]).
     pressed: bool,
+    /// The force that step left the tool pressing with, N (its force target's norm, or the
+    /// largest force its guard waited for): how far the next hybrid step may ramp down from
+    /// (0: not pressing).
+    left: f64,
     /// The force the last step left the tool pressing with, if it ended pressing: what a
     /// hold between steps keeps ([`teach::Press`]).
     press: Option<teach::Press>,
@@ -222,6 +226,7 @@ impl<'a, P: Plant> Session<'a, P> {
             guard: guard::Guard::new(plan, time_bound(plan, options.speed, options.max_time), started),
             last_tare: None,
             pressed: false,
+            left: 0.0,
             press: None,
             kinematics: std::cell::RefCell::new(None),
             task_frame: UnitQuaternion::identity(),
@@ -279,6 +284,15 @@ impl<'a, P: Plant> Session<'a, P> {
                 (StepKind::Contact { .. } | StepKind::Hybrid(_), _) => self.touching(),
                 (StepKind::MoveJoint { .. } | StepKind::MoveLinear { .. } | StepKind::Retreat { .. }, _) => false,
                 _ => self.pressed,
+            };
+            self.left = match &step.kind {
+                _ if !self.pressed => 0.0,
+                StepKind::Contact { guard, .. } => guard_force(guard),
+                StepKind::Hybrid(h) => {
+                    let s = h.switching.s_f.map(f64::from);
+                    Vector3::from(h.force_ref).component_mul(&Vector3::from(s)).norm()
+                }
+                _ => self.left,
             };
             let stopped_at = self.plant.time();
             if matches!(outcome, StepOutcome::Stopped(_)) {
@@ -703,5 +717,16 @@ fn command_name(k: &StepKind) -> &'static str {
         StepKind::SetPolicy { .. } => "set policy",
         StepKind::SetGains { .. } => "set gains",
         StepKind::SetFriction { .. } => "set friction",
+    }
+}
+
+/// The largest force a guard waits for, N (`force … >= 8 N` and the like; 0 without one):
+/// what a `contact` leaves the tool pressing with when it holds.
+fn guard_force(g: &crate::plan::GuardSpec) -> f64 {
+    use crate::plan::GuardSpec;
+    match g {
+        GuardSpec::Any { of } | GuardSpec::All { of } => of.iter().map(guard_force).fold(0.0, f64::max),
+        GuardSpec::Force { value, .. } => value.abs(),
+        _ => 0.0,
     }
 }

@@ -201,3 +201,35 @@ fn speeds_are_reported_in_the_scripts_unit() {
         assert_eq!(speed.as_f64(), Some(h.speed), "the JSON summary stays SI");
     }
 }
+
+/// A lighter force after a harder press ramps down to it (tester round 6): a 1 N hold after
+/// an 8 N guard had jumped to 1 N, the felt sprang off the part, and the hold stopped on
+/// contact loss 0.11 s in. The ramp now starts from what the tool presses with, up to the
+/// force the step before left it pressing with (here the guard's 8 N). On the whiteboard's
+/// stiff eraser a 2 N hold stopped 0.21 s in and now holds; 1 N still loses its contact
+/// there (the force loop's unloading overshoot, not the ramp).
+#[test]
+fn a_light_hold_after_a_harder_contact_ramps_down_and_keeps_its_contact() {
+    let src = tactus::diag::SourceFile::new(
+        "light_hold.tact",
+        format!(
+            "{}contact in board {{ approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }}\nhold in board {{ force z 2 N; for 1 s }}\nretreat 30 mm\n",
+            crate::common::whiteboard_prelude("light hold")
+        ),
+    );
+    let (plan, diags) = tactus::plan::compile(
+        &src,
+        &tactus::plan::FsLoader::new(crate::common::root().join("programs")),
+    );
+    assert!(
+        !diags.iter().any(|d| d.is_error()),
+        "{}",
+        tactus::diag::render_all(&diags, &src)
+    );
+    let s = tactus::runtime::run(&plan.expect("plan"), Default::default()).expect("run");
+    assert!(s.stop.is_none(), "{s}");
+    let hold = s.steps.iter().find(|r| r.command == "hold").expect("the hold");
+    let m = hold.metrics.as_ref().expect("metrics");
+    let mean = m.force.get(tactus::plan::Statistic::Mean).expect("a mean force");
+    assert!(m.contact_loss == 0.0 && (mean - 2.0).abs() < 0.3, "{s}");
+}
