@@ -144,6 +144,7 @@ pub fn footprint_run(
     local: &Isometry3<f64>,
     flat: &PathPlan,
     footprint: &[[f64; 3]],
+    held_start: bool,
 ) -> Result<(), DrapeError> {
     let flat_pts: Vec<Vector3<f64>> = flat.waypoints.iter().map(|w| Vector3::new(w[0], w[1], 0.0)).collect();
     let samples = resample(&flat_pts);
@@ -167,6 +168,7 @@ pub fn footprint_run(
     }
     let rise = MAX_SURFACE_TURN_DEG.to_radians().tan();
     let mut prev: Option<(Vector3<f64>, f64)> = None;
+    let mut skipping = held_start;
     for s in &samples {
         let at = [s.x, s.y];
         let rest = footprint
@@ -181,6 +183,17 @@ pub fn footprint_run(
             })
             .fold(None, |lo: Option<f64>, z| Some(lo.map_or(z, |lo| lo.min(z))))
             .ok_or(DrapeError::OffPart { at })?;
+        if skipping {
+            // Where an earlier path was held by a wall the tool stands at the wall's foot,
+            // not on its top as the face's outline there would have it: the run is measured
+            // from where the face has left the wall (tester round 6: the wipe back after a
+            // held one was warned to fall 15 mm, and ran 0.2 mm off its path).
+            let centre = (local * Point3::new(s.x, s.y, 0.0)).coords;
+            if first_hit(mesh, &candidates, centre.into(), into.into()).is_some_and(|z| z - rest > 1e-4) {
+                continue;
+            }
+            skipping = false;
+        }
         if let Some((p, z)) = prev {
             let across = Vector3::new(s.x - p.x, s.y - p.y, 0.0).norm();
             let height = rest - z;

@@ -464,8 +464,17 @@ wipe in top {{ force z 20 N; path {path}; speed 20 mm/s; limit force 90 N }}
         "(0, -4, 25)",
         "line to (0.018, 0, 0) m",
     );
-    let w = warning(wall).expect("the rim meets the wall");
+    let w = warning(wall.clone()).expect("the rim meets the wall");
     assert!(w.contains("runs into a wall"), "{w}");
+    // The wipe back from there starts at the wall's foot, where the first left the tool, not
+    // on its top: it is not warned about (tester round 6: it was warned to fall 15 mm and
+    // ran 0.2 mm off its path).
+    let back =
+        format!("{wall}wipe in top {{ force z 20 N; path line to (0, 0, 0) m; speed 20 mm/s; limit force 90 N }}\n");
+    let src = SourceFile::new("programs/face_frame_test.tact", back);
+    let (_, diags) = tactus::plan::compile(&src, &FsLoader::new(root().join("programs")));
+    let warned: Vec<_> = diags.iter().filter(|d| d.code == tactus::diag::Code::E119).collect();
+    assert_eq!(warned.len(), 1, "{}", render_all(&diags, &src));
     // A 2 mm disc, the same path: its centre stops 2 mm short, and so does its rim.
     let clear = script(
         "cylinder radius 0.001 m length 0.01 m",

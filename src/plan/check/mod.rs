@@ -102,6 +102,10 @@ pub struct Checker<'a> {
     edge_frames: HashMap<String, f64>,
     /// Frames declared on a mesh face: `wipe on` one lays its path onto that face.
     face_frames: HashMap<String, mesh::OnFace>,
+    /// The frame and the end (frame x, y) of the last `wipe in` a face frame that E119 found
+    /// held by a wall: the tool stands at the wall's foot there, not where the path's end
+    /// puts it (the next such path from there is measured once its face leaves the wall).
+    held_by_wall: Option<(String, [f64; 2])>,
     poses: HashMap<String, (PoseValue, Span)>,
     workpieces: Vec<WorkpieceSpec>,
     /// Where each workpiece's `deviation` clause is written (E120).
@@ -359,6 +363,7 @@ impl<'a> Checker<'a> {
             frame_order: Vec::new(),
             edge_frames: HashMap::new(),
             face_frames: HashMap::new(),
+            held_by_wall: None,
             poses: HashMap::new(),
             workpieces: Vec::new(),
             deviation_at: Vec::new(),

@@ -331,6 +331,12 @@ impl Checker<'_> {
         force: ForceAxes,
         rot: UnitQuaternion<f64>,
     ) {
+        // A path that starts where the last one in this frame was held by a wall (any other
+        // hybrid path in between forgets it).
+        let held_start = match (self.held_by_wall.take(), flat.waypoints.first()) {
+            (Some((frame, at)), Some(p)) => frame == frame_name && (at[0] - p[0]).hypot(at[1] - p[1]) < 1e-6,
+            _ => false,
+        };
         if force != [false, false, true] || matches!(flat.pattern, PathPattern::Hold { .. } | PathPattern::Edge) {
             return;
         }
@@ -346,7 +352,13 @@ impl Checker<'_> {
             .tool
             .as_ref()
             .map_or_else(|| vec![[0.0; 3]], |t| face_outline(&t.shape, rot));
-        let what = match surface::footprint_run(&m.mesh, &face.local, flat, &footprint) {
+        let run = surface::footprint_run(&m.mesh, &face.local, flat, &footprint, held_start);
+        if let (Err(DrapeError::Drop { height, .. }), Some(end)) = (&run, flat.waypoints.last()) {
+            if *height < 0.0 {
+                self.held_by_wall = Some((frame_name.to_string(), [end[0], end[1]]));
+            }
+        }
+        let what = match run {
             Ok(()) | Err(DrapeError::TooMuch { .. } | DrapeError::Edge { .. } | DrapeError::Steep { .. }) => return,
             Err(DrapeError::OffPart { at }) => format!(
                 "runs off `{part}` at {}: no part is under the tool's face there, and it loses contact",
