@@ -357,18 +357,13 @@ retreat 30 mm speed 0.05 m/s
     }
 }
 
-/// `wipe in` a frame picked on a mesh face runs its path in the frame's plane: where that
-/// path leaves the face, `wipe on` would refuse it (E094), and `wipe in` is warned about it
-/// (E119), naming what the tool meets there (tester round 4: both runs checked clean and
-/// stopped, on contact loss past the top's end and on a 20 mm path deviation against the
-/// pocket's wall). A path that stays on the face is not warned about.
-#[test]
-fn a_wipe_in_a_face_frame_that_leaves_the_face_is_warned_about() {
-    let script = |near: &str, path: &str, on: &str| {
-        format!(
-            r#"task "wipe in a face frame"
+/// A tool of `shape` pressed onto the housing at the face picked `near` a point (mm), then
+/// `wipe`, the hybrid step.
+fn face_frame_script(shape: &str, near: &str, wipe: &str) -> String {
+    format!(
+        r#"task "wipe in a face frame"
 robot rpy6 from "robots/rpy6.urdf"
-tool pad {{ mass 0.5 kg; tcp (0, 0, 0.08) m; shape cylinder radius 0.008 m length 0.01 m }}
+tool pad {{ mass 0.5 kg; tcp (0, 0, 0.08) m; shape {shape} }}
 frame fixture at (0.66, 0, 0.10) m
 workpiece housing mesh "parts/housing.stl" units mm at fixture {{ friction 0.3 }}
 friction 0.3
@@ -378,8 +373,23 @@ move to ready speed 30 deg/s
 move to pose in top (0, 0, -0.03) m speed 30 deg/s
 zero sensor
 contact in top {{ approach +z speed 0.01 m/s; until force z >= 8 N within 6 s }}
-wipe {on} top {{ force z 15 N; path {path}; speed 20 mm/s }}
+{wipe}
 "#
+    )
+}
+
+/// `wipe in` a frame picked on a mesh face runs its path in the frame's plane: where that
+/// path leaves the face, `wipe on` would refuse it (E094), and `wipe in` is warned about it
+/// (E119), naming what the tool meets there (tester round 4: both runs checked clean and
+/// stopped, on contact loss past the top's end and on a 20 mm path deviation against the
+/// pocket's wall). A path that stays on the face is not warned about.
+#[test]
+fn a_wipe_in_a_face_frame_that_leaves_the_face_is_warned_about() {
+    let script = |near: &str, path: &str, on: &str| {
+        face_frame_script(
+            "cylinder radius 0.008 m length 0.01 m",
+            near,
+            &format!("wipe {on} top {{ force z 15 N; path {path}; speed 20 mm/s }}"),
         )
     };
     let cases = [
@@ -421,21 +431,10 @@ wipe {on} top {{ force z 15 N; path {path}; speed 20 mm/s }}
 #[test]
 fn the_face_frame_warning_tests_the_tools_face_not_its_centre() {
     let script = |shape: &str, near: &str, path: &str| {
-        format!(
-            r#"task "wipe in a face frame, the face"
-robot rpy6 from "robots/rpy6.urdf"
-tool pad {{ mass 0.5 kg; tcp (0, 0, 0.08) m; shape {shape} }}
-frame fixture at (0.66, 0, 0.10) m
-workpiece housing mesh "parts/housing.stl" units mm at fixture {{ friction 0.3 }}
-friction 0.3
-frame top at housing.face(near {near} mm)
-ready = joints (0, 30, 95, 0, -40, 0) deg
-move to ready speed 30 deg/s
-move to pose in top (0, 0, -0.03) m speed 30 deg/s
-zero sensor
-contact in top {{ approach +z speed 0.01 m/s; until force z >= 8 N within 6 s }}
-wipe in top {{ force z 20 N; path {path}; speed 20 mm/s; limit force 90 N }}
-"#
+        face_frame_script(
+            shape,
+            near,
+            &format!("wipe in top {{ force z 20 N; path {path}; speed 20 mm/s; limit force 90 N }}"),
         )
     };
     let warning = |text: String| {
