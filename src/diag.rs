@@ -246,7 +246,7 @@ codes! {
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",
-    E121 => "a step's tool held back along its path: it fell half the path's length behind",
+    E121 => "a step's tool held back along its path: it fell a quarter of the path's length behind, and 1 mm",
     // contact-loss recovery
     E062 => "`on contact_lost retry N`: N out of range",
     // the REPL's input

@@ -19,9 +19,17 @@ pub enum StepOutcome {
 /// A path's reference reached its speed if it came within 5 % of it (the bench's criterion).
 pub const SPEED_REACHED: f64 = 0.95;
 
-/// A tool whose path deviation reaches this share of its path's length was held back (by a
-/// wall, by a face resting beyond the part): it did not do the path.
-pub const HELD_BACK: f64 = 0.5;
+/// A tool whose path deviation reaches this share of its path's length, and at least
+/// [`HELD_BACK_MIN`], was held back (by a wall, by a face resting beyond the part, by more
+/// friction than declared): it did not do the path. A quarter, not a half (tester round 6:
+/// a disc a 2 mm step held 14.3 mm behind its 30 mm path, 48 %, exited 0); the bundled
+/// programs deviate 6 % at most (4.15 mm of the housing's 66 mm edge), tracking lag on a
+/// short path a few per cent.
+pub const HELD_BACK: f64 = 0.25;
+/// ... and at least this deviation, m: under a millimetre a short path's tracking lag or a
+/// tool's slide on a tilted part is no hold (round 6: 0.56 mm on a 1 mm path, drifting
+/// sideways at the part's own μ, was called held back).
+pub const HELD_BACK_MIN: f64 = 1e-3;
 
 /// Force error, tilt and contact of one hybrid step, over its moving phase (the landing
 /// and settling are kept out): each signal's full statistics, per tick.
@@ -137,11 +145,12 @@ impl HybridMetrics {
         self.friction_normal += normal;
     }
 
-    /// Whether the tool was held back along its path: its deviation reached half the path's
+    /// Whether the tool was held back along its path: its deviation reached a quarter of the path's
     /// length (a tester's disc resting beyond an edge's ends fell 7.8 mm behind an 8 mm path
     /// and the step read "done" with a sensed μ of 2.2 for the part's 0.25).
     pub fn held_back(&self) -> bool {
-        self.path_length > 0.0 && self.max_deviation() >= HELD_BACK * self.path_length
+        let d = self.max_deviation();
+        self.path_length > 0.0 && d >= HELD_BACK * self.path_length && d >= HELD_BACK_MIN
     }
 
     /// Whether the path's reference fell short of the commanded speed (under 95 % of it).
@@ -604,7 +613,7 @@ mod tests {
     use super::*;
     use nalgebra::Vector6;
 
-    /// A step whose tool fell half its path behind was held back; one that kept to its path,
+    /// A step whose tool fell a quarter of its path behind (and a millimetre) was held back; one that kept to its path,
     /// and a hold (no path), was not.
     #[test]
     fn a_tool_half_a_path_behind_was_held_back() {
@@ -615,7 +624,10 @@ mod tests {
             m
         };
         assert!(metrics(8e-3, 7.84e-3).held_back());
+        assert!(metrics(30e-3, 14.33e-3).held_back(), "48 % of the path");
         assert!(!metrics(8e-3, 0.2e-3).held_back());
+        assert!(!metrics(0.99e-3, 0.56e-3).held_back(), "under a millimetre");
+        assert!(!metrics(66e-3, 4.15e-3).held_back(), "the bundled deburr's edge");
         assert!(!metrics(0.0, 1e-3).held_back());
     }
 }

@@ -353,7 +353,7 @@ struct MetricsJson {
     path_error: StatsJson,
     /// The path's length, m (0 for a `hold`).
     path_length: f64,
-    /// The tool fell behind its path by half the path's length or more: the step did not do
+    /// The tool fell behind its path by a quarter of the path's length or more (and 1 mm): the step did not do
     /// its path (the run ends `held_back`, exit status 4).
     held_back: bool,
     /// s.
