@@ -451,13 +451,20 @@ impl TeachSession {
                 }
                 let stop = result.as_ref().err().cloned();
                 let summary = RunSummary::new(plan, s.reports().to_vec(), stop, 0.0, 0);
-                (result, summary.step_text(s.reports().len().saturating_sub(1)))
+                // The command's own E121, as `tactus run` reports it (tester round 6: the
+                // REPL showed the "held back" lines but no error).
+                let last = s.reports().last().cloned().into_iter().collect();
+                let held = RunSummary::new(plan, last, None, 0.0, 0).held_back_steps().next();
+                (result, summary.step_text(s.reports().len().saturating_sub(1)), held)
             });
-            let Some((result, text)) = outcome else {
+            let Some((result, text, held)) = outcome else {
                 t.line("error: the arm is not available");
                 return Ok(());
             };
             t.line(text.trim_end());
+            if let Some(d) = held {
+                view.show_stop(t, &d);
+            }
             if let Err(stop) = result {
                 // The steps logged ahead of this one will not run next.
                 self.logged_steps = self.ran.len();
