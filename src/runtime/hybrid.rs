@@ -161,13 +161,27 @@ impl Loss {
         }
     }
 
-    /// One tick's fall test, with the TCP now, the path's reference speed `v` and the share
-    /// of the commanded force the sensor feels (`None`: none commanded): true on the tick
+    /// One tick's fall test, with the TCP now, the path's reference speed `v`, the share of
+    /// the commanded force the sensor feels (`None`: none commanded) and whether the debounce
+    /// `counted` a loss on this tick already: true on the tick
     /// the tool counts as falling off the part (a new loss event). Only once the watch is
     /// armed: a step begun in the air searches for its surface within its own bound.
-    fn falling(&mut self, tcp: Vector3<f64>, dt: f64, v: f64, feels: Option<f64>, (along, held): (f64, f64)) -> bool {
+    fn falling(
+        &mut self,
+        tcp: Vector3<f64>,
+        dt: f64,
+        v: f64,
+        feels: Option<f64>,
+        (along, held): (f64, f64),
+        counted: bool,
+    ) -> bool {
         let sinking = self.n.dot(&(tcp - self.last_tcp)) / dt;
         self.last_tcp = tcp;
+        if counted {
+            // The debounce counted a loss on this tick.
+            self.falling_for = 0;
+            return false;
+        }
         let falls = self.watch.armed() && sinking > FALL_SPEED + v && feels.is_some_and(|f| f < FALL_FEEL);
         self.falling_for = if falls {
             self.falling_for + 1
@@ -334,10 +348,9 @@ impl<P: Plant> Session<'_, P> {
             let held = phase.held_before + (t - phase.settle).max(0.0);
             let tcp = self.current_pose().translation.vector;
             let feel = feels(&m, &target.wrench);
-            let (waited, fell) = (
-                loss.tick(pressing(&m, &target.wrench), tcp, dt, pushed, along, held),
-                loss.falling(tcp, dt, v, feel, (along, held)),
-            );
+            let waited = loss.tick(pressing(&m, &target.wrench), tcp, dt, pushed, along, held);
+            // Every tick (it tracks the TCP), but one loss a tick.
+            let fell = loss.falling(tcp, dt, v, feel, (along, held), waited);
             if counted {
                 Self::count_tick(metrics, &m, deviation, a, v, dt);
             }
@@ -638,6 +651,14 @@ fn ramp_start(applied: &Vector6<f64>, target: &Vector6<f64>, left: f64) -> Vecto
     f0
 }
 
+/// The share of the force commanded now (the ramped reference) that the sensor feels along
+/// it; `None` when none is commanded.
+fn feels(m: &Measured, wrench: &Vector6<f64>) -> Option<f64> {
+    let commanded = wrench.fixed_rows::<3>(0).into_owned();
+    let wanted = commanded.norm();
+    (wanted > 0.0).then(|| m.applied.fixed_rows::<3>(0).dot(&commanded) / (wanted * wanted))
+}
+
 /// Whether the tool still presses on the part, as a force controller can tell: it touches
 /// something and the sensor feels at least [`CONTACT_FRACTION`] of the force commanded now
 /// (the ramped reference), along that force. A tool sliding off a part's end rubs its rim
@@ -645,12 +666,6 @@ fn ramp_start(applied: &Vector6<f64>, target: &Vector6<f64>, left: f64) -> Vecto
 /// while the tool fell 28 mm onto the flange below and stopped at 310 N); a touch that
 /// carries no pressing force is not a contact the step can work with, so it does not reset
 /// the loss debounce. A step commanding no force (`force z 0 N`) presses when it touches.
-fn feels(m: &Measured, wrench: &Vector6<f64>) -> Option<f64> {
-    let commanded = wrench.fixed_rows::<3>(0).into_owned();
-    let wanted = commanded.norm();
-    (wanted > 0.0).then(|| m.applied.fixed_rows::<3>(0).dot(&commanded) / (wanted * wanted))
-}
-
 fn pressing(m: &Measured, wrench: &Vector6<f64>) -> bool {
     let commanded = wrench.fixed_rows::<3>(0).into_owned();
     let wanted = commanded.norm();
