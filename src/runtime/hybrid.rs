@@ -358,18 +358,7 @@ impl<P: Plant> Session<'_, P> {
                 continue;
             }
             if !matches!(h.on_contact_lost, OnContactLost::Retry { .. }) {
-                // Which watch saw it: the summary's "contact lost … s" counts the ticks with
-                // no touch at all, which a light touch or a fall need not have.
-                let felt = feel.map_or(String::new(), |f| {
-                    format!(", feeling {:.0} % of its force", Num(100.0 * f))
-                });
-                self.notes.push(if fell {
-                    format!("the contact was lost as the tool fell off the part{felt}")
-                } else if m.touching {
-                    format!("the contact was lost: the tool touched with under 10 % of its force for 50 ms{felt}")
-                } else {
-                    "the contact was lost: nothing touched the tool for 50 ms".to_string()
-                });
+                self.notes.push(loss_note(fell, m.touching, feel));
             }
             match h.on_contact_lost {
                 OnContactLost::Abort => return Err(StopReason::ContactLost),
@@ -649,6 +638,22 @@ fn ramp_start(applied: &Vector6<f64>, target: &Vector6<f64>, left: f64) -> Vecto
         f0[i] = f0[i].clamp(lo, hi);
     }
     f0
+}
+
+/// Which watch saw a contact loss that ends the step, for its summary: the summary's
+/// "contact lost … s" counts the ticks with no touch at all, which a light touch or a fall
+/// need not have.
+fn loss_note(fell: bool, touching: bool, feel: Option<f64>) -> String {
+    let felt = feel.map_or(String::new(), |f| {
+        format!(", feeling {:.0} % of its force", Num(100.0 * f))
+    });
+    if fell {
+        format!("the contact was lost as the tool fell off the part{felt}")
+    } else if touching {
+        format!("the contact was lost: the tool touched with under 10 % of its force for 50 ms{felt}")
+    } else {
+        "the contact was lost: nothing touched the tool for 50 ms".to_string()
+    }
 }
 
 /// The share of the force commanded now (the ramped reference) that the sensor feels along
