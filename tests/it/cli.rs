@@ -168,38 +168,9 @@ fn a_failed_expect_exits_4_with_an_e061_at_the_expect() {
 /// step, in the text and the JSON (it had read "done", exit 0).
 #[test]
 fn a_step_held_back_along_its_path_exits_4_with_an_e121_at_the_step() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("programs");
     let dir = std::env::temp_dir().join(format!("tactus-cli-{}-held", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
-    let script = format!(
-        r#"task "held back"
-robot rpy6 from "{robots}/rpy6.urdf"
-tool file {{
-    mass 0.4 kg
-    tcp (0, 0, 0.08) m
-    shape cylinder radius 0.02 m length 0.01 m
-}}
-frame fixture at (0.66, 0, 0.10) m
-workpiece housing mesh "{parts}/housing.stl" units mm at fixture {{ friction 0.25 }}
-friction 0.25
-frame rimx at (20, -4, 40) mm rpy (135, 0, 90) deg in fixture
-ready = joints (0, 30, 95, 0, -40, 0) deg
-move to ready speed 30 deg/s
-move linear to pose in rimx (0, 0, -0.03) m speed 0.1 m/s
-zero sensor
-contact in rimx {{ approach +z speed 0.01 m/s; until force z >= 8 N within 6 s }}
-follow edge in rimx {{
-    edge from (0, 0, 0) m to (8, 0, 0) mm
-    force z 15 N
-    speed 20 mm/s
-    limit force 80 N
-}}
-retreat 30 mm
-move to ready speed 30 deg/s
-"#,
-        robots = root.join("robots").display(),
-        parts = root.join("parts").display()
-    );
+    let script = crate::common::held_back_script();
     let path = dir.join("held.tact");
     std::fs::write(&path, script).expect("write script");
     let json = dir.join("held.json");

@@ -614,25 +614,7 @@ fn a_script_that_does_not_load_is_an_exit_status() {
 #[test]
 fn a_held_back_command_shows_its_e121() {
     let dir = scratch("held");
-    let programs = common::root().join("programs");
-    let script = format!(
-        r#"task "held back"
-robot rpy6 from "{}/robots/rpy6.urdf"
-tool file {{ mass 0.4 kg; tcp (0, 0, 0.08) m; shape cylinder radius 0.02 m length 0.01 m }}
-frame fixture at (0.66, 0, 0.10) m
-workpiece housing mesh "{}/parts/housing.stl" units mm at fixture {{ friction 0.25 }}
-friction 0.25
-frame rimx at (20, -4, 40) mm rpy (135, 0, 90) deg in fixture
-ready = joints (0, 30, 95, 0, -40, 0) deg
-move to ready speed 30 deg/s
-move linear to pose in rimx (0, 0, -0.03) m speed 0.1 m/s
-zero sensor
-contact in rimx {{ approach +z speed 0.01 m/s; until force z >= 8 N within 6 s }}
-follow edge in rimx {{ edge from (0, 0, 0) m to (8, 0, 0) mm; force z 15 N; speed 20 mm/s; limit force 80 N }}
-"#,
-        programs.display(),
-        programs.display()
-    );
+    let script = common::held_back_script();
     std::fs::write(dir.join("held.tact"), script).expect("write");
     let out = tactus(&["repl", "held.tact"], &dir, "continue\n");
     let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);

@@ -171,3 +171,40 @@ impl Drop for Scratch {
         let _ = std::fs::remove_dir_all(&self.0);
     }
 }
+
+/// A 40 mm disc follows an 8 mm stretch of the housing's pocket rim while its face rests on
+/// the top beyond it (tester round 4, t21): nothing stops the arm, but the tool falls 7.8 mm
+/// behind its path (E121). The follow edge is on line 17. Paths are absolute, so the script
+/// runs from any folder.
+pub fn held_back_script() -> String {
+    let programs = root().join("programs");
+    format!(
+        r#"task "held back"
+robot rpy6 from "{robots}/rpy6.urdf"
+tool file {{
+    mass 0.4 kg
+    tcp (0, 0, 0.08) m
+    shape cylinder radius 0.02 m length 0.01 m
+}}
+frame fixture at (0.66, 0, 0.10) m
+workpiece housing mesh "{parts}/housing.stl" units mm at fixture {{ friction 0.25 }}
+friction 0.25
+frame rimx at (20, -4, 40) mm rpy (135, 0, 90) deg in fixture
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+move linear to pose in rimx (0, 0, -0.03) m speed 0.1 m/s
+zero sensor
+contact in rimx {{ approach +z speed 0.01 m/s; until force z >= 8 N within 6 s }}
+follow edge in rimx {{
+    edge from (0, 0, 0) m to (8, 0, 0) mm
+    force z 15 N
+    speed 20 mm/s
+    limit force 80 N
+}}
+retreat 30 mm
+move to ready speed 30 deg/s
+"#,
+        robots = programs.join("robots").display(),
+        parts = programs.join("parts").display()
+    )
+}
