@@ -104,11 +104,9 @@ pub fn drape(mesh: &Mesh, sharp_deg: f64, local: &Isometry3<f64>, flat: &PathPla
             }
         }
         if let Some(prev) = points.last() {
-            // The most a face within the turn limit rises over the sample's step, and
-            // the chord error.
             let across = Vector3::new(point.x - prev.x, point.y - prev.y, 0.0).norm();
             let height = point.z - prev.z;
-            if height.abs() > across * MAX_SURFACE_TURN_DEG.to_radians().tan() + 1e-4 {
+            if steps_off(across, height) {
                 return Err(DrapeError::Drop { at, height });
             }
         }
@@ -166,7 +164,6 @@ pub fn footprint_run(
     if (samples.len() * footprint.len()) as u64 * candidates.len() as u64 > MAX_DRAPE_WORK {
         return Err(too_much(candidates.len()));
     }
-    let rise = MAX_SURFACE_TURN_DEG.to_radians().tan();
     let mut prev: Option<(Vector3<f64>, f64)> = None;
     let mut skipping = held_start;
     for s in &samples {
@@ -197,13 +194,20 @@ pub fn footprint_run(
         if let Some((p, z)) = prev {
             let across = Vector3::new(s.x - p.x, s.y - p.y, 0.0).norm();
             let height = rest - z;
-            if height.abs() > across * rise + 1e-4 {
+            if steps_off(across, height) {
                 return Err(DrapeError::Drop { at, height });
             }
         }
         prev = Some((*s, rest));
     }
     Ok(())
+}
+
+/// Whether the surface rises or falls by `height` over `across` (m, in the frame's plane)
+/// more than a face within [`MAX_SURFACE_TURN_DEG`] could, with 0.1 mm for the chord's
+/// error: a step onto another face, a drop or a wall.
+fn steps_off(across: f64, height: f64) -> bool {
+    height.abs() > across * MAX_SURFACE_TURN_DEG.to_radians().tan() + 1e-4
 }
 
 /// The flat path's corners with samples between them at most [`SURFACE_CHORD`] apart.

@@ -192,11 +192,7 @@ impl Loss {
             return false;
         }
         self.falling_for = 0;
-        if !self.missing {
-            self.missing = true;
-            self.lost_along = along;
-            self.lost_held = held;
-        }
+        self.went_missing(along, held);
         self.losses += 1;
         self.watch.lost();
         true
@@ -218,16 +214,24 @@ impl Loss {
     fn tick(&mut self, touching: bool, tcp: Vector3<f64>, dt: f64, pushed: f64, along: f64, held: f64) -> bool {
         if touching {
             self.touched(tcp);
-        } else if !self.missing {
-            self.missing = true;
-            self.lost_along = along;
-            self.lost_held = held;
+        } else {
+            self.went_missing(along, held);
         }
         if self.watch.tick(touching, dt, pushed).is_none() {
             return false;
         }
         self.losses += 1;
         true
+    }
+
+    /// The contact is missing from arc length `along` (`held` s into a hold) on, unless it
+    /// already was: where a re-approach resumes.
+    fn went_missing(&mut self, along: f64, held: f64) {
+        if !self.missing {
+            self.missing = true;
+            self.lost_along = along;
+            self.lost_held = held;
+        }
     }
 
     /// After a re-approach that found the surface again: watching afresh from there.
@@ -347,8 +351,9 @@ impl<P: Plant> Session<'_, P> {
                 .norm();
             let held = phase.held_before + (t - phase.settle).max(0.0);
             let tcp = self.current_pose().translation.vector;
-            let feel = feels(&m, &target.wrench);
-            let waited = loss.tick(pressing(&m, &target.wrench), tcp, dt, pushed, along, held);
+            let sensed = along_command(&m, &target.wrench);
+            let feel = feels(sensed);
+            let waited = loss.tick(pressing(m.touching, sensed), tcp, dt, pushed, along, held);
             // Every tick (it tracks the TCP), but one loss a tick.
             let fell = loss.falling(tcp, dt, v, feel, (along, held), waited);
             if counted {
@@ -658,10 +663,16 @@ fn loss_note(fell: bool, touching: bool, feel: Option<f64>) -> String {
 
 /// The share of the force commanded now (the ramped reference) that the sensor feels along
 /// it; `None` when none is commanded.
-fn feels(m: &Measured, wrench: &Vector6<f64>) -> Option<f64> {
+fn feels(sensed: Option<(f64, f64)>) -> Option<f64> {
+    sensed.map(|(felt, wanted)| felt / (wanted * wanted))
+}
+
+/// The sensed force dotted with the commanded one (N², unnormalised), and the commanded
+/// force's magnitude (N); `None` when none is commanded.
+fn along_command(m: &Measured, wrench: &Vector6<f64>) -> Option<(f64, f64)> {
     let commanded = wrench.fixed_rows::<3>(0).into_owned();
     let wanted = commanded.norm();
-    (wanted > 0.0).then(|| m.applied.fixed_rows::<3>(0).dot(&commanded) / (wanted * wanted))
+    (wanted > 0.0).then(|| (m.applied.fixed_rows::<3>(0).dot(&commanded), wanted))
 }
 
 /// Whether the tool still presses on the part, as a force controller can tell: it touches
@@ -671,10 +682,8 @@ fn feels(m: &Measured, wrench: &Vector6<f64>) -> Option<f64> {
 /// while the tool fell 28 mm onto the flange below and stopped at 310 N); a touch that
 /// carries no pressing force is not a contact the step can work with, so it does not reset
 /// the loss debounce. A step commanding no force (`force z 0 N`) presses when it touches.
-fn pressing(m: &Measured, wrench: &Vector6<f64>) -> bool {
-    let commanded = wrench.fixed_rows::<3>(0).into_owned();
-    let wanted = commanded.norm();
-    m.touching && (wanted == 0.0 || m.applied.fixed_rows::<3>(0).dot(&commanded) >= CONTACT_FRACTION * wanted * wanted)
+fn pressing(touching: bool, sensed: Option<(f64, f64)>) -> bool {
+    touching && sensed.is_none_or(|(felt, wanted)| felt >= CONTACT_FRACTION * wanted * wanted)
 }
 
 /// The contact normal, task frame: the direction the tool presses in (the force targets on

@@ -144,12 +144,9 @@ impl Stop {
     /// The stop as a diagnostic pointing at the step's command in the script:
     /// `error[E060]: force limit 40 N exceeded (41.3 N) at t = 2.314 s`.
     pub fn diagnostic(&self) -> Diagnostic {
-        // The command's first word: the whole block would bury the message.
-        let keyword = self.command.split(' ').next().map_or(0, str::len);
-        let end = (self.source.start + keyword).min(self.source.end);
         Diagnostic::error(
             Code::E060,
-            Span::new(self.source.start, end),
+            command_keyword(self.command, &self.source),
             format!("{} at t = {:.3} s", self.reason, Num(self.time)),
         )
         .label(format!("protective stop during this `{}`", self.command))
@@ -386,6 +383,13 @@ mod advice_tests {
         let help = tilt_stop(None).help();
         assert!(!help.contains("case1"), "{help}");
     }
+}
+
+/// Where a run-time diagnostic about a step points: the command's first word (`wipe`,
+/// `follow`), since the whole block would bury the message.
+pub(crate) fn command_keyword(command: &str, source: &SourceRef) -> Span {
+    let keyword = command.split(' ').next().map_or(0, str::len);
+    Span::new(source.start, (source.start + keyword).min(source.end))
 }
 
 /// A count of events as a sentence says it: `once`, `twice`, `3 times`.

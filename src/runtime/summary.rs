@@ -285,33 +285,32 @@ impl RunSummary {
     /// diagnostic at its command: the arm did not stop, but the step did not do its path, so
     /// the run did not do what the script says (exit status 4, as a failed `expect`).
     pub fn held_back_steps(&self) -> impl Iterator<Item = crate::diag::Diagnostic> + '_ {
-        self.steps.iter().filter_map(|r| {
-            // A step that stopped says why in its own E060.
-            if matches!(r.outcome, StepOutcome::Stopped(_)) {
-                return None;
-            }
-            let m = r.metrics.as_ref().filter(|m| m.held_back())?;
-            // The command's first word, as a protective stop marks it.
-            let keyword = r.command.split(' ').next().map_or(0, str::len);
-            let end = (r.source.start + keyword).min(r.source.end);
-            Some(
-                crate::diag::Diagnostic::error(
-                    crate::diag::Code::E121,
-                    crate::diag::Span::new(r.source.start, end),
-                    format!(
-                        "the tool was held back: it fell {:.2} mm behind its {:.2} mm path",
-                        Num(m.max_deviation() * 1e3),
-                        Num(m.path_length * 1e3)
-                    ),
-                )
-                .label(format!("this `{}` did not do its path", r.command))
-                .help(
-                    "something holds the tool: a wall the path runs into, the tool's face resting on a part beyond \
-                     the path's end (`tactus mesh` draws the part's edges), or a part with more friction than the script \
-                     declares; move the path or declare the friction, or `limit deviation` to stop there",
+        self.held_back_reports().map(|(r, m)| {
+            crate::diag::Diagnostic::error(
+                crate::diag::Code::E121,
+                super::stop::command_keyword(&r.command, &r.source),
+                format!(
+                    "the tool was held back: it fell {:.2} mm behind its {:.2} mm path",
+                    Num(m.max_deviation() * 1e3),
+                    Num(m.path_length * 1e3)
                 ),
             )
+            .label(format!("this `{}` did not do its path", r.command))
+            .help(
+                "something holds the tool: a wall the path runs into, the tool's face resting on a part beyond \
+                 the path's end (`tactus mesh` draws the part's edges), or a part with more friction than the script \
+                 declares; move the path or declare the friction, or `limit deviation` to stop there",
+            )
         })
+    }
+
+    /// The steps held back along their paths, with their figures. A step that stopped is not
+    /// one of them: its own E060 says why.
+    fn held_back_reports(&self) -> impl Iterator<Item = (&StepReport, &HybridMetrics)> + '_ {
+        self.steps
+            .iter()
+            .filter(|r| !matches!(r.outcome, StepOutcome::Stopped(_)))
+            .filter_map(|r| Some((r, r.metrics.as_ref().filter(|m| m.held_back())?)))
     }
 
     /// The run completed, no step was held back along its path, and every expectation
@@ -325,11 +324,7 @@ impl RunSummary {
     }
 
     fn held_back_count(&self) -> usize {
-        self.steps
-            .iter()
-            .filter(|r| !matches!(r.outcome, StepOutcome::Stopped(_)))
-            .filter(|r| r.metrics.as_ref().is_some_and(HybridMetrics::held_back))
-            .count()
+        self.held_back_reports().count()
     }
 }
 

@@ -463,48 +463,45 @@ fn face_outline(shape: &crate::plan::ShapeSpec, rot: UnitQuaternion<f64>) -> Vec
         let p = rot * nalgebra::Vector3::new(x, y, 0.0);
         out.push([p.x, p.y, lift]);
     };
-    match shape {
-        ShapeSpec::Cylinder { radius, .. } => {
-            for r in [0.5 * radius, inset(*radius)] {
-                let n = ((std::f64::consts::TAU * r / SPACING).ceil() as usize).clamp(8, 64);
-                for k in 0..n {
-                    let a = std::f64::consts::TAU * k as f64 / n as f64;
-                    push(r * a.cos(), r * a.sin(), 0.0);
-                }
+    // A disc's rings stand flat; a ball's stand back as its surface rises from its bottom.
+    let rings: Vec<(f64, f64)> = match shape {
+        ShapeSpec::Cylinder { radius, .. } => vec![(0.5 * radius, 0.0), (inset(*radius), 0.0)],
+        ShapeSpec::Sphere { radius } => [0.5, 0.9]
+            .iter()
+            .map(|f| {
+                let d = f * radius;
+                (d, radius - (radius * radius - d * d).sqrt())
+            })
+            .collect(),
+        ShapeSpec::Box { .. } | ShapeSpec::Mesh(_) => Vec::new(),
+    };
+    for (r, lift) in rings {
+        let n = ((std::f64::consts::TAU * r / SPACING).ceil() as usize).clamp(8, 64);
+        for k in 0..n {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            push(r * a.cos(), r * a.sin(), lift);
+        }
+    }
+    if let ShapeSpec::Box { size } = shape {
+        for (a, b) in [
+            (0.25 * size[0], 0.25 * size[1]),
+            (inset(0.5 * size[0]), inset(0.5 * size[1])),
+        ] {
+            let (nx, ny) = (
+                ((2.0 * a / SPACING).ceil() as usize).clamp(1, 32),
+                ((2.0 * b / SPACING).ceil() as usize).clamp(1, 32),
+            );
+            for k in 0..nx {
+                let x = -a + 2.0 * a * k as f64 / nx as f64;
+                push(x, -b, 0.0);
+                push(-x, b, 0.0);
+            }
+            for k in 0..ny {
+                let y = -b + 2.0 * b * k as f64 / ny as f64;
+                push(a, y, 0.0);
+                push(-a, -y, 0.0);
             }
         }
-        ShapeSpec::Box { size } => {
-            for (a, b) in [
-                (0.25 * size[0], 0.25 * size[1]),
-                (inset(0.5 * size[0]), inset(0.5 * size[1])),
-            ] {
-                let (nx, ny) = (
-                    ((2.0 * a / SPACING).ceil() as usize).clamp(1, 32),
-                    ((2.0 * b / SPACING).ceil() as usize).clamp(1, 32),
-                );
-                for k in 0..nx {
-                    let x = -a + 2.0 * a * k as f64 / nx as f64;
-                    push(x, -b, 0.0);
-                    push(-x, b, 0.0);
-                }
-                for k in 0..ny {
-                    let y = -b + 2.0 * b * k as f64 / ny as f64;
-                    push(a, y, 0.0);
-                    push(-a, -y, 0.0);
-                }
-            }
-        }
-        ShapeSpec::Sphere { radius } => {
-            for d in [0.5 * radius, 0.9 * radius] {
-                let n = ((std::f64::consts::TAU * d / SPACING).ceil() as usize).clamp(8, 64);
-                let lift = radius - (radius * radius - d * d).sqrt();
-                for k in 0..n {
-                    let a = std::f64::consts::TAU * k as f64 / n as f64;
-                    push(d * a.cos(), d * a.sin(), lift);
-                }
-            }
-        }
-        ShapeSpec::Mesh(_) => {}
     }
     out
 }
