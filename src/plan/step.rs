@@ -505,6 +505,30 @@ pub enum GuardSpec {
     },
 }
 
+impl GuardSpec {
+    /// The least contact force the guard needs to hold, N, when only force can make it
+    /// hold: `force … >= v` needs v; `or` the least of its branches (none when a branch
+    /// needs no force), `and` the most. What a `contact` that held leaves the tool pressing
+    /// with, for the checker and the runtime alike.
+    pub fn force_needed(&self) -> Option<f64> {
+        match self {
+            GuardSpec::Force {
+                cmp: Comparison::Ge | Comparison::Gt,
+                value,
+                ..
+            } => Some(value.abs()),
+            GuardSpec::Any { of } => of
+                .iter()
+                .map(GuardSpec::force_needed)
+                .collect::<Option<Vec<f64>>>()?
+                .into_iter()
+                .reduce(f64::min),
+            GuardSpec::All { of } => of.iter().filter_map(GuardSpec::force_needed).reduce(f64::max),
+            _ => None,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "action", rename_all = "snake_case")]
 pub enum OnContactLost {

@@ -156,8 +156,8 @@ pub struct Session<'a, P: Plant> {
     /// ([`loss`]).
     pressed: bool,
     /// The force that step left the tool pressing with, N (its force target's norm, or the
-    /// largest force its guard waited for): how far the next hybrid step may ramp down from
-    /// (0: not pressing).
+    /// least force its guard needs to hold, as the checker counts it: `left_pressing`): how
+    /// far the next hybrid step may ramp down from (0: not pressing, or not known).
     left: f64,
     /// The force the last step left the tool pressing with, if it ended pressing: what a
     /// hold between steps keeps ([`teach::Press`]).
@@ -287,7 +287,8 @@ impl<'a, P: Plant> Session<'a, P> {
             };
             self.left = match &step.kind {
                 _ if !self.pressed => 0.0,
-                StepKind::Contact { guard, .. } => guard_force(guard),
+                // As the checker counts it: a guard that may hold without force proves none.
+                StepKind::Contact { guard, .. } => guard.force_needed().unwrap_or(0.0),
                 StepKind::Hybrid(h) => {
                     let s = h.switching.s_f.map(f64::from);
                     Vector3::from(h.force_ref).component_mul(&Vector3::from(s)).norm()
@@ -717,16 +718,5 @@ fn command_name(k: &StepKind) -> &'static str {
         StepKind::SetPolicy { .. } => "set policy",
         StepKind::SetGains { .. } => "set gains",
         StepKind::SetFriction { .. } => "set friction",
-    }
-}
-
-/// The largest force a guard waits for, N (`force … >= 8 N` and the like; 0 without one):
-/// what a `contact` leaves the tool pressing with when it holds.
-fn guard_force(g: &crate::plan::GuardSpec) -> f64 {
-    use crate::plan::GuardSpec;
-    match g {
-        GuardSpec::Any { of } | GuardSpec::All { of } => of.iter().map(guard_force).fold(0.0, f64::max),
-        GuardSpec::Force { value, .. } => value.abs(),
-        _ => 0.0,
     }
 }

@@ -637,7 +637,8 @@ impl Checker<'_> {
             let (own_limit, _) = super::supervision::force_limit(&limits);
             self.pushing_guard(&guard, g.node.span, own_limit);
             let most = (!super::supervision::ends_at_its_force(&guard)).then_some(own_limit);
-            self.left_pressing = super::supervision::force_needed(&guard)
+            self.left_pressing = guard
+                .force_needed()
                 .map(|f| (f, most.unwrap_or(f + strike).max(f + strike), g.node.span));
         }
         let mut axis = Vector3::zeros();

@@ -496,7 +496,7 @@ impl Checker<'_> {
         items: Option<&[LimitItem]>,
         limits: &Limits,
     ) -> Checked<()> {
-        let Some(needs) = force_needed(guard) else {
+        let Some(needs) = guard.force_needed() else {
             return Ok(());
         };
         let step = limit_span(items, "force");
@@ -550,7 +550,7 @@ impl Checker<'_> {
     /// touch the approach pushes on until the rest holds, and the force climbs towards the
     /// limit (a tester's `force z >= 20 N and time > 4.5 s` stopped on the 100 N).
     pub(super) fn pushing_guard(&mut self, guard: &GuardSpec, span: Span, limit: f64) {
-        if ends_at_its_force(guard) || force_needed(guard).is_none() {
+        if ends_at_its_force(guard) || guard.force_needed().is_none() {
             return;
         }
         self.diags.warn(
@@ -713,27 +713,5 @@ pub(super) fn ends_at_its_force(g: &GuardSpec) -> bool {
             .iter()
             .all(|x| matches!(x, GuardSpec::Force { .. } | GuardSpec::Moment { .. })),
         _ => false,
-    }
-}
-
-/// The least contact force a guard needs to hold, N, when only force can make it hold:
-/// `force … >= v` needs v; `or` the least of its branches (none when a branch needs no
-/// force), `and` the most.
-pub(super) fn force_needed(g: &GuardSpec) -> Option<f64> {
-    use crate::plan::step::Comparison;
-    match g {
-        GuardSpec::Force {
-            cmp: Comparison::Ge | Comparison::Gt,
-            value,
-            ..
-        } => Some(value.abs()),
-        GuardSpec::Any { of } => of
-            .iter()
-            .map(force_needed)
-            .collect::<Option<Vec<f64>>>()?
-            .into_iter()
-            .reduce(f64::min),
-        GuardSpec::All { of } => of.iter().filter_map(force_needed).reduce(f64::max),
-        _ => None,
     }
 }
