@@ -429,18 +429,183 @@ pub fn condition_from_eigenvalues(jac: &Jacobian, n: usize) -> Option<f64> {
     if !jac.columns(0, n).iter().all(|x| x.is_finite()) {
         return None;
     }
-    // Fixed sizes: no heap matrix for the transpose, every tick.
-    let a: Matrix6<f64> = if n == 6 {
-        let j = jac.fixed_columns::<6>(0);
-        j * j.transpose()
+    // The lower triangle as the bound forms it, mirrored: half the products of `J Jᵀ`.
+    let mut a = if n == 6 {
+        gram_lower::<6>(jac)
     } else {
-        let j = jac.fixed_columns::<7>(0);
-        j * j.transpose()
+        gram_lower::<7>(jac)
     };
-    let ev = a.symmetric_eigenvalues();
-    let max = ev.iter().copied().fold(0.0, f64::max);
-    let min = ev.iter().copied().fold(f64::INFINITY, f64::min);
+    a.fill_upper_triangle_with_lower_triangle();
+    let (max, min) = extreme_eigenvalues(a).unwrap_or_else(|| {
+        // Laguerre did not settle (it always has on the arms and the tests): every
+        // eigenvalue by nalgebra's implicit QR.
+        let ev = a.symmetric_eigenvalues();
+        (
+            ev.iter().copied().fold(0.0, f64::max),
+            ev.iter().copied().fold(f64::INFINITY, f64::min),
+        )
+    });
     Some(if min > 0.0 { (max / min).sqrt() } else { f64::INFINITY })
+}
+
+/// The largest and the smallest eigenvalue of a symmetric 6×6 `A` (its lower triangle read),
+/// without the other four: Householder's reduction to a tridiagonal `T` (as nalgebra's
+/// full solver starts), then Laguerre's iteration on `det(T − x I)` from the two Gershgorin
+/// bounds. Every root of that polynomial is real, so from above the largest (below the
+/// smallest) Laguerre's step moves monotonically onto it, cubically near a simple root
+/// (Wilkinson, *The Algebraic Eigenvalue Problem*, §7.8; Golub & Van Loan §8.4 for the
+/// recurrence). The implicit QR of every eigenvalue was 5 % of a logged run's CPU on one
+/// core (docs/performance.md, "Logging on one core"). `None` when an iterate goes non-finite or does not settle in
+/// 64 steps (the caller then takes every eigenvalue).
+fn extreme_eigenvalues(a: Matrix6<f64>) -> Option<(f64, f64)> {
+    let (diag, off) = tridiagonal(a);
+    // Gershgorin's discs bound every eigenvalue: [lower, upper].
+    let radius = |i: usize| {
+        let left = if i > 0 { off[i - 1].abs() } else { 0.0 };
+        let right = if i < 5 { off[i].abs() } else { 0.0 };
+        left + right
+    };
+    let upper = (0..6).map(|i| diag[i] + radius(i)).fold(f64::NEG_INFINITY, f64::max);
+    let lower = (0..6).map(|i| diag[i] - radius(i)).fold(f64::INFINITY, f64::min);
+    if !(upper.is_finite() && lower.is_finite()) {
+        return None;
+    }
+    if upper <= 0.0 {
+        // A zero matrix (or no positive eigenvalue at all): nothing to divide by.
+        return Some((upper, lower));
+    }
+    // Scaled to eigenvalues in [lower/upper, 1]: the polynomial's values stay near 1.
+    let scale = 1.0 / upper;
+    let d = diag.map(|x| x * scale);
+    let b2 = off.map(|x| (x * scale) * (x * scale));
+    let max = laguerre_root(&d, &b2, 1.0)?;
+    // `A = J Jᵀ` has no negative eigenvalue, and the reduction moves them by rounding
+    // only: just below zero is a far closer start than Gershgorin's disc (3–4 steps
+    // instead of 7), once the leading minors of `T − x I` prove it below every root.
+    let near_zero = -64.0 * f64::EPSILON;
+    let start = if near_zero > lower * scale && below_every_root(&d, &b2, near_zero) {
+        near_zero
+    } else {
+        lower * scale
+    };
+    let min = laguerre_root(&d, &b2, start)?;
+    Some((max * upper, min * upper))
+}
+
+/// Householder's reduction of a symmetric 6×6 `A` to a tridiagonal `T = Qᵀ A Q` with the
+/// same eigenvalues: its diagonal and off-diagonal (Golub & Van Loan, Algorithm 8.3.1; the
+/// off-diagonal's signs are immaterial to the eigenvalues). What nalgebra's
+/// `SymmetricTridiagonal` computes, in fixed-size arrays: its generic views made the
+/// reduction two thirds of the condition number's cost.
+fn tridiagonal(a: Matrix6<f64>) -> (Vector6<f64>, SVector<f64, 5>) {
+    let mut m = [[0.0; 6]; 6];
+    for (r, row) in m.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = a[(r, c)];
+        }
+    }
+    let mut off = SVector::<f64, 5>::zeros();
+    for k in 0..4 {
+        // The reflection taking column k below the diagonal onto e₁: v = x − α e₁.
+        let mut v = [0.0; 6];
+        let mut norm2 = 0.0;
+        for i in k + 1..6 {
+            v[i] = m[i][k];
+            norm2 += v[i] * v[i];
+        }
+        let alpha = if v[k + 1] > 0.0 { -norm2.sqrt() } else { norm2.sqrt() };
+        off[k] = alpha;
+        v[k + 1] -= alpha;
+        let v_norm2 = norm2 - 2.0 * alpha * m[k + 1][k] + alpha * alpha;
+        if v_norm2 <= 0.0 {
+            // Already tridiagonal in this column.
+            off[k] = m[k + 1][k];
+            continue;
+        }
+        let beta = 2.0 / v_norm2;
+        // S ← S − v wᵀ − w vᵀ on the trailing block, w = p − (β/2)(pᵀv) v, p = β S v.
+        let mut p = [0.0; 6];
+        for i in k + 1..6 {
+            let mut sum = 0.0;
+            for j in k + 1..6 {
+                sum += m[i][j] * v[j];
+            }
+            p[i] = beta * sum;
+        }
+        let pv: f64 = (k + 1..6).map(|i| p[i] * v[i]).sum();
+        let half = 0.5 * beta * pv;
+        let mut w = [0.0; 6];
+        for i in k + 1..6 {
+            w[i] = p[i] - half * v[i];
+        }
+        for i in k + 1..6 {
+            for j in k + 1..6 {
+                m[i][j] -= v[i] * w[j] + w[i] * v[j];
+            }
+        }
+    }
+    off[4] = m[5][4];
+    (Vector6::from_fn(|i, _| m[i][i]), off)
+}
+
+/// Whether `x` lies below every eigenvalue of `T`: `T − x I` positive definite, so each of
+/// its leading minors (the recurrence's `p_k`) positive (Sylvester's criterion).
+fn below_every_root(d: &Vector6<f64>, b2: &SVector<f64, 5>, x: f64) -> bool {
+    let (mut p0, mut p1) = (1.0, d[0] - x);
+    for k in 1..6 {
+        if p1 <= 0.0 {
+            return false;
+        }
+        (p0, p1) = (p1, (d[k] - x) * p1 - b2[k - 1] * p0);
+    }
+    p1 > 0.0
+}
+
+/// The root of `p(x) = det(T − x I)` (`T` tridiagonal: diagonal `d`, squared off-diagonal
+/// `b2`) that Laguerre's iteration reaches from `start`, a bound outside every root: the
+/// nearest one, approached monotonically. Stops when a step is within rounding, no longer
+/// moves on, or lands on the root exactly.
+fn laguerre_root(d: &Vector6<f64>, b2: &SVector<f64, 5>, start: f64) -> Option<f64> {
+    const N: f64 = 6.0;
+    let mut x = start;
+    let mut direction = 0.0;
+    for _ in 0..64 {
+        // p, p′, p″ by the three-term recurrence p_k = (d_k − x) p_{k−1} − b²_{k−1} p_{k−2}.
+        let (mut p0, mut p1) = (1.0, d[0] - x);
+        let (mut q0, mut q1) = (0.0, -1.0);
+        let (mut r0, mut r1) = (0.0, 0.0);
+        for k in 1..6 {
+            let (dk, bk) = (d[k] - x, b2[k - 1]);
+            let p2 = dk * p1 - bk * p0;
+            let q2 = dk * q1 - p1 - bk * q0;
+            let r2 = dk * r1 - 2.0 * q1 - bk * r0;
+            (p0, p1, q0, q1, r0, r1) = (p1, p2, q1, q2, r1, r2);
+        }
+        if p1 == 0.0 {
+            return Some(x);
+        }
+        let g = q1 / p1;
+        let h = g * g - r1 / p1;
+        let root = ((N - 1.0) * (N * h - g * g)).max(0.0).sqrt();
+        let step = N / if g >= 0.0 { g + root } else { g - root };
+        if !step.is_finite() {
+            return None;
+        }
+        let next = x - step;
+        if step.abs() <= f64::EPSILON * next.abs().max(1e-2) {
+            // Within rounding of `x` (the eigenvalues are scaled to at most 1; the
+            // reduction gives them to ε absolute, so a step under ε/100 near zero is noise).
+            return Some(next);
+        }
+        if direction == 0.0 {
+            direction = -step.signum();
+        } else if (next - x) * direction <= 0.0 {
+            // No longer moving towards the root: rounding has reached it.
+            return Some(x);
+        }
+        x = next;
+    }
+    None
 }
 
 /// `(∏σ, σ_max / σ_min)` of the singular values `sv`.
@@ -510,6 +675,48 @@ mod tests {
         let mut nan = Jacobian::identity();
         nan[(0, 0)] = f64::NAN;
         assert_eq!(condition_from_eigenvalues(&nan, 6), None);
+    }
+
+    /// Laguerre's two extremes are the full solver's largest and smallest eigenvalue, to the
+    /// rounding of the reduction (`ε ‖A‖`), and it settles by itself (no fallback) on Gram
+    /// matrices of Jacobians from well-conditioned to singular, on diagonal matrices with
+    /// repeated eigenvalues, and on zero and identity.
+    #[test]
+    fn the_two_extremes_are_the_full_solvers() {
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(17);
+        let mut cases: Vec<Matrix6<f64>> = vec![Matrix6::zeros(), Matrix6::identity()];
+        for k in 0..3000 {
+            let a = match k % 4 {
+                3 => {
+                    // Diagonal, two or more eigenvalues equal: the reduction splits.
+                    let pick = [0.5, 2.0, 2.0, rng.random_range(0.1..3.0), 0.5, 1e-6];
+                    Matrix6::from_diagonal(&Vector6::from_fn(|i, _| pick[(i + k) % 6]))
+                }
+                _ => {
+                    let mut jac = Jacobian::zeros();
+                    for v in jac.iter_mut() {
+                        *v = rng.random_range(-1.0..1.0) * 10f64.powi(k as i32 % 3 - 1);
+                    }
+                    if k % 4 == 1 {
+                        let c = jac.column(0).into_owned();
+                        let e = 10f64.powf(rng.random_range(-9.0..-1.0));
+                        jac.set_column(6, &(c + jac.column(1) * e));
+                        jac.set_column(5, &(jac.column(2) * 3.0));
+                    }
+                    jac * jac.transpose()
+                }
+            };
+            cases.push(a);
+        }
+        for a in cases {
+            let (max, min) = extreme_eigenvalues(a).unwrap_or_else(|| panic!("Laguerre settles on {a}"));
+            let ev = a.symmetric_eigenvalues();
+            let full_max = ev.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let full_min = ev.iter().copied().fold(f64::INFINITY, f64::min);
+            let tolerance = 64.0 * f64::EPSILON * full_max.abs().max(1e-300);
+            assert!((max - full_max).abs() <= tolerance, "largest {max} against {full_max}");
+            assert!((min - full_min).abs() <= tolerance, "smallest {min} against {full_min}");
+        }
     }
 
     /// The Cholesky bound is never below the SVD's condition number (so a bound under the
