@@ -4,6 +4,8 @@
 //! grammar (`err_*`) turn common mistakes into precise diagnostics without stopping; a
 //! statement that fails outright is reported and skipped up to the next line that starts
 //! a statement at the same or a shallower indentation, so one run reports every mistake.
+//! A long script is parsed in two halves on two threads, joined only where the result is
+//! the one-thread loop's ([`statements`]).
 //!
 //! This file holds the entry point, the size check and the recovery loop; `lexical` has the
 //! checks on the raw text (nesting, invisible characters, long names and lines). The AST is
@@ -94,71 +96,165 @@ pub fn parse(source: &SourceFile) -> (Program, Vec<Diagnostic>) {
     (Program { items, failed }, diags.into_inner().into_vec())
 }
 
-/// The recovery loop: parse and build one statement at a time, and after a statement that
-/// does not parse, report it and start again at the next statement.
+/// Scripts at least this long are parsed in two halves at once (see [`statements`]); below
+/// it a second thread costs more than it saves.
+const PARALLEL_BYTES: usize = 32 * 1024;
+
+/// The recovery loop over the whole text: parse and build one statement at a time, and
+/// after a statement that does not parse, report it and start again at the next statement.
+///
+/// A long script is parsed in two halves at once, speculatively: the second from a guess at
+/// a statement start near the middle (a line at the outermost indentation that starts with a
+/// statement keyword, [`resync`]'s rule), the first up to that guess. The loop's state at a
+/// statement start is its position alone (the memo and the bounds' cache only save work;
+/// the diagnostics and failed names are appended in order), so when the first half arrives
+/// exactly at the guess, the second half is what the loop would have found from there and
+/// the two are joined. When it does not (the guess lay inside a block, a comment or a
+/// failed statement), the second half is dropped and the first goes on alone: the output is
+/// the one-thread loop's either way (`tests::a_script_split_anywhere_parses_alike`).
 fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>) -> Vec<super::ast::Item> {
-    let mut items = Vec::new();
+    let split = (text.len() >= PARALLEL_BYTES).then(|| split_guess(text)).flatten();
+    statements_split(text, split, diags, failed)
+}
+
+/// [`statements`] with the second half's start given (`None`: one thread).
+fn statements_split(
+    text: &str,
+    split: Option<usize>,
+    diags: &RefCell<Diagnostics>,
+    failed: &mut Vec<String>,
+) -> Vec<super::ast::Item> {
     let bom = if text.starts_with(crate::diag::BOM) {
         crate::diag::BOM.len_utf8()
     } else {
         0
     };
-    let mut pos = skip_trivia(text, bom, diags);
-    let mut ends = Ends::default();
-    let mut parsed = Parsed::default();
-    while pos < text.len() {
-        if text.as_bytes()[pos] == b'}' {
-            // A `}` with no block open (the grammar's `err_stray_brace`, its last
-            // alternative but one): reported without trying every statement first.
-            Builder::new(pos, text, diags).stray_brace(Span::new(pos, pos + 1));
-            pos = skip_trivia(text, pos + 1, diags);
-            continue;
-        }
-        let end = ends.get(text, pos);
-        let slice = &text[pos..end];
-        if let Some((item, len)) = parsed.get(slice, pos) {
-            items.push(item);
-            pos = skip_trivia(text, pos + len, diags);
-            continue;
-        }
-        match TactusParser::parse(Rule::item, slice) {
-            Ok(mut pairs) => {
-                let builder = Builder::new(pos, text, diags);
-                let Some(item) = pairs.next() else {
-                    // pest returns the `item` it matched; anything else is a drift.
-                    builder.internal(Span::new(pos, pos), "expected an `item`, found nothing".into());
-                    break;
-                };
-                let end = pos + item.as_span().end();
-                let reported = diags.borrow().len();
-                match builder.item(item) {
-                    Ok(built) => {
-                        if end > pos && diags.borrow().len() == reported {
-                            parsed.keep(slice, pos, end - pos, &built);
-                        }
-                        items.push(built);
-                    }
-                    Err(_) => failed.extend(declared_name(&text[pos..])),
-                }
-                pos = if end <= pos {
-                    // Cannot happen with this grammar (every statement consumes text), but
-                    // never loop forever on it.
-                    resync(text, pos, pos + 1)
-                } else {
-                    skip_trivia(text, end, diags)
-                };
-            }
-            Err(e) => {
-                let e = parse_detailed(Rule::item, &text[pos..end]).err().unwrap_or(e);
-                let d = not_a_statement(pest_error(&e, text, pos), text, pos);
-                let at = d.span.start;
-                failed.extend(declared_name(&text[pos..]));
-                diags.borrow_mut().error(d);
-                pos = skip_trivia(text, resync(text, pos, at.max(pos + 1)), diags);
-            }
+    let pos = skip_trivia(text, bom, diags);
+    let mut first = Statements::new(text, pos);
+    if let Some(at) = split.filter(|at| *at > pos && *at < text.len()) {
+        let mut second = Statements::new(text, at);
+        rayon::join(|| first.run_until(at), || second.run_until(text.len()));
+        if first.pos == at && !first.stopped {
+            first.join(second);
+            #[cfg(test)]
+            JOINED.with(|n| n.set(n.get() + 1));
         }
     }
-    items
+    first.run_until(text.len());
+    diags.borrow_mut().extend(first.diags.into_inner().into_vec());
+    failed.append(&mut first.failed);
+    first.items
+}
+
+/// Where the second half of a long script is guessed to start: the first statement
+/// keyword at the outermost indentation after the middle, with the white space and
+/// comments before it skipped as the loop skips them.
+fn split_guess(text: &str) -> Option<usize> {
+    let mut middle = text.len() / 2;
+    while !text.is_char_boundary(middle) {
+        middle += 1;
+    }
+    let line = resync(text, 0, middle);
+    let at = skip_trivia(text, line, &RefCell::new(Diagnostics::new()));
+    (at < text.len()).then_some(at)
+}
+
+/// The recovery loop's state: where it is, what it has built and reported, and its caches.
+struct Statements<'a> {
+    text: &'a str,
+    pos: usize,
+    items: Vec<super::ast::Item>,
+    diags: RefCell<Diagnostics>,
+    failed: Vec<String>,
+    ends: Ends,
+    parsed: Parsed<'a>,
+    /// The loop gave up (an internal error): nothing after it is parsed.
+    stopped: bool,
+}
+
+impl<'a> Statements<'a> {
+    fn new(text: &'a str, pos: usize) -> Self {
+        Statements {
+            text,
+            pos,
+            items: Vec::new(),
+            diags: RefCell::new(Diagnostics::new()),
+            failed: Vec::new(),
+            ends: Ends::default(),
+            parsed: Parsed::default(),
+            stopped: false,
+        }
+    }
+
+    /// Take over `rest`, the loop run from where this one stands.
+    fn join(&mut self, rest: Statements<'a>) {
+        self.items.extend(rest.items);
+        self.diags.get_mut().extend(rest.diags.into_inner().into_vec());
+        self.failed.extend(rest.failed);
+        self.pos = rest.pos;
+        self.stopped = rest.stopped;
+    }
+
+    /// Parse statements until the position reaches `limit` (or the loop stops).
+    fn run_until(&mut self, limit: usize) {
+        let text = self.text;
+        let diags = &self.diags;
+        let mut pos = self.pos;
+        while pos < limit.min(text.len()) && !self.stopped {
+            if text.as_bytes()[pos] == b'}' {
+                // A `}` with no block open (the grammar's `err_stray_brace`, its last
+                // alternative but one): reported without trying every statement first.
+                Builder::new(pos, text, diags).stray_brace(Span::new(pos, pos + 1));
+                pos = skip_trivia(text, pos + 1, diags);
+                continue;
+            }
+            let end = self.ends.get(text, pos);
+            let slice = &text[pos..end];
+            if let Some((item, len)) = self.parsed.get(slice, pos) {
+                self.items.push(item);
+                pos = skip_trivia(text, pos + len, diags);
+                continue;
+            }
+            match TactusParser::parse(Rule::item, slice) {
+                Ok(mut pairs) => {
+                    let builder = Builder::new(pos, text, diags);
+                    let Some(item) = pairs.next() else {
+                        // pest returns the `item` it matched; anything else is a drift.
+                        builder.internal(Span::new(pos, pos), "expected an `item`, found nothing".into());
+                        self.stopped = true;
+                        break;
+                    };
+                    let end = pos + item.as_span().end();
+                    let reported = diags.borrow().len();
+                    match builder.item(item) {
+                        Ok(built) => {
+                            if end > pos && diags.borrow().len() == reported {
+                                self.parsed.keep(slice, pos, end - pos, &built);
+                            }
+                            self.items.push(built);
+                        }
+                        Err(_) => self.failed.extend(declared_name(&text[pos..])),
+                    }
+                    pos = if end <= pos {
+                        // Cannot happen with this grammar (every statement consumes text),
+                        // but never loop forever on it.
+                        resync(text, pos, pos + 1)
+                    } else {
+                        skip_trivia(text, end, diags)
+                    };
+                }
+                Err(e) => {
+                    let e = parse_detailed(Rule::item, &text[pos..end]).err().unwrap_or(e);
+                    let d = not_a_statement(pest_error(&e, text, pos), text, pos);
+                    let at = d.span.start;
+                    self.failed.extend(declared_name(&text[pos..]));
+                    diags.borrow_mut().error(d);
+                    pos = skip_trivia(text, resync(text, pos, at.max(pos + 1)), diags);
+                }
+            }
+        }
+        self.pos = pos;
+    }
 }
 
 /// Longest statement slice the memo keys on, bytes. The slice runs to [`statement_end`],
@@ -176,10 +272,24 @@ const MAX_MEMO_SLICE: usize = 4096;
 /// are kept: those never read the text outside their pairs (the error rules' re-parses and
 /// "missing `}`" look further), so building them again gives the same statement at its own
 /// spans. `tests::a_statement_written_again_is_built_alike` compares it with building each.
-#[derive(Default)]
+#[cfg_attr(not(test), derive(Default))]
 struct Parsed<'a> {
     /// The statement, where it started and how many bytes it took.
     clean: HashMap<&'a str, (super::ast::Item, usize, usize), foldhash::fast::RandomState>,
+    /// Tests build every statement afresh ([`NO_MEMO`], read on the thread that makes the
+    /// memo: a half parsed on another thread follows its caller).
+    #[cfg(test)]
+    off: bool,
+}
+
+#[cfg(test)]
+impl Default for Parsed<'_> {
+    fn default() -> Self {
+        Parsed {
+            clean: HashMap::default(),
+            off: NO_MEMO.with(|off| off.get()),
+        }
+    }
 }
 
 impl<'a> Parsed<'a> {
@@ -190,7 +300,7 @@ impl<'a> Parsed<'a> {
             return None;
         }
         #[cfg(test)]
-        if NO_MEMO.with(|off| off.get()) {
+        if self.off {
             return None;
         }
         let (item, at, len) = self.clean.get(slice)?;
@@ -214,8 +324,10 @@ impl<'a> Parsed<'a> {
 thread_local! {
     /// Tests build every statement afresh with this set, to compare.
     pub(super) static NO_MEMO: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-    /// Statements copied instead of built.
+    /// Statements copied instead of built (on the caller's thread).
     pub(super) static COPIED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    /// Scripts parsed in two halves whose halves were joined.
+    pub(super) static JOINED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 /// The name a statement starting `text` declares: `frame NAME`, `NAME =`, and `robot` or

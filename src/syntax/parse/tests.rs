@@ -380,3 +380,63 @@ fn a_statement_written_again_is_built_alike() {
     let copied = super::COPIED.with(|n| n.get());
     assert_eq!(copied, 12, "{copied} of {} statements copied", p.items.len());
 }
+
+/// The recovery loop split anywhere gives the one-thread loop's program, diagnostics and
+/// failed names: at every line start of the repository's scripts and of scripts with
+/// mistakes (inside blocks, comments and failed statements, where the halves cannot be
+/// joined), and at the guess of long ones, where they are.
+#[test]
+fn a_script_split_anywhere_parses_alike() {
+    let mut scripts: Vec<(String, String)> = Vec::new();
+    for dir in ["programs", "tests/golden/diag"] {
+        let mut names: Vec<_> = std::fs::read_dir(dir)
+            .unwrap_or_else(|e| panic!("{dir}: {e}"))
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "tact"))
+            .collect();
+        names.sort();
+        for p in names {
+            let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            scripts.push((p.display().to_string(), text));
+        }
+    }
+    let bench = crate::cli::bench::generate_script(3_000);
+    let broken = format!(
+        "{}\nmove to nowhere oops\n/* a comment\nmove to home\n*/\nwipe in f {{ force z 10 N\n  path oops\n}}\n}}\n{}",
+        &bench[..bench.len() / 3],
+        &bench[bench.len() / 3..]
+    );
+    let parse = |text: &str, split: Option<usize>| {
+        let diags = RefCell::new(Diagnostics::new());
+        let mut failed = Vec::new();
+        let items = super::statements_split(text, split, &diags, &mut failed);
+        format!("{items:?}\n{:?}\n{failed:?}", diags.into_inner().into_vec())
+    };
+    super::JOINED.with(|n| n.set(0));
+    let mut tried = 0;
+    for (name, text) in scripts
+        .iter()
+        .chain([("bench".to_string(), bench.clone()), ("broken".to_string(), broken)].iter())
+    {
+        let alone = parse(text, None);
+        let lines: Vec<usize> = std::iter::once(0)
+            .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+            .collect();
+        let every = (lines.len() / 60).max(1);
+        let mut at: Vec<usize> = lines.iter().copied().step_by(every).collect();
+        at.extend(super::split_guess(text));
+        at.push(text.len() / 2 + 1);
+        for split in at.into_iter().filter(|i| text.is_char_boundary(*i)) {
+            assert_eq!(parse(text, Some(split)), alone, "{name} split at byte {split}");
+            tried += 1;
+        }
+    }
+    let joined = super::JOINED.with(|n| n.get());
+    assert!(tried > 500 && joined > 100, "{joined} of {tried} splits joined");
+    // A long script is split by `parse` itself, at its guess, and joined there.
+    super::JOINED.with(|n| n.set(0));
+    assert!(bench.len() >= super::PARALLEL_BYTES);
+    let (program, diags) = crate::syntax::parse(&SourceFile::new("t.tact", bench.clone()));
+    assert!(diags.is_empty() && program.items.len() > 1000);
+    assert_eq!(super::JOINED.with(|n| n.get()), 1);
+}
