@@ -52,6 +52,50 @@ pub(super) struct Load<'m> {
     /// The wrench the tool applies to the part, world axes, at the TCP: a hybrid step's
     /// force and moment targets; zero in free motion.
     pub wrench: Vector6<f64>,
+    /// The loaded arm's frames found so far (`None`: computed at every sample).
+    pub frames: Option<&'m FramesMemo>,
+}
+
+/// The loaded arm's frames (with the masses: what RNEA needs) by the bits of the joints.
+/// [`RobotModel::frames`] is a pure function of them, so a hit is the frames bit for bit.
+/// The torque checks meet the same configurations again and again: a path walked at
+/// another speed or force (its IK solutions come from [`super::walk::IkMemo`], bit for
+/// bit), a joint move between the same two configurations at another pace (its samples
+/// fall at the same fractions of the way). Kept for the one loaded model of a script
+/// ([`super::Checker::loaded`]).
+#[derive(Default)]
+pub(super) struct FramesMemo {
+    at: std::cell::RefCell<std::collections::HashMap<[u64; MAX_DOF], Frames, foldhash::fast::RandomState>>,
+}
+
+/// At most this many frames are kept (about 1.4 kB each).
+const MAX_FRAMES_MEMO: usize = 8192;
+
+impl FramesMemo {
+    /// `model.frames(q)`, from the memo when `q` was met before.
+    fn frames(&self, model: &RobotModel, q: &[f64]) -> Frames {
+        let mut key = [0u64; MAX_DOF];
+        for (k, v) in key.iter_mut().zip(q) {
+            *k = v.to_bits();
+        }
+        if let Some(f) = self.at.borrow().get(&key) {
+            return *f;
+        }
+        let f = model.frames(q);
+        let mut at = self.at.borrow_mut();
+        if at.len() < MAX_FRAMES_MEMO {
+            at.insert(key, f);
+        }
+        f
+    }
+}
+
+/// `model.frames(q)`, through `memo` when there is one.
+fn frames_at(memo: Option<&FramesMemo>, model: &RobotModel, q: &[f64]) -> Frames {
+    match memo {
+        Some(m) => m.frames(model, q),
+        None => model.frames(q),
+    }
 }
 
 /// The joint whose torque comes closest to (or beyond) its share of the effort limit.
@@ -146,7 +190,7 @@ pub(super) fn at_sample(
 ) -> Option<Heaviest> {
     let model = load.model;
     let n = model.dof().min(MAX_DOF);
-    let f = model.frames(&q.as_slice()[..n]);
+    let f = frames_at(load.frames, model, &q.as_slice()[..n]);
     let qdd = if qd.amax() > 0.0 || xdd.amax() > 0.0 {
         let bias = model.bias_acceleration(&f, &qd.as_slice()[..n], &at.translation.vector);
         dls_step(jac, &(xdd - bias), 1e-12).unwrap_or_else(JointVector::zeros)
@@ -176,7 +220,7 @@ pub(super) fn at_sample(
 /// (`runtime::motion::move_joint`: every joint a share of the largest joint step), with
 /// the fraction of the way where it is and the joints there.
 fn joint_move_worst(
-    model: &RobotModel,
+    (model, memo): (&RobotModel, &FramesMemo),
     q0: &JointVector,
     q1: &JointVector,
     profile: &Profile,
@@ -196,7 +240,7 @@ fn joint_move_worst(
         let qd = delta * (profile.speed_at_distance(s) / span);
         let rest = if k > samples { 0.0 } else { 1.0 };
         let qdd = delta * (rest * profile.accel_at_distance(s) / span);
-        let f = model.frames(&q.as_slice()[..n]);
+        let f = memo.frames(model, &q.as_slice()[..n]);
         let tau = inverse_dynamics(model, &f, &qd, &qdd);
         let Some((ratio, joint)) = worst_joint(model, &tau) else {
             continue;
@@ -238,14 +282,14 @@ fn dynamic_room(h: &Heaviest, limit: f64) -> f64 {
 /// which a joint move from `q0` to `q1` stays within every joint's share (sampled again);
 /// `None` when the standing torque alone is too much or nothing tried passes.
 fn joint_move_pace(
-    model: &RobotModel,
+    (model, memo): (&RobotModel, &FramesMemo),
     (q0, q1): (&JointVector, &JointVector),
     profile: &Profile,
     h: &Heaviest,
     (speed, accel): (f64, f64),
 ) -> Option<(f64, f64)> {
     let worst_at = |v: f64, a: f64| {
-        joint_move_worst(model, q0, q1, &profile.with_pace(v, a))
+        joint_move_worst((model, memo), q0, q1, &profile.with_pace(v, a))
             .map(|(w, _)| w)
             .filter(|w| w.ratio < 1.0)
     };
@@ -498,7 +542,8 @@ impl Checker<'_> {
         }
         let length = (0..n).map(|i| (q1[i] - q0[i]).abs()).fold(0.0, f64::max);
         let profile = Profile::new(length, speed, accel);
-        let worst = joint_move_worst(&model, &q0, &q1, &profile);
+        let memo = &self.memo.frames;
+        let worst = joint_move_worst((&model, memo), &q0, &q1, &profile);
         let Some((h, q)) = worst.filter(|(h, _)| h.ratio < 1.0) else {
             self.memo.joint_moves.insert(key);
             return Ok(());
@@ -508,7 +553,7 @@ impl Checker<'_> {
         let limit = j.effort;
         // Shown as found: the values are two figures in degrees already.
         let deg = |x: f64| trim(x.to_degrees());
-        let fix = joint_move_pace(&model, (&q0, &q1), &profile, &h, (speed, accel));
+        let fix = joint_move_pace((&model, memo), (&q0, &q1), &profile, &h, (speed, accel));
         let stop = "the run stops when a joint's torque stays at its limit for 0.25 s";
         let help = match fix {
             Some((v, a)) if v >= speed => format!(
@@ -599,5 +644,36 @@ impl Checker<'_> {
             wrench: Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z),
             accel: AccelKnob::Clause,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A configuration met again gets the frames computed for it, bit for bit; another one
+    /// (even −0.0 for 0.0, which may round a pose differently) gets its own; and the memo
+    /// stops growing at its bound.
+    #[test]
+    fn the_frames_memo_gives_each_configuration_its_own_frames() {
+        let Ok(model) = RobotModel::from_urdf_str(crate::bundled::RPY6_URDF, None) else {
+            panic!("the bundled rpy6 URDF does not load");
+        };
+        let memo = FramesMemo::default();
+        let bits = |f: &Frames| format!("{f:?}");
+        let q = [0.1, -0.4, 0.9, 0.0, 0.3, -1.2];
+        let first = memo.frames(&model, &q);
+        assert_eq!(bits(&first), bits(&model.frames(&q)));
+        let other = [0.1, -0.4, 0.9, 0.0, 0.3, -1.1];
+        assert_eq!(bits(&memo.frames(&model, &other)), bits(&model.frames(&other)));
+        let signed = [0.1, -0.4, 0.9, -0.0, 0.3, -1.2];
+        memo.frames(&model, &signed);
+        assert_eq!(memo.at.borrow().len(), 3, "−0.0 is a configuration of its own");
+        assert_eq!(bits(&memo.frames(&model, &q)), bits(&first));
+        assert_eq!(memo.at.borrow().len(), 3);
+        for k in 0..MAX_FRAMES_MEMO + 10 {
+            memo.frames(&model, &[k as f64 * 1e-4, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        }
+        assert_eq!(memo.at.borrow().len(), MAX_FRAMES_MEMO);
     }
 }

@@ -90,6 +90,8 @@ pub(super) struct ReachMemo {
     pub context: Option<MotionContext>,
     /// The IK solutions found so far (the same poses walked at another pace or load).
     pub ik: walk::IkMemo,
+    /// The loaded arm's frames found so far, for the torques at each sample.
+    pub frames: super::effort::FramesMemo,
 }
 
 /// The same pose to within a micrometre and a microradian.
@@ -147,6 +149,7 @@ impl Checker<'_> {
             load: Some(Load {
                 model: &loaded,
                 wrench: context.wrench,
+                frames: Some(&self.memo.frames),
             }),
             ik: Some(&self.memo.ik),
         };
@@ -211,6 +214,7 @@ impl Checker<'_> {
                 load: Some(Load {
                     model: &loaded,
                     wrench: context.wrench,
+                    frames: None,
                 }),
                 // The search for a fix is rare (a refused motion) and walks from other
                 // starts: not memoized.
