@@ -102,17 +102,10 @@ fn the_bundled_and_golden_scripts_build_without_internal_errors() {
 
 /// The scripts the project ships, for the tests above and below.
 fn corpus() -> Vec<String> {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut scripts = Vec::new();
-    for dir in ["programs", "tests/golden/diag"] {
-        let entries = std::fs::read_dir(root.join(dir)).expect("read the script folder");
-        let mut paths: Vec<_> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
-        paths.sort();
-        for path in paths.into_iter().filter(|p| p.extension().is_some_and(|e| e == "tact")) {
-            scripts.push(std::fs::read_to_string(&path).expect("read the script"));
-        }
-    }
-    scripts
+    scripts_in(&["programs", "tests/golden/diag"])
+        .into_iter()
+        .map(|(_, text)| text)
+        .collect()
 }
 
 /// Words and signs that make the grammar take its rarer paths when spliced into a script.
@@ -316,15 +309,12 @@ fn name_reserved_words_are_the_old_list() {
     same_language(Rule::name_reserved, OLD_NAME_RESERVED);
 }
 
-/// Every script of the repository, the parse benchmark's and one that writes each kind of
-/// statement twice (with comments, blank lines and `;` in between), parsed with the memo
-/// of statements written again and with every statement built afresh: the same program and
-/// the same diagnostics, spans included.
-#[test]
-fn a_statement_written_again_is_built_alike() {
-    let mut scripts: Vec<(String, String)> = Vec::new();
-    for dir in ["programs", "tests/new_user", "tests/golden/diag", "fuzz/seeds/script"] {
-        let mut names: Vec<_> = std::fs::read_dir(dir)
+/// The `.tact` scripts of the repository's `dirs`, by path, with their text.
+fn scripts_in(dirs: &[&str]) -> Vec<(String, String)> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut scripts = Vec::new();
+    for dir in dirs {
+        let mut names: Vec<_> = std::fs::read_dir(root.join(dir))
             .unwrap_or_else(|e| panic!("{dir}: {e}"))
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "tact"))
@@ -335,6 +325,16 @@ fn a_statement_written_again_is_built_alike() {
             scripts.push((p.display().to_string(), text));
         }
     }
+    scripts
+}
+
+/// Every script of the repository, the parse benchmark's and one that writes each kind of
+/// statement twice (with comments, blank lines and `;` in between), parsed with the memo
+/// of statements written again and with every statement built afresh: the same program and
+/// the same diagnostics, spans included.
+#[test]
+fn a_statement_written_again_is_built_alike() {
+    let mut scripts = scripts_in(&["programs", "tests/new_user", "tests/golden/diag", "fuzz/seeds/script"]);
     scripts.push(("bench".into(), crate::cli::bench::generate_script(2_000)));
     let twice = "task \"t\"\nrobot r from \"robots/rpy6.urdf\" { tip \"tool0\" }\n\
         tool t { mass 1 kg; tcp (0, 0, 0.1) m rpy (0, 0, 90) deg\n shape cylinder radius 2 cm length 4 cm }\n\
@@ -387,19 +387,7 @@ fn a_statement_written_again_is_built_alike() {
 /// joined), and at the guess of long ones, where they are.
 #[test]
 fn a_script_split_anywhere_parses_alike() {
-    let mut scripts: Vec<(String, String)> = Vec::new();
-    for dir in ["programs", "tests/golden/diag"] {
-        let mut names: Vec<_> = std::fs::read_dir(dir)
-            .unwrap_or_else(|e| panic!("{dir}: {e}"))
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "tact"))
-            .collect();
-        names.sort();
-        for p in names {
-            let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            scripts.push((p.display().to_string(), text));
-        }
-    }
+    let scripts = scripts_in(&["programs", "tests/golden/diag"]);
     let bench = crate::cli::bench::generate_script(3_000);
     let broken = format!(
         "{}\nmove to nowhere oops\n/* a comment\nmove to home\n*/\nwipe in f {{ force z 10 N\n  path oops\n}}\n}}\n{}",
