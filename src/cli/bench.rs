@@ -411,6 +411,11 @@ pub struct ParseReport {
     pub bytes: usize,
     pub median_s: f64,
     pub min_s: f64,
+    /// The process's CPU time per compile, median: above the wall time when the parse
+    /// runs in two halves at once.
+    pub median_cpu_s: f64,
+    /// Threads the parse may use (1 for a script under [`crate::syntax::parse::PARALLEL_BYTES`]).
+    pub threads: usize,
     pub steps: usize,
 }
 
@@ -429,9 +434,12 @@ impl std::fmt::Display for ParseReport {
         )?;
         writeln!(
             f,
-            "  median {:.2} ms   best {:.2} ms",
+            "  median {:.2} ms   best {:.2} ms   CPU {:.2} ms (median; the parse on {} thread{})",
             self.median_s * 1e3,
-            self.min_s * 1e3
+            self.min_s * 1e3,
+            self.median_cpu_s * 1e3,
+            self.threads,
+            if self.threads == 1 { "" } else { "s, in two halves" }
         )?;
         writeln!(
             f,
@@ -456,22 +464,44 @@ pub fn parse_bench(lines: usize, runs: usize, statements: Statements) -> ParseRe
     let source = SourceFile::new("generated.tact", text);
     let loader = crate::bundled::loader();
     let mut times = Vec::with_capacity(runs);
+    let mut cpu = Vec::with_capacity(runs);
     let mut steps = 0;
     for _ in 0..runs {
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), process_cpu_s());
         let (plan, diags) = crate::plan::compile(&source, &loader);
         times.push(t.elapsed().as_secs_f64());
+        cpu.push(process_cpu_s() - c);
         steps = plan.map_or(0, |p| p.steps.len());
         assert!(diags.is_empty(), "the generated script must be clean");
     }
     times.sort_by(f64::total_cmp);
+    cpu.sort_by(f64::total_cmp);
+    let threads = if source.text.len() >= crate::syntax::parse::PARALLEL_BYTES {
+        rayon::current_num_threads().min(2)
+    } else {
+        1
+    };
     ParseReport {
         statements,
         lines: source.text.lines().count(),
         bytes: source.text.len(),
         median_s: times[times.len() / 2],
         min_s: times[0],
+        median_cpu_s: cpu[cpu.len() / 2],
+        threads,
         steps,
+    }
+}
+
+/// CPU time of the whole process so far, every thread, s (`CLOCK_PROCESS_CPUTIME_ID`).
+fn process_cpu_s() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid timespec for the call to fill.
+    let ok = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0;
+    if ok {
+        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    } else {
+        0.0
     }
 }
 

@@ -98,7 +98,7 @@ pub fn parse(source: &SourceFile) -> (Program, Vec<Diagnostic>) {
 
 /// Scripts at least this long are parsed in two halves at once (see [`statements`]); below
 /// it a second thread costs more than it saves.
-const PARALLEL_BYTES: usize = 32 * 1024;
+pub const PARALLEL_BYTES: usize = 32 * 1024;
 
 /// The recovery loop over the whole text: parse and build one statement at a time, and
 /// after a statement that does not parse, report it and start again at the next statement.
