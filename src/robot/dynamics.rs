@@ -450,13 +450,14 @@ pub fn condition_from_eigenvalues(jac: &Jacobian, n: usize) -> Option<f64> {
 
 /// The largest and the smallest eigenvalue of a symmetric 6×6 `A` (its lower triangle read),
 /// without the other four: Householder's reduction to a tridiagonal `T` (as nalgebra's
-/// full solver starts), then Laguerre's iteration on `det(T − x I)` from the two Gershgorin
-/// bounds. Every root of that polynomial is real, so from above the largest (below the
-/// smallest) Laguerre's step moves monotonically onto it, cubically near a simple root
-/// (Wilkinson, *The Algebraic Eigenvalue Problem*, §7.8; Golub & Van Loan §8.4 for the
-/// recurrence). The implicit QR of every eigenvalue was 5 % of a logged run's CPU on one
-/// core (docs/performance.md, "Logging on one core"). `None` when an iterate goes non-finite or does not settle in
-/// 64 steps (the caller then takes every eigenvalue).
+/// full solver starts), then Laguerre's iteration on `det(T − x I)` from a bound above the
+/// largest root (Gershgorin's) and one below the smallest. Every root of that polynomial is
+/// real, so from outside them Laguerre's step moves monotonically onto the nearest,
+/// cubically near a simple root (Wilkinson, *The Algebraic Eigenvalue Problem*, §7.8; Golub
+/// & Van Loan §8.4 for the recurrence). The implicit QR of every eigenvalue was 5 % of a
+/// logged run's CPU on one core (docs/performance.md, "Logging on one core"). `None` when
+/// an iterate goes non-finite or does not settle in 64 steps (the caller then takes every
+/// eigenvalue).
 fn extreme_eigenvalues(a: Matrix6<f64>) -> Option<(f64, f64)> {
     let (diag, off) = tridiagonal(a);
     // Gershgorin's discs bound every eigenvalue: [lower, upper].
@@ -702,6 +703,10 @@ mod tests {
                         let e = 10f64.powf(rng.random_range(-9.0..-1.0));
                         jac.set_column(6, &(c + jac.column(1) * e));
                         jac.set_column(5, &(jac.column(2) * 3.0));
+                        if k % 8 == 5 {
+                            // Rank 4: two eigenvalues at zero.
+                            jac.set_column(4, &(jac.column(3) * -2.0));
+                        }
                     }
                     jac * jac.transpose()
                 }
