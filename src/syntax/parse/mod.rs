@@ -156,7 +156,22 @@ fn split_guess(text: &str) -> Option<usize> {
     }
     let line = resync(text, 0, middle);
     let at = skip_trivia(text, line, &RefCell::new(Diagnostics::new()));
-    (at < text.len()).then_some(at)
+    (at < text.len() && top_level_at(text, at)).then_some(at)
+}
+
+/// Whether `at` lies outside every string, comment and `{ }` block, by [`walk`]'s scan from
+/// the start. A guess inside one cannot be where the first half arrives, and parsing from
+/// it costs what the one-thread loop never pays: a line of `repeat 1 {` inside a block
+/// comment, written 900 times, had the second half spend 1.3 s before it was dropped.
+fn top_level_at(text: &str, at: usize) -> bool {
+    let mut i = 0;
+    loop {
+        match walk(text, i, 0, 0, at) {
+            // A statement boundary lies outside every block: go on from there.
+            Walk::Boundary(line) => i = line,
+            Walk::Reached { i, depth } => return i == at && depth == 0,
+        }
+    }
 }
 
 /// The recovery loop's state: where it is, what it has built and reported, and its caches.

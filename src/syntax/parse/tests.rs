@@ -421,6 +421,18 @@ fn a_script_split_anywhere_parses_alike() {
     }
     let joined = super::JOINED.with(|n| n.get());
     assert!(tried > 500 && joined > 100, "{joined} of {tried} splits joined");
+    // A guess inside a block comment (its lines look like statements) is no guess: the
+    // second half would parse the comment's 900 nested blocks for nothing.
+    let half = bench[..bench.len() / 2].rfind('\n').map_or(0, |i| i + 1);
+    let bomb = format!(
+        "{}/*\n{}*/\n{}",
+        &bench[..half],
+        "repeat 1 {\n".repeat(900),
+        &bench[half..]
+    );
+    let comment_end = half + 3 + 11 * 900 + 3;
+    assert!(super::split_guess(&bomb).is_none_or(|at| at >= comment_end));
+    assert_eq!(parse(&bomb, super::split_guess(&bomb)), parse(&bomb, None));
     // A long script is split by `parse` itself, at its guess, and joined there.
     super::JOINED.with(|n| n.set(0));
     assert!(bench.len() >= super::PARALLEL_BYTES);
