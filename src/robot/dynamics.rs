@@ -659,9 +659,13 @@ mod tests {
                 *v = rng.random_range(-1.0..1.0);
             }
             if k % 3 == 0 {
-                let c = jac.column(0).into_owned();
+                // Near-singular: the last row close to the first (a column made of two
+                // others would be exactly singular for six joints, and no singularity for
+                // seven).
                 let e = 10f64.powf(rng.random_range(-4.5..-1.0));
-                jac.set_column(n - 1, &(c + jac.column(1) * e));
+                for c in 0..n {
+                    jac[(5, c)] = jac[(0, c)] + e * rng.random_range(-1.0..1.0);
+                }
             }
             let svd = manipulability(&jac, n).1;
             let eig = condition_from_eigenvalues(&jac, n).expect("six or seven joints");
@@ -671,7 +675,7 @@ mod tests {
                 assert!((eig / svd - 1.0).abs() <= tolerance, "n = {n}: {eig} against {svd}");
             }
         }
-        assert!(near >= 10, "{near} Jacobians near the threshold");
+        assert!(near >= 100, "{near} Jacobians near the threshold");
         assert_eq!(condition_from_eigenvalues(&Jacobian::zeros(), 5), None);
         let mut nan = Jacobian::identity();
         nan[(0, 0)] = f64::NAN;
