@@ -411,10 +411,13 @@ pub struct ParseReport {
     pub bytes: usize,
     pub median_s: f64,
     pub min_s: f64,
-    /// The process's CPU time per compile, median: above the wall time when the parse
-    /// runs in two halves at once.
-    pub median_cpu_s: f64,
-    /// Threads the parse may use (1 for a script under [`crate::syntax::parse::PARALLEL_BYTES`]).
+    /// The process's CPU time per compile, median (every thread: the parse's halves, the
+    /// check, and what rayon's idle workers spin): above the wall time when the parse runs
+    /// in two halves at once. `None` without a process CPU clock.
+    pub median_cpu_s: Option<f64>,
+    /// Threads the parse may use: 2 for a script of
+    /// [`crate::syntax::parse::PARALLEL_BYTES`] or more with more than one rayon thread,
+    /// else 1 (whether the halves were joined is not observed here).
     pub threads: usize,
     pub steps: usize,
 }
@@ -432,14 +435,20 @@ impl std::fmt::Display for ParseReport {
                 Statements::Distinct => "every statement distinct (no memo can help)",
             }
         )?;
+        write!(
+            f,
+            "  median {:.2} ms   best {:.2} ms",
+            self.median_s * 1e3,
+            self.min_s * 1e3
+        )?;
+        if let Some(cpu) = self.median_cpu_s {
+            write!(f, "   CPU {:.2} ms (median, every thread)", cpu * 1e3)?;
+        }
         writeln!(
             f,
-            "  median {:.2} ms   best {:.2} ms   CPU {:.2} ms (median; the parse on {} thread{})",
-            self.median_s * 1e3,
-            self.min_s * 1e3,
-            self.median_cpu_s * 1e3,
+            "; the parse may use {} thread{}",
             self.threads,
-            if self.threads == 1 { "" } else { "s, in two halves" }
+            if self.threads == 1 { "" } else { "s (two halves)" }
         )?;
         writeln!(
             f,
@@ -470,7 +479,9 @@ pub fn parse_bench(lines: usize, runs: usize, statements: Statements) -> ParseRe
         let (t, c) = (Instant::now(), process_cpu_s());
         let (plan, diags) = crate::plan::compile(&source, &loader);
         times.push(t.elapsed().as_secs_f64());
-        cpu.push(process_cpu_s() - c);
+        if let (Some(c), Some(now)) = (c, process_cpu_s()) {
+            cpu.push(now - c);
+        }
         steps = plan.map_or(0, |p| p.steps.len());
         assert!(diags.is_empty(), "the generated script must be clean");
     }
@@ -487,21 +498,25 @@ pub fn parse_bench(lines: usize, runs: usize, statements: Statements) -> ParseRe
         bytes: source.text.len(),
         median_s: times[times.len() / 2],
         min_s: times[0],
-        median_cpu_s: cpu[cpu.len() / 2],
+        median_cpu_s: cpu.get(cpu.len() / 2).copied(),
         threads,
         steps,
     }
 }
 
-/// CPU time of the whole process so far, every thread, s (`CLOCK_PROCESS_CPUTIME_ID`).
-fn process_cpu_s() -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: `ts` is a valid timespec for the call to fill.
-    let ok = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0;
-    if ok {
-        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-    } else {
-        0.0
+/// CPU time of the whole process so far, every thread, s (`CLOCK_PROCESS_CPUTIME_ID`;
+/// `None` where there is no such clock).
+fn process_cpu_s() -> Option<f64> {
+    #[cfg(unix)]
+    {
+        let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+        // SAFETY: clock_gettime only writes the timespec it is handed, which lives here.
+        let ok = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0;
+        ok.then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+    }
+    #[cfg(not(unix))]
+    {
+        None
     }
 }
 

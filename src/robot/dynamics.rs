@@ -418,8 +418,9 @@ fn trace_inverse_bound(a: &Matrix6<f64>) -> Option<f64> {
 
 /// The condition number of `J`'s first `n` columns from the eigenvalues of `A = J Jᵀ`,
 /// `κ = √(λ_max / λ_min)`, for six or seven joints (`None` for fewer, or for a `J` that is
-/// not finite): what a logged run records each tick instead of the SVD's `σ_max / σ_min`,
-/// for about a third of its instructions (docs/log.md, `/tick.condition`). The two agree
+/// not finite or whose `A` overflows): what a logged run records each tick instead of the
+/// SVD's `σ_max / σ_min`, for about a quarter of its instructions (docs/log.md,
+/// `/tick.condition`). The two agree
 /// to the rounding of forming `A`, a relative error of order `ε κ²`: 1e-8 at the stop
 /// threshold of 1e4, 1e-14 at the arm's usual κ of 10 (tests below).
 pub fn condition_from_eigenvalues(jac: &Jacobian, n: usize) -> Option<f64> {
@@ -436,19 +437,26 @@ pub fn condition_from_eigenvalues(jac: &Jacobian, n: usize) -> Option<f64> {
         gram_lower::<7>(jac)
     };
     a.fill_upper_triangle_with_lower_triangle();
-    let (max, min) = extreme_eigenvalues(a).unwrap_or_else(|| {
-        // Laguerre did not settle (it always has on the arms and the tests): every
-        // eigenvalue by nalgebra's implicit QR.
-        let ev = a.symmetric_eigenvalues();
-        (
-            ev.iter().copied().fold(0.0, f64::max),
-            ev.iter().copied().fold(f64::INFINITY, f64::min),
-        )
-    });
+    if !a.iter().all(|x| x.is_finite()) {
+        // A finite `J` whose Gram matrix overflows: the SVD's business.
+        return None;
+    }
+    let (max, min) = match extreme_eigenvalues(a) {
+        Some(extremes) => extremes,
+        None => {
+            // Laguerre did not settle (it always has on the arms and the tests): every
+            // eigenvalue by nalgebra's implicit QR.
+            let ev = a.symmetric_eigenvalues();
+            if ev.iter().any(|x| x.is_nan()) {
+                return None;
+            }
+            (ev.max(), ev.min())
+        }
+    };
     Some(if min > 0.0 { (max / min).sqrt() } else { f64::INFINITY })
 }
 
-/// The largest and the smallest eigenvalue of a symmetric 6×6 `A` (its lower triangle read),
+/// The largest and the smallest eigenvalue of a symmetric 6×6 `A` (both triangles read),
 /// without the other four: Householder's reduction to a tridiagonal `T` (as nalgebra's
 /// full solver starts), then Laguerre's iteration on `det(T − x I)` from a bound above the
 /// largest root (Gershgorin's) and one below the smallest. Every root of that polynomial is
@@ -493,7 +501,8 @@ fn extreme_eigenvalues(a: Matrix6<f64>) -> Option<(f64, f64)> {
     Some((max * upper, min * upper))
 }
 
-/// Householder's reduction of a symmetric 6×6 `A` to a tridiagonal `T = Qᵀ A Q` with the
+/// Householder's reduction of a symmetric 6×6 `A` (both triangles filled: the
+/// update reads whole rows) to a tridiagonal `T = Qᵀ A Q` with the
 /// same eigenvalues: its diagonal and off-diagonal (Golub & Van Loan, Algorithm 8.3.1; the
 /// off-diagonal's signs are immaterial to the eigenvalues). What nalgebra's
 /// `SymmetricTridiagonal` computes, in fixed-size arrays: its generic views made the
@@ -594,8 +603,9 @@ fn laguerre_root(d: &Vector6<f64>, b2: &SVector<f64, 5>, start: f64) -> Option<f
         }
         let next = x - step;
         if step.abs() <= f64::EPSILON * next.abs().max(1e-2) {
-            // Within rounding of `x` (the eigenvalues are scaled to at most 1; the
-            // reduction gives them to ε absolute, so a step under ε/100 near zero is noise).
+            // Within rounding of `x`: relative ε, and near zero an absolute ε/100 (the
+            // eigenvalues are scaled to at most 1, and the reduction gives them only to
+            // about ε absolute: stopping there costs no accuracy, a step more costs time).
             return Some(next);
         }
         if direction == 0.0 {
@@ -680,6 +690,9 @@ mod tests {
         let mut nan = Jacobian::identity();
         nan[(0, 0)] = f64::NAN;
         assert_eq!(condition_from_eigenvalues(&nan, 6), None);
+        // Finite, but `J Jᵀ` overflows: left to the SVD, never a condition number of 0.
+        let huge = Jacobian::identity() * 1e200;
+        assert_eq!(condition_from_eigenvalues(&huge, 6), None);
     }
 
     /// Laguerre's two extremes are the full solver's largest and smallest eigenvalue, to the
@@ -703,13 +716,19 @@ mod tests {
                         *v = rng.random_range(-1.0..1.0) * 10f64.powi(k as i32 % 3 - 1);
                     }
                     if k % 4 == 1 {
-                        let c = jac.column(0).into_owned();
+                        // Near-singular: the last row close to the first, κ up to 1e9.
                         let e = 10f64.powf(rng.random_range(-9.0..-1.0));
-                        jac.set_column(6, &(c + jac.column(1) * e));
-                        jac.set_column(5, &(jac.column(2) * 3.0));
+                        for c in 0..MAX_DOF {
+                            jac[(5, c)] = jac[(0, c)] + e * rng.random_range(-1.0..1.0);
+                        }
                         if k % 8 == 5 {
-                            // Rank 4: two eigenvalues at zero.
-                            jac.set_column(4, &(jac.column(3) * -2.0));
+                            // Singular: rank 5 (one eigenvalue at zero), or rank 4 (two).
+                            for c in 0..MAX_DOF {
+                                jac[(5, c)] = 2.0 * jac[(0, c)];
+                                if k % 16 == 13 {
+                                    jac[(4, c)] = -jac[(1, c)];
+                                }
+                            }
                         }
                     }
                     jac * jac.transpose()

@@ -33,6 +33,7 @@ use recovery::{found_token, parse_detailed, pest_error};
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::num::NonZeroUsize;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
 
 #[derive(Parser)]
@@ -109,9 +110,10 @@ pub const PARALLEL_BYTES: usize = 32 * 1024;
 /// statement start is its position alone (the memo and the bounds' cache only save work;
 /// the diagnostics and failed names are appended in order), so when the first half arrives
 /// exactly at the guess, the second half is what the loop would have found from there and
-/// the two are joined. When it does not (the guess lay inside a block, a comment or a
-/// failed statement), the second half is dropped and the first goes on alone: the output is
-/// the one-thread loop's either way (`tests::a_script_split_anywhere_parses_alike`).
+/// the two are joined. When it does not (a failed statement just before the guess
+/// resynchronised past it), the second half is stopped and dropped and the first goes on
+/// alone: the output is the one-thread loop's either way
+/// (`tests::a_script_split_anywhere_parses_alike`).
 fn statements(text: &str, diags: &RefCell<Diagnostics>, failed: &mut Vec<String>) -> Vec<super::ast::Item> {
     let split = (text.len() >= PARALLEL_BYTES).then(|| split_guess(text)).flatten();
     statements_split(text, split, diags, failed)
@@ -130,17 +132,28 @@ fn statements_split(
         0
     };
     let pos = skip_trivia(text, bom, diags);
-    let mut first = Statements::new(text, pos);
+    let mut first = RecoveryLoop::new(text, pos);
     if let Some(at) = split.filter(|at| *at > pos && *at < text.len()) {
-        let mut second = Statements::new(text, at);
-        rayon::join(|| first.run_until(at), || second.run_until(text.len()));
-        if first.pos == at && !first.stopped {
+        let mut second = RecoveryLoop::new(text, at);
+        // Set once the first half has gone past the guess without arriving on it: the
+        // second half then stops at its next statement, its work of no use.
+        let missed = AtomicBool::new(false);
+        rayon::join(
+            || {
+                first.run_until(at, None);
+                if first.pos != at || first.stopped {
+                    missed.store(true, Ordering::Relaxed);
+                }
+            },
+            || second.run_until(text.len(), Some(&missed)),
+        );
+        if !missed.load(Ordering::Relaxed) {
             first.join(second);
             #[cfg(test)]
             JOINED.with(|n| n.set(n.get() + 1));
         }
     }
-    first.run_until(text.len());
+    first.run_until(text.len(), None);
     diags.borrow_mut().extend(first.diags.into_inner().into_vec());
     failed.append(&mut first.failed);
     first.items
@@ -175,7 +188,7 @@ fn top_level_at(text: &str, at: usize) -> bool {
 }
 
 /// The recovery loop's state: where it is, what it has built and reported, and its caches.
-struct Statements<'a> {
+struct RecoveryLoop<'a> {
     text: &'a str,
     pos: usize,
     items: Vec<super::ast::Item>,
@@ -187,9 +200,9 @@ struct Statements<'a> {
     stopped: bool,
 }
 
-impl<'a> Statements<'a> {
+impl<'a> RecoveryLoop<'a> {
     fn new(text: &'a str, pos: usize) -> Self {
-        Statements {
+        RecoveryLoop {
             text,
             pos,
             items: Vec::new(),
@@ -202,7 +215,7 @@ impl<'a> Statements<'a> {
     }
 
     /// Take over `rest`, the loop run from where this one stands.
-    fn join(&mut self, rest: Statements<'a>) {
+    fn join(&mut self, rest: RecoveryLoop<'a>) {
         self.items.extend(rest.items);
         self.diags.get_mut().extend(rest.diags.into_inner().into_vec());
         self.failed.extend(rest.failed);
@@ -210,12 +223,16 @@ impl<'a> Statements<'a> {
         self.stopped = rest.stopped;
     }
 
-    /// Parse statements until the position reaches `limit` (or the loop stops).
-    fn run_until(&mut self, limit: usize) {
+    /// Parse statements until the position reaches `limit` (or the loop stops, or `cancel`
+    /// is set: then what was parsed is incomplete and must not be used).
+    fn run_until(&mut self, limit: usize, cancel: Option<&AtomicBool>) {
         let text = self.text;
         let diags = &self.diags;
         let mut pos = self.pos;
         while pos < limit.min(text.len()) && !self.stopped {
+            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                break;
+            }
             if text.as_bytes()[pos] == b'}' {
                 // A `}` with no block open (the grammar's `err_stray_brace`, its last
                 // alternative but one): reported without trying every statement first.
@@ -339,7 +356,8 @@ impl<'a> Parsed<'a> {
 thread_local! {
     /// Tests build every statement afresh with this set, to compare.
     pub(super) static NO_MEMO: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-    /// Statements copied instead of built (on the caller's thread).
+    /// Statements copied instead of built (counted on the thread that builds them: a long
+    /// script's halves run on rayon's threads, uncounted).
     pub(super) static COPIED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
     /// Scripts parsed in two halves whose halves were joined.
     pub(super) static JOINED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };

@@ -382,7 +382,7 @@ fn a_statement_written_again_is_built_alike() {
 }
 
 /// The recovery loop split anywhere gives the one-thread loop's program, diagnostics and
-/// failed names: at every line start of the repository's scripts and of scripts with
+/// failed names: at about 60 evenly spaced line starts of the repository's scripts and of scripts with
 /// mistakes (inside blocks, comments and failed statements, where the halves cannot be
 /// joined), and at the guess of long ones, where they are.
 #[test]
@@ -420,7 +420,11 @@ fn a_script_split_anywhere_parses_alike() {
         }
     }
     let joined = super::JOINED.with(|n| n.get());
-    assert!(tried > 500 && joined > 100, "{joined} of {tried} splits joined");
+    // Both ways are taken: halves joined, and halves missed (the second stopped, dropped).
+    assert!(
+        tried > 500 && joined > 100 && tried - joined > 100,
+        "{joined} of {tried} splits joined"
+    );
     // A guess inside a block comment (its lines look like statements) is no guess: the
     // second half would parse the comment's 900 nested blocks for nothing.
     let half = bench[..bench.len() / 2].rfind('\n').map_or(0, |i| i + 1);
