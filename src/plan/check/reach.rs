@@ -71,8 +71,8 @@ pub(super) struct Asked {
     pub straight_move: bool,
 }
 
-/// What the checker remembers of the reach checks: motions walked clean, and the samples
-/// spent.
+/// What the checker remembers of the reach and torque checks along motions: motions walked
+/// clean, the samples spent, and the IK solutions and loaded frames found on the way.
 #[derive(Default)]
 pub(super) struct ReachMemo {
     clean: std::collections::HashMap<Vec<u64>, JointVector, foldhash::fast::RandomState>,
