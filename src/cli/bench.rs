@@ -476,10 +476,10 @@ pub fn parse_bench(lines: usize, runs: usize, statements: Statements) -> ParseRe
     let mut cpu = Vec::with_capacity(runs);
     let mut steps = 0;
     for _ in 0..runs {
-        let (t, c) = (Instant::now(), process_cpu_s());
+        let (t, c) = (Instant::now(), crate::log::process_cpu_time());
         let (plan, diags) = crate::plan::compile(&source, &loader);
         times.push(t.elapsed().as_secs_f64());
-        if let (Some(c), Some(now)) = (c, process_cpu_s()) {
+        if let (Some(c), Some(now)) = (c, crate::log::process_cpu_time()) {
             cpu.push(now - c);
         }
         steps = plan.map_or(0, |p| p.steps.len());
@@ -501,22 +501,6 @@ pub fn parse_bench(lines: usize, runs: usize, statements: Statements) -> ParseRe
         median_cpu_s: cpu.get(cpu.len() / 2).copied(),
         threads,
         steps,
-    }
-}
-
-/// CPU time of the whole process so far, every thread, s (`CLOCK_PROCESS_CPUTIME_ID`;
-/// `None` where there is no such clock).
-fn process_cpu_s() -> Option<f64> {
-    #[cfg(unix)]
-    {
-        let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-        // SAFETY: clock_gettime only writes the timespec it is handed, which lives here.
-        let ok = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0;
-        ok.then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
-    }
-    #[cfg(not(unix))]
-    {
-        None
     }
 }
 

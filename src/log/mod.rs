@@ -117,15 +117,31 @@ pub enum LogError {
 /// it `tactus bench sim` tells the control thread's share of logging's cost from the
 /// writer's, which the wall clock alone cannot when another process has the second core.
 pub fn thread_cpu_time() -> Option<f64> {
+    cpu_time(false)
+}
+
+/// CPU time the whole process (every thread) has used so far, s: what `tactus bench parse`
+/// reports beside the wall time when the parse runs on two threads.
+pub fn process_cpu_time() -> Option<f64> {
+    cpu_time(true)
+}
+
+fn cpu_time(whole_process: bool) -> Option<f64> {
     #[cfg(unix)]
     {
+        let clock = if whole_process {
+            libc::CLOCK_PROCESS_CPUTIME_ID
+        } else {
+            libc::CLOCK_THREAD_CPUTIME_ID
+        };
         let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
         // SAFETY: clock_gettime only writes the timespec it is handed, which lives here.
-        let ok = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) } == 0;
+        let ok = unsafe { libc::clock_gettime(clock, &mut t) } == 0;
         ok.then_some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
     }
     #[cfg(not(unix))]
     {
+        let _ = whole_process;
         None
     }
 }
