@@ -329,7 +329,7 @@ pub fn tick_bench(ticks: usize, samples: usize, core: Option<usize>) {
     say!("  RNEA                {med:>6.2} / {p99:>6.2}");
     let (jac, _) = model.jacobian(&f, &c.tool);
     let (med, p99) = time_us(ticks, || {
-        std::hint::black_box(crate::robot::dynamics::manipulability(std::hint::black_box(&jac), 6));
+        std::hint::black_box(crate::robot::condition::manipulability(std::hint::black_box(&jac), 6));
     });
     say!("  condition number    {med:>6.2} / {p99:>6.2}   (SVD of J: what a logged run adds to a tick)");
     let m = model.crba(&f);

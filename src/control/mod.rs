@@ -378,17 +378,17 @@ impl Controller {
         rt.fixed_view_mut::<3, 3>(3, 3).copy_from(rct.matrix());
         let jc: Jacobian = rt * jac;
         let n = self.model.dof();
-        let exact = || crate::robot::dynamics::manipulability(&jc, n).1;
+        let exact = || crate::robot::condition::manipulability(&jc, n).1;
         let condition = if self.exact_condition {
             // A logged run's value, from the eigenvalues of J Jᵀ where they prove the arm is
             // clear of the threshold (they agree with the SVD to 1e-8 there), else the SVD's:
             // the stop falls on the same tick as with the SVD alone.
-            match crate::robot::dynamics::condition_from_eigenvalues(&jc, n) {
+            match crate::robot::condition::condition_from_eigenvalues(&jc, n) {
                 Some(k) if k <= SINGULAR_CONDITION * (1.0 - 1e-6) => k,
                 _ => exact(),
             }
         } else {
-            match crate::robot::dynamics::condition_bound(&jc, n) {
+            match crate::robot::condition::condition_bound(&jc, n) {
                 Some(bound) if bound <= SINGULAR_CONDITION => bound,
                 _ => exact(),
             }

@@ -94,11 +94,11 @@ fn a_controller_tick_allocates_nothing() {
     assert_eq!(n, 0, "the joint tick allocated {n} times in 1,000 ticks");
     // The SVD the stop decision falls back on near a singularity, on its own.
     let (jac, _) = c.model.jacobian(&frames, &c.tool);
-    let (_, n) = allocations(|| std::hint::black_box(tactus::robot::dynamics::manipulability(&jac, 6)));
+    let (_, n) = allocations(|| std::hint::black_box(tactus::robot::condition::manipulability(&jac, 6)));
     assert_eq!(n, 0, "the condition number's SVD allocated {n} times");
     // What the tick did before the first pass (docs/performance.md), and a five-joint arm
     // still does: the SVD of a heap copy of J. Counted, so the zeros above are not vacuous.
-    let (_, n) = allocations(|| std::hint::black_box(tactus::robot::dynamics::manipulability(&jac, 5)));
+    let (_, n) = allocations(|| std::hint::black_box(tactus::robot::condition::manipulability(&jac, 5)));
     assert!(n > 0, "the dynamic-size SVD allocated nothing?");
 }
 

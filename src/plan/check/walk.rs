@@ -19,7 +19,8 @@
 
 use super::effort::{self, Heaviest, Load};
 use crate::plan::profile::Profile;
-use crate::robot::dynamics::{manipulability, Jacobian, JointVector, MAX_DOF};
+use crate::robot::condition::manipulability;
+use crate::robot::dynamics::{Jacobian, JointVector, MAX_DOF};
 use crate::robot::ik::{dls_step, pose_error, IkError, IkOptions};
 use crate::robot::RobotModel;
 use nalgebra::{Isometry3, Vector6};
@@ -410,10 +411,10 @@ pub(super) fn near_limit(model: &RobotModel, q: &JointVector) -> Option<(usize, 
 /// The Jacobian's condition number where it may exceed [`SINGULAR_CONDITION`], else a
 /// bound below it. An SVD per sample would cost more than the IK; the bound
 /// `κ ≤ √(tr A · tr A⁻¹)` of `A = JJᵀ` (or `JᵀJ` for fewer than six joints, the unused
-/// diagonal set to 1, which only raises it) is a Cholesky ([`condition_bound`](crate::robot::dynamics::condition_bound)), and the SVD
+/// diagonal set to 1, which only raises it) is a Cholesky ([`condition_bound`](crate::robot::condition::condition_bound)), and the SVD
 /// ([`manipulability`]) runs only when the bound exceeds the threshold.
 pub(super) fn condition_number(jac: &Jacobian, n: usize) -> f64 {
-    match crate::robot::dynamics::condition_bound(jac, n) {
+    match crate::robot::condition::condition_bound(jac, n) {
         Some(b) if b <= SINGULAR_CONDITION => b,
         _ => manipulability(jac, n).1,
     }
