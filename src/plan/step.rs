@@ -633,6 +633,15 @@ pub struct HybridStep {
     pub on_contact_lost: OnContactLost,
 }
 
+impl HybridStep {
+    /// The force the step presses with, task frame, N: the force targets on the
+    /// force-controlled axes (zero elsewhere).
+    pub fn pressing_force(&self) -> nalgebra::Vector3<f64> {
+        nalgebra::Vector3::from(self.force_ref)
+            .component_mul(&nalgebra::Vector3::from(self.switching.s_f.map(f64::from)))
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Step {
     pub span: SourceRef,

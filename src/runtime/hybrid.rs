@@ -689,7 +689,7 @@ fn pressing(touching: bool, sensed: Option<(f64, f64)>) -> bool {
 /// The contact normal, task frame: the direction the tool presses in (the force targets on
 /// the force-controlled axes), the frame's z without one.
 fn contact_normal(h: &HybridStep) -> Vector3<f64> {
-    let f = Vector3::from(h.force_ref).component_mul(&Vector3::from(h.switching.s_f.map(f64::from)));
+    let f = h.pressing_force();
     if f.norm() > 0.0 {
         f.normalize()
     } else {

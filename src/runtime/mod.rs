@@ -289,10 +289,7 @@ impl<'a, P: Plant> Session<'a, P> {
                 _ if !self.pressed => 0.0,
                 // As the checker counts it: a guard that may hold without force proves none.
                 StepKind::Contact { guard, .. } => guard.force_needed().unwrap_or(0.0),
-                StepKind::Hybrid(h) => {
-                    let s = h.switching.s_f.map(f64::from);
-                    Vector3::from(h.force_ref).component_mul(&Vector3::from(s)).norm()
-                }
+                StepKind::Hybrid(h) => h.pressing_force().norm(),
                 _ => self.left,
             };
             let stopped_at = self.plant.time();
