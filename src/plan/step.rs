@@ -38,6 +38,21 @@ pub fn to_pose(p: &Isometry3<f64>) -> Pose {
     }
 }
 
+/// The turn above which a `move linear` states its sense ([`StepKind::MoveLinear`]'s
+/// `turn_axis`): below it, only a start more than 90° from the plan's could make the short
+/// way the other one, and no motion ends that far from where it was sent.
+pub const TURN_SENSE_FROM: f64 = std::f64::consts::FRAC_PI_2;
+
+/// The sense of the turn from `from` to `to` as [`StepKind::MoveLinear`] states it: the
+/// short way's axis when the turn exceeds [`TURN_SENSE_FROM`].
+pub fn turn_axis(from: &UnitQuaternion<f64>, to: &UnitQuaternion<f64>) -> Option<[f64; 3]> {
+    let turn = to * from.inverse();
+    if turn.angle() <= TURN_SENSE_FROM {
+        return None;
+    }
+    turn.axis().map(|a| [a.x, a.y, a.z].map(clean))
+}
+
 /// A plan pose as a rigid transform.
 pub fn from_pose(p: &Pose) -> Isometry3<f64> {
     let [x, y, z, w] = p.quaternion;
@@ -667,6 +682,14 @@ pub enum StepKind {
         target: Pose,
         speed: f64,
         accel: f64,
+        /// The world axis (unit) the checker turned the tool about, the short way from
+        /// where it had the tool to `target`, when that turn exceeds 90°
+        /// ([`TURN_SENSE_FROM`]). Near 180° the short way from where the tool really is
+        /// can be the other way round (at 180° either way is as short), and that way the
+        /// checker never walked: a tester's `follow edge` lead-in turned joint 4 past its
+        /// limit after a clean check. The runtime turns about this axis.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        turn_axis: Option<[f64; 3]>,
     },
     ZeroSensor,
     /// Guarded approach along `direction` (world unit vector) until `guard` holds.

@@ -354,7 +354,12 @@ impl<'a, P: Plant> Session<'a, P> {
             StepKind::MoveJoint {
                 target, speed, accel, ..
             } => done(self.move_joint(target, *speed, *accel)),
-            StepKind::MoveLinear { target, speed, accel } => done(self.move_linear(&from_pose(target), *speed, *accel)),
+            StepKind::MoveLinear {
+                target,
+                speed,
+                accel,
+                turn_axis,
+            } => done(self.move_linear(&from_pose(target), *speed, *accel, turn_axis.map(Vector3::from))),
             StepKind::ZeroSensor => done(self.zero_sensor()),
             StepKind::Contact {
                 frame,
@@ -388,7 +393,7 @@ impl<'a, P: Plant> Session<'a, P> {
                     Translation3::from(here.translation.vector + Vector3::from(*direction) * *distance),
                     here.rotation,
                 );
-                done(self.move_linear(&goal, *speed, crate::plan::DEFAULT_LINEAR_ACCEL))
+                done(self.move_linear(&goal, *speed, crate::plan::DEFAULT_LINEAR_ACCEL, None))
             }
             StepKind::Wait { duration } => done(self.hold_for(*duration).map(|_| StepOutcome::Done)),
             StepKind::SetPolicy { policy } => {

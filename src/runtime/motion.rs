@@ -128,30 +128,31 @@ impl<P: Plant> Session<'_, P> {
         })
     }
 
-    /// Straight-line TCP move (position interpolated, orientation slerped).
+    /// Straight-line TCP move (position interpolated, orientation slerped), turning about
+    /// `sense` where the plan states it (a turn of more than 90°, `StepKind::MoveLinear`'s
+    /// `turn_axis`): the way the checker walked, even where the short way from where the
+    /// tool really is would be the other.
     pub(super) fn move_linear(
         &mut self,
         goal: &Isometry3<f64>,
         speed: f64,
         accel: f64,
+        sense: Option<Vector3<f64>>,
     ) -> Result<StepOutcome, StopReason> {
         let start = self.hold;
         let d = goal.translation.vector - start.translation.vector;
-        let rot = goal.rotation * start.rotation.inverse();
+        let turn = Turn::new(&start.rotation, &goal.rotation, sense);
         // Rotation counts as distance at 0.1 m per rad so pure re-orientations take time too.
-        let length = d.norm().max(rot.angle() * ROTATION_LENGTH);
+        let length = d.norm().max(turn.angle() * ROTATION_LENGTH);
         let profile = Profile::new(length, speed, accel);
         let dt = self.plant.period();
         let ticks = ((profile.duration() + MOVE_SETTLE) / dt).ceil() as usize;
         for k in 1..=ticks {
             let (s, v, a) = profile.at(k as f64 * dt);
             let f = if length > 0.0 { s / length } else { 1.0 };
-            let pose = Isometry3::from_parts(
-                Translation3::from(start.translation.vector + d * f),
-                start.rotation.slerp(&goal.rotation, f),
-            );
+            let pose = Isometry3::from_parts(Translation3::from(start.translation.vector + d * f), turn.at(f));
             let (lin, ang) = if length > 0.0 {
-                (d / length, rot.scaled_axis() / length)
+                (d / length, turn.scaled_axis() / length)
             } else {
                 (Vector3::zeros(), Vector3::zeros())
             };
@@ -326,5 +327,87 @@ pub(super) fn guard_fired(g: &GuardSpec, w: &Vector6<f64>, distance: f64, time: 
         GuardSpec::Time { cmp, value } => cmp
             .holds(time, *value)
             .then(|| format!("time {} {:.2} s", cmp.symbol(), value)),
+    }
+}
+
+/// A free motion's turn from `start` to `goal`: the short way (nalgebra's slerp), or the
+/// long way round where the plan's sense (the axis the checker turned about) points
+/// against the short way's axis, as it can only near a 180° turn.
+struct Turn {
+    start: UnitQuaternion<f64>,
+    goal: UnitQuaternion<f64>,
+    short: UnitQuaternion<f64>,
+    /// The long way's axis and angle (2π minus the short way's), when it is the way.
+    long: Option<(nalgebra::Unit<Vector3<f64>>, f64)>,
+}
+
+impl Turn {
+    fn new(start: &UnitQuaternion<f64>, goal: &UnitQuaternion<f64>, sense: Option<Vector3<f64>>) -> Turn {
+        let short = goal * start.inverse();
+        let long = match (sense, short.axis()) {
+            (Some(sense), Some(axis)) if sense.dot(&axis) < 0.0 => Some((-axis, std::f64::consts::TAU - short.angle())),
+            _ => None,
+        };
+        Turn {
+            start: *start,
+            goal: *goal,
+            short,
+            long,
+        }
+    }
+
+    fn angle(&self) -> f64 {
+        self.long.map_or_else(|| self.short.angle(), |(_, angle)| angle)
+    }
+
+    /// The rotation vector of the whole turn (axis × angle), world.
+    fn scaled_axis(&self) -> Vector3<f64> {
+        self.long
+            .map_or_else(|| self.short.scaled_axis(), |(axis, angle)| axis.into_inner() * angle)
+    }
+
+    /// The orientation a fraction `f` of the way.
+    fn at(&self, f: f64) -> UnitQuaternion<f64> {
+        match self.long {
+            None => self.start.slerp(&self.goal, f),
+            Some(_) if f >= 1.0 => self.goal,
+            Some((axis, angle)) => UnitQuaternion::from_axis_angle(&axis, f * angle) * self.start,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// Near 180° the short way depends on rounding (or on where the tool really stopped):
+    /// the plan's sense decides, and far from 180° it changes nothing.
+    #[test]
+    fn a_turn_goes_the_way_the_plan_walked() {
+        let start = UnitQuaternion::identity();
+        let z = Vector3::z();
+        // Just over 180° about +z: the short way is 179.99° about −z.
+        let goal = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI + 1e-4);
+        let short = Turn::new(&start, &goal, None);
+        assert!(short.scaled_axis().dot(&z) < 0.0);
+        let planned = Turn::new(&start, &goal, Some(z));
+        assert!((planned.angle() - (PI + 1e-4)).abs() < 1e-9, "{}", planned.angle());
+        assert!(planned.scaled_axis().dot(&z) > 0.0);
+        // Halfway is a quarter turn about +z, and the end is the goal.
+        let half = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.5 * (PI + 1e-4));
+        assert!(planned.at(0.5).angle_to(&half) < 1e-12);
+        assert!(short.at(0.5).angle_to(&half) > 3.0);
+        assert!(planned.at(1.0).angle_to(&goal) < 1e-12);
+        assert!(planned.at(1.0 - 1e-9).angle_to(&goal) < 1e-8);
+        // A sense that agrees with the short way is the short way, bit for bit.
+        let agreeing = Turn::new(&start, &goal, Some(-z));
+        for f in [0.0, 0.3, 0.5, 1.0] {
+            assert_eq!(agreeing.at(f), short.at(f));
+        }
+        assert_eq!(agreeing.scaled_axis(), short.scaled_axis());
+        // No turn at all: no axis, the short way.
+        let none = Turn::new(&start, &start, Some(z));
+        assert_eq!(none.angle(), 0.0);
     }
 }

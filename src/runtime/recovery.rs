@@ -150,7 +150,7 @@ impl<P: Plant> Session<'_, P> {
     fn recovery_move(&mut self, to: Vector3<f64>, rotation: UnitQuaternion<f64>) -> Result<(), StopReason> {
         self.hold = self.current_pose();
         let goal = Isometry3::from_parts(Translation3::from(to), rotation);
-        self.move_linear(&goal, RECOVERY_SPEED, DEFAULT_LINEAR_ACCEL)
+        self.move_linear(&goal, RECOVERY_SPEED, DEFAULT_LINEAR_ACCEL, None)
             .map(|_| ())
     }
 

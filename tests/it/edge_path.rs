@@ -297,3 +297,51 @@ fn a_force_along_the_feed_of_a_direct_path_is_refused_at_the_force() {
     let help = e[0].help.as_deref().unwrap_or_default();
     assert!(help.contains("drop `force x`") && !help.contains("component"), "{help}");
 }
+
+/// A tester's lead-in (round 10): from `ready` the edge's turned frame is exactly 180° away,
+/// so the short way from where the arm really stopped could be either; the run had turned
+/// joint 4 the other way than the checker walked, past its limit, after a clean check. The
+/// plan now states the turn's sense and the run follows it.
+#[test]
+fn a_lead_in_turning_half_round_turns_the_way_it_was_checked() {
+    let stl = root().join("tests/fixtures/step_plate.stl");
+    let text = format!(
+        r#"task "step plate"
+robot rpy6 from "robots/rpy6.urdf"
+tool sander {{
+    mass 0.6 kg
+    tcp (0, 0, 0.08) m
+    shape cylinder radius 0.02 m length 0.01 m
+    compliance stiffness 40000 N/m damping 300 Ns/m
+}}
+frame fixture at (0.55, 0, 0.05) m
+workpiece plate mesh "{}" units mm at fixture {{ friction 0.3 }}
+friction 0.3
+ready = joints (0, 30, 95, 0, 50, 0) deg
+move to ready speed 30 deg/s
+zero sensor
+follow edge plate.edge(near (0, 0, 35) mm) rpy (0, 0, 90) deg {{
+    force z 12 N
+    speed 20 mm/s
+    limit force 40 N
+    trim 20 mm
+}}
+"#,
+        stl.display()
+    );
+    let (src, plan, diags) = compile(&text);
+    let plan = plan.unwrap_or_else(|| panic!("{}", render_all(&diags, &src)));
+    assert!(diags.iter().all(|d| !d.is_error()), "{}", render_all(&diags, &src));
+    let lead_in = plan
+        .steps
+        .iter()
+        .position(|s| matches!(s.kind, StepKind::MoveLinear { turn_axis: Some(_), .. }))
+        .expect("the lead-in turns more than 90° and says which way");
+    let summary = tactus::runtime::run(&plan, Default::default()).expect("run");
+    let step = &summary.steps[lead_in];
+    assert!(
+        matches!(step.outcome, tactus::runtime::StepOutcome::Done),
+        "the lead-in: {:?}",
+        step.outcome
+    );
+}

@@ -464,6 +464,7 @@ impl Checker<'_> {
                     target: to_pose(&pose),
                     speed,
                     accel,
+                    turn_axis: before.and_then(|b| turn_axis(&b.pose.rotation, &pose.rotation)),
                 })
             }
             (true, PoseValue::World(pose)) => {
@@ -477,6 +478,7 @@ impl Checker<'_> {
                     target: to_pose(&pose),
                     speed,
                     accel,
+                    turn_axis: before.and_then(|b| turn_axis(&b.pose.rotation, &pose.rotation)),
                 })
             }
             (false, PoseValue::World(pose)) => {
