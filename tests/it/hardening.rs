@@ -166,7 +166,7 @@ fn cost_is_linear_in_input_size() {
         .replace('\r', "\n");
     let header: String = header.lines().skip(1).take(8).map(|l| format!("{l}\n")).collect();
     type Gen = fn(usize) -> String;
-    let shapes: [(&str, Gen); 8] = [
+    let shapes: [(&str, Gen); 10] = [
         ("unknown poses", |n| "move linear to nowhere speed 0.1 m/s\n".repeat(n)),
         ("names and misspellings", |n| {
             (0..n)
@@ -185,6 +185,14 @@ fn cost_is_linear_in_input_size() {
         ("lone braces", |n| "}\n".repeat(n)),
         ("unknown commands, two indents", |n| {
             "polish the board\n  scrub it\n".repeat(n.div_ceil(2))
+        }),
+        // Tester round 10: one line past the limit (E072) was scanned ahead from each of its
+        // bytes, a 1 MB comment line for minutes.
+        ("one comment line past the limit", |n| {
+            format!("// {}\n", "x".repeat(20 * n))
+        }),
+        ("one line of spaces past the limit", |n| {
+            format!("{}wait 1 s\n", " ".repeat(20 * n))
         }),
     ];
     for (what, gen) in shapes {

@@ -47,16 +47,21 @@ pub fn scan(text: &str) -> Vec<Diagnostic> {
         // spaces and plain punctuation in code after no name, and a line comment up to its
         // newline. Only where the run ends within the line limit, so E072 stays where the
         // walk reports it.
+        // The look-ahead stops at the line limit (the walk goes on from there byte by byte
+        // and reports E072 where it always has): looking past it from every byte of an
+        // over-long line made it quadratic (a tester's 1 MB comment line ran for minutes).
+        let budget = (line_start + MAX_LINE_BYTES + 1).saturating_sub(i);
+        let window = &bytes[i..bytes.len().min(i + budget)];
         let run = match ctx {
-            Context::Code if is_ident(bytes[i]) => bytes[i..].iter().take_while(|b| is_ident(**b)).count(),
+            Context::Code if is_ident(bytes[i]) => window.iter().take_while(|b| is_ident(**b)).count(),
             // Spaces and punctuation that neither open nor close anything, after no name.
             Context::Code if name_start.is_none() && is_plain(bytes[i]) => {
-                bytes[i..].iter().take_while(|b| is_plain(**b)).count()
+                window.iter().take_while(|b| is_plain(**b)).count()
             }
-            Context::LineComment => bytes[i..].iter().position(|b| *b == b'\n').unwrap_or(bytes.len() - i),
+            Context::LineComment => window.iter().position(|b| *b == b'\n').unwrap_or(window.len()),
             _ => 0,
         };
-        if run > 0 && i + run - 1 - line_start <= MAX_LINE_BYTES {
+        if run > 0 {
             if ctx == Context::Code
                 && is_ident(bytes[i])
                 && name_start.is_none()
