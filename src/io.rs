@@ -207,6 +207,33 @@ pub fn check_output(path: &Path, overwrite: Overwrite) -> Result<(), FileError> 
     }
 }
 
+/// Two outputs of one command named by the same path (`--log X --summary X`): refused
+/// before either is made, since the second would replace the first (a tester's log was
+/// lost under its summary) or fail after the whole run. `outputs` are each output's flag
+/// and path; the first pair found is named.
+pub fn distinct_outputs(outputs: &[(&str, &Path)]) -> Result<(), String> {
+    // The folder resolved where it exists (links, `..`), the name as given.
+    let key = |p: &Path| {
+        let name = p.file_name().map(std::ffi::OsStr::to_os_string);
+        match (std::fs::canonicalize(folder_of(p)), name) {
+            (Ok(dir), Some(name)) => dir.join(name),
+            _ => std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf()),
+        }
+    };
+    let keys: Vec<PathBuf> = outputs.iter().map(|(_, p)| key(p)).collect();
+    for (i, a) in keys.iter().enumerate() {
+        if let Some(j) = keys[..i].iter().position(|b| b == a) {
+            return Err(format!(
+                "{} and {} name the same file `{}`; give each output its own path",
+                outputs[j].0,
+                outputs[i].0,
+                outputs[i].1.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A missing output's folder must be a folder.
 fn check_folder(path: &Path) -> Result<(), FileError> {
     let dir = folder_of(path);

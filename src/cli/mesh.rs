@@ -26,6 +26,9 @@ pub struct MeshArgs {
     /// Print the edges as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Replace the pictures if they exist (never the part itself).
+    #[arg(long)]
+    pub force: bool,
 }
 
 pub fn run(args: &MeshArgs) -> u8 {
@@ -84,7 +87,7 @@ pub fn run(args: &MeshArgs) -> u8 {
     if let Some(dir) = &args.out {
         let stem = args.file.file_stem().and_then(|s| s.to_str()).unwrap_or("part");
         let title = format!("{name}: {} feature edges above {sharp}°", edges.len());
-        match crate::log::plot::part::write_part(dir, stem, &title, &mesh, &edges) {
+        match crate::log::plot::part::write_part(dir, stem, &title, (&mesh, &edges), super::overwrite(args.force)) {
             Ok(files) => {
                 for f in files {
                     tell!("picture: `{}`", f.display());

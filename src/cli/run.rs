@@ -138,6 +138,18 @@ pub fn run(args: &RunArgs) -> u8 {
         );
         return EXIT_USAGE;
     }
+    let named: Vec<(&str, &std::path::Path)> = [
+        ("--log", args.log.as_deref()),
+        ("--summary", args.summary.as_deref()),
+        ("--plot", args.plot.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(flag, p)| p.map(|p| (flag, p)))
+    .collect();
+    if let Err(e) = crate::io::distinct_outputs(&named) {
+        tell!("error: {e}");
+        return EXIT_USAGE;
+    }
     let mut outputs = match Outputs::open(
         args.summary.as_deref(),
         args.plot.as_deref(),

@@ -187,38 +187,52 @@ fn write_steps<'a>(
         let name = figure_name(plan, s.step, s.command, s.source.line);
         let svg = dir.join(format!("{name}.svg"));
         let png = dir.join(format!("{name}.png"));
-        let stage = |path: &Path| {
-            crate::io::Staged::new(path, overwrite).map_err(|e| PlotError::Draw {
-                path: path.to_path_buf(),
-                message: e.reason,
-            })
-        };
-        let commit = |staged: crate::io::Staged, path: &Path| {
-            staged.commit().map_err(|e| PlotError::Draw {
-                path: path.to_path_buf(),
-                message: e.reason,
-            })
-        };
-        let staged = stage(&svg)?;
-        render(
-            &svg,
-            &figure,
-            SVGBackend::new(staged.temp_path(), SIZE).into_drawing_area(),
+        write_svg_and_png(
+            (&svg, &png),
+            overwrite,
+            |temp| render(&svg, &figure, SVGBackend::new(temp, SIZE).into_drawing_area()),
+            |bitmap| render(&png, &figure, bitmap.into_drawing_area()),
         )?;
-        commit(staged, &svg)?;
-        let staged = stage(&png)?;
-        let mut canvas = raster::PngCanvas::new(SIZE);
-        let draw_error = |message: String| PlotError::Draw {
-            path: png.clone(),
-            message,
-        };
-        let bitmap = canvas.backend().map_err(|e| draw_error(e.to_string()))?;
-        render(&png, &figure, bitmap.into_drawing_area())?;
-        canvas.write(staged.temp_path()).map_err(draw_error)?;
-        commit(staged, &png)?;
         files.extend([svg, png]);
     }
     Ok(Drawn { files, not_drawn })
+}
+
+/// Write a figure as `svg` and `png`, each staged ([`crate::io::Staged`]: never over an
+/// input, an existing file only as `overwrite` allows, whole or not at all): every picture
+/// Tactus draws goes through here (a tester's `tactus mesh part.svg --out .` had written its
+/// picture over the part it drew).
+pub(crate) fn write_svg_and_png(
+    (svg, png): (&Path, &Path),
+    overwrite: crate::io::Overwrite,
+    draw_svg: impl FnOnce(&Path) -> Result<(), PlotError>,
+    draw_png: impl FnOnce(raster::Raster<plotters::backend::BitMapBackend<'_>>) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
+    let stage = |path: &Path| {
+        crate::io::Staged::new(path, overwrite).map_err(|e| PlotError::Draw {
+            path: path.to_path_buf(),
+            message: e.reason,
+        })
+    };
+    let commit = |staged: crate::io::Staged, path: &Path| {
+        staged.commit().map_err(|e| PlotError::Draw {
+            path: path.to_path_buf(),
+            message: e.reason,
+        })
+    };
+    // Both checked before either is drawn.
+    let (staged_svg, staged_png) = (stage(svg)?, stage(png)?);
+    draw_svg(staged_svg.temp_path())?;
+    let mut canvas = raster::PngCanvas::new(SIZE);
+    let draw_error = |message: String| PlotError::Draw {
+        path: png.to_path_buf(),
+        message,
+    };
+    let bitmap = canvas.backend().map_err(|e| draw_error(e.to_string()))?;
+    draw_png(bitmap)?;
+    canvas.write(staged_png.temp_path()).map_err(draw_error)?;
+    commit(staged_svg, svg)?;
+    commit(staged_png, png)
 }
 
 /// The figure of one step's SVG as text, without touching the disk (the log reader's

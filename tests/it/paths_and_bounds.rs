@@ -275,6 +275,64 @@ fn outputs_never_overwrite_inputs() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Tester round 10: every picture and every pair of outputs under the same rules.
+/// `tactus mesh F --out D` had drawn its SVG over a part named `*.svg` and replaced
+/// existing pictures without `--force`; `run --log X --summary X --force` left the summary
+/// where the log was (and without `--force` failed only after the whole run).
+#[test]
+fn pictures_and_outputs_of_one_command_never_replace_each_other() {
+    let dir = scratch("pictures");
+    let part = dir.join("housing.svg");
+    std::fs::copy(root().join("programs/parts/housing.stl"), &part).unwrap();
+    let stl = std::fs::read(&part).unwrap();
+    let out = tactus(&dir, &["mesh", "housing.svg", "--out", ".", "--force"]);
+    no_panic(&out, "mesh over its input");
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("an input of this command"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(std::fs::read(&part).unwrap(), stl, "the part was replaced");
+    std::fs::rename(&part, dir.join("housing.stl")).unwrap();
+    let draw = |force: bool| {
+        let mut args = vec!["mesh", "housing.stl", "--out", "pics"];
+        if force {
+            args.push("--force");
+        }
+        tactus(&dir, &args)
+    };
+    assert_eq!(draw(false).status.code(), Some(0));
+    std::fs::write(dir.join("pics/housing.svg"), "keep").unwrap();
+    let again = draw(false);
+    assert_eq!(again.status.code(), Some(2), "{}", text(&again.stderr));
+    assert!(text(&again.stderr).contains("--force"), "{}", text(&again.stderr));
+    assert_eq!(std::fs::read_to_string(dir.join("pics/housing.svg")).unwrap(), "keep");
+    assert_eq!(draw(true).status.code(), Some(0));
+    assert!(std::fs::read_to_string(dir.join("pics/housing.svg"))
+        .unwrap()
+        .starts_with("<svg"));
+    // Two outputs of a run on one path: refused before the run makes either.
+    let script = quick(&dir);
+    let absolute = dir.join("x");
+    for args in [
+        vec!["run", s(&script), "--log", "x", "--summary", "x", "--force"],
+        vec!["run", s(&script), "--summary", "x", "--plot", "./x"],
+        vec!["run", s(&script), "--log", "x", "--plot", s(&absolute)],
+    ] {
+        let out = tactus(&dir, &args);
+        no_panic(&out, &format!("{args:?}"));
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", text(&out.stderr));
+        assert!(
+            text(&out.stderr).contains("name the same file"),
+            "{args:?}: {}",
+            text(&out.stderr)
+        );
+        assert!(!dir.join("x").exists(), "{args:?} made an output");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Temporary files an interrupted write would leave behind.
 fn leftovers(dir: &Path) -> Vec<String> {
     std::fs::read_dir(dir)

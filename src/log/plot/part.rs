@@ -4,7 +4,7 @@
 //! shaded by their normal and painted back to front; convex edges red, concave blue, each
 //! labelled at its middle.
 
-use super::{raster, register_fonts, PlotError, FONT};
+use super::{register_fonts, PlotError, FONT};
 use crate::geometry::edges::midpoint;
 use crate::geometry::{FeatureEdge, Mesh};
 use plotters::coord::Shift;
@@ -25,27 +25,26 @@ fn project(p: [f64; 3]) -> (f64, f64, f64) {
 }
 
 /// Write `<stem>.svg` and `<stem>.png` into `dir`; returns the files.
+/// Existing files there are replaced only as `overwrite` allows, and never an input (the
+/// part itself).
 pub fn write_part(
     dir: &Path,
     stem: &str,
     title: &str,
-    mesh: &Mesh,
-    edges: &[FeatureEdge],
+    (mesh, edges): (&Mesh, &[FeatureEdge]),
+    overwrite: crate::io::Overwrite,
 ) -> Result<Vec<PathBuf>, PlotError> {
     register_fonts();
     super::prepare_dir(dir)?;
     let svg = dir.join(format!("{stem}.svg"));
     let png = dir.join(format!("{stem}.png"));
     let picture = Picture::new(title, mesh, edges);
-    render(&svg, &picture, SVGBackend::new(&svg, SIZE).into_drawing_area())?;
-    let mut canvas = raster::PngCanvas::new(SIZE);
-    let draw_error = |message: String| PlotError::Draw {
-        path: png.clone(),
-        message,
-    };
-    let bitmap = canvas.backend().map_err(|e| draw_error(e.to_string()))?;
-    render(&png, &picture, bitmap.into_drawing_area())?;
-    canvas.write(&png).map_err(draw_error)?;
+    super::write_svg_and_png(
+        (&svg, &png),
+        overwrite,
+        |temp| render(&svg, &picture, SVGBackend::new(temp, SIZE).into_drawing_area()),
+        |bitmap| render(&png, &picture, bitmap.into_drawing_area()),
+    )?;
     Ok(vec![svg, png])
 }
 
