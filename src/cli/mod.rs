@@ -126,17 +126,63 @@ static OUTPUT_FAILED: AtomicBool = AtomicBool::new(false);
 /// remembered, never a panic. The first failure of standard output is reported on
 /// standard error, if that still works.
 pub(crate) fn write_line(to_stderr: bool, args: std::fmt::Arguments) {
-    let written = if to_stderr {
+    let written = if to_stderr && stderr_closed() {
+        Err(std::io::Error::from_raw_os_error(libc::EBADF))
+    } else if to_stderr {
         let mut e = std::io::stderr().lock();
         writeln!(e, "{args}").and_then(|()| e.flush())
+    } else if stdout_closed() {
+        // The standard library takes writes to a closed descriptor as done (EBADF).
+        Err(std::io::Error::from_raw_os_error(libc::EBADF))
     } else {
         let mut o = std::io::stdout().lock();
         writeln!(o, "{args}").and_then(|()| o.flush())
     };
     if let Err(e) = written {
-        if !OUTPUT_FAILED.swap(true, Ordering::Relaxed) && !to_stderr {
+        if !OUTPUT_FAILED.swap(true, Ordering::Relaxed) && !to_stderr && !stderr_closed() {
             let _ = writeln!(std::io::stderr(), "error: cannot write to standard output: {e}");
         }
+    }
+}
+
+/// Whether the standard output was closed when the command started (`tactus compile F >&-`):
+/// Rust's standard output then drops every write as if it were written, and the plan would
+/// be lost with exit status 0.
+/// Taken first thing in [`main`].
+pub(crate) fn stdout_closed() -> bool {
+    static CLOSED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *CLOSED.get_or_init(|| closed_and_filled(1))
+}
+
+/// The same for the standard error (a `tactus run F 2>&-`).
+fn stderr_closed() -> bool {
+    static CLOSED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *CLOSED.get_or_init(|| closed_and_filled(2))
+}
+
+/// Whether descriptor `fd` was closed when the process started. The standard library opens
+/// `/dev/null` read-write on a closed 0, 1 or 2 before `main` (so that no file the command
+/// opens takes its number); a shell's `> /dev/null` opens it write-only. So a read-write
+/// `/dev/null` on 1 or 2 is a closed stream.
+fn closed_and_filled(fd: libc::c_int) -> bool {
+    #[cfg(unix)]
+    // SAFETY: F_GETFL and fstat only read the descriptor's flags and status.
+    unsafe {
+        let flags = libc::fcntl(fd, libc::F_GETFL);
+        if flags == -1 {
+            return true;
+        }
+        let mut st: libc::stat = std::mem::zeroed();
+        if libc::fstat(fd, &mut st) != 0 {
+            return true;
+        }
+        let null = (st.st_mode & libc::S_IFMT) == libc::S_IFCHR && st.st_rdev == libc::makedev(1, 3);
+        null && (flags & libc::O_ACCMODE) == libc::O_RDWR
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = fd;
+        false
     }
 }
 
@@ -157,6 +203,8 @@ pub fn main() -> ExitCode {
     // Rust ignores SIGPIPE and main.rs restores the default, which ends the process
     // silently; here a closed pipe is instead an error on the write (exit status 2).
     set_sigpipe(libc::SIG_IGN);
+    // Before anything opens a file that could take a closed descriptor's number.
+    let closed = [stdout_closed(), stderr_closed()];
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // `--help`, `--version` and usage errors: clap prints them; if that fails, exit 2.
@@ -175,7 +223,10 @@ pub fn main() -> ExitCode {
         Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };
-    ExitCode::from(if output_failed() { EXIT_USAGE } else { code })
+    // A closed stream loses what the command would have written there: its stderr always
+    // has something (a run's summary, `check`'s verdict); its stdout when it was written.
+    let lost = output_failed() || (closed[1] && code != EXIT_OK);
+    ExitCode::from(if lost { EXIT_USAGE } else { code })
 }
 
 fn renderer() -> Renderer {

@@ -136,7 +136,14 @@ pub fn run(args: &ReplArgs) -> u8 {
             m.restore();
         }
     };
-    match crate::repl::run(session, &input, &mut t, &vocabulary, &restore) {
+    let ended = crate::repl::run(session, &input, &mut t, &vocabulary, &restore);
+    // A transcript that could not be written (a closed pipe, a full disk, a closed
+    // descriptor) is lost output: exit status 2, as for every command.
+    if t.broken || super::stdout_closed() {
+        eprintln!("error: cannot write to standard output: the session's transcript is incomplete");
+        return EXIT_USAGE;
+    }
+    match ended {
         crate::repl::Ended::Quit => EXIT_OK,
         crate::repl::Ended::Terminated => signals::exit_code().unwrap_or(128 + 15),
     }

@@ -369,3 +369,37 @@ fn a_speed_override_is_checked_before_the_run() {
     let out = tactus(&["run", "programs/wipe_whiteboard.tact", "--speed", "0.3", "-q"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// README, exit status 2: "a standard output or error that is closed or full". A closed
+/// descriptor is one the standard library quietly fills with `/dev/null` before `main`, so
+/// `compile F >&-` had lost the plan with status 0; the REPL's transcript into a full or
+/// closed stream was lost with status 0 too (tester round 10). A `> /dev/null` is not lost
+/// output: status 0.
+#[test]
+fn a_closed_or_full_standard_output_is_exit_2_for_every_command() {
+    let bin = env!("CARGO_BIN_EXE_tactus");
+    let script = crate::common::root().join("programs/wipe_whiteboard.tact");
+    let script = script.to_str().unwrap();
+    let shell = |line: &str| {
+        Command::new("sh")
+            .arg("-c")
+            .arg(line)
+            .env("T", bin)
+            .env("W", script)
+            .output()
+            .unwrap()
+            .status
+            .code()
+    };
+    for line in [
+        "exec \"$T\" compile \"$W\" >&-",
+        "exec \"$T\" compile \"$W\" >/dev/full",
+        "exec \"$T\" check \"$W\" 2>&-",
+        "printf 'where\\nquit\\n' | \"$T\" repl >&-",
+        "printf 'where\\nquit\\n' | \"$T\" repl >/dev/full",
+    ] {
+        assert_eq!(shell(line), Some(2), "{line}");
+    }
+    assert_eq!(shell("exec \"$T\" compile \"$W\" >/dev/null"), Some(0));
+    assert_eq!(shell("printf 'where\\nquit\\n' | \"$T\" repl >/dev/null"), Some(0));
+}
