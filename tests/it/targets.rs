@@ -552,3 +552,44 @@ fn an_out_of_range_edge_number_is_one_error() {
         assert_eq!(errors, [code], "{}", render_all(&diags, &src));
     }
 }
+
+/// Tester round 10: a part declared 8 mm further away than its frame says is 8 mm further
+/// for the approach's time too. E116 had measured to the nominal plane only (less its 5 mm
+/// margin), so `within 2.7 s` checked clean and the run stopped on "no contact within
+/// 2.7 s"; the check now measures to the declared surface, and the run agrees both ways.
+#[test]
+fn an_approach_to_a_part_declared_further_away_is_timed_to_the_part() {
+    let contact = |within: &str| {
+        format!(
+            "{}contact in board {{ approach +z speed 0.02 m/s; until force z >= 8 N within {within} }}\n",
+            common::whiteboard_prelude("deviated approach")
+                .replace("{ friction 0.35 }", "{ friction 0.35; deviation offset 8 mm along z }")
+        )
+    };
+    let (_, src, diags) = compile(contact("2.7 s"));
+    let (code, at, d) = the_error(&diags, &src);
+    assert_eq!((code, at), (Code::E116, "2.7 s"), "{}", render_all(&diags, &src));
+    assert!(
+        d.message
+            .contains("58.0 mm away where `whiteboard`'s declared deviation"),
+        "{}",
+        d.message
+    );
+    let (plan, src, diags) = compile(contact("3.5 s"));
+    let mut plan = plan.unwrap_or_else(|| panic!("{}", render_all(&diags, &src)));
+    let summary = tactus::runtime::run(&plan, Default::default()).expect("run");
+    assert!(summary.stop.is_none(), "{:?}", summary.stop);
+    // What E116 refused, run anyway (the accepted plan with the refused timeout): it stops.
+    for step in &mut plan.steps {
+        if let tactus::plan::StepKind::Contact { timeout, .. } = &mut step.kind {
+            *timeout = Some(2.7);
+        }
+    }
+    let summary = tactus::runtime::run(&plan, Default::default()).expect("run");
+    let stop = summary.stop.expect("a stop");
+    assert!(
+        format!("{}", stop.reason).contains("no contact within"),
+        "{}",
+        stop.reason
+    );
+}

@@ -653,7 +653,22 @@ impl Checker<'_> {
             let p = end.translation.vector;
             let along = (frame.translation.vector - p).dot(&dir_world);
             if let (Some(within), Some(w)) = (timeout, &c.within) {
-                self.approach_in_time((along, speed), (within, w.span))?;
+                // The approach ends where it meets the real part: the frame's plane carried
+                // by the part's declared deviation (a tester's part 8 mm further away had
+                // checked clean and stopped on "no contact within 3.5 s").
+                let real = self.part_moved(&frame).and_then(|(i, moved)| {
+                    let real = moved * frame;
+                    let normal = real.rotation * axis;
+                    let facing = dir_world.dot(&normal);
+                    (moved != Isometry3::identity() && facing > 0.5).then(|| {
+                        (
+                            (real.translation.vector - p).dot(&normal) / facing,
+                            self.workpieces[i].name.clone(),
+                        )
+                    })
+                });
+                let (way, declared) = real.map_or((along, None), |(r, part)| (r, Some(part)));
+                self.approach_in_time((way, speed, declared.as_deref()), (within, w.span))?;
             }
             end.translation.vector = p + dir_world * along;
             let place = Place {

@@ -391,21 +391,12 @@ impl Checker<'_> {
         limits: &Limits,
         (header, command): (Span, &str),
     ) -> Checked<()> {
-        // The part the simulator will measure the tilt against (`sim::clearance::part_under`).
-        let part = match (self.workpieces.len(), &self.tool) {
-            (0, _) | (_, None) => None,
-            (1, _) => Some(0),
-            (_, Some(tool)) => self
-                .clearance
-                .get_or_insert_with(|| crate::sim::clearance::Clearance::new(tool, &self.workpieces))
-                .part_under(&frame.translation.vector),
-        };
-        let Some((i, w)) = part.and_then(|i| self.workpieces.get(i).map(|w| (i, w))) else {
+        let Some((i, moved)) = self.part_moved(frame) else {
             return Ok(());
         };
-        let (n, a) = (from_pose(&w.nominal), from_pose(&w.actual));
+        let w = &self.workpieces[i];
         let normal = frame.rotation * Vector3::z();
-        let real = (a * n.inverse()).rotation * normal;
+        let real = moved.rotation * normal;
         let tilt = normal.angle(&real);
         if tilt < limits.tilt {
             return Ok(());
@@ -427,6 +418,23 @@ impl Checker<'_> {
             d = d.with_secondary(at, "the declared deviation");
         }
         Err(self.error(d))
+    }
+
+    /// The part a frame is on, as the simulator picks it (the one whose surface is nearest
+    /// the frame's origin, `sim::clearance::part_under`), and how its declared `deviation`
+    /// moves it: `actual · nominal⁻¹`, which carries the frame onto the real part
+    /// (`sim::World::actual_surface`).
+    pub(super) fn part_moved(&mut self, frame: &Isometry3<f64>) -> Option<(usize, Isometry3<f64>)> {
+        let part = match (self.workpieces.len(), &self.tool) {
+            (0, _) | (_, None) => None,
+            (1, _) => Some(0),
+            (_, Some(tool)) => self
+                .clearance
+                .get_or_insert_with(|| crate::sim::clearance::Clearance::new(tool, &self.workpieces))
+                .part_under(&frame.translation.vector),
+        }?;
+        let w = self.workpieces.get(part)?;
+        Some((part, from_pose(&w.actual) * from_pose(&w.nominal).inverse()))
     }
 
     /// E117 for a `follow edge` moment target about the edge (x of the edge's frame), E118
@@ -571,8 +579,14 @@ impl Checker<'_> {
     /// declares: `along` m to go at `speed` m/s needs `along / speed` s (less
     /// [`APPROACH_REACH_MARGIN`] for a part that deviates towards the tool); the run would stop
     /// with "no contact within …".
-    pub(super) fn approach_in_time(&mut self, (along, speed): (f64, f64), (within, span): (f64, Span)) -> Checked<()> {
-        let needs = (along - APPROACH_REACH_MARGIN) / speed;
+    pub(super) fn approach_in_time(
+        &mut self,
+        (along, speed, declared): (f64, f64, Option<&str>),
+        (within, span): (f64, Span),
+    ) -> Checked<()> {
+        // Where the part's deviation is declared, the real surface is known: no margin.
+        let margin = if declared.is_some() { 0.0 } else { APPROACH_REACH_MARGIN };
+        let needs = (along - margin) / speed;
         if needs <= within {
             return Ok(());
         }
@@ -581,9 +595,10 @@ impl Checker<'_> {
                 Code::E116,
                 span,
                 format!(
-                    "the approach cannot reach the surface within {} s: it is {:.1} mm away at {} m/s, at least {:.1} s",
+                    "the approach cannot reach the surface within {} s: it is {:.1} mm away{} at {} m/s, at least {:.1} s",
                     sig(within),
                     Num(along * 1e3),
+                    declared.map_or(String::new(), |part| format!(" where `{part}`'s declared deviation puts it")),
                     sig(speed),
                     Num(needs)
                 ),
