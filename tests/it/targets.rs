@@ -593,3 +593,51 @@ fn an_approach_to_a_part_declared_further_away_is_timed_to_the_part() {
         stop.reason
     );
 }
+
+/// Tester round 10: a hybrid step whose moment loop turns the tool onto the real surface puts
+/// the arm where the part's declared deviation carries it. A tray declared tilted 2° took the
+/// wrist through its singularity after a clean check (q₅ from 3.0° to −0.1°); the path is now
+/// walked on the real part too, and the refusal says so. Tilted the other way, or with no
+/// deviation, the same job checks clean; the refused one, run anyway, stops.
+#[test]
+fn a_moment_loop_on_a_part_declared_tilted_is_checked_where_the_tool_goes() {
+    let tray = |deviation: &str, moment: &str| {
+        format!(
+            r#"task "low tray line"
+robot rpy6 from "robots/rpy6.urdf"
+tool pad {{ mass 0.25 kg; tcp (0, 0, 0.05) m; shape box (0.06, 0.04, 0.02) m; compliance stiffness 15000 N/m damping 150 Ns/m }}
+frame tray at (0.42, 0, 0.03) m rpy (180, 0, 0) deg
+workpiece tray_bottom box (0.40, 0.30, 0.02) m at tray {{ friction 0.3{deviation} }}
+friction 0.3
+ready = joints (0, 40, 100, 0, 40, 0) deg
+far = pose in tray (0.08, 0, -0.03) m
+move to ready speed 30 deg/s
+move to pose far speed 30 deg/s
+zero sensor
+contact in tray {{ approach +z speed 0.01 m/s; until force z >= 6 N within 5 s }}
+wipe in tray {{ force z 10 N; path line to (-0.07, 0, 0) m{moment}; speed 40 mm/s; limit force 30 N, tilt 5 deg }}
+"#
+        )
+    };
+    let tilted = "; deviation tilt 2 deg about y";
+    let loop_xy = "; moment x 0 Nm, y 0 Nm";
+    let (_, src, diags) = compile(tray(tilted, loop_xy));
+    let (code, _, d) = the_error(&diags, &src);
+    assert_eq!(code, Code::E053, "{}", render_all(&diags, &src));
+    assert!(
+        d.message.contains("where its declared deviation puts it"),
+        "{}",
+        d.message
+    );
+    clean(compile(tray("; deviation tilt -2 deg about y", loop_xy)));
+    let (plan, src, diags) = compile(tray("", loop_xy));
+    let mut plan = plan.unwrap_or_else(|| panic!("{}", render_all(&diags, &src)));
+    // Without the moment loop the tool stays flat to the nominal frame: clean, and its plan
+    // has the tilted part, which the refused script's run meets.
+    let (flat, src, diags) = compile(tray(tilted, ""));
+    let flat = flat.unwrap_or_else(|| panic!("{}", render_all(&diags, &src)));
+    plan.workpieces = flat.workpieces;
+    let summary = tactus::runtime::run(&plan, Default::default()).expect("run");
+    let stop = summary.stop.expect("the refused job ran to its end");
+    assert!(format!("{}", stop.reason).contains("singular"), "{}", stop.reason);
+}

@@ -287,13 +287,20 @@ impl Checker<'_> {
         // The tool arrives where the previous motion left it; on a face the step starts
         // turned to the face's normal at the path's first point.
         let arrived = self.cursor;
+        // A moment loop about both axes across the pressing one turns the tool onto the
+        // real surface: on a part declared tilted, the arm follows the real part.
+        let selected = moment.selected();
+        let real = (selected[0] && selected[1])
+            .then(|| self.part_moved(&frame))
+            .flatten()
+            .filter(|(_, moved)| moved.rotation.angle() > 0.0);
         let path = self.hybrid_path(
             (&h.frame.node, &frame, face.as_ref()),
             &path_clause,
-            &force,
-            force_span,
+            (&force, force_span),
             rot,
             (speed, accel, speed_span),
+            real,
         );
         let first_turn = match (&path, &face) {
             (Ok(p), _) => crate::plan::surface::turns(p).first().copied(),
@@ -341,16 +348,25 @@ impl Checker<'_> {
     /// The path in the step's frame, within reach at every waypoint in the nominal
     /// orientation `rot`. Moves the cursor to its end; the pressing direction becomes the
     /// approach a later `retreat` backs away from.
+    ///
+    /// `real`: the part the step presses on and how its declared deviation moves it, when
+    /// the step's moment loop turns the tool onto the real surface. The arm then follows the
+    /// real part, not the nominal path, and the path is walked there too, from where the
+    /// tool arrived (a tester's tray declared tilted 2° took the wrist through its
+    /// singularity, q₅ from 3.0° to −0.1°, after a clean check). The cursor stays at the
+    /// nominal path's end, what later commands are checked from; what that walk refuses
+    /// names the deviation.
     fn hybrid_path(
         &mut self,
         (frame_name, frame, face): (&str, &Isometry3<f64>, Option<&OnFace>),
         clause: &Spanned<PathSource>,
-        force: &AxisTargets,
-        force_span: Span,
+        (force, force_span): (&AxisTargets, Span),
         rot: UnitQuaternion<f64>,
         (speed, accel, speed_span): (f64, f64, Span),
+        real: Option<(usize, Isometry3<f64>)>,
     ) -> Checked<PathPlan> {
         let force_sel = force.selected();
+        let (arrived, context) = (self.cursor, self.memo.context);
         let start = self.cursor.map(|cur| frame.inverse() * cur.pose);
         let mut path = self.path(clause, start.map(|s| s.translation.vector), force_sel, force_span)?;
         if let Some(face) = face {
@@ -361,8 +377,6 @@ impl Checker<'_> {
         // On a face the frame turns with its normal along the path (plan/surface.rs).
         let turns = crate::plan::surface::turns(&path);
         let turn = |i: usize| turns.get(i).copied().unwrap_or_else(UnitQuaternion::identity);
-        let at =
-            |i: usize, w: &[f64; 3]| frame * Isometry3::from_parts(Translation3::new(w[0], w[1], w[2]), turn(i) * rot);
         // Timed as the runtime runs it: one profile over the whole polyline, from its first
         // waypoint (the way there is the landing and settling, not timed).
         let length: f64 = path
@@ -371,33 +385,57 @@ impl Checker<'_> {
             .map(|w| (Vector3::from(w[1]) - Vector3::from(w[0])).norm())
             .sum();
         let profile = Profile::new(length, speed, accel);
-        let mut from = 0.0;
-        let mut legs = Vec::with_capacity(path.waypoints.len());
-        for (i, w) in path.waypoints.iter().enumerate() {
-            let (span, name) = point_name(clause, i, path.waypoints.len());
-            let pace = (i > 0 && !matches!(path.pattern, PathPattern::Hold { .. })).then_some(Pace { profile, from });
-            if i > 0 {
-                from += (Vector3::from(*w) - Vector3::from(path.waypoints[i - 1])).norm();
+        let legs_in = |frame: &Isometry3<f64>| {
+            let mut from = 0.0;
+            let mut legs = Vec::with_capacity(path.waypoints.len());
+            for (i, w) in path.waypoints.iter().enumerate() {
+                let (span, name) = point_name(clause, i, path.waypoints.len());
+                let pace =
+                    (i > 0 && !matches!(path.pattern, PathPattern::Hold { .. })).then_some(Pace { profile, from });
+                if i > 0 {
+                    from += (Vector3::from(*w) - Vector3::from(path.waypoints[i - 1])).norm();
+                }
+                legs.push(Leg {
+                    to: frame * Isometry3::from_parts(Translation3::new(w[0], w[1], w[2]), turn(i) * rot),
+                    place: Place {
+                        span,
+                        frame: frame_name,
+                        frame_pose: *frame,
+                    },
+                    name,
+                    pace,
+                });
             }
-            legs.push(Leg {
-                to: at(i, w),
-                place: Place {
-                    span,
-                    frame: frame_name,
-                    frame_pose: *frame,
-                },
-                name,
-                pace,
-            });
+            legs
+        };
+        let asked = Asked {
+            speed,
+            span: speed_span,
+            straight_move: false,
+        };
+        self.reach_motion(&legs_in(frame), Some(asked))?;
+        if let Some((part, moved)) = real {
+            let nominal_end = std::mem::replace(&mut self.cursor, arrived);
+            self.memo.context = context;
+            let mark = self.diags.len();
+            let walked = self.reach_motion(&legs_in(&(moved * frame)), Some(asked));
+            let name = self.workpieces[part].name.clone();
+            let at = self.deviation_at.get(part).copied().flatten();
+            for d in self.diags.since_mut(mark) {
+                d.message = format!(
+                    "on `{name}` where its declared deviation puts it (the moment loop turns the tool onto it): {}",
+                    d.message
+                );
+                if let Some(at) = at {
+                    d.secondary.push(crate::diag::Label {
+                        span: at,
+                        text: "the declared deviation".into(),
+                    });
+                }
+            }
+            self.cursor = nominal_end;
+            walked?;
         }
-        self.reach_motion(
-            &legs,
-            Some(Asked {
-                speed,
-                span: speed_span,
-                straight_move: false,
-            }),
-        )?;
         let force_ref = force.values();
         if let Some(n) = force_sel.iter().position(|s| *s) {
             let mut axis = Vector3::zeros();
