@@ -136,7 +136,10 @@ pub fn run(args: &ReplArgs) -> u8 {
             m.restore();
         }
     };
-    let ended = crate::repl::run(session, &input, &mut t, &vocabulary, &restore);
+    // Names for Tab completion only where there is a line editor to complete with: working
+    // them out parses the whole session again after every command.
+    let completion = terminal.then_some(&vocabulary);
+    let ended = crate::repl::run(session, &input, &mut t, completion, &restore);
     // A transcript that could not be written (a closed pipe, a full disk, a closed
     // descriptor) is lost output: exit status 2, as for every command.
     if t.broken || super::stdout_closed() {

@@ -40,7 +40,7 @@ pub fn run(
     mut session: TeachSession,
     input: &Reader,
     t: &mut Transcript,
-    vocabulary: &Arc<Mutex<Vocabulary>>,
+    vocabulary: Option<&Arc<Mutex<Vocabulary>>>,
     before_end: &dyn Fn(),
 ) -> Ended {
     set_names(vocabulary, &session);
@@ -83,7 +83,9 @@ pub fn run(
     ended
 }
 
-fn set_names(vocabulary: &Arc<Mutex<Vocabulary>>, session: &TeachSession) {
+/// The names Tab completes (`None`: no line editor, nothing to complete).
+fn set_names(vocabulary: Option<&Arc<Mutex<Vocabulary>>>, session: &TeachSession) {
+    let Some(vocabulary) = vocabulary else { return };
     let names = names(session);
     *vocabulary.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = names;
 }

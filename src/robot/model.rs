@@ -178,11 +178,28 @@ fn finite3(v: [f64; 3], what: &'static str, name: &str) -> Result<(), ModelError
 impl RobotModel {
     /// Parse URDF text and extract the chain from the root to `tip` (or to the default tip:
     /// the leaf with the most movable joints above it, first in file order on a tie).
+    ///
+    /// The last model read is kept with its text and tip: a REPL session compiles its whole
+    /// script at every command, and reading the URDF again was 38 % of that (a tester's
+    /// 1,000 piped commands, callgrind). The model is a pure function of the two.
     pub fn from_urdf_str(text: &str, tip: Option<&str>) -> Result<Self, ModelError> {
+        type Last = Option<(String, Option<String>, RobotModel)>;
+        static LAST: std::sync::Mutex<Last> = std::sync::Mutex::new(None);
+        if let Ok(last) = LAST.lock() {
+            if let Some((t, k, model)) = last.as_ref() {
+                if t == text && k.as_deref() == tip {
+                    return Ok(model.clone());
+                }
+            }
+        }
         super::urdf_guard::check_text(text)?;
         let urdf = urdf_rs::read_from_string(text).map_err(|e| ModelError::Xml(e.to_string()))?;
         super::urdf_guard::check_robot(&urdf)?;
-        Self::from_urdf(&urdf, tip)
+        let model = Self::from_urdf(&urdf, tip)?;
+        if let Ok(mut last) = LAST.lock() {
+            *last = Some((text.to_string(), tip.map(str::to_string), model.clone()));
+        }
+        Ok(model)
     }
 
     /// A URDF file: a regular file of at most [`super::urdf_guard::MAX_URDF_BYTES`].
