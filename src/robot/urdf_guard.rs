@@ -9,6 +9,10 @@ use super::model::ModelError;
 pub const MAX_URDF_BYTES: usize = 4 << 20;
 /// Deepest element nesting accepted (a URDF nests four or five deep).
 pub const MAX_XML_DEPTH: usize = 64;
+/// Elements a URDF may have (start tags): about 30 times the 2,000-joint arm a tester's
+/// round had check read fine. The XML reader holds some 650 bytes an element: a tester's
+/// 4 MiB of `<x/>` took 650 MB to read; this bounds it at about 65 MB.
+pub const MAX_XML_ELEMENTS: usize = 100_000;
 /// A joint origin farther than this from its parent link (m) is not an arm.
 pub const MAX_ORIGIN_M: f64 = 100.0;
 
@@ -22,6 +26,7 @@ pub fn check_text(text: &str) -> Result<(), ModelError> {
     }
     let b = text.as_bytes();
     let mut depth = 0usize;
+    let mut elements = 0usize;
     let mut i = 0;
     while let Some(off) = b[i..].iter().position(|&c| c == b'<') {
         i += off;
@@ -42,6 +47,12 @@ pub fn check_text(text: &str) -> Result<(), ModelError> {
             skip_to(b">")
         } else {
             let end = tag_end(rest).map(|e| i + e);
+            elements += 1;
+            if elements > MAX_XML_ELEMENTS {
+                return Err(ModelError::Limit(format!(
+                    "the URDF has more than {MAX_XML_ELEMENTS} elements; an arm needs a few hundred"
+                )));
+            }
             if let Some(e) = end {
                 if b[e - 1] != b'/' {
                     depth += 1;
@@ -151,6 +162,10 @@ mod tests {
 
     #[test]
     fn depth_counts_elements_not_comments_or_quoted_brackets() {
+        let many = format!("<robot name=\"r\">{}</robot>", "<x/>".repeat(MAX_XML_ELEMENTS));
+        assert!(matches!(check_text(&many), Err(ModelError::Limit(m)) if m.contains("elements")));
+        let enough = format!("<robot name=\"r\">{}</robot>", "<x/>".repeat(MAX_XML_ELEMENTS - 1));
+        assert!(check_text(&enough).is_ok());
         let deep = "<a>".repeat(MAX_XML_DEPTH + 1);
         assert!(check_text(&deep).is_err());
         let flat = format!("<!-- {deep} --><r x=\"<a>\"/><b></b>").repeat(100);
