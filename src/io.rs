@@ -110,6 +110,33 @@ fn remember_input(id: Identity, path: &Path) {
     }
 }
 
+/// Files this process is writing in place and has not closed (an MCAP log: a flight
+/// recorder written where the user asked), with their paths.
+static OPEN_OUTPUTS: Mutex<Vec<(Identity, PathBuf)>> = Mutex::new(Vec::new());
+
+/// `file`, just opened at `path`, is being written in place until [`closed_output`]: no
+/// other output may replace it meanwhile (a tester's REPL `save! L.mcap` during `log start
+/// L.mcap` had put the script where the log was being written).
+pub fn open_output(file: &File, path: &Path) {
+    if let (Ok(meta), Ok(mut open)) = (file.metadata(), OPEN_OUTPUTS.lock()) {
+        open.push((identity(&meta, path), path.to_path_buf()));
+    }
+}
+
+/// The output opened at `path` by [`open_output`] is closed.
+pub fn closed_output(path: &Path) {
+    if let Ok(mut open) = OPEN_OUTPUTS.lock() {
+        open.retain(|(_, p)| p != path);
+    }
+}
+
+fn output_open(id: &Identity) -> Option<PathBuf> {
+    OPEN_OUTPUTS
+        .lock()
+        .ok()
+        .and_then(|open| open.iter().find(|(i, _)| i == id).map(|(_, p)| p.clone()))
+}
+
 /// The path an input with this identity was read by, if it is one.
 fn input_named(id: &Identity) -> Option<PathBuf> {
     INPUTS
@@ -186,10 +213,17 @@ pub fn check_output(path: &Path, overwrite: Overwrite) -> Result<(), FileError> 
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return check_folder(path),
         Err(e) => return Err(FileError::io(&e)),
     };
-    if let Some(input) = input_named(&identity(&meta, path)) {
+    let id = identity(&meta, path);
+    if let Some(input) = input_named(&id) {
         return Err(FileError::new(format!(
             "it is `{}`, an input of this command; an output never replaces an input",
             input.display()
+        )));
+    }
+    if let Some(open) = output_open(&id) {
+        return Err(FileError::new(format!(
+            "it is `{}`, which this command is still writing (the log); close that first",
+            open.display()
         )));
     }
     if meta.is_dir() {

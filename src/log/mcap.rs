@@ -120,6 +120,7 @@ impl McapFile {
             crate::io::Overwrite::Replace => open.create(true).truncate(true),
         };
         let file = open.open(path).map_err(|e| output(crate::io::FileError::io(&e)))?;
+        crate::io::open_output(&file, path);
         let handle = ctx
             .mcap_writer_with_options(write_options(compression))
             .create(BufWriter::with_capacity(WRITE_BYTES, file))
@@ -139,6 +140,7 @@ impl McapFile {
             path: self.path.clone(),
             source,
         };
+        crate::io::closed_output(&self.path);
         let writer = self.handle.close().map_err(closed)?;
         let file = writer
             .into_inner()

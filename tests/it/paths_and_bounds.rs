@@ -330,6 +330,17 @@ fn pictures_and_outputs_of_one_command_never_replace_each_other() {
         );
         assert!(!dir.join("x").exists(), "{args:?} made an output");
     }
+    // The REPL's log being written is not replaced by a `save!` until `log stop`.
+    let out = tactus_in(
+        &dir,
+        &["repl"],
+        "log start l.mcap\nsave! l.mcap\nwait 0.1 s\nlog stop\nquit\n",
+        Limits::default(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stdout));
+    assert!(text(&out.stdout).contains("still writing"), "{}", text(&out.stdout));
+    let log = std::fs::read(dir.join("l.mcap")).unwrap();
+    assert!(log.starts_with(b"\x89MCAP"), "the log was replaced");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
