@@ -526,9 +526,20 @@ fn movable_joint(j: &urdf_rs::Joint, n: usize, origin: Isometry3<f64>) -> Result
         }
     };
     let a = Vector3::from(j.axis.xyz.0);
-    if a.norm() < 1e-12 {
+    // Scaled by its largest component before it is normalised: `0 1e308 1e308` has an
+    // infinite norm (a tester's axis gave a zero Jacobian column and a non-unit tip
+    // quaternion), and its direction is (0, 1, 1)/√2.
+    let largest = a.amax();
+    if !a.iter().all(|v| v.is_finite()) {
+        return Err(ModelError::NotFinite {
+            what: "axis",
+            name: j.name.clone(),
+        });
+    }
+    if a.norm() < 1e-12 || largest == 0.0 {
         return Err(ModelError::ZeroAxis { joint: j.name.clone() });
     }
+    let a = if a.norm().is_finite() { a } else { a / largest };
     let (mut lower, mut upper) = (j.limit.lower, j.limit.upper);
     for (what, v) in [
         ("lower limit", lower),
@@ -575,4 +586,25 @@ fn movable_joint(j: &urdf_rs::Joint, n: usize, origin: Isometry3<f64>) -> Result
         armature: DEFAULT_ARMATURE.get(n).copied().unwrap_or(0.01),
         body: Body::zero(),
     })
+}
+
+#[cfg(test)]
+mod axis_tests {
+    use super::*;
+
+    /// An axis with finite but huge components (`0 1e308 1e308`, whose norm overflows) is
+    /// the direction it names, not a zero column (tester round 10); an infinite one is refused.
+    #[test]
+    fn a_huge_axis_is_its_direction() {
+        let text = crate::bundled::RPY6_URDF.replacen(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 1e308 1e308"/>"#, 1);
+        assert_ne!(text, crate::bundled::RPY6_URDF);
+        let model = RobotModel::from_urdf_str(&text, None).expect("model");
+        let half = std::f64::consts::FRAC_1_SQRT_2;
+        assert!(model
+            .joints
+            .iter()
+            .any(|j| (j.axis.into_inner() - Vector3::new(0.0, half, half)).norm() < 1e-15));
+        let inf = crate::bundled::RPY6_URDF.replacen(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 inf 0"/>"#, 1);
+        assert!(RobotModel::from_urdf_str(&inf, None).is_err());
+    }
 }
