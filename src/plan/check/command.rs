@@ -54,6 +54,7 @@ impl Checker<'_> {
                 if let StepKind::Hybrid(h) = &kind {
                     self.size.waypoints += h.path.waypoints.len();
                 }
+                self.within_plan_size(item.span);
                 steps.push(Step {
                     span: self.source_ref(item.span),
                     kind,
@@ -129,6 +130,28 @@ impl Checker<'_> {
             }
         }
         steps
+    }
+
+    /// E037 at the command that takes the plan past [`MAX_PLAN_STEPS`] or
+    /// [`MAX_PLAN_WAYPOINTS`] written out, without a `repeat` (a tester's 104,000 `wait 0 s`
+    /// checked clean and ran, where `repeat 100001` is refused): reported once, where the
+    /// limit is passed.
+    fn within_plan_size(&mut self, span: Span) {
+        let (what, total, max) = if self.size.steps == MAX_PLAN_STEPS + 1 {
+            ("steps", self.size.steps, MAX_PLAN_STEPS)
+        } else if self.size.waypoints > MAX_PLAN_WAYPOINTS && !self.size_reported {
+            ("path waypoints", self.size.waypoints, MAX_PLAN_WAYPOINTS)
+        } else {
+            return;
+        };
+        if std::mem::replace(&mut self.size_reported, true) {
+            return;
+        }
+        self.error(
+            Diagnostic::error(Code::E037, span, "this command makes the plan too long")
+                .label(format!("the plan holds {total} {what} here; at most {max}"))
+                .help("split the task into several scripts"),
+        );
     }
 
     /// Whether `count` passes, each the size the first made since `before`, keep the plan

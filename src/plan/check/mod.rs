@@ -128,6 +128,8 @@ pub struct Checker<'a> {
     /// Steps and waypoints made so far, against [`MAX_PLAN_STEPS`] and
     /// [`MAX_PLAN_WAYPOINTS`] when a `repeat` unrolls.
     size: PlanSize,
+    /// Whether E037 was reported for the plan's size written out (it is reported once).
+    size_reported: bool,
     /// Direction of the last approach (world), the default retreat direction is its opposite.
     last_approach: Option<Vector3<f64>>,
     /// Proof that a `contact` was refused with no approach checked since: a `retreat` after
@@ -376,6 +378,7 @@ impl<'a> Checker<'a> {
             start: None,
             moved: false,
             size: PlanSize::default(),
+            size_reported: false,
             last_approach: None,
             approach_refused: None,
             pressed_by: None,

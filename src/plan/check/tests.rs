@@ -166,6 +166,20 @@ fn start_names_a_joint_pose_declared_anywhere_but_not_a_cartesian_one() {
     assert_eq!(codes(&diags), [Code::E023]);
 }
 
+/// The same limit written out, without a `repeat` (tester round 10: 104,000 `wait 0 s`
+/// checked clean): refused once, at the command past it.
+#[test]
+fn a_plan_too_long_written_out_is_refused_where_it_passes_the_limit() {
+    let many = |n: usize| format!("{ARM}{}", "wait 1 ms\n".repeat(n));
+    let (plan, diags) = compiled(&many(100_002));
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E037]);
+    assert_eq!(diags[0].label, "the plan holds 100001 steps here; at most 100000");
+    let (plan, diags) = compiled(&many(100_000));
+    assert!(diags.is_empty(), "{diags:?}");
+    assert!(plan.is_some());
+}
+
 #[test]
 fn a_repeat_that_would_make_the_plan_too_long_is_refused_at_its_count() {
     let flat = format!("{ARM}repeat 60000 {{\n    wait 1 ms\n    wait 1 ms\n}}\n");
