@@ -243,6 +243,7 @@ codes! {
     E118 => "a moment loop across the edge a `follow edge` presses on, which lets the tool tilt",
     E119 => "a `wipe in` a face frame whose path leaves the face it was picked on",
     E120 => "a part declared tilted by a hybrid step's tilt limit or more, which stops it as it touches",
+    E122 => "a direct edge path's `rpy` that turns its feed off the edge",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

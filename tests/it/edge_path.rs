@@ -298,7 +298,8 @@ fn a_force_along_the_feed_of_a_direct_path_is_refused_at_the_force() {
     assert!(help.contains("drop `force x`") && !help.contains("component"), "{help}");
 }
 
-/// A tester's lead-in (round 10): from `ready` the edge's turned frame is exactly 180° away,
+/// A tester's lead-in (round 10, written out here: the direct path's `rpy (0, 0, 90)` is
+/// E122 now): from `ready` the edge's turned frame is exactly 180° away,
 /// so the short way from where the arm really stopped could be either; the run had turned
 /// joint 4 the other way than the checker walked, past its limit, after a clean check. The
 /// plan now states the turn's sense and the run follows it.
@@ -318,14 +319,10 @@ frame fixture at (0.55, 0, 0.05) m
 workpiece plate mesh "{}" units mm at fixture {{ friction 0.3 }}
 friction 0.3
 ready = joints (0, 30, 95, 0, 50, 0) deg
+frame feed at plate.edge(near (0, 0, 35) mm) rpy (0, 0, 90) deg
 move to ready speed 30 deg/s
 zero sensor
-follow edge plate.edge(near (0, 0, 35) mm) rpy (0, 0, 90) deg {{
-    force z 12 N
-    speed 20 mm/s
-    limit force 40 N
-    trim 20 mm
-}}
+move linear to pose in feed (0.02, 0, -0.03) m speed 0.1 m/s
 "#,
         stl.display()
     );
@@ -344,4 +341,17 @@ follow edge plate.edge(near (0, 0, 35) mm) rpy (0, 0, 90) deg {{
         "the lead-in: {:?}",
         step.outcome
     );
+}
+
+/// E122: a direct edge path feeds along x of its turned frame, so an `rpy` that turns x off
+/// the edge sideways sends the feed off the part (a tester's `rpy (0, 0, 90) deg` checked
+/// clean and fell off the edge's side). A working angle about the edge, or a travel angle
+/// whose departure the force loop presses away, is not refused.
+#[test]
+fn an_rpy_that_turns_the_feed_off_the_edge_is_refused() {
+    let feed = |rpy: &str| format!("follow edge housing.edge(3) rpy ({rpy}) deg {{\n    {FEED}\n}}");
+    assert_eq!(errors(&feed("0, 0, 90")), [(Code::E122, "(0, 0, 90) deg".to_string())]);
+    assert_eq!(errors(&feed("0, 0, 10")), [(Code::E122, "(0, 0, 10) deg".to_string())]);
+    plan_of(&feed("10, 0, 0"));
+    plan_of(&feed("0, 5, 0"));
 }

@@ -23,6 +23,11 @@
 //! bend would leave the bisector on one side or the other of the bend.
 
 use super::mesh::MAX_STRAIGHTNESS;
+use nalgebra::Vector3;
+
+/// How far a direct edge path's `rpy` may turn its feed (x) off the edge sideways, rad: a
+/// working angle about the edge leaves x on it, a travel angle of 5° turns it 0.44°.
+const MAX_FEED_TURN: f64 = 0.5 * std::f64::consts::PI / 180.0;
 use super::Checker;
 use crate::diag::{Checked, Code, Diagnostic, Span};
 use crate::geometry::edges::straightness;
@@ -417,6 +422,36 @@ impl Checker<'_> {
                     crate::geometry::edges::CORNER_DEG,
                     shape.file
                 )),
+            ));
+        }
+        // The feed runs along the turned frame's x: a turn that takes x off the edge (a yaw
+        // or pitch, not the working angle about it) sends the feed off the part. A tester's
+        // `rpy (0, 0, 90) deg`, which E049's help had offered as a turned tool, checked clean
+        // and fell off the edge's side.
+        // Off the edge sideways, that is: the part of the feed's departure from the edge
+        // along the turned z is pressed away by the force loop (a travel angle, `rpy (0, 5,
+        // 0) deg`, leaves 0.44°), what is left is position-controlled.
+        let (feed, pressing) = (turn.rotation * Vector3::x(), turn.rotation * Vector3::z());
+        let away = feed - Vector3::x() * feed.x;
+        let sideways = away - pressing * away.dot(&pressing);
+        let off = sideways.norm().min(1.0).asin();
+        if off > MAX_FEED_TURN {
+            let span = h.turn.as_ref().map_or(f.span, |v| v.span);
+            return Err(self.error(
+                Diagnostic::error(
+                    Code::E122,
+                    span,
+                    format!(
+                        "this `rpy` turns the feed {:.1}° off edge {} of `{}`, sideways: a direct edge path feeds along x of the turned frame",
+                        off.to_degrees(),
+                        e.number,
+                        f.node.workpiece.node
+                    ),
+                )
+                .label("the feed would leave the edge and the tool fall off its side")
+                .help(
+                    "lean the tool about the edge only, `rpy (a, 0, 0) deg` (the working angle); to turn the tool about its own axis, write the pass out in `frame F at PART.edge(…) rpy (…) deg` with `follow edge in F { edge from … to … }` along the edge",
+                ),
             ));
         }
         let local = self.edge_pose(f, &shape, e)?;
