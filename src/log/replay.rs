@@ -378,10 +378,10 @@ pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Replay, ReplayError> {
             .map_err(|e| e.into_replay(path))?;
             reader.plan()?;
             let all = ::mcap::sans_io::IndexedReaderOptions::new();
+            // Every `/plan` in its turn: a REPL session's log announces a longer plan as
+            // steps are added, and an event names a step of the latest `/plan` before it
+            // (`log::writer`). Reading the first only, a tester's REPL log was refused.
             indexed_messages(bytes, summary, all, &mut |topic, time, data| {
-                if topic == "/plan" {
-                    return Ok(());
-                }
                 reader.message(topic, time, data)
             })
             .map_err(|e| e.into_replay(path))?;
@@ -402,7 +402,8 @@ pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Replay, ReplayError> {
                     };
                     last_time = Some(m.log_time);
                     let is_plan = m.channel.topic == "/plan";
-                    if pass == is_plan && !(pass && reader.plan.is_some()) {
+                    // The first `/plan`, then every message in its turn (as above).
+                    if !pass || (is_plan && reader.plan.is_none()) {
                         reader.message(&m.channel.topic, m.log_time, &m.data)?;
                     }
                 }

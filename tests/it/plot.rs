@@ -216,3 +216,41 @@ fn a_folder_that_cannot_be_made_is_a_clear_error() {
     assert!(err.starts_with("cannot create the plot folder `"), "{err}");
     let _ = std::fs::remove_file(&file);
 }
+
+/// A REPL session's log announces a longer `/plan` as steps are added; `tactus plot` read
+/// only the first and refused every REPL log ("a `/events` message names step 0, which the
+/// plan does not have", tester round 10). Each `/plan` is now read in its turn.
+#[test]
+fn a_repl_sessions_log_is_plotted() {
+    use std::io::Write;
+    let dir = std::env::temp_dir().join(format!("tactus-repl-plot-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let bin = env!("CARGO_BIN_EXE_tactus");
+    let mut repl = std::process::Command::new(bin)
+        .arg("repl")
+        .current_dir(&dir)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    repl.stdin
+        .take()
+        .unwrap()
+        .write_all(
+            b"log start s.mcap\nmove to home speed 30 deg/s\nmove linear to start speed 0.25 m/s\nzero sensor\n\
+contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }\n\
+wipe in board { force z 10 N; path line to (0, 0.1, 0) m; speed 0.2 m/s; policy case1 }\nlog stop\nquit\n",
+        )
+        .unwrap();
+    assert!(repl.wait().unwrap().success());
+    let out = std::process::Command::new(bin)
+        .args(["plot", "s.mcap", "--out", "figures"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let drawn: Vec<_> = std::fs::read_dir(dir.join("figures")).unwrap().collect();
+    assert_eq!(drawn.len(), 2, "the wipe's SVG and PNG");
+    let _ = std::fs::remove_dir_all(&dir);
+}
