@@ -108,20 +108,21 @@ pub fn run(b: Bench) -> u8 {
         }
         Bench::Ik { urdf, tip, poses } => {
             let model = match &urdf {
-                Some(path) => crate::robot::RobotModel::from_urdf_file(path, tip.as_deref())
-                    .map_err(|e| format!("{}: {e}", path.display())),
-                None => crate::robot::RobotModel::from_urdf_str(crate::bundled::RPY6_URDF, tip.as_deref())
-                    .map_err(|e| format!("the bundled rpy6 URDF: {e}")),
+                // A file that cannot be read is exit status 2, as for `robot` (tester round 10).
+                Some(path) => super::robot::load(path, tip.as_deref()),
+                None => {
+                    crate::robot::RobotModel::from_urdf_str(crate::bundled::RPY6_URDF, tip.as_deref()).map_err(|e| {
+                        tell!("error: the bundled rpy6 URDF: {e}");
+                        1
+                    })
+                }
             };
             match model {
                 Ok(m) => {
                     ik_bench(&m, poses.max(1));
                     0
                 }
-                Err(e) => {
-                    tell!("error: {e}");
-                    1
-                }
+                Err(code) => code,
             }
         }
         Bench::Sim {

@@ -100,12 +100,18 @@ pub fn binary_stl(tris: &[[[f64; 3]; 3]]) -> Vec<u8> {
     out
 }
 
-/// A grid of about `triangles` on the slab (rectangles about as wide as long).
+/// A grid of about `triangles`, and no more, on the slab (rectangles about as wide as long):
+/// `--triangles 2000000`, which the option allows, had made 2,003,280, over the loader's
+/// limit (tester round 10).
 fn slab_grid(triangles: usize) -> (usize, usize) {
     let ratio = SLAB[1] / SLAB[0];
-    let nx = ((triangles as f64 / 4.0 / ratio).sqrt().round() as usize).max(1);
-    let ny = ((nx as f64 * ratio).round() as usize).max(1);
-    (nx, ny)
+    let count = |nx: usize, ny: usize| 4 * nx * ny + 4 * (nx + ny);
+    let grid = |nx: usize| (nx.max(1), ((nx as f64 * ratio).round() as usize).max(1));
+    let mut nx = (triangles as f64 / 4.0 / ratio).sqrt().round() as usize;
+    while nx > 1 && count(grid(nx).0, grid(nx).1) > triangles {
+        nx -= 1;
+    }
+    grid(nx)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -335,4 +341,27 @@ pub fn sim_mesh_bench(triangles: usize, parts: Option<&[String]>, tolerance: Opt
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    /// The slab never has more triangles than asked (so every count the option allows
+    /// loads), and not many fewer.
+    #[test]
+    fn the_slab_has_at_most_the_triangles_asked_for() {
+        for n in [
+            1_000,
+            10_000,
+            101_564,
+            1_000_000,
+            1_995_000,
+            crate::geometry::MAX_TRIANGLES,
+        ] {
+            let (nx, ny) = super::slab_grid(n);
+            let made = 4 * nx * ny + 4 * (nx + ny);
+            // The grid's steps are coarse at a thousand triangles.
+            let least = if n < 10_000 { 0.85 } else { 0.98 };
+            assert!(made <= n && made as f64 >= least * n as f64, "{n}: {made}");
+        }
+    }
 }

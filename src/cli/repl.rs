@@ -81,8 +81,10 @@ pub fn run(args: &ReplArgs) -> u8 {
         hold_between: args.hold_between_commands || (terminal && !args.pause_between_commands),
     };
     if let Some(script) = &args.script {
-        if !script.is_file() {
-            t.line(format!("error: cannot read `{}`", script.display()));
+        // What `check` and `run` say of a file they cannot read, and their exit status
+        // (a tester's unreadable script gave 1, a FIFO or folder no reason).
+        if let Err(e) = crate::io::read_text(script, crate::io::Input::Script) {
+            t.line(format!("error: cannot read `{}`: {e}", script.display()));
             return EXIT_USAGE;
         }
     }

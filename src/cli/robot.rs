@@ -87,7 +87,18 @@ struct Info {
     gravity: Vec<f64>,
 }
 
-fn load(urdf: &std::path::Path, tip: Option<&str>) -> Result<RobotModel, u8> {
+/// What a `--q` held, for its error: how many, and the first that is not a usable angle
+/// (a tester's `--q NaN,0,0,0,0,0` was told "got 6").
+fn got(q: &[f64]) -> String {
+    match q.iter().position(|v| !(v.is_finite() && v.abs() <= MAX_ANGLE)) {
+        Some(i) => format!("{} with angle {} = {}", q.len(), i + 1, q[i]),
+        None => q.len().to_string(),
+    }
+}
+
+/// A URDF file's model; the exit status when it cannot be used (2 unreadable, 1 invalid),
+/// the error printed. `robot` and `bench ik` alike.
+pub(super) fn load(urdf: &std::path::Path, tip: Option<&str>) -> Result<RobotModel, u8> {
     RobotModel::from_urdf_file(urdf, tip).map_err(|e| match e {
         crate::robot::ModelError::Read { .. } => {
             tell!("error: {e}");
@@ -144,7 +155,7 @@ pub fn run(cmd: RobotCmd) -> u8 {
                 tell!(
                     "error: --q needs {} finite joint angles (|q| ≤ {MAX_ANGLE} rad), got {}",
                     model.dof(),
-                    q.len()
+                    got(&q)
                 );
                 return super::EXIT_USAGE;
             }
@@ -291,7 +302,7 @@ fn solve(p: IkProblem, seed_q: Option<Vec<f64>>, json: bool) -> u8 {
         tell!(
             "error: --seed-q needs {} finite joint angles (|q| ≤ {MAX_ANGLE} rad), got {}",
             p.model.dof(),
-            seed.len()
+            got(&seed)
         );
         return super::EXIT_USAGE;
     }

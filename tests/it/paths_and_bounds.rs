@@ -194,6 +194,23 @@ fn fifos_and_devices_are_refused_by_every_entry_point() {
             text(&out.stderr)
         );
     }
+    // `tactus repl FILE` and `bench ik --urdf FILE`: the reason, and exit status 2, as for
+    // `check` (tester round 10: the REPL gave no reason, bench ik status 1).
+    for args in [
+        vec!["repl", s(&fifo)],
+        vec!["repl", "/dev/zero"],
+        vec!["repl", s(&dir)],
+        vec!["bench", "ik", "--urdf", s(&fifo)],
+    ] {
+        let out = tactus_in(&dir, &args, "", limits);
+        no_panic(&out, &format!("{args:?}"));
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", text(&out.stderr));
+        let said = format!("{}{}", text(&out.stdout), text(&out.stderr));
+        assert!(
+            said.contains("not a regular file") || said.contains("a directory"),
+            "{args:?}: {said}"
+        );
+    }
     // The REPL: each refused with a message, the session goes on to the end.
     let session = format!(
         "load {f}\nload /dev/zero\nsave {f}\nsave! {f}\nsave! /dev/null\nwhere\nquit\n",

@@ -62,6 +62,16 @@ impl<'a> Builder<'a> {
         let underflow = |v: f64| v == 0.0 && mantissa.chars().any(|c| ('1'..='9').contains(&c));
         match text.parse::<f64>() {
             Ok(v) if v.is_finite() && !underflow(v) && v.abs() <= 1e12 => v,
+            // Too small to tell from 0 (`1e-400`): the range's other end, said as such (a
+            // tester read "between -1e12 and 1e12" as nonsense for it).
+            Ok(v) if underflow(v) => {
+                self.error(
+                    Diagnostic::error(Code::E008, span, format!("number `{text}` is too small to represent"))
+                        .label("it would round to 0")
+                        .help("write 0, or a value of larger magnitude (in a smaller unit if need be)"),
+                );
+                f64::NAN
+            }
             _ => {
                 self.error(
                     Diagnostic::error(Code::E008, span, format!("number `{text}` is out of range"))
