@@ -195,7 +195,17 @@ impl Stop {
             StopReason::GuardTimeout { .. } => {
                 "the tool touched the part but the `until` condition did not hold; check its thresholds and `and` terms, or lengthen `within`".into()
             }
-            StopReason::Control(_) | StopReason::Plant { .. } => "the controller cannot go on from this state".into(),
+            // What the arm met that the planned path did not (E053 refuses a path through a
+            // singularity): say where to look (a tester found "cannot go on" no help).
+            StopReason::Control(crate::control::ControlError::Singular { .. }) => {
+                "the arm reached a singular configuration the planned path keeps clear of (E053): the real part (its declared `deviation`), a moment loop turning the tool, or contact forces took it there; move the work away from where two joint axes line up, or start from another configuration".into()
+            }
+            StopReason::Control(crate::control::ControlError::IkNotConverged { .. }) => {
+                "the virtual target left the arm's reach; check the part's placement and the step's force and speed".into()
+            }
+            StopReason::Control(_) | StopReason::Plant { .. } => {
+                "the controller cannot go on from this state (a number it needs is not finite or cannot be inverted); please report the script and the log".into()
+            }
             StopReason::Interrupted => "the run was interrupted (Ctrl-C or SIGTERM)".into(),
             StopReason::JointLimit { .. } => {
                 "move the task away from the joint's range limit or choose another start".into()

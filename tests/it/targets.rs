@@ -640,4 +640,7 @@ wipe in tray {{ force z 10 N; path line to (-0.07, 0, 0) m{moment}; speed 40 mm/
     let summary = tactus::runtime::run(&plan, Default::default()).expect("run");
     let stop = summary.stop.expect("the refused job ran to its end");
     assert!(format!("{}", stop.reason).contains("singular"), "{}", stop.reason);
+    // The stop says where to look, not only that the controller cannot go on.
+    let help = stop.diagnostic().help.unwrap_or_default();
+    assert!(help.contains("`deviation`") && help.contains("E053"), "{help}");
 }
