@@ -355,3 +355,38 @@ fn an_rpy_that_turns_the_feed_off_the_edge_is_refused() {
     plan_of(&feed("10, 0, 0"));
     plan_of(&feed("0, 5, 0"));
 }
+
+/// Tester round 10: a direct edge path's lead-in too fast for a wrist was told "lower the
+/// speed to 90 mm/s (it asks for 0.1 m/s)" and "give `rpy (0, 0, 90) deg`": the lead-in's
+/// speed is built in, and that `rpy` is E122. The help now names what the script can do.
+#[test]
+fn a_direct_paths_lead_in_gets_help_the_script_can_follow() {
+    let stl = root().join("tests/fixtures/step_plate.stl");
+    let text = format!(
+        r#"task "step plate"
+robot rpy6 from "robots/rpy6.urdf"
+tool sander {{ mass 0.6 kg; tcp (0, 0, 0.08) m; shape cylinder radius 0.02 m length 0.01 m }}
+frame fixture at (0.55, 0, 0.05) m
+workpiece plate mesh "{}" units mm at fixture {{ friction 0.3 }}
+ready = joints (0, 30, 95, 0, 50, 0) deg
+move to ready speed 30 deg/s
+follow edge plate.edge(near (0, 0, 35) mm) {{
+    force z 12 N
+    speed 20 mm/s
+    trim 20 mm
+}}
+"#,
+        stl.display()
+    );
+    let (src, _, diags) = compile(&text);
+    let d = diags
+        .iter()
+        .find(|d| d.code == Code::E049)
+        .unwrap_or_else(|| panic!("{}", render_all(&diags, &src)));
+    let help = d.help.clone().unwrap_or_default();
+    assert!(help.starts_with("this is the direct path's lead-in"), "{help}");
+    assert!(
+        !help.contains("lower the speed") && !help.contains("`rpy (0, 0, 90) deg` (a pose)"),
+        "{help}"
+    );
+}

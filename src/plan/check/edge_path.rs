@@ -93,10 +93,37 @@ impl Checker<'_> {
         feature: &Spanned<FeatureRef>,
         top: bool,
     ) -> Vec<Step> {
-        match self.edge_path_items(item, h, feature) {
-            Ok(items) => self.commands(&items, top),
-            Err(_) => Vec::new(),
+        let Ok(items) = self.edge_path_items(item, h, feature) else {
+            return Vec::new();
+        };
+        let mark = self.diags.len();
+        let steps = self.commands(&items, top);
+        // The lead-in's and the approach's speeds are built in: a help that says to lower
+        // them names a clause the script has nowhere to write (tester round 10). Their
+        // diagnostics point at the edge (the feed's at its own `speed`).
+        for d in self.diags.since_mut(mark) {
+            let Some(help) = d.help.as_mut() else { continue };
+            if d.span != h.frame.span {
+                continue;
+            }
+            // A turned tool is the edge's `rpy` about z here, which E122 refuses: only a
+            // pass written out can turn it.
+            if let Some((cause, _)) = help.split_once("; with the tool turned") {
+                *help = format!(
+                    "{cause}; a tool turned about its axis needs the pass written out in a frame of your own (`frame F at PART.edge(…) rpy (…) deg`, E122)"
+                );
+            }
+            if d.code != Code::E049 || !help.starts_with("lower the speed to") {
+                continue;
+            }
+            let rest = help
+                .split_once("; or ")
+                .map_or(String::new(), |(_, r)| format!("; or {r}"));
+            *help = format!(
+                "this is the direct path's lead-in (or approach), whose speed no clause sets: start the arm nearer the stand-off (a `move to pose …` before the `follow edge`), or write the pass out in `frame F at PART.edge(…)` with its own `move linear … speed …`{rest}"
+            );
         }
+        steps
     }
 
     /// The four commands a direct edge path stands for, as the script would write them.
