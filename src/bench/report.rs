@@ -5,7 +5,7 @@ use super::grid::{friction_name, loop_name, mismatch_label, policy_label, scene_
 use crate::number::Num;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Everything a sweep wrote, as `results.json` holds it.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -389,6 +389,9 @@ pub fn collect(dir: &Path) -> Result<Vec<CellResult>, String> {
     }
     paths.sort();
     let mut out = Vec::with_capacity(paths.len());
+    // A cell counted twice would count its seed twice (a tester's copy of one cell's JSON
+    // under another name was reported as 2/2 seeds).
+    let mut seen: std::collections::HashMap<String, PathBuf> = std::collections::HashMap::new();
     for p in paths {
         let text = crate::io::read_text(&p, crate::io::Input::Cell)
             .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
@@ -402,6 +405,15 @@ pub fn collect(dir: &Path) -> Result<Vec<CellResult>, String> {
                 p.display(),
                 r.id,
                 r.cell.id()
+            ));
+        }
+        if let Some(first) = seen.insert(r.id.clone(), p.clone()) {
+            return Err(format!(
+                "`{}` and `{}` hold the same cell `{}`: each cell once (keep `{}.json`)",
+                first.display(),
+                p.display(),
+                r.id,
+                r.id
             ));
         }
         out.push(r);

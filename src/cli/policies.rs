@@ -256,6 +256,17 @@ pub fn run(args: &PoliciesArgs) -> u8 {
     if let Some(dir) = &args.collect {
         return collect(dir);
     }
+    // The seeds run `--seed` … `--seed` + N − 1: past u64's end they had wrapped round to 0
+    // (tester round 10), and a debug build would panic.
+    if args.seed.checked_add(args.seeds.saturating_sub(1)).is_none() {
+        tell!(
+            "error: --seed {} --seeds {} runs past the last seed {}; give a smaller --seed",
+            args.seed,
+            args.seeds,
+            u64::MAX
+        );
+        return EXIT_USAGE;
+    }
     let grid = args.grid();
     let mut cells = grid.cells();
     if args.list_cells {

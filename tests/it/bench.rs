@@ -462,3 +462,15 @@ fn a_full_stdout_is_exit_2() {
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot write to standard output"));
 }
+
+/// Tester round 10: `--seed u64::MAX --seeds 2` wrapped round to seed 0 (a debug build
+/// would panic); refused with exit 2. The last seed itself is fine.
+#[test]
+fn seeds_past_the_last_one_are_refused() {
+    let max = u64::MAX.to_string();
+    let past = tactus(&["bench", "policies", "--seed", &max, "--seeds", "2", "--list-cells"]);
+    assert_eq!(past.status.code(), Some(2), "{}", String::from_utf8_lossy(&past.stderr));
+    assert!(String::from_utf8_lossy(&past.stderr).contains("past the last seed"));
+    let last = tactus(&["bench", "policies", "--seed", &max, "--seeds", "1", "--list-cells"]);
+    assert_eq!(last.status.code(), Some(0), "{}", String::from_utf8_lossy(&last.stderr));
+}

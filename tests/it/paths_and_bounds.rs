@@ -461,6 +461,28 @@ fn collected_cell_ids_are_never_paths() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Tester round 10: one cell's JSON under two names was collected as 2/2 seeds. A cell is
+/// counted once: two files holding it are refused, naming both; one file is collected.
+#[test]
+fn a_cell_held_by_two_files_is_refused_not_counted_twice() {
+    let (json, id) = one_cell();
+    let dir = scratch("collect-twice");
+    std::fs::create_dir_all(dir.join("cells")).unwrap();
+    std::fs::write(dir.join(format!("cells/{id}.json")), json).unwrap();
+    let once = tactus(&dir, &["bench", "policies", "--collect", "."]);
+    assert_eq!(once.status.code(), Some(0), "{}", text(&once.stderr));
+    std::fs::write(dir.join("cells/copy.json"), json).unwrap();
+    let twice = tactus(&dir, &["bench", "policies", "--collect", "."]);
+    no_panic(&twice, "collect");
+    assert_eq!(twice.status.code(), Some(2), "{}", text(&twice.stderr));
+    assert!(
+        text(&twice.stderr).contains("hold the same cell"),
+        "{}",
+        text(&twice.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn walk(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     for e in std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()) {
