@@ -17,11 +17,13 @@ mod decl;
 pub mod duration;
 mod edge_path;
 mod effort;
+mod gains;
 mod hybrid;
 mod mesh;
 mod parts;
 mod path_source;
 mod reach;
+mod repeat;
 mod supervision;
 #[cfg(test)]
 mod tests;
