@@ -313,13 +313,13 @@ impl Diagnostics {
     pub fn is_empty(&self) -> bool {
         self.list.is_empty()
     }
-    /// Take back those emitted since `mark`, to be filtered and emitted again (a checker
-    /// that checks the same text twice reports each problem once).
     /// The diagnostics emitted since `mark` (a [`Self::len`]), to add to what they say.
     pub fn since_mut(&mut self, mark: usize) -> &mut [Diagnostic] {
         let from = mark.min(self.list.len());
         &mut self.list[from..]
     }
+    /// Take back those emitted since `mark`, to be filtered and emitted again (a checker
+    /// that checks the same text twice reports each problem once).
     pub fn split_off(&mut self, mark: usize) -> Vec<Diagnostic> {
         self.list.split_off(mark.min(self.list.len()))
     }

@@ -148,7 +148,6 @@ pub(crate) fn write_line(to_stderr: bool, args: std::fmt::Arguments) {
 /// Whether the standard output was closed when the command started (`tactus compile F >&-`):
 /// Rust's standard output then drops every write as if it were written, and the plan would
 /// be lost with exit status 0.
-/// Taken first thing in [`main`].
 pub(crate) fn stdout_closed() -> bool {
     static CLOSED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *CLOSED.get_or_init(|| closed_and_filled(1))
@@ -203,8 +202,6 @@ pub fn main() -> ExitCode {
     // Rust ignores SIGPIPE and main.rs restores the default, which ends the process
     // silently; here a closed pipe is instead an error on the write (exit status 2).
     set_sigpipe(libc::SIG_IGN);
-    // Before anything opens a file that could take a closed descriptor's number.
-    let closed = [stdout_closed(), stderr_closed()];
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // `--help`, `--version` and usage errors: clap prints them; if that fails, exit 2.
@@ -223,9 +220,10 @@ pub fn main() -> ExitCode {
         Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };
-    // A closed stream loses what the command would have written there: its stderr always
-    // has something (a run's summary, `check`'s verdict); its stdout when it was written.
-    let lost = output_failed() || (closed[1] && code != EXIT_OK);
+    // A closed stream loses what the command would have written there: every write through
+    // `say!`/`tell!` notes it (`output_failed`), and a failing command's message on a closed
+    // standard error is lost even where it was written with `eprintln!`.
+    let lost = output_failed() || (stderr_closed() && code != EXIT_OK);
     ExitCode::from(if lost { EXIT_USAGE } else { code })
 }
 

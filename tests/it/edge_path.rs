@@ -385,6 +385,13 @@ follow edge plate.edge(near (0, 0, 35) mm) {{
         .unwrap_or_else(|| panic!("{}", render_all(&diags, &src)));
     let help = d.help.clone().unwrap_or_default();
     assert!(help.starts_with("this is the direct path's lead-in"), "{help}");
+    assert!(help.contains("start the arm nearer the stand-off"), "{help}");
+    assert!(
+        help.contains(
+            "needs the pass written out in a frame of your own (`frame F at PART.edge(…) rpy (…) deg`, E122)"
+        ),
+        "{help}"
+    );
     assert!(
         !help.contains("lower the speed") && !help.contains("`rpy (0, 0, 90) deg` (a pose)"),
         "{help}"

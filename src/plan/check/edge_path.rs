@@ -23,11 +23,6 @@
 //! bend would leave the bisector on one side or the other of the bend.
 
 use super::mesh::MAX_STRAIGHTNESS;
-use nalgebra::Vector3;
-
-/// How far a direct edge path's `rpy` may turn its feed (x) off the edge sideways, rad: a
-/// working angle about the edge leaves x on it, a travel angle of 5° turns it 0.44°.
-const MAX_FEED_TURN: f64 = 0.5 * std::f64::consts::PI / 180.0;
 use super::Checker;
 use crate::diag::{Checked, Code, Diagnostic, Span};
 use crate::geometry::edges::straightness;
@@ -35,6 +30,11 @@ use crate::number::Num;
 use crate::plan::step::Step;
 use crate::syntax::ast::*;
 use crate::syntax::units::{self, Dimension};
+use nalgebra::Vector3;
+
+/// How far a direct edge path's `rpy` may turn its feed (x) off the edge sideways, rad: a
+/// working angle about the edge leaves x on it, a travel angle of 5° turns it 0.44°.
+const MAX_FEED_TURN: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
 /// Stand-off of the lead-in and lead-out along the edge's bisector when the script gives
 /// none, m: what the hand-written deburring programs used, clear of a square edge's faces
@@ -96,33 +96,11 @@ impl Checker<'_> {
         let Ok(items) = self.edge_path_items(item, h, feature) else {
             return Vec::new();
         };
-        let mark = self.diags.len();
+        // Its lead-in's and approach's speeds are built in, and so is the tool's turn: the
+        // fixes reach.rs offers say so (`Checker::direct_edge`).
+        let outer = self.direct_edge.replace(h.frame.span);
         let steps = self.commands(&items, top);
-        // The lead-in's and the approach's speeds are built in: a help that says to lower
-        // them names a clause the script has nowhere to write (tester round 10). Their
-        // diagnostics point at the edge (the feed's at its own `speed`).
-        for d in self.diags.since_mut(mark) {
-            let Some(help) = d.help.as_mut() else { continue };
-            if d.span != h.frame.span {
-                continue;
-            }
-            // A turned tool is the edge's `rpy` about z here, which E122 refuses: only a
-            // pass written out can turn it.
-            if let Some((cause, _)) = help.split_once("; with the tool turned") {
-                *help = format!(
-                    "{cause}; a tool turned about its axis needs the pass written out in a frame of your own (`frame F at PART.edge(…) rpy (…) deg`, E122)"
-                );
-            }
-            if d.code != Code::E049 || !help.starts_with("lower the speed to") {
-                continue;
-            }
-            let rest = help
-                .split_once("; or ")
-                .map_or(String::new(), |(_, r)| format!("; or {r}"));
-            *help = format!(
-                "this is the direct path's lead-in (or approach), whose speed no clause sets: start the arm nearer the stand-off (a `move to pose …` before the `follow edge`), or write the pass out in `frame F at PART.edge(…)` with its own `move linear … speed …`{rest}"
-            );
-        }
+        self.direct_edge = outer;
         steps
     }
 

@@ -132,6 +132,11 @@ pub struct Checker<'a> {
     size: PlanSize,
     /// Whether E037 was reported for the plan's size written out (it is reported once).
     size_reported: bool,
+    /// While a direct edge path's commands are checked, its edge's span: the lead-in's and
+    /// the approach's speeds are built in (their diagnostics point at the edge), and the
+    /// tool cannot be turned about its axis there (E122, E075), so the fixes offered say
+    /// what the script can write instead (tester round 10).
+    direct_edge: Option<Span>,
     /// Direction of the last approach (world), the default retreat direction is its opposite.
     last_approach: Option<Vector3<f64>>,
     /// Proof that a `contact` was refused with no approach checked since: a `retreat` after
@@ -381,6 +386,7 @@ impl<'a> Checker<'a> {
             moved: false,
             size: PlanSize::default(),
             size_reported: false,
+            direct_edge: None,
             last_approach: None,
             approach_refused: None,
             pressed_by: None,

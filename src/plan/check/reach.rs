@@ -415,6 +415,11 @@ impl Checker<'_> {
         .with_secondary(leg.place.span, "on the way here");
         let passing = asked.and_then(|a| fix.passing_speed(a.speed, f.ratio).map(|v| (a, v)));
         match passing {
+            // A direct edge path's lead-in or approach: no clause sets its speed.
+            Some((a, v)) if v >= 0.05 * a.speed && self.direct_edge == Some(span) => d.help(format!(
+                "this is the direct path's lead-in (or approach), whose speed no clause sets: start the arm nearer the stand-off (a `move to pose …` before the `follow edge`), or write the pass out in `frame F at PART.edge(…)` with its own `move linear … speed …`; or {}",
+                self.branch_help(fix, "the arm passes close to a singularity here")
+            )),
             Some((a, v)) if v >= 0.05 * a.speed => d.help(format!(
                 "lower the speed to {} (it asks for {}): the whole motion then stays within {:.0} % of every \
                  joint's limit; or {}",
@@ -434,6 +439,12 @@ impl Checker<'_> {
     /// branch from which the whole motion passes, or, if none is found, the general advice.
     fn branch_help(&self, fix: &Fix, cause: &str) -> String {
         if let Some(turn) = fix.turned_tool() {
+            if self.direct_edge.is_some() {
+                // The edge's `rpy` about z is E122, an `orientation` E075.
+                return format!(
+                    "{cause}; a tool turned about its axis needs the pass written out in a frame of your own (`frame F at PART.edge(…) rpy (…) deg`, E122)"
+                );
+            }
             return format!(
                 "{cause}; with the tool turned {turn:.0}° about its axis the whole motion passes: give \
                  `orientation rpy (0, 0, {turn:.0}) deg` (a path) or `rpy (0, 0, {turn:.0}) deg` (a pose), \
