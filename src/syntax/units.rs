@@ -144,6 +144,36 @@ pub fn lookup(text: &str) -> Option<UnitDef> {
     Some(UnitDef { dimension, to_si })
 }
 
+/// The symbol for a unit written as a word or an abbreviation the language does not take
+/// (`sec`, `degrees`, `mm/sec`, `newton`), factor by factor: edit distance alone would
+/// offer `m` for `sec`. `None` when some factor has no such name or the result is no unit.
+pub fn symbol_for(text: &str) -> Option<String> {
+    let mut changed = false;
+    let atoms: Option<Vec<&str>> = text
+        .split('/')
+        .map(|atom| {
+            let symbol = match atom.to_ascii_lowercase().as_str() {
+                "sec" | "secs" | "second" | "seconds" => "s",
+                "msec" | "msecs" | "millisecond" | "milliseconds" => "ms",
+                "mins" | "minute" | "minutes" => "min",
+                "degree" | "degrees" | "degs" => "deg",
+                "radian" | "radians" | "rads" => "rad",
+                "meter" | "meters" | "metre" | "metres" => "m",
+                "millimeter" | "millimeters" | "millimetre" | "millimetres" => "mm",
+                "newton" | "newtons" => "N",
+                "kilogram" | "kilograms" | "kgs" => "kg",
+                "gram" | "grams" => "g",
+                "hz" | "hertz" => "Hz",
+                _ => return Some(atom),
+            };
+            changed = true;
+            Some(symbol)
+        })
+        .collect();
+    let symbol = atoms?.join("/");
+    (changed && lookup(&symbol).is_some()).then_some(symbol)
+}
+
 /// Spellings a user may have meant, for "did you mean" on unknown units.
 pub const KNOWN_UNITS: &[&str] = &[
     "m", "cm", "mm", "um", "deg", "rad", "N", "kN", "Nm", "Nmm", "m/s", "mm/s", "deg/s", "rad/s", "m/s^2", "mm/s^2",
@@ -153,6 +183,17 @@ pub const KNOWN_UNITS: &[&str] = &[
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn words_for_units_are_given_their_symbol() {
+        assert_eq!(symbol_for("sec").as_deref(), Some("s"));
+        assert_eq!(symbol_for("mm/sec").as_deref(), Some("mm/s"));
+        assert_eq!(symbol_for("Degrees").as_deref(), Some("deg"));
+        assert_eq!(symbol_for("newtons").as_deref(), Some("N"));
+        assert_eq!(symbol_for("foo"), None);
+        assert_eq!(symbol_for("sec/foo"), None);
+        assert_eq!(symbol_for("mm"), None, "already a unit: nothing to rewrite");
+    }
 
     #[test]
     fn the_article_fits_the_noun() {

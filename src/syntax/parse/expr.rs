@@ -43,6 +43,27 @@ impl<'a> Builder<'a> {
     pub(super) fn number(&self, p: &Pair<'a, Rule>) -> f64 {
         let span = self.span(p);
         let text = p.as_str();
+        let digits = text.trim_start_matches(['-', '+']);
+        if digits.len() > 2 && digits[..2].eq_ignore_ascii_case("0x") {
+            let help = match u64::from_str_radix(&digits[2..], 16) {
+                Ok(v) if v <= 1_000_000_000_000 => format!("write it in decimal: `{v}`"),
+                _ => "write it in decimal".to_string(),
+            };
+            self.error(
+                Diagnostic::error(Code::E008, span, format!("`{text}` is a hexadecimal number"))
+                    .label("numbers are written in decimal")
+                    .help(help),
+            );
+            return f64::NAN;
+        }
+        if text.ends_with(['e', 'E', '+', '-']) {
+            self.error(
+                Diagnostic::error(Code::E008, span, format!("`{text}` has an exponent without digits"))
+                    .label("the exponent's digits are missing")
+                    .help("write the exponent in full, as in `1e3`, or leave the `e` out"),
+            );
+            return f64::NAN;
+        }
         // The grammar's `number` is a sign and either a decimal (digits, `.`, an exponent
         // `e`/`E`) or `nan`/`inf`/`infinity` in any case: a letter other than the
         // exponent's says the latter, without a lowercase copy of every number.
@@ -108,7 +129,9 @@ impl<'a> Builder<'a> {
         let def = units::lookup(&text);
         if def.is_none() {
             let d = Diagnostic::error(Code::E021, span, format!("unknown unit `{text}`")).label("not a unit");
-            self.error(match did_you_mean(&text, units::KNOWN_UNITS.iter().copied()) {
+            let suggestion = units::symbol_for(&text)
+                .or_else(|| did_you_mean(&text, units::KNOWN_UNITS.iter().copied()).map(str::to_string));
+            self.error(match suggestion {
                 Some(s) => d.help(format!("did you mean `{s}`?")),
                 None => d.help("units are written like `m`, `mm`, `deg`, `N`, `Nm`, `m/s`, `s`, `kg`"),
             });

@@ -92,11 +92,30 @@ pub(super) fn pest_error(e: &pest::error::Error<Rule>, text: &str, offset: usize
     } else {
         format!("expected {}, found {found_text}", join_or(&expected))
     };
-    unit_inside_vector(
+    let d = unit_inside_vector(
         Diagnostic::error(Code::E001, span, message).label("unexpected here"),
         text,
         offset,
-    )
+    );
+    another_languages_habit(d, text, offset)
+}
+
+/// A statement written as another robot language would (`move joint to`, `robot "arm.urdf"`):
+/// say how this one writes it.
+fn another_languages_habit(mut d: Diagnostic, text: &str, pos: usize) -> Diagnostic {
+    let first = found_token(text, pos);
+    let found = found_token(text, d.span.start.min(text.len()));
+    let help = match (first, found) {
+        ("move", "joint" | "joints" | "ptp" | "j" | "J" | "PTP") => {
+            "`move to POSE` moves in joint space; `move linear to POSE` moves the tool in a straight line"
+        }
+        ("robot", "\"") => "name the arm and say where its URDF is: `robot arm from \"robots/arm.urdf\"`",
+        _ => return d,
+    };
+    if d.help.is_none() {
+        d.help = Some(help.into());
+    }
+    d
 }
 
 /// A unit written inside a vector, after a component (`(0, 0, 12 mm) m`): say that a
