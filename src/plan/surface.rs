@@ -164,9 +164,46 @@ pub fn footprint_run(
     if (samples.len() * footprint.len()) as u64 * candidates.len() as u64 > MAX_DRAPE_WORK {
         return Err(too_much(candidates.len()));
     }
+    let hit = |x: f64, y: f64| {
+        let origin = (local * Point3::new(x, y, 0.0)).coords;
+        first_hit(mesh, &candidates, origin.into(), into.into())
+    };
+    walk(&samples, footprint, held_start, hit)
+}
+
+/// [`footprint_run`] on whatever surface `hit` describes: `hit(x, y)` is where the line
+/// through `(x, y, 0)` of the step frame along its z first meets a part, coming from far
+/// behind the frame's plane (m along z, `None` where no part is): the declared or the real
+/// parts of a scene as the simulator builds them (`sim::clearance::Clearance::surface_along`)
+/// for a `wipe in` a frame of one's own. A line `flat` path is sampled as
+/// [`footprint_run`] samples it.
+pub fn footprint_walk(
+    flat: &PathPlan,
+    footprint: &[[f64; 3]],
+    held_start: bool,
+    hit: impl FnMut(f64, f64) -> Option<f64>,
+) -> Result<(), DrapeError> {
+    let flat_pts: Vec<Vector3<f64>> = flat.waypoints.iter().map(|w| Vector3::new(w[0], w[1], 0.0)).collect();
+    let samples = resample(&flat_pts);
+    if samples.len() * footprint.len() > MAX_SURFACE_SAMPLES * 64 {
+        return Err(DrapeError::TooMuch {
+            samples: samples.len() * footprint.len(),
+            triangles: 0,
+        });
+    }
+    walk(&samples, footprint, held_start, hit)
+}
+
+/// The walk of [`footprint_run`] over `samples`, the surface given by `hit`.
+fn walk(
+    samples: &[Vector3<f64>],
+    footprint: &[[f64; 3]],
+    held_start: bool,
+    mut hit: impl FnMut(f64, f64) -> Option<f64>,
+) -> Result<(), DrapeError> {
     let mut prev: Option<(Vector3<f64>, f64)> = None;
     let mut skipping = held_start;
-    for s in &samples {
+    for s in samples {
         let at = [s.x, s.y];
         let rest = footprint
             .iter()
@@ -175,8 +212,7 @@ pub fn footprint_run(
                 // comes down on the part, as far along z (frame) as the hit is along it.
                 // The face's own height there (`f[2]`: a ball's surface rises from its
                 // lowest point, a flat face's does not).
-                let origin = (local * Point3::new(s.x + f[0], s.y + f[1], 0.0)).coords;
-                first_hit(mesh, &candidates, origin.into(), into.into()).map(|z| z - f[2])
+                hit(s.x + f[0], s.y + f[1]).map(|z| z - f[2])
             })
             .fold(None, |lo: Option<f64>, z| Some(lo.map_or(z, |lo| lo.min(z))))
             .ok_or(DrapeError::OffPart { at })?;
@@ -185,8 +221,7 @@ pub fn footprint_run(
             // not on its top as the face's outline there would have it: the run is measured
             // from where the face has left the wall (tester round 6: the wipe back after a
             // held one was warned to fall 15 mm, and ran 0.2 mm off its path).
-            let centre = (local * Point3::new(s.x, s.y, 0.0)).coords;
-            if first_hit(mesh, &candidates, centre.into(), into.into()).is_some_and(|z| z - rest > 1e-4) {
+            if hit(s.x, s.y).is_some_and(|z| z - rest > 1e-4) {
                 continue;
             }
             skipping = false;

@@ -25,7 +25,7 @@ use crate::sim::{SimConfig, SimError, World};
 pub use guard::{
     effective_force_limit, estimate_duration, step_force_limit, time_bound, SensorFault, DEFAULT_FORCE_LIMIT,
 };
-pub use motion::PressSample;
+pub use motion::{approach_bound, PressSample};
 
 /// The law of every free motion (`move`, `move linear`, `retreat`, a `contact`'s approach,
 /// `wait`, the rest after a stop), whatever the policy: case 1 with every axis under

@@ -246,12 +246,7 @@ impl<P: Plant> Session<'_, P> {
 /// How far a guarded approach from `start` along `dir` may go, m: to its frame's surface
 /// plane as declared plus [`APPROACH_OVERTRAVEL`](super::guard::APPROACH_OVERTRAVEL), or
 /// further when its guard waits for a longer `distance`.
-pub(super) fn approach_bound(
-    start: &Vector3<f64>,
-    frame: &Isometry3<f64>,
-    dir: &Vector3<f64>,
-    guard: &GuardSpec,
-) -> f64 {
+pub fn approach_bound(start: &Vector3<f64>, frame: &Isometry3<f64>, dir: &Vector3<f64>, guard: &GuardSpec) -> f64 {
     let to_plane = (frame.translation.vector - start).dot(dir).max(0.0);
     // A guard's own distance ends the approach itself: the bound lies just beyond it.
     let own = super::guard::guard_distance(guard);

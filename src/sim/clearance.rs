@@ -10,6 +10,10 @@ use crate::plan::{Plan, ToolSpec, WorkpieceSpec};
 use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d_f64::prelude::*;
 
+/// How far behind a point [`Clearance::surface_along`] looks for the surface there, m:
+/// farther than any tool stands off a part it presses on.
+pub const SURFACE_REACH: f64 = 1.0;
+
 /// The tool's shape and the parts', built once per script.
 pub struct Clearance {
     /// The tool's collider in the TCP frame: its +z face centred on the TCP.
@@ -21,6 +25,9 @@ pub struct Clearance {
     tool_radius: f64,
     /// Each part's bounding box in its own frame, with the world → part transform.
     part_boxes: Vec<PartBox>,
+    /// Each part's collider where the script declares it (moved back by its deviation):
+    /// the checker's walk runs on the declared parts.
+    declared_at: Vec<rapier3d_f64::glamx::DPose3>,
 }
 
 /// A part's bounding box in its own frame.
@@ -60,7 +67,8 @@ fn corner_box(
 }
 
 impl Clearance {
-    pub fn new(tool: &ToolSpec, parts: &[WorkpieceSpec]) -> Clearance {
+    pub fn new(tool: &ToolSpec, parts_spec: &[WorkpieceSpec]) -> Clearance {
+        let parts = parts_spec;
         let shape_in_tool = Isometry3::translation(0.0, 0.0, -0.5 * tool.shape.depth());
         let tool = shape_collider(&tool.shape, &shape_in_tool).build();
         let parts: Vec<Collider> = parts.iter().map(|w| workpiece_collider(w, true).0).collect();
@@ -86,13 +94,154 @@ impl Clearance {
                 }
             })
             .collect();
+        let declared_at = parts_spec
+            .iter()
+            .zip(&parts)
+            .map(|(w, c)| {
+                let back = crate::plan::from_pose(&w.nominal) * crate::plan::from_pose(&w.actual).inverse();
+                pose_to_glam(&(back * pose_from_glam(c.position())))
+            })
+            .collect();
         Clearance {
             tool,
             parts,
             tool_corners,
             tool_radius,
             part_boxes,
+            declared_at,
         }
+    }
+
+    /// Part `i`'s collider pose: where the script declares it, or where it stands.
+    fn part_at(&self, i: usize, declared: bool) -> &rapier3d_f64::glamx::DPose3 {
+        if declared {
+            &self.declared_at[i]
+        } else {
+            self.parts[i].position()
+        }
+    }
+
+    /// The ray along `dir` (world, unit) from [`SURFACE_REACH`] behind `origin`.
+    fn ray_behind(origin: &Vector3<f64>, dir: &Vector3<f64>) -> rapier3d_f64::parry::query::Ray {
+        rapier3d_f64::parry::query::Ray::new(vec_to_glam(&(origin - dir * SURFACE_REACH)), vec_to_glam(dir))
+    }
+
+    /// Where the line through `origin` along `dir` (world; `dir` a unit vector) first meets
+    /// a part, coming from [`SURFACE_REACH`] behind `origin`: how far along `dir` from
+    /// `origin` (negative before it), m, and which part. A tool pressed along `dir` comes down
+    /// on that surface there (E119's walk, `plan::surface::footprint_walk`). `declared`: the
+    /// parts where the script declares them; otherwise where their deviation puts them.
+    pub fn surface_along(&self, origin: &Vector3<f64>, dir: &Vector3<f64>, declared: bool) -> Option<(usize, f64)> {
+        let ray = Self::ray_behind(origin, dir);
+        (0..self.parts.len())
+            .filter_map(|i| {
+                let toi = self.parts[i]
+                    .shape()
+                    .cast_ray(self.part_at(i, declared), &ray, 2.0 * SURFACE_REACH, true)?;
+                Some((i, toi - SURFACE_REACH))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// Whether, under the rectangle `[lo, hi]` (x, y) of the plane of `frame` (world), the
+    /// first surface along the frame's z is one flat face turned towards the tool, with
+    /// nothing above it: a box's face or a cylinder's end, met at the same height at the four
+    /// corners, and no part in the slab from [`SURFACE_REACH`] behind the plane to just above
+    /// that face. Such a face is convex, so it lies under the whole rectangle, and a tool's face
+    /// anywhere over it rests at that one height: E119's walk has nothing to find (the
+    /// common case, a wipe inside a board, answered in four rays and a test per part).
+    pub fn flat_under(&self, frame: &Isometry3<f64>, lo: [f64; 2], hi: [f64; 2], declared: bool) -> bool {
+        use rapier3d_f64::parry::shape::Cuboid;
+        const SAME: f64 = 1e-9;
+        let into = frame.rotation * Vector3::z();
+        let mut face: Option<(usize, f64)> = None;
+        for (x, y) in [(lo[0], lo[1]), (hi[0], lo[1]), (lo[0], hi[1]), (hi[0], hi[1])] {
+            let ray = Self::ray_behind(&(frame * Point3::new(x, y, 0.0)).coords, &into);
+            let hit = (0..self.parts.len())
+                .filter_map(|i| {
+                    let h = self.parts[i].shape().cast_ray_and_get_normal(
+                        self.part_at(i, declared),
+                        &ray,
+                        2.0 * SURFACE_REACH,
+                        true,
+                    )?;
+                    Some((i, h))
+                })
+                .min_by(|a, b| a.1.time_of_impact.total_cmp(&b.1.time_of_impact));
+            let Some((i, h)) = hit else {
+                return false;
+            };
+            let shape = self.parts[i].shape();
+            let flat_convex = shape.as_cuboid().is_some() || shape.as_cylinder().is_some();
+            let facing = vec_from_glam(h.normal).dot(&into) <= -(1.0 - SAME);
+            let same = face.is_none_or(|(j, t)| j == i && (t - h.time_of_impact).abs() <= SAME);
+            if !(flat_convex && facing && same) {
+                return false;
+            }
+            face = Some((i, h.time_of_impact));
+        }
+        let Some((_, toi)) = face else {
+            return false;
+        };
+        // The slab above the face, along the frame's z from the ray's start to 1 µm short.
+        let depth = toi - 1e-6;
+        if depth <= 0.0 {
+            return false;
+        }
+        let slab = Cuboid::new(vec_to_glam(&Vector3::new(
+            0.5 * (hi[0] - lo[0]).max(0.0) + 1e-6,
+            0.5 * (hi[1] - lo[1]).max(0.0) + 1e-6,
+            0.5 * depth,
+        )));
+        let centre = Point3::new(
+            0.5 * (lo[0] + hi[0]),
+            0.5 * (lo[1] + hi[1]),
+            -SURFACE_REACH + 0.5 * depth,
+        );
+        let slab_pose = pose_to_glam(&Isometry3::from_parts((frame * centre).coords.into(), frame.rotation));
+        (0..self.parts.len()).all(|i| {
+            rapier3d_f64::parry::query::intersection_test(
+                &slab_pose,
+                &slab,
+                self.part_at(i, declared),
+                self.parts[i].shape(),
+            )
+            .is_ok_and(|t| !t.intersecting)
+        })
+    }
+
+    /// Whether the tool, its TCP at `tcp_pose` (world), meets a part where it stands going
+    /// at most `most` m along `dir` (world, unit): a guarded approach with nothing in its way
+    /// would not (E123). The TCP's own line first (the TCP lies on the tool's face, so the
+    /// tool meets a part no later than it does), then the tool's shape swept. A tool
+    /// already touching one meets it.
+    pub fn meets_along(&self, tcp_pose: &Isometry3<f64>, dir: &Vector3<f64>, most: f64) -> bool {
+        // Touching already (within 1 mm): the guard may hold at once, whichever way it goes.
+        if self.contacts(tcp_pose, 1e-3).next().is_some() {
+            return true;
+        }
+        let ray = rapier3d_f64::parry::query::Ray::new(vec_to_glam(&tcp_pose.translation.vector), vec_to_glam(dir));
+        if self
+            .parts
+            .iter()
+            .any(|p| p.shape().intersects_ray(p.position(), &ray, most))
+        {
+            return true;
+        }
+        let tool_pose = self.tool_pose(tcp_pose);
+        let options = rapier3d_f64::parry::query::ShapeCastOptions::with_max_time_of_impact(most);
+        self.parts.iter().any(|part| {
+            rapier3d_f64::parry::query::cast_shapes(
+                &tool_pose,
+                vec_to_glam(dir),
+                self.tool.shape(),
+                part.position(),
+                vec_to_glam(&Vector3::zeros()),
+                part.shape(),
+                options,
+            )
+            .is_ok_and(|hit| hit.is_some())
+        })
     }
 
     /// A lower bound of [`Self::gap`], m: the distance from the tool's bounding box to the

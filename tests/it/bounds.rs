@@ -53,11 +53,36 @@ fn run(plan: &Plan) -> (Option<Stop>, f64, f64) {
 #[test]
 fn an_approach_without_within_stops_at_its_distance_bound() {
     let approach = "approach +z speed 5 mm/s; until force z >= 5 N";
-    for (what, part, y) in [
-        ("beside the block", "", -0.06),
-        ("over a block 30 mm lower", "{ deviation offset 30 mm along z }", 0.0),
+    for (what, part, y, moved) in [
+        ("beside the block", "", -0.06, [0.0, -0.06, 0.0]),
+        (
+            "over a block 30 mm lower",
+            "{ deviation offset 30 mm along z }",
+            0.0,
+            [0.0, 0.0, 0.03],
+        ),
     ] {
-        let plan = compile(&script(part, 0.0, y, approach));
+        // The checker sees both (E123); the runtime's bound is what is tested here, on the
+        // plan of the approach over the block with the block moved after the check.
+        let text = script(part, 0.0, y, approach);
+        let src = SourceFile::new("bounds.tact", text.clone());
+        let (refused, diags) =
+            tactus::plan::compile(&src, &tactus::plan::FsLoader::new(common::root().join("programs")));
+        assert!(
+            refused.is_none() && diags.iter().any(|d| d.code == tactus::diag::Code::E123),
+            "{what}: not refused\n{text}"
+        );
+        let mut plan = compile(&script("", 0.0, 0.0, approach));
+        // `top` is turned 180° about x: its y and z are the world's -y and -z.
+        for (p, (m, sign)) in plan.workpieces[0]
+            .actual
+            .position
+            .iter_mut()
+            .zip(moved.iter().zip([1.0, -1.0, -1.0]))
+        {
+            *p += m * sign;
+        }
+        let plan = plan;
         let (stop, depth, took) = run(&plan);
         let stop = stop.unwrap_or_else(|| panic!("{what}: the approach completed"));
         match stop.reason {

@@ -117,7 +117,17 @@ fn a_guard_timeout_in_contact_is_not_no_contact() {
         StepOutcome::Stopped(StopReason::GuardTimeout { .. })
     ));
 
-    let away = plan("contact in board { approach -z speed 0.02 m/s; until force z >= 8 N within 1 s }\n");
+    // Away from the board, nothing to touch: the checker refuses it (E123), and the runtime,
+    // given the approach turned round after the check, says "no contact".
+    let (refused, diags) =
+        compile("contact in board { approach -z speed 0.02 m/s; until force z >= 8 N within 1 s }\n");
+    assert!(refused.is_none() && diags.contains("error[E123]"), "{diags}");
+    let mut away = plan("contact in board { approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }\n");
+    let StepKind::Contact { direction, timeout, .. } = &mut away.steps[3].kind else {
+        panic!("a contact: {:?}", away.steps[3].kind)
+    };
+    *direction = direction.map(|c| -c);
+    *timeout = Some(1.0);
     let summary = tactus::runtime::run(&away, Default::default()).expect("run");
     assert_eq!(
         summary.stop.as_ref().map(|s| s.reason.clone()),

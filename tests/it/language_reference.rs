@@ -96,7 +96,16 @@ fn every_reference_example_compiles_cleanly() {
             text.push_str(ex);
         }
         text.push_str(SCENE);
+        // Where the example declares parts, the board the approach meets is one of them
+        // (E123 refuses an approach with parts in the scene and none in its way).
+        if declares("workpiece ") {
+            text.push_str("workpiece board_itself box (0.9, 1.2, 0.02) m at board { friction 0.35 }\n");
+        }
         text.push_str(APPROACH);
+        if declares("workpiece ") {
+            // Off the board again before the example's own motions.
+            text.push_str("retreat 0.05 m\n");
+        }
         if !declares_arm {
             text.push_str(ex);
         }

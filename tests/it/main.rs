@@ -18,6 +18,7 @@ mod edge_path;
 mod effort;
 mod explain;
 mod faults;
+mod footprint;
 mod fuzz_stable;
 mod geometry;
 mod golden;

@@ -589,6 +589,17 @@ impl Checker<'_> {
                 let (way, declared) = real.map_or((along, None), |(r, part)| (r, Some(part)));
                 self.approach_in_time((way, speed, declared.as_deref()), (within, w.span))?;
             }
+            let direction = format!(
+                "{}{}",
+                if direction.sign < 0.0 { "-" } else { "+" },
+                ['x', 'y', 'z'][direction.axis.index()]
+            );
+            let span = c.approach.as_ref().map_or(cmd.frame.span, |a| a.span);
+            self.approach_meets_a_part(
+                (&cur.pose, &frame, &dir_world),
+                &guard,
+                (&cmd.frame.node, direction, span),
+            )?;
             end.translation.vector = p + dir_world * along;
             let place = Place {
                 span: cmd.frame.span,

@@ -357,7 +357,7 @@ impl Checker<'_> {
         if let Some(face) = face {
             path = self.drape(face, path, clause, (force_sel, force_span))?;
         } else {
-            self.warn_if_it_leaves_its_face(frame_name, &path, clause, force_sel, rot);
+            self.warn_if_it_leaves_the_part((frame_name, frame), &path, clause, force_sel, rot);
         }
         // On a face the frame turns with its normal along the path (plan/surface.rs).
         let turns = crate::plan::surface::turns(&path);

@@ -17,6 +17,7 @@ mod decl;
 pub mod duration;
 mod edge_path;
 mod effort;
+mod footprint;
 mod gains;
 mod hybrid;
 mod mesh;

@@ -14,7 +14,7 @@ use crate::plan::step::*;
 use crate::plan::surface::{self, DrapeError, MAX_DRAPE_WORK, MAX_SURFACE_SAMPLES, MAX_SURFACE_TURN_DEG};
 use crate::syntax::ast::*;
 use crate::syntax::units::Dimension;
-use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Vector3};
 
 const AXES: [char; 3] = ['x', 'y', 'z'];
 
@@ -266,7 +266,7 @@ impl Checker<'_> {
     }
 
     /// The mesh of the part a face frame was picked on.
-    fn face_mesh(&self, face: &OnFace) -> Option<&MeshShape> {
+    pub(super) fn face_mesh(&self, face: &OnFace) -> Option<&MeshShape> {
         self.workpieces
             .iter()
             .find(|w| w.name == face.workpiece)
@@ -312,80 +312,6 @@ impl Checker<'_> {
         };
         let draped = surface::drape(&m.mesh, m.sharp_deg, &face.local, &flat);
         draped.map_err(|e| self.drape_error(e, &face.workpiece, clause.span))
-    }
-
-    /// E119 (a warning) for a `wipe in` a frame picked on a mesh face whose path, run in the
-    /// frame's plane, leaves that face: where `wipe on` would refuse the path (E094, E095),
-    /// the tool runs off the part and loses contact, or runs into a wall (tester round 4:
-    /// a disc run along the housing's top past its end stopped on contact loss, one run from
-    /// the pocket's floor into its wall on a 20 mm path deviation; both had checked clean).
-    /// The tool's face is tested, not its centre ([`surface::footprint_run`]): a disc whose
-    /// centre crosses an edge while its face still rests on the part keeps its contact, and
-    /// one whose rim meets a wall first is held there (tester round 5: false warnings on a
-    /// disc bridging a pocket, none on a disc held by the pocket's wall).
-    pub(super) fn warn_if_it_leaves_its_face(
-        &mut self,
-        frame_name: &str,
-        flat: &PathPlan,
-        clause: &Spanned<PathSource>,
-        force: ForceAxes,
-        rot: UnitQuaternion<f64>,
-    ) {
-        // A path that starts where the last one in this frame was held by a wall (any other
-        // hybrid path in between forgets it).
-        let held_start = match (self.held_by_wall.take(), flat.waypoints.first()) {
-            (Some((frame, at)), Some(p)) => frame == frame_name && (at[0] - p[0]).hypot(at[1] - p[1]) < 1e-6,
-            _ => false,
-        };
-        if force != [false, false, true] || matches!(flat.pattern, PathPattern::Hold { .. } | PathPattern::Edge) {
-            return;
-        }
-        let Some(face) = self.face_frames.get(frame_name) else {
-            return;
-        };
-        let Some(m) = self.face_mesh(face) else {
-            return;
-        };
-        let mm = |at: [f64; 2]| format!("({:.1}, {:.1}) mm", at[0] * 1e3, at[1] * 1e3);
-        let part = &face.workpiece;
-        let footprint = self
-            .tool
-            .as_ref()
-            .map_or_else(|| vec![[0.0; 3]], |t| face_outline(&t.shape, rot));
-        let run = surface::footprint_run(&m.mesh, &face.local, flat, &footprint, held_start);
-        if let (Err(DrapeError::Drop { height, .. }), Some(end)) = (&run, flat.waypoints.last()) {
-            if *height < 0.0 {
-                self.held_by_wall = Some((frame_name.to_string(), [end[0], end[1]]));
-            }
-        }
-        let what = match run {
-            Ok(()) | Err(DrapeError::TooMuch { .. } | DrapeError::Edge { .. } | DrapeError::Steep { .. }) => return,
-            Err(DrapeError::OffPart { at }) => format!(
-                "runs off `{part}` at {}: no part is under the tool's face there, and it loses contact",
-                mm(at)
-            ),
-            Err(DrapeError::Drop { at, height }) if height > 0.0 => format!(
-                "leaves the face at {}, where the part under the tool's face falls away by {:.1} mm: the tool loses contact",
-                mm(at),
-                height * 1e3
-            ),
-            Err(DrapeError::Drop { at, height }) => format!(
-                "runs into a wall at {}, where the part under the tool's face rises by {:.1} mm: the wall holds the tool back",
-                mm(at),
-                -height * 1e3
-            ),
-        };
-        self.diags.warn(
-            Diagnostic::warning(
-                Code::E119,
-                clause.span,
-                format!("run in the plane of `{frame_name}`, the path {what} (in the face's frame)"),
-            )
-            .label(format!("`{frame_name}` was picked on a face of `{part}`; `wipe in` does not follow it"))
-            .help(format!(
-                "keep the pattern on the face (`tactus mesh` draws the part's edges), or write `wipe on {frame_name}`, which lays the path onto the face and refuses what leaves it"
-            )),
-        );
     }
 
     fn drape_error(&mut self, e: DrapeError, part: &str, span: Span) -> Reported {
@@ -442,66 +368,4 @@ impl Checker<'_> {
         };
         self.error(d)
     }
-}
-
-/// The outline of the tool's working face in the step frame's plane, relative to the TCP,
-/// for a tool turned by `rot` in the frame: a disc's rim and half-rim and a box face's edges
-/// and their half-size copy, about 5 mm apart, and the centre, each with how far the face
-/// stands back there (0: flat). The rim is taken [`OVERLAP`] in from the face's edge: a face
-/// that overlaps the part by less carries no force there (a tester's 5 mm disc whose rim
-/// reached just to the housing's end lost its contact). A ball rests on its centre, and its
-/// side, rising `r − √(r² − d²)` at `d` from it, meets a wall before its centre does (rings
-/// at half and nine tenths of its radius: a tester's ball was held at the pocket's wall).
-fn face_outline(shape: &crate::plan::ShapeSpec, rot: UnitQuaternion<f64>) -> Vec<[f64; 3]> {
-    use crate::plan::ShapeSpec;
-    const SPACING: f64 = 0.005;
-    const OVERLAP: f64 = 0.001;
-    // In by the overlap, but never past half the face.
-    let inset = |half: f64| (half - OVERLAP).max(0.5 * half);
-    let mut out = vec![[0.0; 3]];
-    let mut push = |x: f64, y: f64, lift: f64| {
-        let p = rot * nalgebra::Vector3::new(x, y, 0.0);
-        out.push([p.x, p.y, lift]);
-    };
-    // A disc's rings stand flat; a ball's stand back as its surface rises from its bottom.
-    let rings: Vec<(f64, f64)> = match shape {
-        ShapeSpec::Cylinder { radius, .. } => vec![(0.5 * radius, 0.0), (inset(*radius), 0.0)],
-        ShapeSpec::Sphere { radius } => [0.5, 0.9]
-            .iter()
-            .map(|f| {
-                let d = f * radius;
-                (d, radius - (radius * radius - d * d).sqrt())
-            })
-            .collect(),
-        ShapeSpec::Box { .. } | ShapeSpec::Mesh(_) => Vec::new(),
-    };
-    for (r, lift) in rings {
-        let n = ((std::f64::consts::TAU * r / SPACING).ceil() as usize).clamp(8, 64);
-        for k in 0..n {
-            let a = std::f64::consts::TAU * k as f64 / n as f64;
-            push(r * a.cos(), r * a.sin(), lift);
-        }
-    }
-    if let ShapeSpec::Box { size } = shape {
-        for (a, b) in [
-            (0.25 * size[0], 0.25 * size[1]),
-            (inset(0.5 * size[0]), inset(0.5 * size[1])),
-        ] {
-            let (nx, ny) = (
-                ((2.0 * a / SPACING).ceil() as usize).clamp(1, 32),
-                ((2.0 * b / SPACING).ceil() as usize).clamp(1, 32),
-            );
-            for k in 0..nx {
-                let x = -a + 2.0 * a * k as f64 / nx as f64;
-                push(x, -b, 0.0);
-                push(-x, b, 0.0);
-            }
-            for k in 0..ny {
-                let y = -b + 2.0 * b * k as f64 / ny as f64;
-                push(a, y, 0.0);
-                push(-a, -y, 0.0);
-            }
-        }
-    }
-    out
 }

@@ -1,0 +1,335 @@
+//! Whether the tool's face rests on a part all along a `wipe in` path (E119), and whether a
+//! guarded approach meets a part at all (E123): the run stops on "contact lost" or "the
+//! approach went … its bound" where the checker could have seen that no part is there.
+//! Measured on the parts as the simulator builds them ([`crate::sim::clearance`]), where
+//! the script declares them and, when they deviate, where their deviation puts them.
+
+use super::mesh::OnFace;
+use super::path_source::PathSource;
+use super::Checker;
+use crate::diag::{Checked, Code, Diagnostic, Span};
+use crate::plan::path::ForceAxes;
+use crate::plan::step::*;
+use crate::plan::surface::{self, DrapeError};
+use crate::syntax::ast::*;
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+
+/// Whether only a force can end the guard: no `distance` or `time` ends it first (nor a
+/// moment, which a touch gives too but a free approach does not).
+fn only_force_ends(g: &GuardSpec) -> bool {
+    match g {
+        GuardSpec::Force { .. } | GuardSpec::Moment { .. } => true,
+        GuardSpec::Distance { .. } | GuardSpec::Time { .. } => false,
+        GuardSpec::Any { of } => of.iter().all(only_force_ends),
+        GuardSpec::All { of } => of.iter().any(only_force_ends),
+    }
+}
+
+/// What the tool's face meets along a path, where it loses contact or is held back.
+enum Leaves {
+    Off { at: [f64; 2], part: Option<String> },
+    FallsAway { at: [f64; 2], height: f64 },
+    Wall { at: [f64; 2], height: f64 },
+}
+
+impl Leaves {
+    /// The run's verdict, or `None` for one that keeps the tool on the part (or could not
+    /// be judged: too much work, or a mesh face's own refusals that `wipe on` gives).
+    fn of(run: Result<(), DrapeError>, part: Option<String>) -> Option<Leaves> {
+        match run {
+            Ok(()) | Err(DrapeError::TooMuch { .. } | DrapeError::Edge { .. } | DrapeError::Steep { .. }) => None,
+            Err(DrapeError::OffPart { at }) => Some(Leaves::Off { at, part }),
+            Err(DrapeError::Drop { at, height }) if height > 0.0 => Some(Leaves::FallsAway { at, height }),
+            Err(DrapeError::Drop { at, height }) => Some(Leaves::Wall { at, height: -height }),
+        }
+    }
+
+    /// "runs off `plate` at (0.0, -110.0) mm: …": what happens, where (frame x, y).
+    fn what(&self, part: &str) -> String {
+        let mm = |at: &[f64; 2]| format!("({:.1}, {:.1}) mm", at[0] * 1e3, at[1] * 1e3);
+        match self {
+            Leaves::Off { at, part: off } => format!(
+                "runs off `{}` at {}: no part is under the tool's face there, and it loses contact",
+                off.as_deref().unwrap_or(part),
+                mm(at)
+            ),
+            Leaves::FallsAway { at, height } => format!(
+                "leaves the face at {}, where the part under the tool's face falls away by {:.1} mm: the tool loses contact",
+                mm(at),
+                height * 1e3
+            ),
+            Leaves::Wall { at, height } => format!(
+                "runs into a wall at {}, where the part under the tool's face rises by {:.1} mm: the wall holds the tool back",
+                mm(at),
+                height * 1e3
+            ),
+        }
+    }
+}
+
+impl Checker<'_> {
+    /// E119 (a warning) for a `wipe in` whose path, run in the frame's plane with the force
+    /// on z, takes the tool's face off the part, off its face or into a wall. The tool's
+    /// face is tested, not its centre ([`surface::footprint_run`]): a disc whose centre
+    /// crosses an edge while its face still rests on the part keeps its contact, and one
+    /// whose rim meets a wall first is held there (tester round 5: false warnings on a disc
+    /// bridging a pocket, none on a disc held by the pocket's wall).
+    ///
+    /// - In a frame picked on a mesh face, on that face's part as declared: where `wipe on`
+    ///   would refuse the path (E094, E095), the tool runs off the part or into a wall
+    ///   (tester round 4: a disc run along the housing's top past its end stopped on contact
+    ///   loss, one from the pocket's floor into its wall on a 20 mm path deviation).
+    /// - In a frame of one's own, on every part as declared (tester round 11: a wipe 75 mm
+    ///   past a plate's edge had checked clean and stopped on contact loss).
+    /// - And on the parts where their declared deviation puts them, when any deviates (the
+    ///   same round: a sheet declared 60 mm off sideways, the wipe running off the real one).
+    pub(super) fn warn_if_it_leaves_the_part(
+        &mut self,
+        (frame_name, frame): (&str, &Isometry3<f64>),
+        flat: &PathPlan,
+        clause: &Spanned<PathSource>,
+        force: ForceAxes,
+        rot: UnitQuaternion<f64>,
+    ) {
+        // A path that starts where the last one in this frame was held by a wall (any other
+        // hybrid path in between forgets it).
+        let held_start = match (self.held_by_wall.take(), flat.waypoints.first()) {
+            (Some((frame, at)), Some(p)) => frame == frame_name && (at[0] - p[0]).hypot(at[1] - p[1]) < 1e-6,
+            _ => false,
+        };
+        if force != [false, false, true]
+            || matches!(flat.pattern, PathPattern::Hold { .. } | PathPattern::Edge)
+            || self.workpieces.is_empty()
+        {
+            return;
+        }
+        let footprint = self
+            .tool
+            .as_ref()
+            .map_or_else(|| vec![[0.0; 3]], |t| face_outline(&t.shape, rot));
+        let face = self.face_frames.get(frame_name).cloned();
+        let (declared, part) = match &face {
+            Some(face) => self.on_its_face(face, flat, &footprint, held_start),
+            None => self.on_the_parts(frame, flat, &footprint, held_start, true),
+        };
+        if let (Some(Leaves::Wall { .. }), Some(end)) = (&declared, flat.waypoints.last()) {
+            self.held_by_wall = Some((frame_name.to_string(), [end[0], end[1]]));
+        }
+        if let Some(leaves) = declared {
+            let d = match &face {
+                Some(face) => Diagnostic::warning(
+                    Code::E119,
+                    clause.span,
+                    format!("run in the plane of `{frame_name}`, the path {} (in the face's frame)", leaves.what(&part)),
+                )
+                .label(format!(
+                    "`{frame_name}` was picked on a face of `{}`; `wipe in` does not follow it",
+                    face.workpiece
+                ))
+                .help(format!(
+                    "keep the pattern on the face (`tactus mesh` draws the part's edges), or write `wipe on {frame_name}`, which lays the path onto the face and refuses what leaves it"
+                )),
+                None => Diagnostic::warning(
+                    Code::E119,
+                    clause.span,
+                    format!("in `{frame_name}`, the path {}", leaves.what(&part)),
+                )
+                .label("the path, with the tool's face around it")
+                .help("keep the path on the part: it starts where the tool is, and the whole face must rest on the part"),
+            };
+            self.diags.warn(d);
+            return;
+        }
+        if self.workpieces.iter().all(|w| w.nominal == w.actual) {
+            return;
+        }
+        if let (Some(leaves), part) = self.on_the_parts(frame, flat, &footprint, false, false) {
+            self.diags.warn(
+                Diagnostic::warning(
+                    Code::E119,
+                    clause.span,
+                    format!(
+                        "in `{frame_name}`, where `{part}`'s declared deviation puts it, the path {}",
+                        leaves.what(&part)
+                    ),
+                )
+                .label("the path, with the tool's face around it, on the real part")
+                .help("keep the path farther inside the part, by more than the deviation moves it"),
+            );
+        }
+    }
+
+    /// E123 for a guarded `contact` from `from` (TCP, world) along `dir` (world) whose tool
+    /// meets no part, where the parts stand, before the approach's distance bound (to the
+    /// frame's plane and [`APPROACH_OVERTRAVEL`](crate::runtime::guard::APPROACH_OVERTRAVEL)
+    /// beyond, or the guard's own `distance`), when only a force can end it: the run would
+    /// stop with "the approach went … its bound" (tester round 11: a sheet declared 200 mm
+    /// off sideways had checked clean). The tool's shape is swept, not its TCP.
+    pub(super) fn approach_meets_a_part(
+        &mut self,
+        (from, frame, dir): (&Isometry3<f64>, &Isometry3<f64>, &Vector3<f64>),
+        guard: &GuardSpec,
+        (frame_name, direction, span): (&str, String, Span),
+    ) -> Checked<()> {
+        let Some(tool) = self.tool.as_ref() else {
+            return Ok(());
+        };
+        if self.workpieces.is_empty() || !only_force_ends(guard) {
+            return Ok(());
+        }
+        let bound = crate::runtime::approach_bound(&from.translation.vector, frame, dir, guard);
+        let clearance = self
+            .clearance
+            .get_or_insert_with(|| crate::sim::clearance::Clearance::new(tool, &self.workpieces));
+        if clearance.meets_along(from, dir, bound) {
+            return Ok(());
+        }
+        let deviates = self.workpieces.iter().any(|w| w.nominal != w.actual);
+        Err(self.error(
+            Diagnostic::error(
+                Code::E123,
+                span,
+                format!(
+                    "the approach meets no part: along {direction} in `{frame_name}` the tool goes {:.1} mm, its bound, and touches nothing{}",
+                    bound * 1e3,
+                    if deviates { " where the parts' declared deviations put them" } else { "" }
+                ),
+            )
+            .label("the run would stop: there is nothing to touch")
+            .help("start the approach over the part (the tool's face above it), or check the frame and the part's `at` and `deviation`"),
+        ))
+    }
+
+    /// The face's part as declared, its own mesh in the face's frame.
+    fn on_its_face(
+        &self,
+        face: &OnFace,
+        flat: &PathPlan,
+        footprint: &[[f64; 3]],
+        held_start: bool,
+    ) -> (Option<Leaves>, String) {
+        let part = face.workpiece.clone();
+        let Some(m) = self.face_mesh(face) else {
+            return (None, part);
+        };
+        let run = surface::footprint_run(&m.mesh, &face.local, flat, footprint, held_start);
+        (Leaves::of(run, None), part)
+    }
+
+    /// Every part, as declared (`declared`) or where it stands, in the step's frame `frame`
+    /// (world): the verdict and the part the path starts on.
+    fn on_the_parts(
+        &mut self,
+        frame: &Isometry3<f64>,
+        flat: &PathPlan,
+        footprint: &[[f64; 3]],
+        held_start: bool,
+        declared: bool,
+    ) -> (Option<Leaves>, String) {
+        let Some(tool) = self.tool.as_ref() else {
+            return (None, String::new());
+        };
+        let clearance = self
+            .clearance
+            .get_or_insert_with(|| crate::sim::clearance::Clearance::new(tool, &self.workpieces));
+        // Inside one flat face, nothing to walk.
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in flat
+            .waypoints
+            .iter()
+            .flat_map(|w| footprint.iter().map(move |f| [w[0] + f[0], w[1] + f[1]]))
+        {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        if lo[0].is_finite() && clearance.flat_under(frame, lo, hi, declared) {
+            return (None, String::new());
+        }
+        let into = frame.rotation * Vector3::z();
+        // The part last under the face: the one it runs off.
+        let mut last: Option<usize> = None;
+        let run = surface::footprint_walk(flat, footprint, held_start, |x, y| {
+            let origin = (frame * nalgebra::Point3::new(x, y, 0.0)).coords;
+            let (i, along) = clearance.surface_along(&origin, &into, declared)?;
+            last = Some(i);
+            Some(along)
+        });
+        let name = |i: Option<usize>| i.and_then(|i| self.workpieces.get(i)).map(|w| w.name.clone());
+        let start = flat.waypoints.first().and_then(|p| {
+            let origin = (frame * nalgebra::Point3::new(p[0], p[1], 0.0)).coords;
+            clearance.surface_along(&origin, &into, declared).map(|(i, _)| i)
+        });
+        // With no part under the path at all, the one its frame lies on.
+        let part = name(
+            start
+                .or(last)
+                .or_else(|| clearance.part_under(&frame.translation.vector)),
+        )
+        .unwrap_or_default();
+        (Leaves::of(run, name(last)), part)
+    }
+}
+
+/// The outline of the tool's working face in the step frame's plane, relative to the TCP,
+/// for a tool turned by `rot` in the frame: a disc's rim and half-rim and a box face's edges
+/// and their half-size copy, about 5 mm apart, and the centre, each with how far the face
+/// stands back there (0: flat). The rim is taken [`OVERLAP`] in from the face's edge: a face
+/// that overlaps the part by less carries no force there (a tester's 5 mm disc whose rim
+/// reached just to the housing's end lost its contact). A ball rests on its centre, and its
+/// side, rising `r − √(r² − d²)` at `d` from it, meets a wall before its centre does (rings
+/// at half and nine tenths of its radius: a tester's ball was held at the pocket's wall).
+fn face_outline(shape: &crate::plan::ShapeSpec, rot: UnitQuaternion<f64>) -> Vec<[f64; 3]> {
+    use crate::plan::ShapeSpec;
+    const SPACING: f64 = 0.005;
+    const OVERLAP: f64 = 0.001;
+    // In by the overlap, but never past half the face.
+    let inset = |half: f64| (half - OVERLAP).max(0.5 * half);
+    let mut out = vec![[0.0; 3]];
+    let mut push = |x: f64, y: f64, lift: f64| {
+        let p = rot * nalgebra::Vector3::new(x, y, 0.0);
+        out.push([p.x, p.y, lift]);
+    };
+    // A disc's rings stand flat; a ball's stand back as its surface rises from its bottom.
+    let rings: Vec<(f64, f64)> = match shape {
+        ShapeSpec::Cylinder { radius, .. } => vec![(0.5 * radius, 0.0), (inset(*radius), 0.0)],
+        ShapeSpec::Sphere { radius } => [0.5, 0.9]
+            .iter()
+            .map(|f| {
+                let d = f * radius;
+                (d, radius - (radius * radius - d * d).sqrt())
+            })
+            .collect(),
+        ShapeSpec::Box { .. } | ShapeSpec::Mesh(_) => Vec::new(),
+    };
+    for (r, lift) in rings {
+        let n = ((std::f64::consts::TAU * r / SPACING).ceil() as usize).clamp(8, 64);
+        for k in 0..n {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            push(r * a.cos(), r * a.sin(), lift);
+        }
+    }
+    if let ShapeSpec::Box { size } = shape {
+        for (a, b) in [
+            (0.25 * size[0], 0.25 * size[1]),
+            (inset(0.5 * size[0]), inset(0.5 * size[1])),
+        ] {
+            let (nx, ny) = (
+                ((2.0 * a / SPACING).ceil() as usize).clamp(1, 32),
+                ((2.0 * b / SPACING).ceil() as usize).clamp(1, 32),
+            );
+            for k in 0..nx {
+                let x = -a + 2.0 * a * k as f64 / nx as f64;
+                push(x, -b, 0.0);
+                push(-x, b, 0.0);
+            }
+            for k in 0..ny {
+                let y = -b + 2.0 * b * k as f64 / ny as f64;
+                push(a, y, 0.0);
+                push(-a, -y, 0.0);
+            }
+        }
+    }
+    out
+}

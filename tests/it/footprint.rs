@@ -1,0 +1,137 @@
+//! Whether the tool's face rests on a part along a `wipe in` a frame of one's own (E119), on
+//! the parts as declared and where their deviation puts them, and whether a guarded
+//! approach meets a part at all (E123). Tester round 11: a wipe 75 mm past a plate's edge,
+//! one on a sheet declared 60 mm off sideways and an approach onto a sheet declared 200 mm
+//! off had all checked clean, then stopped on contact loss or an approach that went its
+//! bound.
+
+use crate::common;
+use tactus::diag::{render_all, Code, Diagnostic, SourceFile};
+use tactus::plan::{FsLoader, Plan};
+use tactus::runtime::{RunOptions, StopReason};
+
+/// A 50 mm pad pressed on a 300 × 250 mm plate whose frame `top` has z down into it, then
+/// wiped along `path`. `extra`: more in the plate's block (a deviation) and more lines
+/// after the plate (another part).
+fn plate_script(deviation: &str, extra: &str, approach: &str, path: &str) -> String {
+    format!(
+        r#"task "wipe a plate"
+robot rpy6 from "robots/rpy6.urdf"
+tool pad {{ mass 0.5 kg; tcp (0, 0, 0.07) m; shape cylinder radius 0.025 m length 0.015 m }}
+frame table at (0.60, 0, 0.12) m
+frame top at (0, 0, 0) m rpy (180, 0, 0) deg in table
+workpiece sheet plate (0.30, 0.25) m thickness 0.01 m at top {{ friction 0.3 {deviation} }}
+{extra}
+friction 0.3
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+move to pose in top (0, 0, -0.04) m speed 30 deg/s
+zero sensor
+contact in top {{ approach +z speed 0.01 m/s; until {approach} within 6 s }}
+wipe in top {{ force z 10 N; path {path}; speed 30 mm/s; limit force 40 N }}
+"#
+    )
+}
+
+fn compile(text: String) -> (Option<Plan>, Vec<Diagnostic>, String) {
+    let src = SourceFile::new("programs/footprint_test.tact", text);
+    let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(common::root().join("programs")));
+    let shown = render_all(&diags, &src);
+    (plan, diags, shown)
+}
+
+fn messages(diags: &[Diagnostic], code: Code) -> Vec<String> {
+    diags
+        .iter()
+        .filter(|d| d.code == code)
+        .map(|d| d.message.clone())
+        .collect()
+}
+
+/// On the plate as declared: a path past its edge is warned about where the pad's face
+/// leaves it (the plate ends at y = −125 mm, the pad's radius is 25 mm), and the run does
+/// stop on contact loss there; the same path kept on the plate is not warned about.
+#[test]
+fn a_wipe_off_a_declared_plate_is_warned_about_and_stops_as_warned() {
+    let (plan, diags, shown) = compile(plate_script("", "", "force z >= 6 N", "line to (0, -0.2, 0) m"));
+    let warned = messages(&diags, Code::E119);
+    assert_eq!(warned.len(), 1, "{shown}");
+    assert!(warned[0].contains("runs off `sheet` at (0.0, -1"), "{shown}");
+    let summary = tactus::runtime::run(&plan.expect("a warning only"), RunOptions::default()).unwrap();
+    let stop = summary.stop.expect("the pad runs off the plate");
+    assert!(
+        matches!(stop.reason, StopReason::ContactLost),
+        "stopped on {}",
+        stop.reason
+    );
+    let (plan, diags, shown) = compile(plate_script("", "", "force z >= 6 N", "line to (0, -0.09, 0) m"));
+    assert!(plan.is_some() && diags.is_empty(), "{shown}");
+}
+
+/// A block standing on the plate across the path: the flat face under the pad is not one
+/// face any more (the quick test must not accept it), and the walk finds the wall.
+#[test]
+fn a_block_on_the_plate_across_the_path_is_a_wall() {
+    let block = "frame on_top at (0, -0.07, -0.02) m in top\nworkpiece block box (0.2, 0.02, 0.02) m at on_top { friction 0.3 }";
+    let (_, diags, shown) = compile(plate_script("", block, "force z >= 6 N", "line to (0, -0.09, 0) m"));
+    let warned = messages(&diags, Code::E119);
+    assert_eq!(warned.len(), 1, "{shown}");
+    assert!(warned[0].contains("runs into a wall"), "{shown}");
+}
+
+/// Where the plate's declared deviation puts it 60 mm along y, a path that stays on the
+/// declared plate leaves the real one: warned about, naming the deviation; 20 mm is not.
+#[test]
+fn a_wipe_off_the_real_plate_is_warned_about_where_the_deviation_puts_it() {
+    let script = |offset: &str| {
+        plate_script(
+            &format!("; deviation offset {offset} mm along y"),
+            "",
+            "force z >= 6 N",
+            "line to (0, -0.11, 0) m",
+        )
+    };
+    let (plan, diags, shown) = compile(script("60"));
+    let warned = messages(&diags, Code::E119);
+    assert_eq!(warned.len(), 1, "{shown}");
+    assert!(
+        warned[0].contains("where `sheet`'s declared deviation puts it, the path runs off `sheet`"),
+        "{shown}"
+    );
+    let summary = tactus::runtime::run(&plan.expect("a warning only"), RunOptions::default()).unwrap();
+    let stop = summary.stop.expect("the pad runs off the real plate");
+    assert!(
+        matches!(stop.reason, StopReason::ContactLost),
+        "stopped on {}",
+        stop.reason
+    );
+    let (_, diags, shown) = compile(script("-20"));
+    assert!(diags.is_empty(), "{shown}");
+}
+
+/// A guarded approach with no part in its way is refused (E123): the sheet declared 200 mm
+/// off sideways. One that a distance or a time can end is not (it ends there, whatever it
+/// meets), nor one over the real sheet.
+#[test]
+fn an_approach_that_meets_no_part_is_refused() {
+    let off = "; deviation offset 200 mm along y";
+    let (plan, diags, shown) = compile(plate_script(off, "", "force z >= 6 N", "line to (0, -0.01, 0) m"));
+    assert!(plan.is_none(), "{shown}");
+    let refused = messages(&diags, Code::E123);
+    assert_eq!(refused.len(), 1, "{shown}");
+    assert!(refused[0].contains("the approach meets no part"), "{shown}");
+    let (_, diags, shown) = compile(plate_script(
+        off,
+        "",
+        "force z >= 6 N or distance >= 30 mm",
+        "line to (0, -0.01, 0) m",
+    ));
+    assert!(messages(&diags, Code::E123).is_empty(), "{shown}");
+    let (plan, diags, shown) = compile(plate_script(
+        "; deviation offset 20 mm along y",
+        "",
+        "force z >= 6 N",
+        "line to (0, -0.01, 0) m",
+    ));
+    assert!(plan.is_some() && diags.is_empty(), "{shown}");
+}
