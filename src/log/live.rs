@@ -26,23 +26,19 @@ pub struct LiveServer {
 }
 
 impl LiveServer {
-    /// Serve every channel of `ctx` on `127.0.0.1:port` (0: any free port). `/plan` is
-    /// logged once at the start of the run, so a client that subscribes later gets it sent
-    /// on subscription.
+    /// Serve every channel of `ctx` on `127.0.0.1:port` (0: any free port). `/plan` and
+    /// `/parts` are logged once at the start of the run, so a client that subscribes later
+    /// gets them sent on subscription (`latched`: each channel and its message).
     pub fn start(
         ctx: &Arc<Context>,
         port: u16,
-        plan: Arc<RawChannel>,
-        plan_json: Arc<Vec<u8>>,
+        latched: Vec<(Arc<RawChannel>, Arc<Vec<u8>>)>,
     ) -> Result<LiveServer, LogError> {
         let handle = ctx
             .websocket_server()
             .name("tactus")
             .bind(HOST, port)
-            .listener(Arc::new(PlanLatch {
-                channel: plan,
-                json: plan_json,
-            }))
+            .listener(Arc::new(Latch { latched }))
             .start_blocking()
             .map_err(|source| LogError::Serve { port, source })?;
         Ok(LiveServer { handle })
@@ -70,18 +66,22 @@ impl LiveServer {
     }
 }
 
-/// Sends the plan to each client that subscribes to `/plan` (and to that client only).
-struct PlanLatch {
-    channel: Arc<RawChannel>,
-    json: Arc<Vec<u8>>,
+/// Sends `/plan`'s and `/parts`'s one message to each client that subscribes to them (and
+/// to that client only).
+struct Latch {
+    latched: Vec<(Arc<RawChannel>, Arc<Vec<u8>>)>,
 }
 
-impl ServerListener for PlanLatch {
+impl ServerListener for Latch {
     fn on_subscribe(&self, client: Client, channel: ChannelView) {
         // Without a sink id the message would go to every sink, the MCAP file included.
-        if let (true, Some(sink)) = (channel.id() == self.channel.id(), client.sink_id()) {
-            self.channel
-                .log_with_meta_to_sink(&self.json, PartialMetadata::with_log_time(0u64), Some(sink));
+        let Some(sink) = client.sink_id() else {
+            return;
+        };
+        for (latched, bytes) in &self.latched {
+            if channel.id() == latched.id() {
+                latched.log_with_meta_to_sink(bytes, PartialMetadata::with_log_time(0u64), Some(sink));
+            }
         }
     }
 }

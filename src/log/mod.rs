@@ -204,16 +204,15 @@ impl RunLog {
             )?),
             None => None,
         };
+        let latched = (channels.plan.clone(), channels.parts.clone());
+        let mut writer = writer::Writer::new(plan, channels, plan_json.clone(), RATE_3D);
         let live = match options.live_port {
-            Some(port) => Some(live::LiveServer::start(
-                &context,
-                port,
-                channels.plan.clone(),
-                plan_json.clone(),
-            )?),
+            Some(port) => {
+                let latches = vec![(latched.0, plan_json), (latched.1, writer.parts())];
+                Some(live::LiveServer::start(&context, port, latches)?)
+            }
             None => None,
         };
-        let mut writer = writer::Writer::new(plan, channels, plan_json, RATE_3D);
         let sink = match options.writer.resolve() {
             WriterMode::Inline => {
                 writer.begin();

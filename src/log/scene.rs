@@ -2,7 +2,8 @@
 //! built from the plan's robot model, tool and workpieces and one tick's record.
 //!
 //! Geometry is attached to the frames (`frame_locked`), so the arm moves with `/tf`; every
-//! `/scene` message carries the whole scene, so a viewer that joins late sees everything.
+//! `/scene` message carries the whole scene but the mesh parts, so a viewer that joins late
+//! sees everything; the mesh parts, as large as their files, are on `/parts`, once.
 //! While a hybrid step runs, its path (as planned, on the nominal part) is drawn as a line
 //! strip in the world (entity `path`), so one sees where the tool is meant to go.
 
@@ -318,18 +319,39 @@ impl Scene {
         push_shape(&mut tool, &self.tool_shape, &self.tool_pose, TOOL);
         entities.push(tool);
         for (id, shape, centre) in &self.parts {
-            let mut e = entity(stamp, id, id);
-            if let Some((_, m)) = self.meshes.iter().find(|(mid, _)| mid == id) {
-                e.triangles.push(m.triangles.clone());
-                e.lines.extend(m.edges.iter().cloned());
-                e.texts.extend(m.labels.iter().cloned());
-                entities.push(e);
+            if self.meshes.iter().any(|(mid, _)| mid == id) {
                 continue;
             }
+            let mut e = entity(stamp, id, id);
             push_shape(&mut e, shape, centre, PART);
             entities.push(e);
         }
         entities
+    }
+
+    /// `/parts`, logged once at the start of a log (and sent to each live client that
+    /// subscribes): the mesh workpieces, their triangles, numbered edges and labels, in their
+    /// own frames. A mesh's drawing is as large as the part (53 MB for a tester's 2-million-
+    /// triangle dome), so on `/scene` at 50 messages a second it made 2.7 GB of log per
+    /// simulated second; an entity with no lifetime stays drawn until replaced, and a viewer
+    /// that seeks is given the last message of each topic, this one.
+    pub fn parts_update(&self) -> foxglove::messages::SceneUpdate {
+        let stamp = timestamp(0.0);
+        let entities = self
+            .meshes
+            .iter()
+            .map(|(id, m)| {
+                let mut e = entity(stamp, id, id);
+                e.triangles.push(m.triangles.clone());
+                e.lines.extend(m.edges.iter().cloned());
+                e.texts.extend(m.labels.iter().cloned());
+                e
+            })
+            .collect();
+        foxglove::messages::SceneUpdate {
+            deletions: Vec::new(),
+            entities,
+        }
     }
 
     /// What moves or changes with the tick: the step's path, the loaded corners, the forces.

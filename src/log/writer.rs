@@ -39,7 +39,7 @@ pub enum Record {
 }
 
 /// Topics, in the order docs/log.md lists them (indexed by [`Topic`]).
-pub const TOPICS: [&str; 8] = [
+pub const TOPICS: [&str; 9] = [
     "/tick",
     "/tf",
     "/scene",
@@ -48,6 +48,7 @@ pub const TOPICS: [&str; 8] = [
     "/pose/virtual_target",
     "/events",
     "/plan",
+    "/parts",
 ];
 
 /// Index of a topic in [`TOPICS`].
@@ -61,6 +62,7 @@ enum Topic {
     VirtualTarget,
     Events,
     Plan,
+    Parts,
 }
 
 /// The JSON schema `/plan` is announced with: an object, the plan as `tactus compile`
@@ -93,6 +95,12 @@ impl<T: Encode> Typed<T> {
     }
 }
 
+/// `/parts`'s one message, encoded (no entities for a plan without mesh parts: every
+/// topic has its message).
+fn parts_message(scene: &Scene) -> Arc<Vec<u8>> {
+    Arc::new(prost::Message::encode_to_vec(&scene.parts_update()))
+}
+
 /// One channel per topic, on the run's own context.
 pub struct Channels {
     tick: Typed<Tick>,
@@ -103,6 +111,8 @@ pub struct Channels {
     virtual_target: Typed<PoseInFrame>,
     events: Typed<Log>,
     pub plan: Arc<RawChannel>,
+    /// `/parts`: the mesh workpieces, once (see `Scene::parts_update`).
+    pub parts: Arc<RawChannel>,
 }
 
 impl Channels {
@@ -122,6 +132,8 @@ impl Channels {
             virtual_target: Typed::new(ctx, "/pose/virtual_target")?,
             events: Typed::new(ctx, "/events")?,
             plan,
+            // After `/plan`: the other channels keep the ids they had before it came.
+            parts: Typed::<SceneUpdate>::new(ctx, "/parts")?.raw,
         })
     }
 }
@@ -151,6 +163,8 @@ pub struct Writer {
     channels: Channels,
     scene: Scene,
     plan_json: Arc<Vec<u8>>,
+    /// `/parts`'s message.
+    parts: Arc<Vec<u8>>,
     /// The script, for the `file` field of `/events`.
     source: String,
     /// Period of the 3D topics, ns; the slot of the last one logged.
@@ -169,9 +183,11 @@ pub struct Writer {
 impl Writer {
     /// `rate_3d`: messages per simulated second on `/tf` and `/scene`.
     pub fn new(plan: &Plan, channels: Channels, plan_json: Arc<Vec<u8>>, rate_3d: f64) -> Writer {
+        let scene = Scene::new(plan);
         Writer {
             channels,
-            scene: Scene::new(plan),
+            parts: parts_message(&scene),
+            scene,
             plan_json,
             source: plan.source.clone(),
             period_3d: (1e9 / rate_3d.max(1e-3)).round().max(1.0) as u64,
@@ -187,12 +203,16 @@ impl Writer {
         }
     }
 
-    /// Log `/plan` at time 0: the first message of every log.
+    /// Log `/plan` at time 0, the first message of every log, then `/parts`.
     pub fn begin(&mut self) {
         self.channels
             .plan
             .log_with_meta(&self.plan_json, PartialMetadata::with_log_time(0u64));
         self.count(Topic::Plan);
+        self.channels
+            .parts
+            .log_with_meta(&self.parts, PartialMetadata::with_log_time(0u64));
+        self.count(Topic::Parts);
     }
 
     /// Log one record's messages (a tick waits for its sample, see [`Writer::tick`]).
@@ -237,6 +257,11 @@ impl Writer {
             .log_with_meta(json, PartialMetadata::with_log_time(nanos(time)));
         self.count(Topic::Plan);
         self.source = source;
+    }
+
+    /// `/parts`'s message, for a live view to send each client that subscribes.
+    pub fn parts(&self) -> Arc<Vec<u8>> {
+        self.parts.clone()
     }
 
     fn count(&mut self, topic: Topic) {

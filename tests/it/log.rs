@@ -76,8 +76,9 @@ fn duration(summary: &str) -> f64 {
     s.split(' ').next().unwrap().parse().unwrap()
 }
 
-const EXPECTED_SCHEMAS: [(&str, &str); 8] = [
+const EXPECTED_SCHEMAS: [(&str, &str); 9] = [
     ("/events", "foxglove.Log"),
+    ("/parts", "foxglove.SceneUpdate"),
     ("/plan", "tactus.Plan"),
     ("/pose/reference", "foxglove.PoseInFrame"),
     ("/pose/tcp", "foxglove.PoseInFrame"),
@@ -580,4 +581,41 @@ fn inline_and_threaded_writers_write_the_same_file_handing_over_batches_not_tick
         "{} hand-overs for {ticks} ticks (at most {most})",
         thread.stats.handovers
     );
+}
+
+/// A mesh part is drawn once, on `/parts` at t = 0, not on every `/scene` message: a
+/// tester's 2-million-triangle dome made 2.7 GB of log per simulated second when each of
+/// the 50 `/scene` messages a second carried its 53 MB of triangles. Here: the housing's
+/// triangles in the one `/parts` message, none in any `/scene` message, each of which stays
+/// as small as the whiteboard's.
+#[test]
+fn a_mesh_part_is_logged_once_on_parts_not_at_every_scene_message() {
+    let plan = crate::common::program_plan("deburr_housing");
+    let tactus::plan::ShapeSpec::Mesh(mesh) = &plan.workpieces[0].shape else {
+        panic!("the housing is a mesh part")
+    };
+    let triangles = mesh.mesh.triangles.len();
+    let (_, bytes) = logged_run("programs/deburr_housing.tact", "mesh_parts");
+    let all = messages(&bytes);
+    let parts: Vec<_> = all.iter().filter(|m| m.channel.topic == "/parts").collect();
+    assert_eq!(parts.len(), 1, "one /parts message");
+    assert_eq!(parts[0].log_time, 0);
+    let update = foxglove::messages::SceneUpdate::decode(&parts[0].data[..]).unwrap();
+    let drawn: usize = update
+        .entities
+        .iter()
+        .flat_map(|e| &e.triangles)
+        .map(|t| t.indices.len() / 3)
+        .sum();
+    assert_eq!(drawn, triangles, "the housing's triangles, every one");
+    let scenes: Vec<_> = all.iter().filter(|m| m.channel.topic == "/scene").collect();
+    assert!(scenes.len() > 100, "{} /scene messages", scenes.len());
+    for m in &scenes {
+        let update = foxglove::messages::SceneUpdate::decode(&m.data[..]).unwrap();
+        assert!(
+            update.entities.iter().all(|e| e.triangles.is_empty()),
+            "triangles on /scene"
+        );
+        assert!(m.data.len() < 8_000, "a /scene message of {} bytes", m.data.len());
+    }
 }

@@ -431,6 +431,7 @@ fn the_foxglove_layout_shows_what_the_log_has() {
                     assert!(settings["visible"].is_boolean());
                 }
                 assert_eq!(config["topics"]["/scene"]["visible"], true, "the scene is shown");
+                assert_eq!(config["topics"]["/parts"]["visible"], true, "the mesh parts are shown");
             }
             "Plot" => {
                 let paths = config["paths"].as_array().unwrap();
