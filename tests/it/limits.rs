@@ -111,3 +111,45 @@ fn max_time_bounds_the_run() {
         assert_eq!(out.status.code(), Some(2), "--max-time {bad}");
     }
 }
+
+/// A joint move that ends where joint axes line up is refused (E053): the controller runs
+/// its operational-space law in a joint move too, and an arm resting at a singular
+/// configuration stops the run at once (a hostile tester's `move to joints (0, …, 0)` then
+/// `wait 1 s` checked clean and stopped on "singular configuration", κ = 2.2e6). Its
+/// plan, made anyway by moving the target after the check, stops the run as foreseen; a
+/// joint move that turns joint 5 through 0 on its way (the bundled grind_casting's first
+/// move) is not refused, and runs.
+#[test]
+fn a_joint_move_that_ends_at_a_singularity_is_refused_and_would_stop() {
+    let text = |q: &str| {
+        format!(
+            "task \"singular\"\nrobot rpy6 from \"robots/rpy6.urdf\"\n\
+             tool t {{ mass 0.5 kg; tcp (0, 0, 0.05) m; shape box (0.05, 0.05, 0.02) m }}\n\
+             start joints (0, 40, 85, 0, -35, 0) deg\nmove to joints ({q}) deg speed 20 deg/s\nwait 1 s\n"
+        )
+    };
+    let (plan, diags) = compiled("programs/singular.tact", &text("0, 0, 0, 0, 0, 0"));
+    assert!(plan.is_none());
+    let e053: Vec<_> = diags.iter().filter(|d| d.code == tactus::diag::Code::E053).collect();
+    assert_eq!(e053.len(), 1, "{diags:?}");
+    assert!(e053[0].message.contains("ends at a singularity"), "{}", e053[0].message);
+    let (plan, diags) = compiled("programs/singular.tact", &text("0, 30, 60, 0, 35, 0"));
+    assert!(diags.is_empty(), "{diags:?}");
+    let mut plan = plan.expect("a plan");
+    let tactus::plan::StepKind::MoveJoint { target, .. } = &mut plan.steps[0].kind else {
+        panic!("a joint move: {:?}", plan.steps[0].kind)
+    };
+    target.iter_mut().for_each(|q| *q = 0.0);
+    let summary = tactus::runtime::run(&plan, Default::default()).unwrap();
+    let stop = summary.stop.expect("the arm at rest on a singularity");
+    assert!(
+        matches!(
+            stop.reason,
+            StopReason::Control(tactus::control::ControlError::Singular { .. })
+        ),
+        "{}",
+        stop.reason
+    );
+    let casting = tactus::runtime::run(&common::program_plan("grind_casting"), Default::default()).unwrap();
+    assert!(casting.stop.is_none(), "{casting}");
+}

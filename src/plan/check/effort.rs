@@ -73,7 +73,7 @@ const MAX_FRAMES_MEMO: usize = 8192;
 
 impl FramesMemo {
     /// `model.frames(q)`, from the memo when `q` was met before.
-    fn frames(&self, model: &RobotModel, q: &[f64]) -> Frames {
+    pub(super) fn frames(&self, model: &RobotModel, q: &[f64]) -> Frames {
         let mut key = [0u64; MAX_DOF];
         for (k, v) in key.iter_mut().zip(q) {
             *k = v.to_bits();
@@ -540,6 +540,7 @@ impl Checker<'_> {
         if self.memo.joint_moves.contains(&key) {
             return Ok(());
         }
+        self.joint_move_regular(&q0, &q1, span)?;
         let length = (0..n).map(|i| (q1[i] - q0[i]).abs()).fold(0.0, f64::max);
         let profile = Profile::new(length, speed, accel);
         let memo = &self.memo.frames;

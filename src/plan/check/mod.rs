@@ -20,6 +20,7 @@ mod effort;
 mod footprint;
 mod gains;
 mod hybrid;
+mod joint_move;
 mod mesh;
 mod parts;
 mod path_source;
