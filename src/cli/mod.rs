@@ -55,7 +55,7 @@ const EXIT_CODES: &str =
     "Exit status:\n    0  done: the script is clean, or the run completed, every step did its path and every `expect` holds\n    \
 1  errors in the script\n    2  bad usage, or a file that cannot be read or written\n    \
 3  protective stop during the run (error E060)\n    4  the run completed but a step was held back along its path (error E121) or an `expect` failed (error E061)\n  \
-130  interrupted by Ctrl-C (SIGINT; error E060 \"interrupted\")\n  143  interrupted by SIGTERM (error E060 \"interrupted\")";
+130  interrupted by Ctrl-C (SIGINT; error E060 \"interrupted\")\n  143  interrupted by SIGTERM (error E060 \"interrupted\"); 128 + N for SIGHUP,\n       SIGQUIT, SIGALRM, SIGUSR1 or SIGUSR2, which stop the arm as SIGTERM does";
 
 #[derive(Parser)]
 #[command(

@@ -3,8 +3,16 @@
 //! finish (the MCAP log gets its index), and the process exits 130 or 143 like a shell
 //! reports a command that a signal ended. A second signal ends the process at once, for a
 //! run that does not wind down.
+//!
+//! The other signals whose default is to end the process are taken as SIGTERM is: SIGHUP
+//! (the terminal closed: a tester's tmux session closed while the REPL logged), SIGQUIT,
+//! SIGALRM, SIGUSR1 and SIGUSR2. Each had ended the run where it stood, the arm unbraked
+//! and the log without its summary section, which the official reader then refused.
 
-use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::consts::{SIGALRM, SIGHUP, SIGINT, SIGQUIT, SIGTERM, SIGUSR1, SIGUSR2};
+
+/// The signals that end a run or a REPL session as SIGTERM does.
+const LIKE_TERM: [i32; 6] = [SIGTERM, SIGHUP, SIGQUIT, SIGALRM, SIGUSR1, SIGUSR2];
 use signal_hook::flag;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -15,7 +23,7 @@ static SIGNAL: AtomicUsize = AtomicUsize::new(0);
 
 /// Install the handlers; the flag they set.
 pub fn install() -> std::io::Result<&'static AtomicBool> {
-    for signal in [SIGINT, SIGTERM] {
+    for signal in std::iter::once(SIGINT).chain(LIKE_TERM) {
         // Registered first, so it sees the flag as the previous signal left it.
         flag::register_conditional_shutdown(signal, 128 + signal, &INTERRUPT)?;
         flag::register_usize(signal, &SIGNAL, signal as usize)?;
@@ -25,7 +33,7 @@ pub fn install() -> std::io::Result<&'static AtomicBool> {
 }
 
 /// The exit status for the signal that interrupted the run: 128 + its number (130 for
-/// SIGINT, 143 for SIGTERM); `None` when none arrived.
+/// SIGINT, 143 for SIGTERM, 129 for SIGHUP); `None` when none arrived.
 pub fn exit_code() -> Option<u8> {
     match SIGNAL.load(Ordering::SeqCst) {
         0 => None,
@@ -37,7 +45,8 @@ pub fn exit_code() -> Option<u8> {
 static TERMINATE: AtomicBool = AtomicBool::new(false);
 
 /// The REPL's handlers: SIGINT sets the interrupt flag (the running command stops, the
-/// session goes on; a second one while the first is handled ends the process); SIGTERM sets
+/// session goes on; a second one while the first is handled ends the process); SIGTERM (and
+/// the signals [`LIKE_TERM`] names) sets
 /// it too, so a running command stops, and sets [`terminate_flag`], which ends the session,
 /// whether a command runs, the prompt waits or a `load` blocks (a second SIGTERM ends the
 /// process at once). Returns the interrupt flag.
@@ -45,10 +54,12 @@ pub fn install_repl() -> std::io::Result<&'static AtomicBool> {
     flag::register_conditional_shutdown(SIGINT, 128 + SIGINT, &INTERRUPT)?;
     flag::register_usize(SIGINT, &SIGNAL, SIGINT as usize)?;
     flag::register(SIGINT, &INTERRUPT)?;
-    flag::register_conditional_shutdown(SIGTERM, 128 + SIGTERM, &TERMINATE)?;
-    flag::register_usize(SIGTERM, &SIGNAL, SIGTERM as usize)?;
-    flag::register(SIGTERM, &TERMINATE)?;
-    flag::register(SIGTERM, &INTERRUPT)?;
+    for signal in LIKE_TERM {
+        flag::register_conditional_shutdown(signal, 128 + signal, &TERMINATE)?;
+        flag::register_usize(signal, &SIGNAL, signal as usize)?;
+        flag::register(signal, &TERMINATE)?;
+        flag::register(signal, &INTERRUPT)?;
+    }
     Ok(&INTERRUPT)
 }
 

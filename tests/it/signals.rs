@@ -90,12 +90,32 @@ fn sigint_stops_the_arm_with_e060_and_exit_130() {
 /// (its summary section, with the index, is written at the end).
 #[test]
 fn sigterm_exits_143_and_finishes_the_outputs() {
-    let script = long_script("term");
+    terminated_and_finished("term", libc::SIGTERM);
+}
+
+/// The other signals that would end the process, the terminal's hang-up among them (a
+/// tester's SIGHUP, SIGQUIT, SIGUSR1 and SIGALRM had ended runs where they stood, their
+/// logs unreadable to the official reader), are taken as SIGTERM is.
+#[test]
+fn every_signal_that_ends_a_run_stops_the_arm_and_finishes_the_outputs() {
+    for (name, signal) in [
+        ("hup", libc::SIGHUP),
+        ("quit", libc::SIGQUIT),
+        ("alrm", libc::SIGALRM),
+        ("usr1", libc::SIGUSR1),
+        ("usr2", libc::SIGUSR2),
+    ] {
+        terminated_and_finished(name, signal);
+    }
+}
+
+fn terminated_and_finished(name: &str, signal: libc::c_int) {
+    let script = long_script(name);
     let dir = script.parent().unwrap();
     let (json, log) = (dir.join("summary.json"), dir.join("run.mcap"));
     let args = ["--summary", json.to_str().unwrap(), "--log", log.to_str().unwrap()];
-    let (code, _, stderr) = interrupt(&script, &args, libc::SIGTERM);
-    assert_eq!(code, Some(143), "{stderr}");
+    let (code, _, stderr) = interrupt(&script, &args, signal);
+    assert_eq!(code, Some(128 + signal), "{name}: {stderr}");
     assert!(stderr.contains("error[E060]: interrupted at t = "), "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["status"], "stopped");
