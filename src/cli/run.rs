@@ -138,6 +138,12 @@ pub fn run(args: &RunArgs) -> u8 {
         );
         return EXIT_USAGE;
     }
+    // The figures `--plot` will write are outputs too: a tester's `--summary` named one
+    // of them, and the figure replaced the summary (with `--force`).
+    let figures = args
+        .plot
+        .as_deref()
+        .map_or_else(Vec::new, |dir| crate::log::plot::figure_paths(dir, &plan));
     let named: Vec<(&str, &std::path::Path)> = [
         ("--log", args.log.as_deref()),
         ("--summary", args.summary.as_deref()),
@@ -145,6 +151,7 @@ pub fn run(args: &RunArgs) -> u8 {
     ]
     .into_iter()
     .filter_map(|(flag, p)| p.map(|p| (flag, p)))
+    .chain(figures.iter().map(|p| ("a figure of --plot", p.as_path())))
     .collect();
     if let Err(e) = crate::io::distinct_outputs(&named) {
         tell!("error: {e}");

@@ -79,10 +79,11 @@ fn figure_name(plan: &Plan, step: usize, command: &str, line: usize) -> String {
     format!("{stem}-step{}-{}-line{line}", step + 1, command.replace(' ', "-"))
 }
 
-/// Before a run: every figure its plan can draw may be written into `dir` (an existing
-/// one only as `overwrite` allows).
-pub fn check_figures(dir: &Path, plan: &Plan, overwrite: crate::io::Overwrite) -> Result<(), PlotError> {
+/// Every file the figures of `plan` may be written to in `dir`: an SVG and a PNG per
+/// script line of a hybrid step, up to [`MAX_FIGURES`] lines.
+pub fn figure_paths(dir: &Path, plan: &Plan) -> Vec<std::path::PathBuf> {
     let mut lines = Vec::new();
+    let mut paths = Vec::new();
     for (i, s) in plan.steps.iter().enumerate() {
         let StepKind::Hybrid(h) = &s.kind else { continue };
         if lines.contains(&s.span) {
@@ -93,12 +94,20 @@ pub fn check_figures(dir: &Path, plan: &Plan, overwrite: crate::io::Overwrite) -
         }
         lines.push(s.span);
         for ext in ["svg", "png"] {
-            let path = dir.join(format!("{}.{ext}", figure_name(plan, i, h.kind.command(), s.span.line)));
-            crate::io::check_output(&path, overwrite).map_err(|e| PlotError::Draw {
-                path: path.clone(),
-                message: e.reason,
-            })?;
+            paths.push(dir.join(format!("{}.{ext}", figure_name(plan, i, h.kind.command(), s.span.line))));
         }
+    }
+    paths
+}
+
+/// Before a run: every figure its plan can draw may be written into `dir` (an existing
+/// one only as `overwrite` allows).
+pub fn check_figures(dir: &Path, plan: &Plan, overwrite: crate::io::Overwrite) -> Result<(), PlotError> {
+    for path in figure_paths(dir, plan) {
+        crate::io::check_output(&path, overwrite).map_err(|e| PlotError::Draw {
+            path: path.clone(),
+            message: e.reason,
+        })?;
     }
     Ok(())
 }

@@ -347,6 +347,30 @@ fn pictures_and_outputs_of_one_command_never_replace_each_other() {
         );
         assert!(!dir.join("x").exists(), "{args:?} made an output");
     }
+    // A `--summary` that names one of the figures `--plot` will draw: refused, `--force` or
+    // not (a tester's summary was replaced by the figure).
+    let wiping = pressing(&dir, "press.tact", "hold in board { force z 10 N; for 0.1 s }\n");
+    std::fs::create_dir_all(dir.join("figs")).unwrap();
+    let figure = "figs/press-step3-hold-line10.png";
+    let out = tactus(
+        &dir,
+        &["run", s(&wiping), "--summary", figure, "--plot", "figs", "--force"],
+    );
+    no_panic(&out, "summary on a figure");
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("--summary and a figure of --plot name the same file"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(!dir.join(figure).exists());
+    let out = tactus(&dir, &["run", s(&wiping), "--plot", "figs"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        dir.join(figure).exists(),
+        "the figure's name: {:?}",
+        std::fs::read_dir(dir.join("figs")).unwrap().collect::<Vec<_>>()
+    );
     // The REPL's log being written is not replaced by a `save!` until `log stop`.
     let out = tactus_in(
         &dir,
