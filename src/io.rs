@@ -394,6 +394,13 @@ pub fn output_folder(dir: &Path) -> Result<(), FileError> {
     }
 }
 
+/// [`output_folder`], and a file staged in it and dropped: the folder takes files, checked
+/// before work whose outputs go there (a plot's, a benchmark's).
+pub fn writable_folder(dir: &Path) -> Result<(), FileError> {
+    output_folder(dir)?;
+    Staged::new(&dir.join(".tactus-probe"), Overwrite::Replace).map(drop)
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]

@@ -43,7 +43,7 @@ pub enum Bench {
         /// Only these scenes of the mesh half, comma-separated, and not the closed-loop half
         /// (for a profiler): box, loaded (the flat slab as loaded), slab (its collision
         /// mesh), dome, slab-2mm, dome-2mm (a 2 mm prediction distance for the mesh).
-        #[arg(long, value_delimiter = ',')]
+        #[arg(long, value_delimiter = ',', value_parser = clap::builder::PossibleValuesParser::new(super::mesh_bench::PARTS))]
         parts: Option<Vec<String>>,
         /// The mesh scenes' collision tolerance, µm (the workpiece clause `collision
         /// tolerance`; 0 keeps the curved facets as loaded; default 10).

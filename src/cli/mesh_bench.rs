@@ -249,7 +249,7 @@ const MESH_PREDICTION: f64 = 0.002;
 /// The mesh half's scenes: the box, the gridded flat slab as loaded and as its collision
 /// mesh, the gridded dome (curved: nothing merges), and the last two with a 2 mm prediction
 /// distance for the mesh.
-const PARTS: [&str; 6] = ["box", "loaded", "slab", "dome", "slab-2mm", "dome-2mm"];
+pub(super) const PARTS: [&str; 6] = ["box", "loaded", "slab", "dome", "slab-2mm", "dome-2mm"];
 
 /// The wipe on the box and on meshes of its size of about `triangles` triangles (the
 /// scenes of [`PARTS`], or only `parts`), the meshes' collision tolerance `tolerance` µm

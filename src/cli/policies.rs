@@ -292,6 +292,14 @@ pub fn run(args: &PoliciesArgs) -> u8 {
         tell!("error: the grid is empty");
         return EXIT_USAGE;
     }
+    // The output folder is made and tried before the cells run (a tester's `--out
+    // /proc/nope` ran every cell first).
+    if let Some(out) = &args.out {
+        if let Err(e) = crate::io::writable_folder(out) {
+            tell!("error: --out `{}`: {}", out.display(), e.reason);
+            return EXIT_USAGE;
+        }
+    }
     let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
     let bar = progress_bar(cells.len());
     let start = Instant::now();

@@ -16,12 +16,16 @@ pub(super) fn parse(bytes: &[u8], w: &mut Welder) -> Result<(), MeshError> {
             return binary(bytes, n as usize, w);
         }
     }
-    let text_start = bytes
-        .iter()
-        .position(|b| !b.is_ascii_whitespace())
-        .unwrap_or(bytes.len());
-    if bytes[text_start..].starts_with(b"solid") {
-        return ascii(bytes, w);
+    // An ASCII STL saved by an editor that writes a UTF-8 byte order mark, or by an
+    // exporter that writes its keywords in capitals (`SOLID`, `FACET NORMAL`), is still one
+    // (a tester's was read as a binary STL of 540 million triangles).
+    let text = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    let text_start = text.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(text.len());
+    if text[text_start..]
+        .get(..5)
+        .is_some_and(|k| k.eq_ignore_ascii_case(b"solid"))
+    {
+        return ascii(text, w);
     }
     match count {
         None => Err(MeshError::new(
@@ -67,8 +71,8 @@ fn binary(bytes: &[u8], n: usize, w: &mut Welder) -> Result<(), MeshError> {
 }
 
 /// `solid NAME`, then facets of `facet normal i j k` / `outer loop` / three `vertex x y z`
-/// / `endloop` / `endfacet`, then `endsolid`. Anything else is a syntax error at its
-/// line and column.
+/// / `endloop` / `endfacet`, then `endsolid`, the keywords in any case. Anything else is a
+/// syntax error at its line and column.
 fn ascii(bytes: &[u8], w: &mut Welder) -> Result<(), MeshError> {
     let mut expect = Expect::Solid;
     let mut corners = [[0.0; 3]; 3];
@@ -79,12 +83,12 @@ fn ascii(bytes: &[u8], w: &mut Welder) -> Result<(), MeshError> {
         let Some(word) = tokens.next() else { continue };
         let bad = |tok: &str, wanted: &str| unexpected(line_no, line, tok, wanted);
         let keyword = |want: &[&str], tokens: &mut std::str::SplitAsciiWhitespace, first: &str| {
-            if first != want[0] {
+            if !first.eq_ignore_ascii_case(want[0]) {
                 return Err(bad(first, &format!("`{}`", want.join(" "))));
             }
             for &next in &want[1..] {
                 match tokens.next() {
-                    Some(t) if t == next => {}
+                    Some(t) if t.eq_ignore_ascii_case(next) => {}
                     Some(t) => return Err(bad(t, &format!("`{next}`"))),
                     None => return Err(bad(line.trim_end(), &format!("`{}`", want.join(" ")))),
                 }
@@ -98,7 +102,7 @@ fn ascii(bytes: &[u8], w: &mut Welder) -> Result<(), MeshError> {
                 keyword(&["solid"], &mut tokens, word)?;
                 (Expect::Facet, false)
             }
-            Expect::Facet if word == "endsolid" => (Expect::End, false),
+            Expect::Facet if word.eq_ignore_ascii_case("endsolid") => (Expect::End, false),
             Expect::Facet => {
                 keyword(&["facet", "normal"], &mut tokens, word)?;
                 numbers(&mut tokens, line, line_no, &bad)?;

@@ -151,6 +151,20 @@ fn ascii_and_obj_read_the_same_cube() {
     assert_eq!(feature_edges(&o, 30.0).len(), 12);
 }
 
+/// An ASCII STL with a UTF-8 byte order mark, or with its keywords in capitals, is read as
+/// the same cube (a tester's was taken for a binary STL of 540 million triangles).
+#[test]
+fn an_ascii_stl_with_a_byte_order_mark_or_capitals_is_ascii() {
+    let (bin, _) = mesh_of(&cube(1.0));
+    let text = ascii_stl(&cube(1.0));
+    let bom = [b"\xEF\xBB\xBF".as_slice(), text.as_bytes()].concat();
+    let upper = text.to_ascii_uppercase();
+    for bytes in [bom, upper.into_bytes()] {
+        let (m, _) = load(&bytes, "cube.stl").unwrap();
+        assert_eq!(feature_edges(&m, 30.0), feature_edges(&bin, 30.0));
+    }
+}
+
 #[test]
 fn inverted_and_inconsistent_windings_are_repaired() {
     let inward: Vec<_> = cube(1.0).into_iter().map(|[a, b, c]| [a, c, b]).collect();

@@ -403,3 +403,18 @@ fn a_closed_or_full_standard_output_is_exit_2_for_every_command() {
     assert_eq!(shell("exec \"$T\" compile \"$W\" >/dev/null"), Some(0));
     assert_eq!(shell("printf 'where\\nquit\\n' | \"$T\" repl >/dev/null"), Some(0));
 }
+
+/// Bad usage of the benchmarks is exit 2, found before any work: an unknown `bench sim`
+/// scene (it was exit 1), an `--out` folder that cannot be made (every cell of `bench
+/// policies` ran first).
+#[test]
+fn bench_usage_errors_are_exit_2_before_the_work() {
+    let out = tactus(&["bench", "sim", "--parts", "nope"]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = tactus(&["bench", "policies", "--quick", "--out", "/proc/tactus-nope"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("--out `/proc/tactus-nope`"), "{stderr}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(!stdout.contains("cells in"), "no cell ran: {stdout}");
+}
