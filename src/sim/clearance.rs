@@ -150,7 +150,8 @@ impl Clearance {
     /// that face. Such a face is convex, so it lies under the whole rectangle, and a tool's face
     /// anywhere over it rests at that one height: E119's walk has nothing to find (the
     /// common case, a wipe inside a board, answered in four rays and a test per part).
-    pub fn flat_under(&self, frame: &Isometry3<f64>, lo: [f64; 2], hi: [f64; 2], declared: bool) -> bool {
+    /// That height along the frame's z (m), or `None`.
+    pub fn flat_under(&self, frame: &Isometry3<f64>, lo: [f64; 2], hi: [f64; 2], declared: bool) -> Option<f64> {
         use rapier3d_f64::parry::shape::Cuboid;
         const SAME: f64 = 1e-9;
         let into = frame.rotation * Vector3::z();
@@ -168,25 +169,21 @@ impl Clearance {
                     Some((i, h))
                 })
                 .min_by(|a, b| a.1.time_of_impact.total_cmp(&b.1.time_of_impact));
-            let Some((i, h)) = hit else {
-                return false;
-            };
+            let (i, h) = hit?;
             let shape = self.parts[i].shape();
             let flat_convex = shape.as_cuboid().is_some() || shape.as_cylinder().is_some();
             let facing = vec_from_glam(h.normal).dot(&into) <= -(1.0 - SAME);
             let same = face.is_none_or(|(j, t)| j == i && (t - h.time_of_impact).abs() <= SAME);
             if !(flat_convex && facing && same) {
-                return false;
+                return None;
             }
             face = Some((i, h.time_of_impact));
         }
-        let Some((_, toi)) = face else {
-            return false;
-        };
+        let (_, toi) = face?;
         // The slab above the face, along the frame's z from the ray's start to 1 µm short.
         let depth = toi - 1e-6;
         if depth <= 0.0 {
-            return false;
+            return None;
         }
         let slab = Cuboid::new(vec_to_glam(&Vector3::new(
             0.5 * (hi[0] - lo[0]).max(0.0) + 1e-6,
@@ -199,15 +196,17 @@ impl Clearance {
             -SURFACE_REACH + 0.5 * depth,
         );
         let slab_pose = pose_to_glam(&Isometry3::from_parts((frame * centre).coords.into(), frame.rotation));
-        (0..self.parts.len()).all(|i| {
-            rapier3d_f64::parry::query::intersection_test(
-                &slab_pose,
-                &slab,
-                self.part_at(i, declared),
-                self.parts[i].shape(),
-            )
-            .is_ok_and(|t| !t.intersecting)
-        })
+        (0..self.parts.len())
+            .all(|i| {
+                rapier3d_f64::parry::query::intersection_test(
+                    &slab_pose,
+                    &slab,
+                    self.part_at(i, declared),
+                    self.parts[i].shape(),
+                )
+                .is_ok_and(|t| !t.intersecting)
+            })
+            .then_some(toi - SURFACE_REACH)
     }
 
     /// Whether the tool, its TCP at `tcp_pose` (world), meets a part where it stands going
@@ -314,6 +313,42 @@ impl Clearance {
         self.contacts(tcp_pose, 1.0)
             .map(|(_, d)| d)
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// How far past its first touch of a part (where the script declares the parts) the
+    /// tool is at `tcp_pose` (world), measured along `into` (world, unit) from `back` m
+    /// behind it: the part it meets first and `back − t` for the distance `t` it goes
+    /// before touching (`back` when it overlaps a part already there); `None` when it goes
+    /// the whole way untouched. A tool resting on a face it presses along `into` is 0 past
+    /// it; one whose rim meets a wall first is as deep as the wall holds it back (E124).
+    /// A sweep, not a penetration depth: against a mesh, whose triangles are thin, parry's
+    /// contact depth can be a sideways way out of one triangle, millimetres where the
+    /// face only rests on the next (a flat disc on the casting's faceted crown).
+    pub fn past_touch_declared(
+        &self,
+        tcp_pose: &Isometry3<f64>,
+        into: &Vector3<f64>,
+        back: f64,
+    ) -> Option<(usize, f64)> {
+        let start = Isometry3::from_parts((tcp_pose.translation.vector - into * back).into(), tcp_pose.rotation);
+        let tool_pose = self.tool_pose(&start);
+        let options = rapier3d_f64::parry::query::ShapeCastOptions::with_max_time_of_impact(back);
+        (0..self.parts.len())
+            .filter_map(|i| {
+                let hit = rapier3d_f64::parry::query::cast_shapes(
+                    &tool_pose,
+                    vec_to_glam(into),
+                    self.tool.shape(),
+                    self.part_at(i, true),
+                    vec_to_glam(&Vector3::zeros()),
+                    self.parts[i].shape(),
+                    options,
+                )
+                .ok()
+                .flatten()?;
+                Some((i, back - hit.time_of_impact))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))
     }
 
     /// The part the tool, its TCP at `tcp_pose` (world), overlaps deepest, and by how much

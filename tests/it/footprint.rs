@@ -135,3 +135,46 @@ fn an_approach_that_meets_no_part_is_refused() {
     ));
     assert!(plan.is_some() && diags.is_empty(), "{shown}");
 }
+
+/// A `follow edge` pass whose tool's body meets the part away from its face is warned
+/// about (E124): tester round 11's 20 mm disc deburring the rim of a 10 mm deep, 80 × 50 mm
+/// pocket at 45° reaches 14 mm down, its rim meets the pocket's end wall, and the run stops
+/// on its force limit (or is held back) after a clean check. A 12 mm disc trimmed 13 mm
+/// from the edge's ends fits, and runs.
+#[test]
+fn a_follow_edge_whose_tool_body_meets_the_part_is_warned_about() {
+    let script = |radius: &str, trim: &str| {
+        format!(
+            r#"task "deburr a pocket's rim"
+robot rpy6 from "../../programs/robots/rpy6.urdf"
+tool file {{ mass 0.4 kg; tcp (0, 0, 0.08) m; shape cylinder radius {radius} m length 0.01 m }}
+frame fixture at (0.62, 0, 0.10) m
+workpiece plate mesh "pocket_plate.stl" units mm at fixture {{ friction 0.25 }}
+friction 0.25
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+zero sensor
+follow edge plate.edge(2) {{ force z 12 N; speed 20 mm/s; limit force 40 N{trim} }}
+"#
+        )
+    };
+    let compile = |text: String| {
+        let src = SourceFile::new("tests/fixtures/pocket.tact", text);
+        let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(common::root().join("tests/fixtures")));
+        let shown = render_all(&diags, &src);
+        (plan, diags, shown)
+    };
+    let (plan, diags, shown) = compile(script("0.02", ""));
+    let warned = messages(&diags, Code::E124);
+    assert_eq!(warned.len(), 1, "{shown}");
+    assert!(warned[0].contains("the tool's body runs into `plate`"), "{shown}");
+    let summary = tactus::runtime::run(&plan.expect("a warning only"), RunOptions::default()).unwrap();
+    assert!(!summary.ok(), "the wall holds the disc: {summary}");
+    // Without a trim its rim meets the end walls too; 13 mm in from either end it does not.
+    let (_, diags, shown) = compile(script("0.012", ""));
+    assert_eq!(messages(&diags, Code::E124).len(), 1, "{shown}");
+    let (plan, diags, shown) = compile(script("0.012", "; trim 13 mm"));
+    assert!(messages(&diags, Code::E124).is_empty(), "{shown}");
+    let summary = tactus::runtime::run(&plan.expect("a plan"), RunOptions::default()).unwrap();
+    assert!(summary.ok(), "{summary}");
+}

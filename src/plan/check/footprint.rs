@@ -14,6 +14,10 @@ use crate::plan::surface::{self, DrapeError};
 use crate::syntax::ast::*;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
+/// How deep the tool's shape may lie inside a part along a hybrid path before E124 warns,
+/// m: the compliance's press and a curved face's sag under a flat face stay under it.
+const BODY_OVERLAP: f64 = 1.5e-3;
+
 /// Whether only a force can end the guard: no `distance` or `time` ends it first (nor a
 /// moment, which a touch gives too but a free approach does not).
 fn only_force_ends(g: &GuardSpec) -> bool {
@@ -159,6 +163,81 @@ impl Checker<'_> {
         }
     }
 
+    /// E124 (a warning) for a hybrid step whose tool, held where its path puts it (the TCP
+    /// on the path's waypoints, turned as the step turns it), overlaps a part where the
+    /// script declares it (a deviation along the face is the force loop's) by more than
+    /// [`BODY_OVERLAP`] somewhere: not its face resting on the surface, but its body inside
+    /// a wall or a floor, which holds it back or trips the force limit (tester round 11: a
+    /// 20 mm disc deburring a 10 mm pocket's rim at 45° reached 14 mm down, its rim met the
+    /// pocket's end wall, and the run stopped on the 40 N force limit after a clean check).
+    /// A convex edge is pressed by the face alone and never overlaps: the body stays on the
+    /// tool's side of the plane through its face. Only `follow edge`: a wipe's force along z
+    /// lets its tool ride up over what it meets (a 1.5 mm step is climbed), and E119 walks
+    /// its face against what holds it back (tried on every wipe of 795 scripts, this test
+    /// warned on runs that completed 0.2 mm off their path). Sampled every
+    /// [`surface::SURFACE_CHORD`] along the path.
+    pub(super) fn warn_if_the_body_meets_the_part(
+        &mut self,
+        (frame_name, frame): (&str, &Isometry3<f64>),
+        path: &PathPlan,
+        clause: &Spanned<PathSource>,
+        rot: UnitQuaternion<f64>,
+    ) {
+        let Some(tool) = self.tool.as_ref() else { return };
+        // A wipe's force along z lets its tool ride over what it meets, and E119 walks its
+        // face against what holds it back; an edge's pass presses along the edge's bisector
+        // and is held by what its body meets.
+        if self.workpieces.is_empty() || !matches!(path.pattern, PathPattern::Edge) {
+            return;
+        }
+        let clearance = self
+            .clearance
+            .get_or_insert_with(|| crate::sim::clearance::Clearance::new(tool, &self.workpieces));
+        let turns = surface::turns(path);
+        let turn = |i: usize| turns.get(i).copied().unwrap_or_else(UnitQuaternion::identity);
+        let pose = |p: Vector3<f64>, q: UnitQuaternion<f64>| frame * Isometry3::from_parts(p.into(), q * rot);
+        let mut found = None;
+        'path: for (i, w) in path.waypoints.iter().enumerate() {
+            let here = Vector3::from(*w);
+            let (from, q0) = match i.checked_sub(1) {
+                Some(j) => (Vector3::from(path.waypoints[j]), turn(j)),
+                None => (here, turn(i)),
+            };
+            let n = ((here - from).norm() / surface::SURFACE_CHORD).ceil().clamp(1.0, 1e4) as usize;
+            for k in 1..=n {
+                let t = k as f64 / n as f64;
+                let p = from.lerp(&here, t);
+                let q = q0.slerp(&turn(i), t);
+                let at = pose(p, q);
+                let into = at.rotation * Vector3::z();
+                if let Some((part, depth)) = clearance
+                    .past_touch_declared(&at, &into, 2.0 * BODY_OVERLAP)
+                    .filter(|(_, d)| *d > BODY_OVERLAP)
+                {
+                    found = Some((p, part, depth));
+                    break 'path;
+                }
+            }
+        }
+        let Some((p, part, depth)) = found else { return };
+        let name = self.workpieces.get(part).map_or_else(String::new, |w| w.name.clone());
+        self.diags.warn(
+            Diagnostic::warning(
+                Code::E124,
+                clause.span,
+                format!(
+                    "the tool's body runs into `{name}` on this path: at ({:.1}, {:.1}, {:.1}) mm in `{frame_name}` it is held {:.1} mm or more short of where the path puts it",
+                    p.x * 1e3,
+                    p.y * 1e3,
+                    p.z * 1e3,
+                    depth * 1e3
+                ),
+            )
+            .label("the tool's face presses here, its body meets the part elsewhere")
+            .help("a smaller tool, or keep the path farther from the wall (`trim` at an edge's ends, a smaller pattern); the run is held back there or stops on the force limit"),
+        );
+    }
+
     /// E123 for a guarded `contact` from `from` (TCP, world) along `dir` (world) whose tool
     /// meets no part, where the parts stand, before the approach's distance bound (to the
     /// frame's plane and [`APPROACH_OVERTRAVEL`](crate::runtime::guard::APPROACH_OVERTRAVEL)
@@ -244,7 +323,7 @@ impl Checker<'_> {
                 hi[k] = hi[k].max(p[k]);
             }
         }
-        if lo[0].is_finite() && clearance.flat_under(frame, lo, hi, declared) {
+        if lo[0].is_finite() && clearance.flat_under(frame, lo, hi, declared).is_some() {
             return (None, String::new());
         }
         let into = frame.rotation * Vector3::z();

@@ -589,7 +589,8 @@ expect rms force_error < 2 N
 "#;
     let (plan, diags) = compiled(text);
     assert!(plan.is_none());
-    assert_eq!(codes(&diags), [Code::E076, Code::E076], "{diags:?}");
+    // The pass along the "edge" runs inside the box too (E124, a warning).
+    assert_eq!(codes(&diags), [Code::E076, Code::E124, Code::E076], "{diags:?}");
     let fixed = text.replace(
         "frame plate at (0.55, 0, 0.20) m",
         "frame plate at (0.55, 0, 0.25) m rpy (180, 0, 0) deg",
