@@ -242,13 +242,17 @@ pub struct Grid {
 pub const DEFAULT_SEEDS: u64 = 5;
 
 impl Grid {
-    /// The seed's Table 1 sweep: every named law × 0.1–1.2 m/s × four surfaces × both loops
-    /// on the vertical whiteboard, with the realistic plant.
+    /// The seed's Table 1 sweep: every named law × 0.1–1.0 m/s × four surfaces × both loops
+    /// on the vertical whiteboard, with the realistic plant. Not 1.2 m/s: the bench scene at
+    /// 1.2 m/s fails the check (E049, joint 4 over 80 % of its speed limit), so its cells
+    /// could only be refused (a tester read the default's refused cells as protective
+    /// stops; the published sweep ran `--speeds 0.1,0.2,0.5,1.0`). `--speeds` still asks
+    /// for it.
     pub fn seed_table() -> Grid {
         Grid {
             scenes: vec![Scene::Whiteboard],
             policies: Policy::ALL.to_vec(),
-            speeds: vec![0.1, 0.2, 0.5, 1.0, 1.2],
+            speeds: vec![0.1, 0.2, 0.5, 1.0],
             mismatches: vec![
                 Mismatch::Exact,
                 Mismatch::Tilt1Offset2,

@@ -12,7 +12,7 @@ use std::time::Instant;
 
 #[derive(clap::Args, Clone, Debug)]
 #[command(after_help = "Examples:\n  tactus bench policies --quick --out bench-quick\n  \
-tactus bench policies --out results            # the seed's Table 1: 360 cells × 5 seeds\n  \
+tactus bench policies --out results            # the seed's Table 1: 288 cells × 5 seeds\n  \
 tactus bench policies --suite beyond --out beyond\n  \
 tactus bench policies --suite ablation --out ablation   # the factorial design of the law's ingredients\n  \
 tactus bench policies --cell ID --out DIR --window 0.9,1.1   # one cell's torques and moments around an event\n  \
@@ -20,7 +20,7 @@ tactus bench policies --list-cells --out results | parallel\n  \
 tactus bench policies --collect results\n\n\
 Verdicts, metrics and scene: docs/results.md. Exit status: 0 done, 2 bad usage or an unwritable folder.")]
 pub struct PoliciesArgs {
-    /// The preset grid: `seed` (every named law × 0.1–1.2 m/s × 4 surfaces × 2 force loops),
+    /// The preset grid: `seed` (every named law × 0.1–1.0 m/s × 4 surfaces × 2 force loops),
     /// `beyond` (other contacts, sensed friction, motion stiffness 4–16 Hz), `ablation` (the
     /// factorial design of the law's ingredients on the seed's board at 0.2 and 1.0 m/s),
     /// `quick` (every named law at 0.2 and 1.0 m/s). Every cell runs `--seeds` noise seeds.
