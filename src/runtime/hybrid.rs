@@ -330,7 +330,10 @@ impl<P: Plant> Session<'_, P> {
             let verdict = self
                 .supervise(&cmd)
                 .and_then(|()| supervise(h, &m, moving.then_some(deviation)));
-            let counted = verdict.is_ok() && moving && t <= phase.settle + phase.profile.duration();
+            // The tick that trips a limit is counted too: the step's peak is then at least
+            // the value its stop names (a tester read `peak tilt 4.985°` beside "tilt limit
+            // 5.0° exceeded (5.00°)").
+            let counted = moving && t <= phase.settle + phase.profile.duration();
             self.sample(StepSample {
                 time: self.plant.time(),
                 step: self.step_index.saturating_sub(1),
@@ -343,6 +346,9 @@ impl<P: Plant> Session<'_, P> {
             });
             if let Some(w) = self.watch.as_mut() {
                 w.point = p;
+            }
+            if verdict.is_err() && counted {
+                Self::count_tick(metrics, &m, deviation, a, v, dt);
             }
             verdict?;
             // Watched in every phase (ramp, settle, path, tail), not only while counted.

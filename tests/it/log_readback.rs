@@ -163,11 +163,12 @@ fn a_stop_read_back_is_marked() {
         "{}",
         stop.text
     );
-    // The stop's tick is read back, then the braking after it (uncounted).
+    // The stop's tick is read back (counted, as in the summary), then the braking after it
+    // (uncounted).
     let rows = &back.steps[0].0.rows;
-    assert!(rows.iter().any(|r| r.time == stop.time), "the stop's tick");
+    assert!(rows.iter().any(|r| r.time == stop.time && r.counted), "the stop's tick");
     assert!(rows.last().unwrap().time > stop.time + 0.1, "the braking");
-    assert!(rows.iter().filter(|r| r.time >= stop.time).all(|r| !r.counted));
+    assert!(rows.iter().filter(|r| r.time > stop.time).all(|r| !r.counted));
     let lines = plot::header(&back.plan, &back.steps[0].0, Some(back.steps[0].1));
     assert!(lines
         .iter()

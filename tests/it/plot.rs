@@ -77,8 +77,10 @@ fn plotted_series_reproduce_the_summary_figures() {
     }
 }
 
-/// After a protective stop the tick that broke the limit is plotted (the curve shows it)
-/// but not counted, as in the summary; the braking after it is plotted too, uncounted.
+/// After a protective stop the tick that broke the limit is plotted and counted, as in the
+/// summary (the step's peak is then at least the value the stop names: a tester read
+/// `peak tilt 4.985°` beside "tilt limit 5.0° exceeded (5.00°)"); the braking after it is
+/// plotted too, uncounted.
 #[test]
 fn a_stopped_step_is_plotted_up_to_the_stop() {
     let p = plan("wipe_whiteboard");
@@ -95,8 +97,20 @@ fn a_stopped_step_is_plotted_up_to_the_stop() {
         Some((stop.time, stop.to_string()))
     );
     let at_stop = s.rows.iter().find(|r| r.time == stop.time).expect("the stop's tick");
-    assert!(!at_stop.counted && at_stop.tilt > s.limits.unwrap().tilt);
-    assert!(s.peak_tilt().unwrap() < at_stop.tilt);
+    assert!(at_stop.counted && at_stop.tilt > s.limits.unwrap().tilt);
+    assert_eq!(s.peak_tilt().unwrap(), at_stop.tilt);
+    // And the summary: the stopped step's peak tilt is the tilt its stop measured.
+    let json = serde_json::to_value(&summary).unwrap();
+    let measured = json["stop"]["reason"]["measured"].as_f64().unwrap();
+    let stopped = json["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|st| st["metrics"]["tilt"]["max"].is_f64() && st["outcome"].to_string().contains("stopped"));
+    let peak = stopped.expect("the stopped hybrid step")["metrics"]["tilt"]["max"]
+        .as_f64()
+        .unwrap();
+    assert_eq!(peak, measured, "{json}");
     assert!(s.rows.iter().filter(|r| r.time > stop.time).all(|r| !r.counted));
 }
 
