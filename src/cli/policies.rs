@@ -269,6 +269,13 @@ pub fn run(args: &PoliciesArgs) -> u8 {
     }
     let grid = args.grid();
     let mut cells = grid.cells();
+    // A value given twice (`--speeds 0.2,0.2`) would run one cell twice and count it as two
+    // seeds' worth (a tester's table said 2/2 for one cell).
+    let mut ids = std::collections::HashSet::new();
+    if let Some(twice) = cells.iter().map(|c| c.id()).find(|id| !ids.insert(id.clone())) {
+        tell!("error: the grid has the cell `{twice}` twice: a value is given twice in --speeds, --policies, --mismatch, --loops, --scenes, --friction or --stiffness-hz");
+        return EXIT_USAGE;
+    }
     if args.list_cells {
         let out = args.out.as_deref().unwrap_or(Path::new("bench-policies"));
         let flags = grid_flags(&grid);

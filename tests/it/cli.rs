@@ -406,7 +406,7 @@ fn a_closed_or_full_standard_output_is_exit_2_for_every_command() {
 
 /// Bad usage of the benchmarks is exit 2, found before any work: an unknown `bench sim`
 /// scene (it was exit 1), an `--out` folder that cannot be made (every cell of `bench
-/// policies` ran first).
+/// policies` ran first), a grid value given twice (one cell run and counted twice).
 #[test]
 fn bench_usage_errors_are_exit_2_before_the_work() {
     let out = tactus(&["bench", "sim", "--parts", "nope"]);
@@ -417,4 +417,9 @@ fn bench_usage_errors_are_exit_2_before_the_work() {
     assert!(stderr.contains("--out `/proc/tactus-nope`"), "{stderr}");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(!stdout.contains("cells in"), "no cell ran: {stdout}");
+    // A value given twice would run one cell twice and count it as two seeds.
+    let out = tactus(&["bench", "policies", "--quick", "--speeds", "0.2,0.2", "--seeds", "1"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("twice"), "{stderr}");
 }
