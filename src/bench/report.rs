@@ -371,6 +371,56 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), String> {
 /// Cells `--collect` merges at most (the `beyond` suite has 448).
 pub const MAX_CELLS: usize = 100_000;
 
+/// What no run can give: a negative or non-finite duration or error, a tilt outside
+/// 0–180°, a loss fraction outside 0–1, oscillation reasons on a verdict that is not
+/// `oscillating`, a stop on a verdict that is neither `stopped` nor `diverged` (a tester's
+/// edited cell with a force error of 1e308 and reasons on a `stable` verdict went into the
+/// table).
+fn plausible(r: &CellResult) -> Result<(), String> {
+    let finite_positive = |what: &str, v: f64| {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(format!("its {what} is {v}"))
+        }
+    };
+    finite_positive("duration", r.duration)?;
+    finite_positive("force target", r.force_target)?;
+    for (what, v) in [
+        ("RMS force error", r.force_error_rms),
+        ("largest force error", r.force_error_max),
+    ] {
+        if let Some(v) = v {
+            finite_positive(what, v)?;
+            if v > 1e6 {
+                return Err(format!("its {what} is {v} N"));
+            }
+        }
+    }
+    if let Some(t) = r.peak_tilt_deg {
+        if !(0.0..=180.0).contains(&t) {
+            return Err(format!("its peak tilt is {t}°"));
+        }
+    }
+    if let Some(f) = r.contact_loss_fraction {
+        if !(0.0..=1.0).contains(&f) {
+            return Err(format!("its contact-loss fraction is {f}"));
+        }
+    }
+    for (verdict, reasons) in [(r.verdict, &r.reasons), (r.amended, &r.amended_reasons)] {
+        if verdict != Verdict::Oscillating && !reasons.is_empty() {
+            return Err(format!(
+                "it gives reasons ({}) for a verdict that is not `oscillating`",
+                reasons.join(", ")
+            ));
+        }
+    }
+    if r.stop.is_some() && !matches!(r.verdict, Verdict::Stopped | Verdict::Diverged) {
+        return Err("it names a stop for a verdict that is neither `stopped` nor `diverged`".into());
+    }
+    Ok(())
+}
+
 /// The results of cells run one by one (`--cell ID --out DIR` writes `DIR/cells/ID.json`),
 /// in id order.
 pub fn collect(dir: &Path) -> Result<Vec<CellResult>, String> {
@@ -407,6 +457,7 @@ pub fn collect(dir: &Path) -> Result<Vec<CellResult>, String> {
                 r.cell.id()
             ));
         }
+        plausible(&r).map_err(|why| format!("`{}` is not a cell result: {why}", p.display()))?;
         if let Some(first) = seen.insert(r.id.clone(), p.clone()) {
             return Err(format!(
                 "`{}` and `{}` hold the same cell `{}`: each cell once (keep `{}.json`)",

@@ -229,6 +229,20 @@ fn cells_listed_run_one_by_one_and_collected_equal_the_sweep() {
     a.sort_by_key(id);
     b.sort_by_key(id);
     assert_eq!(a, b, "collected cells equal the sweep's");
+    // A cell edited to what no run gives is refused, naming the file (a tester's force
+    // error of 1e308 had gone into the table).
+    let cell_file = std::fs::read_dir(split.join("cells"))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|x| x == "json"))
+        .unwrap();
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(&cell_file).unwrap()).unwrap();
+    v["force_error_rms"] = serde_json::json!(1e308);
+    std::fs::write(&cell_file, serde_json::to_string(&v).unwrap()).unwrap();
+    let edited = tactus(&["bench", "policies", "--collect", split.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&edited.stderr);
+    assert!(!edited.status.success(), "{stderr}");
+    assert!(stderr.contains("is not a cell result: its RMS force error"), "{stderr}");
     let _ = std::fs::remove_dir_all(&whole);
     let _ = std::fs::remove_dir_all(&split);
 }
