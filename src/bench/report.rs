@@ -381,7 +381,7 @@ fn plausible(r: &CellResult) -> Result<(), String> {
         if v.is_finite() && v >= 0.0 {
             Ok(())
         } else {
-            Err(format!("its {what} is {v}"))
+            Err(format!("its {what} is {}", Num(v)))
         }
     };
     finite_positive("duration", r.duration)?;
@@ -393,18 +393,18 @@ fn plausible(r: &CellResult) -> Result<(), String> {
         if let Some(v) = v {
             finite_positive(what, v)?;
             if v > 1e6 {
-                return Err(format!("its {what} is {v} N"));
+                return Err(format!("its {what} is {} N", Num(v)));
             }
         }
     }
     if let Some(t) = r.peak_tilt_deg {
         if !(0.0..=180.0).contains(&t) {
-            return Err(format!("its peak tilt is {t}°"));
+            return Err(format!("its peak tilt is {}°", Num(t)));
         }
     }
     if let Some(f) = r.contact_loss_fraction {
         if !(0.0..=1.0).contains(&f) {
-            return Err(format!("its contact-loss fraction is {f}"));
+            return Err(format!("its contact-loss fraction is {}", Num(f)));
         }
     }
     for (verdict, reasons) in [(r.verdict, &r.reasons), (r.amended, &r.amended_reasons)] {

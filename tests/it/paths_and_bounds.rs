@@ -519,57 +519,83 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
-/// 19.4: cells with ±1e308 and subnormal figures go through `--collect` (the table, the
-/// CSV, the JSON and the figures) in bounded time, and no printed number runs to hundreds
-/// of digits (the old y range overflowed to (−inf, inf) and the tick layout never ended).
+/// 19.4: cells with extreme figures go through `--collect` (the table, the CSV, the JSON
+/// and the figures) in bounded time, and no printed number runs to hundreds of digits (the
+/// old y range overflowed to (−inf, inf) and the tick layout never ended): the figures a
+/// run can give at their extremes (a duration of 1e308 s, subnormal errors, tilts and
+/// fractions) are collected and printed short; ±1e308 where no run can give it (a negative
+/// error, a tilt past 180°) is refused with a short message, naming the file.
 #[test]
 fn collected_cells_with_extreme_numbers_print_short_and_plot() {
     let (json, _) = one_cell();
-    let dir = scratch("collect-extreme");
-    std::fs::create_dir_all(dir.join("cells")).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
-    let mut k = 0;
-    extreme(&mut v, &mut k);
-    assert!(k > 5, "too few numbers replaced");
-    std::fs::write(dir.join("cells/x.json"), serde_json::to_string_pretty(&v).unwrap()).unwrap();
-    let started = Instant::now();
-    let out = tactus(&dir, &["bench", "policies", "--collect", s(&dir)]);
-    no_panic(&out, "collect");
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-    assert!(started.elapsed() < Duration::from_secs(60));
-    let mut printed = text(&out.stdout);
-    for f in ["results.csv", "results.json"] {
-        if let Ok(t) = std::fs::read_to_string(dir.join(f)) {
-            printed.push_str(&t);
+    for (what, picks, collected) in [
+        ("possible extremes", &[1e308, 5e-324, 0.0][..], true),
+        ("impossible figures", &[1e308, -1e308, 5e-324][..], false),
+    ] {
+        let dir = scratch("collect-extreme");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("cells")).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
+        let mut k = 0;
+        extreme(&mut v, &mut k, picks, collected);
+        assert!(k > 5, "too few numbers replaced");
+        std::fs::write(dir.join("cells/x.json"), serde_json::to_string_pretty(&v).unwrap()).unwrap();
+        let started = Instant::now();
+        let out = tactus(&dir, &["bench", "policies", "--collect", s(&dir)]);
+        no_panic(&out, "collect");
+        assert!(started.elapsed() < Duration::from_secs(60));
+        if !collected {
+            assert_ne!(out.status.code(), Some(0), "{what}: {}", text(&out.stderr));
+            assert!(
+                text(&out.stderr).contains("is not a cell result"),
+                "{what}: {}",
+                text(&out.stderr)
+            );
+            assert!(longest_digit_run(&text(&out.stderr)) <= 20, "{}", text(&out.stderr));
+            let _ = std::fs::remove_dir_all(&dir);
+            continue;
         }
+        assert_eq!(out.status.code(), Some(0), "{what}: {}", text(&out.stderr));
+        let mut printed = text(&out.stdout);
+        for f in ["results.csv", "results.json"] {
+            if let Ok(t) = std::fs::read_to_string(dir.join(f)) {
+                printed.push_str(&t);
+            }
+        }
+        for p in walk(&dir)
+            .into_iter()
+            .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+        {
+            printed.push_str(&std::fs::read_to_string(p).unwrap());
+        }
+        let longest = longest_digit_run(&printed);
+        assert!(longest <= 20, "{what}: a number of {longest} digits");
+        let _ = std::fs::remove_dir_all(&dir);
     }
-    for p in walk(&dir)
-        .into_iter()
-        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
-    {
-        printed.push_str(&std::fs::read_to_string(p).unwrap());
-    }
-    let longest = longest_digit_run(&printed);
-    assert!(longest <= 20, "a number of {longest} digits");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Replace the result's figures (not the cell's settings, which make its id) with ±1e308
-/// and the smallest subnormal in turn.
-fn extreme(v: &mut serde_json::Value, k: &mut usize) {
+/// Replace the result's figures (not the cell's settings, which make its id) with `picks`
+/// in turn; with `possible`, only where a run could give the value (a duration may be
+/// huge, an error, a tilt or a fraction only small).
+fn extreme(v: &mut serde_json::Value, k: &mut usize, picks: &[f64], possible: bool) {
     match v {
         serde_json::Value::Object(m) => {
             for (key, x) in m.iter_mut() {
                 if key == "cell" || key == "samples" {
                     continue;
                 }
-                extreme(x, k);
+                if possible && key != "duration" && x.is_f64() {
+                    *k += 1;
+                    *x = serde_json::json!(5e-324);
+                    continue;
+                }
+                extreme(x, k, picks, possible);
             }
         }
-        serde_json::Value::Array(a) => a.iter_mut().for_each(|x| extreme(x, k)),
+        serde_json::Value::Array(a) => a.iter_mut().for_each(|x| extreme(x, k, picks, possible)),
         serde_json::Value::Number(n) if n.is_f64() => {
             *k += 1;
-            let pick = [1e308, -1e308, 5e-324][*k % 3];
+            let pick = picks[*k % picks.len()];
             *v = serde_json::json!(pick);
         }
         _ => {}
