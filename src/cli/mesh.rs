@@ -14,7 +14,7 @@ use std::path::PathBuf;
 pub struct MeshArgs {
     /// The part: STL (binary or ASCII) or OBJ.
     pub file: PathBuf,
-    /// The units the file's numbers are in (STL has none): m, cm or mm; the listing is in them.
+    /// The units the file's numbers are in (STL has none): m, cm, mm or um (µm); the listing is in them.
     #[arg(long, default_value = "mm")]
     pub units: String,
     /// Dihedral angle above which an edge is sharp, degrees (`30` or `30deg`).
@@ -35,7 +35,7 @@ pub fn run(args: &MeshArgs) -> u8 {
     let scale = match crate::syntax::units::lookup(&args.units) {
         Some(u) if u.dimension == crate::syntax::units::Dimension::Length => u.to_si,
         _ => {
-            tell!("error: `--units {}` is not a length unit (m, cm, mm)", args.units);
+            tell!("error: `--units {}` is not a length unit (m, cm, mm or um)", args.units);
             return EXIT_USAGE;
         }
     };

@@ -120,7 +120,7 @@ impl Checker<'_> {
             Some(d) if d.dimension != Dimension::Length => Err(self.error(
                 Diagnostic::error(Code::E020, u.span, format!("`{}` is not a length unit", u.text))
                     .label(format!("a {} unit", d.dimension.noun()))
-                    .help("a mesh's units are `m`, `cm` or `mm`"),
+                    .help("a mesh's units are `m`, `cm`, `mm` or `um` (µm)"),
             )),
             Some(d) => Ok(d.to_si),
         }
