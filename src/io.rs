@@ -394,10 +394,16 @@ pub fn output_folder(dir: &Path) -> Result<(), FileError> {
     }
 }
 
-/// [`output_folder`], and a file staged in it and dropped: the folder takes files, checked
-/// before work whose outputs go there (a plot's, a benchmark's).
+/// [`output_folder`], then [`takes_files`]: checked before work whose outputs go there (a
+/// plot's, a benchmark's).
 pub fn writable_folder(dir: &Path) -> Result<(), FileError> {
     output_folder(dir)?;
+    takes_files(dir)
+}
+
+/// Whether files can be written into the folder `dir`: one is staged there and dropped
+/// (written, then removed).
+pub fn takes_files(dir: &Path) -> Result<(), FileError> {
     Staged::new(&dir.join(".tactus-probe"), Overwrite::Replace).map(drop)
 }
 

@@ -47,13 +47,10 @@ pub fn prepare_dir(dir: &Path) -> Result<(), PlotError> {
         path: dir.to_path_buf(),
         source: std::io::Error::other(e.reason),
     })?;
-    // A file staged and dropped: written, then removed.
-    let probe = dir.join(".tactus-plot-probe");
-    crate::io::Staged::new(&probe, crate::io::Overwrite::Replace).map_err(|e| PlotError::Unwritable {
+    crate::io::takes_files(dir).map_err(|e| PlotError::Unwritable {
         path: dir.to_path_buf(),
         source: std::io::Error::other(e.reason),
-    })?;
-    Ok(())
+    })
 }
 
 /// Figures one run or log draws at most; steps past them are counted, not drawn. With

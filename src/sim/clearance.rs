@@ -67,11 +67,10 @@ fn corner_box(
 }
 
 impl Clearance {
-    pub fn new(tool: &ToolSpec, parts_spec: &[WorkpieceSpec]) -> Clearance {
-        let parts = parts_spec;
+    pub fn new(tool: &ToolSpec, specs: &[WorkpieceSpec]) -> Clearance {
         let shape_in_tool = Isometry3::translation(0.0, 0.0, -0.5 * tool.shape.depth());
         let tool = shape_collider(&tool.shape, &shape_in_tool).build();
-        let parts: Vec<Collider> = parts.iter().map(|w| workpiece_collider(w, true).0).collect();
+        let parts: Vec<Collider> = specs.iter().map(|w| workpiece_collider(w, true).0).collect();
         let local_box = |c: &Collider| {
             let b = c.shape().compute_local_aabb();
             (vec_from_glam(b.mins), vec_from_glam(b.maxs))
@@ -94,7 +93,7 @@ impl Clearance {
                 }
             })
             .collect();
-        let declared_at = parts_spec
+        let declared_at = specs
             .iter()
             .zip(&parts)
             .map(|(w, c)| {
@@ -150,8 +149,7 @@ impl Clearance {
     /// that face. Such a face is convex, so it lies under the whole rectangle, and a tool's face
     /// anywhere over it rests at that one height: E119's walk has nothing to find (the
     /// common case, a wipe inside a board, answered in four rays and a test per part).
-    /// That height along the frame's z (m), or `None`.
-    pub fn flat_under(&self, frame: &Isometry3<f64>, lo: [f64; 2], hi: [f64; 2], declared: bool) -> Option<f64> {
+    pub fn flat_under(&self, frame: &Isometry3<f64>, lo: [f64; 2], hi: [f64; 2], declared: bool) -> bool {
         use rapier3d_f64::parry::shape::Cuboid;
         const SAME: f64 = 1e-9;
         let into = frame.rotation * Vector3::z();
@@ -169,21 +167,25 @@ impl Clearance {
                     Some((i, h))
                 })
                 .min_by(|a, b| a.1.time_of_impact.total_cmp(&b.1.time_of_impact));
-            let (i, h) = hit?;
+            let Some((i, h)) = hit else {
+                return false;
+            };
             let shape = self.parts[i].shape();
             let flat_convex = shape.as_cuboid().is_some() || shape.as_cylinder().is_some();
             let facing = vec_from_glam(h.normal).dot(&into) <= -(1.0 - SAME);
             let same = face.is_none_or(|(j, t)| j == i && (t - h.time_of_impact).abs() <= SAME);
             if !(flat_convex && facing && same) {
-                return None;
+                return false;
             }
             face = Some((i, h.time_of_impact));
         }
-        let (_, toi) = face?;
+        let Some((_, toi)) = face else {
+            return false;
+        };
         // The slab above the face, along the frame's z from the ray's start to 1 µm short.
         let depth = toi - 1e-6;
         if depth <= 0.0 {
-            return None;
+            return false;
         }
         let slab = Cuboid::new(vec_to_glam(&Vector3::new(
             0.5 * (hi[0] - lo[0]).max(0.0) + 1e-6,
@@ -196,17 +198,15 @@ impl Clearance {
             -SURFACE_REACH + 0.5 * depth,
         );
         let slab_pose = pose_to_glam(&Isometry3::from_parts((frame * centre).coords.into(), frame.rotation));
-        (0..self.parts.len())
-            .all(|i| {
-                rapier3d_f64::parry::query::intersection_test(
-                    &slab_pose,
-                    &slab,
-                    self.part_at(i, declared),
-                    self.parts[i].shape(),
-                )
-                .is_ok_and(|t| !t.intersecting)
-            })
-            .then_some(toi - SURFACE_REACH)
+        (0..self.parts.len()).all(|i| {
+            rapier3d_f64::parry::query::intersection_test(
+                &slab_pose,
+                &slab,
+                self.part_at(i, declared),
+                self.parts[i].shape(),
+            )
+            .is_ok_and(|t| !t.intersecting)
+        })
     }
 
     /// Whether the tool, its TCP at `tcp_pose` (world), meets a part where it stands going

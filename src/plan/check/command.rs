@@ -591,8 +591,8 @@ impl Checker<'_> {
             }
             let direction = format!(
                 "{}{}",
-                if direction.sign < 0.0 { "-" } else { "+" },
-                ['x', 'y', 'z'][direction.axis.index()]
+                if direction.sign < 0.0 { '-' } else { '+' },
+                direction.axis.letter()
             );
             let span = c.approach.as_ref().map_or(cmd.frame.span, |a| a.span);
             self.approach_meets_a_part(

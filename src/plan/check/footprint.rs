@@ -14,8 +14,8 @@ use crate::plan::surface::{self, DrapeError};
 use crate::syntax::ast::*;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
-/// How deep the tool's shape may lie inside a part along a hybrid path before E124 warns,
-/// m: the compliance's press and a curved face's sag under a flat face stay under it.
+/// How far short of where an edge's pass puts it the tool may touch a part before E124
+/// warns, m (swept along the pressing direction): the compliance's press stays under it.
 const BODY_OVERLAP: f64 = 1.5e-3;
 
 /// Whether only a force can end the guard: no `distance` or `time` ends it first (nor a
@@ -164,9 +164,9 @@ impl Checker<'_> {
     }
 
     /// E124 (a warning) for a hybrid step whose tool, held where its path puts it (the TCP
-    /// on the path's waypoints, turned as the step turns it), overlaps a part where the
-    /// script declares it (a deviation along the face is the force loop's) by more than
-    /// [`BODY_OVERLAP`] somewhere: not its face resting on the surface, but its body inside
+    /// on the path's waypoints, in the step's orientation), touches a part where the script
+    /// declares it (a deviation along the face is the force loop's) more than
+    /// [`BODY_OVERLAP`] short of there somewhere: not its face resting on the surface, but its body inside
     /// a wall or a floor, which holds it back or trips the force limit (tester round 11: a
     /// 20 mm disc deburring a 10 mm pocket's rim at 45° reached 14 mm down, its rim met the
     /// pocket's end wall, and the run stopped on the 40 N force limit after a clean check).
@@ -193,23 +193,16 @@ impl Checker<'_> {
         let clearance = self
             .clearance
             .get_or_insert_with(|| crate::sim::clearance::Clearance::new(tool, &self.workpieces));
-        let turns = surface::turns(path);
-        let turn = |i: usize| turns.get(i).copied().unwrap_or_else(UnitQuaternion::identity);
-        let pose = |p: Vector3<f64>, q: UnitQuaternion<f64>| frame * Isometry3::from_parts(p.into(), q * rot);
+        // An edge's pass is never draped: the tool keeps the step's orientation throughout.
+        let into = (frame.rotation * rot) * Vector3::z();
         let mut found = None;
         'path: for (i, w) in path.waypoints.iter().enumerate() {
             let here = Vector3::from(*w);
-            let (from, q0) = match i.checked_sub(1) {
-                Some(j) => (Vector3::from(path.waypoints[j]), turn(j)),
-                None => (here, turn(i)),
-            };
+            let from = i.checked_sub(1).map_or(here, |j| Vector3::from(path.waypoints[j]));
             let n = ((here - from).norm() / surface::SURFACE_CHORD).ceil().clamp(1.0, 1e4) as usize;
             for k in 1..=n {
-                let t = k as f64 / n as f64;
-                let p = from.lerp(&here, t);
-                let q = q0.slerp(&turn(i), t);
-                let at = pose(p, q);
-                let into = at.rotation * Vector3::z();
+                let p = from.lerp(&here, k as f64 / n as f64);
+                let at = frame * Isometry3::from_parts(p.into(), rot);
                 if let Some((part, depth)) = clearance
                     .past_touch_declared(&at, &into, 2.0 * BODY_OVERLAP)
                     .filter(|(_, d)| *d > BODY_OVERLAP)
@@ -323,7 +316,7 @@ impl Checker<'_> {
                 hi[k] = hi[k].max(p[k]);
             }
         }
-        if lo[0].is_finite() && clearance.flat_under(frame, lo, hi, declared).is_some() {
+        if lo[0].is_finite() && clearance.flat_under(frame, lo, hi, declared) {
             return (None, String::new());
         }
         let into = frame.rotation * Vector3::z();

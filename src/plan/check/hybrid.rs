@@ -354,16 +354,13 @@ impl Checker<'_> {
         let (arrived, context) = (self.cursor, self.memo.context);
         let start = self.cursor.map(|cur| frame.inverse() * cur.pose);
         let mut path = self.path(clause, start.map(|s| s.translation.vector), force_sel, force_span)?;
-        let before = self.diags.len();
         if let Some(face) = face {
             path = self.drape(face, path, clause, (force_sel, force_span))?;
         } else {
             self.warn_if_it_leaves_the_part((frame_name, frame), &path, clause, force_sel, rot);
         }
-        // A wall E119 has found is not told twice.
-        if self.diags.len() == before {
-            self.warn_if_the_body_meets_the_part((frame_name, frame), &path, clause, rot);
-        }
+        // Edge passes only, which E119 does not walk: never told twice.
+        self.warn_if_the_body_meets_the_part((frame_name, frame), &path, clause, rot);
         // On a face the frame turns with its normal along the path (plan/surface.rs).
         let turns = crate::plan::surface::turns(&path);
         let turn = |i: usize| turns.get(i).copied().unwrap_or_else(UnitQuaternion::identity);
