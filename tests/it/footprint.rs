@@ -127,6 +127,9 @@ fn an_approach_that_meets_no_part_is_refused() {
         "line to (0, -0.01, 0) m",
     ));
     assert!(messages(&diags, Code::E123).is_empty(), "{shown}");
+    // A guard that holds in free air ends the approach at once, touching nothing.
+    let (_, diags, shown) = compile(plate_script(off, "", "force z <= 1 N", "line to (0, -0.01, 0) m"));
+    assert!(messages(&diags, Code::E123).is_empty(), "{shown}");
     let (plan, diags, shown) = compile(plate_script(
         "; deviation offset 20 mm along y",
         "",

@@ -18,11 +18,12 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 /// warns, m (swept along the pressing direction): the compliance's press stays under it.
 const BODY_OVERLAP: f64 = 1.5e-3;
 
-/// Whether only a force can end the guard: no `distance` or `time` ends it first (nor a
-/// moment, which a touch gives too but a free approach does not).
+/// Whether only a touch can end the guard: no `distance` or `time` ends it first, and no
+/// force or moment term holds in free air, where the tared sensor reads 0 (`force z <= 1 N`
+/// ends an approach at once, touching nothing).
 fn only_force_ends(g: &GuardSpec) -> bool {
     match g {
-        GuardSpec::Force { .. } | GuardSpec::Moment { .. } => true,
+        GuardSpec::Force { cmp, value, .. } | GuardSpec::Moment { cmp, value, .. } => !cmp.holds(0.0, *value),
         GuardSpec::Distance { .. } | GuardSpec::Time { .. } => false,
         GuardSpec::Any { of } => of.iter().all(only_force_ends),
         GuardSpec::All { of } => of.iter().any(only_force_ends),
