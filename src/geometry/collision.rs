@@ -80,9 +80,17 @@ pub struct Merged {
 pub fn collision_mesh(mesh: &Mesh) -> Merged {
     let topo = Topology::new(mesh);
     let regions = topo.regions(mesh);
+    let continued = topo.continued_smoothly(mesh, &regions);
     let mut fate: Vec<Fate> = regions
         .iter()
-        .map(|r| if r.len() > 1 { Fate::Merge } else { Fate::Keep })
+        .zip(&continued)
+        .map(|(r, &smooth)| {
+            if r.len() > 1 && !smooth {
+                Fate::Merge
+            } else {
+                Fate::Keep
+            }
+        })
         .collect();
     // Keeping a region fixes its vertices, which can make a neighbour's re-triangulation
     // pointless or change its outline: repeat until no region changes its mind. Each pass
@@ -202,6 +210,36 @@ impl Topology {
             regions.push(faces);
         }
         regions
+    }
+
+    /// Per region: whether the surface runs on smoothly across its outline, i.e. some face
+    /// across an outline edge has a normal within [`PLANAR_RAD`] of the face inside it. A
+    /// flat face ends at creases; a region that ends only because its corners left the
+    /// first face's plane by [`PLANAR_DISTANCE`] is a patch of a finely tessellated curved
+    /// face (facets 0.2 mm on R 5 m lie 4e-5 rad apart and stay within 1 µm of a plane for
+    /// 3 mm). Merged, such patches would be locked outlines the curved-region simplifier
+    /// (`simplify`) cannot cross: a 2-million-triangle dome kept 1.18 M of its triangles.
+    fn continued_smoothly(&self, mesh: &Mesh, regions: &[Vec<u32>]) -> Vec<bool> {
+        let mut region_of = vec![0u32; mesh.triangles.len()];
+        for (r, faces) in regions.iter().enumerate() {
+            for &f in faces {
+                region_of[f as usize] = r as u32;
+            }
+        }
+        let cos = PLANAR_RAD.cos();
+        regions
+            .iter()
+            .enumerate()
+            .map(|(r, faces)| {
+                faces.iter().any(|&f| {
+                    let n = mesh.normal(f as usize);
+                    self.across[f as usize]
+                        .into_iter()
+                        .flatten()
+                        .any(|g| region_of[g as usize] != r as u32 && dot(mesh.normal(g as usize), n) >= cos)
+                })
+            })
+            .collect()
     }
 
     /// Which vertices the collision mesh keeps, given each region's fate.

@@ -186,3 +186,39 @@ fn the_bundled_parts_keep_their_edges_and_stay_closed() {
         assert!(far <= tol, "{file}: a vertex {:.2} µm away", far * 1e6);
     }
 }
+
+/// A curved face tessellated finer than the flat merge's angle (0.2 mm facets on R 5 m lie
+/// 4e-5 rad apart, under `PLANAR_RAD`, and within `PLANAR_DISTANCE` of a plane for 3 mm) is
+/// not cut into "flat" patches whose locked outlines the simplifier could not cross: a
+/// tester's 2-million-triangle dome kept 1.18 M triangles that way, and its contact ran at
+/// 0.01× real time.
+#[test]
+fn a_finely_tessellated_curve_is_not_cut_into_flat_patches() {
+    let mesh = mesh_of(&crate::cli::mesh_bench::curved_slab(
+        [0.03, 0.03, 0.005],
+        150,
+        150,
+        &sag,
+    ));
+    let on_top = |m: &Mesh| {
+        (0..m.triangles.len())
+            .filter(|&t| m.corners(t).iter().all(|v| v[2] < 0.001))
+            .count()
+    };
+    let merged = collision_mesh(&mesh);
+    assert_eq!(
+        on_top(&merged.mesh),
+        on_top(&mesh),
+        "the curved top was merged in patches"
+    );
+    // The flat far face still merges.
+    assert!(merged.mesh.triangles.len() < mesh.triangles.len() - 40_000);
+    let c = collision_within(&mesh, 30.0, 10e-6);
+    assert!(c.deviation <= 10e-6 && closed(&c.mesh));
+    assert!(
+        on_top(&c.mesh) * 20 < on_top(&mesh),
+        "{} of the top's {} triangles left",
+        on_top(&c.mesh),
+        on_top(&mesh)
+    );
+}
