@@ -245,7 +245,7 @@ codes! {
     E120 => "a part declared tilted by a hybrid step's tilt limit or more, which stops it as it touches",
     E122 => "a direct edge path's `rpy` that turns its feed off the edge",
     E123 => "a guarded approach that meets no part before its distance bound",
-    E124 => "a hybrid step whose tool's body runs into a part along its path",
+    E124 => "a `follow edge` whose tool's body runs into a part along its pass, or whose edge a declared deviation moves off it",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

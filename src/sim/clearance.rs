@@ -351,6 +351,42 @@ impl Clearance {
             .max_by(|a, b| a.1.total_cmp(&b.1))
     }
 
+    /// Where the tool, its TCP at `tcp_pose` (world) moved `back` (m) against `into`
+    /// (world, unit) and swept along `into` for up to `2 back`, first touches a part where
+    /// it stands (deviation included): the part, and the touching point carried back to
+    /// where the script declares that part (world). `None` when the sweep touches nothing.
+    /// An edge's pass asks this where a deviation moves the part: a point far from the
+    /// declared edge is a face the pass would work instead (E124).
+    pub fn first_touch_standing(
+        &self,
+        tcp_pose: &Isometry3<f64>,
+        into: &Vector3<f64>,
+        back: f64,
+    ) -> Option<(usize, Vector3<f64>)> {
+        let start = Isometry3::from_parts((tcp_pose.translation.vector - into * back).into(), tcp_pose.rotation);
+        let tool_pose = self.tool_pose(&start);
+        let mut options = rapier3d_f64::parry::query::ShapeCastOptions::with_max_time_of_impact(2.0 * back);
+        options.compute_impact_geometry_on_penetration = true;
+        (0..self.parts.len())
+            .filter_map(|i| {
+                let hit = rapier3d_f64::parry::query::cast_shapes(
+                    &tool_pose,
+                    vec_to_glam(into),
+                    self.tool.shape(),
+                    self.part_at(i, false),
+                    vec_to_glam(&Vector3::zeros()),
+                    self.parts[i].shape(),
+                    options,
+                )
+                .ok()
+                .flatten()?;
+                let declared = pose_from_glam(self.part_at(i, true)) * Point3::from(vec_from_glam(hit.witness2));
+                Some((i, hit.time_of_impact, declared.coords))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _, p)| (i, p))
+    }
+
     /// The part the tool, its TCP at `tcp_pose` (world), overlaps deepest, and by how much
     /// (m, > `tolerance`); `None` when it is clear of every part within `tolerance`.
     pub fn overlap(&self, tcp_pose: &Isometry3<f64>, tolerance: f64) -> Option<(usize, f64)> {

@@ -181,3 +181,51 @@ follow edge plate.edge(2) {{ force z 12 N; speed 20 mm/s; limit force 40 N{trim}
     let summary = tactus::runtime::run(&plan.expect("a plan"), RunOptions::default()).unwrap();
     assert!(summary.ok(), "{summary}");
 }
+
+/// A part declared deviated so far across an edge's pass that the edge lies past the tool's
+/// face is warned about, and its run does press the side face (the sensed friction reads
+/// about 1, not the part's 0.25: tester round 11's plate declared 25 mm higher); a smaller
+/// shift along the same direction is not warned about and its run stays on the edge.
+#[test]
+fn a_deviation_that_moves_the_edge_off_the_pass_is_warned_about() {
+    let script = |up_mm: u32| {
+        format!(
+            r#"task "deburr a plate that stands higher"
+robot rpy6 from "../../programs/robots/rpy6.urdf"
+tool file {{ mass 0.4 kg; tcp (0, 0, 0.08) m; shape cylinder radius 0.012 m length 0.01 m }}
+frame fixture at (0.62, 0, 0.10) m
+workpiece plate mesh "pocket_plate.stl" units mm at fixture {{ friction 0.25; deviation offset {up_mm} mm along z }}
+friction 0.25
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+zero sensor
+follow edge plate.edge(1) {{ force z 12 N; speed 20 mm/s; limit force 40 N }}
+"#
+        )
+    };
+    let compile = |text: String| {
+        let src = SourceFile::new("tests/fixtures/shim.tact", text);
+        let (plan, diags) = tactus::plan::compile(&src, &FsLoader::new(common::root().join("tests/fixtures")));
+        let shown = render_all(&diags, &src);
+        (plan, diags, shown)
+    };
+    let sensed_mu = |plan: &Plan| {
+        let summary = tactus::runtime::run(plan, RunOptions::default()).unwrap();
+        assert!(summary.ok(), "{summary}");
+        let edge = summary.steps.iter().find_map(|s| s.metrics.as_ref()).expect("the pass");
+        edge.friction_ratio().expect("a sensed friction")
+    };
+    let (plan, diags, shown) = compile(script(18));
+    let warned = messages(&diags, Code::E124);
+    assert_eq!(warned.len(), 1, "{shown}");
+    assert!(
+        warned[0].starts_with("where `plate`'s declared deviation puts it, the edge lies 12.7 mm beside"),
+        "{shown}"
+    );
+    let mu = sensed_mu(&plan.expect("a warning only"));
+    assert!(mu > 0.8, "the face, not the edge: μ {mu}");
+    let (plan, diags, shown) = compile(script(10));
+    assert!(messages(&diags, Code::E124).is_empty(), "{shown}");
+    let mu = sensed_mu(&plan.expect("a plan"));
+    assert!(mu < 0.4, "the edge: μ {mu}");
+}

@@ -18,6 +18,18 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 /// warns, m (swept along the pressing direction): the compliance's press stays under it.
 const BODY_OVERLAP: f64 = 1.5e-3;
 
+/// How far from the edge an edge's pass may first touch a part a deviation moved before
+/// E124 warns, m: a deburring chamfer is 0.5–1 mm, so a touch 2 mm off the edge is on a face.
+const EDGE_MISS: f64 = 2e-3;
+
+/// How an edge's pass misses the edge a deviation moved (E124).
+enum Miss {
+    /// The edge lies `by` (m) beside the pressing line, past the face's `reach` (m).
+    Beside { by: f64, reach: f64 },
+    /// The tool's sweep first touches the part `off` (m) from the edge.
+    Touches { off: f64 },
+}
+
 /// Whether only a touch can end the guard: no `distance` or `time` ends it first, and no
 /// force or moment term holds in free air, where the tared sensor reads 0 (`force z <= 1 N`
 /// ends an approach at once, touching nothing).
@@ -213,7 +225,10 @@ impl Checker<'_> {
                 }
             }
         }
-        let Some((p, part, depth)) = found else { return };
+        let Some((p, part, depth)) = found else {
+            self.warn_if_a_deviation_moves_the_edge((frame_name, frame), path, clause, rot);
+            return;
+        };
         let name = self.workpieces.get(part).map_or_else(String::new, |w| w.name.clone());
         self.diags.warn(
             Diagnostic::warning(
@@ -229,6 +244,117 @@ impl Checker<'_> {
             )
             .label("the tool's face presses here, its body meets the part elsewhere")
             .help("a smaller tool, or keep the path farther from the wall (`trim` at an edge's ends, a smaller pattern); the run is held back there or stops on the force limit"),
+        );
+    }
+
+    /// E124 (a warning) for an edge's pass where a part's declared deviation moves the edge
+    /// off the path: the tool, swept along its pressing direction onto the part where it
+    /// stands, first touches it more than [`EDGE_MISS`] from the edge the path follows
+    /// (both carried back to where the part is declared), so the pass presses a face, not
+    /// the edge. Tester round 11: a plate declared 25 mm higher (a forgotten shim) had its
+    /// 45° approach land on the side face, and the pass "followed" it to `done` with a
+    /// sensed μ of 1.06 on a μ 0.25 part. A deviation along the pressing direction is the
+    /// force loop's and is not warned.
+    fn warn_if_a_deviation_moves_the_edge(
+        &mut self,
+        (frame_name, frame): (&str, &Isometry3<f64>),
+        path: &PathPlan,
+        clause: &Spanned<PathSource>,
+        rot: UnitQuaternion<f64>,
+    ) {
+        if self.workpieces.iter().all(|w| w.nominal == w.actual) {
+            return;
+        }
+        // Each part's deviation as a motion of the world.
+        let moves: Vec<Isometry3<f64>> = self
+            .workpieces
+            .iter()
+            .map(|w| crate::plan::from_pose(&w.actual) * crate::plan::from_pose(&w.nominal).inverse())
+            .collect();
+        let Some(clearance) = self.clearance.as_ref() else {
+            return;
+        };
+        let Some(tool) = self.tool.as_ref() else { return };
+        let into = (frame.rotation * rot) * Vector3::z();
+        // The tool's face around its TCP, world directions.
+        let face: Vec<Vector3<f64>> = face_outline(&tool.shape, rot)
+            .iter()
+            .map(|p| frame.rotation * Vector3::new(p[0], p[1], 0.0))
+            .collect();
+        let mut found = None;
+        'path: for (i, w) in path.waypoints.iter().enumerate() {
+            let here = Vector3::from(*w);
+            let from = i.checked_sub(1).map_or(here, |j| Vector3::from(path.waypoints[j]));
+            let along = (here - from).try_normalize(1e-12).unwrap_or_else(Vector3::x);
+            let tangent = frame.rotation * along;
+            let n = ((here - from).norm() / surface::SURFACE_CHORD).ceil().clamp(1.0, 1e4) as usize;
+            for k in 1..=n {
+                let p = from.lerp(&here, k as f64 / n as f64);
+                let at = frame * Isometry3::from_parts(p.into(), rot);
+                let on_edge = at.translation.vector;
+                // The edge where each part stands, beside the line the tool presses along:
+                // past the face's reach there, the face cannot rest on it.
+                for (part, d) in moves.iter().enumerate() {
+                    let (edge_at, edge_along) = ((d * nalgebra::Point3::from(on_edge)).coords, d.rotation * tangent);
+                    let Some(n) = edge_along.cross(&into).try_normalize(1e-9) else {
+                        continue;
+                    };
+                    let beside = (edge_at - on_edge).dot(&n);
+                    let u = n * beside.signum();
+                    let reach = face.iter().map(|f| f.dot(&u)).fold(0.0, f64::max);
+                    if beside.abs() > reach.max(EDGE_MISS) {
+                        found = Some((
+                            p,
+                            part,
+                            Miss::Beside {
+                                by: beside.abs(),
+                                reach,
+                            },
+                        ));
+                        break 'path;
+                    }
+                }
+                // Far enough back to start clear of a part the deviation moved onto the
+                // path, and sweeping as far again past it.
+                let back = moves
+                    .iter()
+                    .map(|d| (d * nalgebra::Point3::from(on_edge)).coords.metric_distance(&on_edge))
+                    .fold(0.0, f64::max)
+                    + 2.0 * BODY_OVERLAP;
+                let Some((part, touch)) = clearance.first_touch_standing(&at, &into, back) else {
+                    continue;
+                };
+                let off = touch - on_edge;
+                let miss = (off - tangent * off.dot(&tangent)).norm();
+                if miss > EDGE_MISS {
+                    found = Some((p, part, Miss::Touches { off: miss }));
+                    break 'path;
+                }
+            }
+        }
+        let Some((p, part, miss)) = found else { return };
+        let name = self.workpieces.get(part).map_or_else(String::new, |w| w.name.clone());
+        let what = match miss {
+            Miss::Beside { by, reach } => format!(
+                "the edge lies {:.1} mm beside the line the tool presses along, past its face ({:.1} mm)",
+                by * 1e3,
+                reach * 1e3
+            ),
+            Miss::Touches { off } => format!("the tool first meets it {:.1} mm from the edge", off * 1e3),
+        };
+        self.diags.warn(
+            Diagnostic::warning(
+                Code::E124,
+                clause.span,
+                format!(
+                    "where `{name}`'s declared deviation puts it, {what}, at ({:.1}, {:.1}, {:.1}) mm in `{frame_name}`: this pass would press a face, not the edge",
+                    p.x * 1e3,
+                    p.y * 1e3,
+                    p.z * 1e3
+                ),
+            )
+            .label("the edge where the script declares the part")
+            .help("measure the part and correct its `deviation`, or frame the pass on the edge where the part stands; the run would report the pass done on the wrong face"),
         );
     }
 
