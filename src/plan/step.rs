@@ -542,6 +542,20 @@ impl GuardSpec {
             _ => None,
         }
     }
+
+    /// The least force at which a touch can end the guard, N: its force term, or the
+    /// smallest of an `or`'s, whatever its other terms would do without a touch. Unlike
+    /// [`GuardSpec::force_needed`], `force z >= 12 N or distance >= 75 mm` gives 12 N:
+    /// where the tool meets the part before the distance, it strikes it with its momentum
+    /// on top of that (E115; tester round 12: a 6 kg tool stopped on the force limit at
+    /// 57 N after a clean check, while the same guard without the `or` was warned about).
+    pub fn force_on_touch(&self) -> Option<f64> {
+        match self {
+            GuardSpec::Any { of } => of.iter().filter_map(GuardSpec::force_on_touch).reduce(f64::min),
+            GuardSpec::All { of } => of.iter().filter_map(GuardSpec::force_on_touch).reduce(f64::max),
+            _ => self.force_needed(),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

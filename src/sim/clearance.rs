@@ -66,6 +66,16 @@ fn corner_box(
         .unwrap_or_default()
 }
 
+/// A surface a ray met ([`Clearance::normal_along`]).
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceMet {
+    /// Outward, world.
+    pub normal: Vector3<f64>,
+    pub part: usize,
+    pub point_in_part: Point3<f64>,
+    pub normal_in_part: Vector3<f64>,
+}
+
 impl Clearance {
     pub fn new(tool: &ToolSpec, specs: &[WorkpieceSpec]) -> Clearance {
         let shape_in_tool = Isometry3::translation(0.0, 0.0, -0.5 * tool.shape.depth());
@@ -140,6 +150,34 @@ impl Clearance {
                 Some((i, toi - SURFACE_REACH))
             })
             .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// The outward normal (world) of the surface the line through `origin` along `dir`
+    /// first meets, coming from [`SURFACE_REACH`] behind it, on the parts where they stand
+    /// (deviation included), as [`Clearance::surface_along`] finds that surface.
+    /// Also the part, and the point met and the normal there in that part's own frame.
+    pub fn normal_along(&self, origin: &Vector3<f64>, dir: &Vector3<f64>) -> Option<SurfaceMet> {
+        let ray = Self::ray_behind(origin, dir);
+        let (i, hit) = (0..self.parts.len())
+            .filter_map(|i| {
+                let hit = self.parts[i].shape().cast_ray_and_get_normal(
+                    self.part_at(i, false),
+                    &ray,
+                    2.0 * SURFACE_REACH,
+                    true,
+                )?;
+                Some((i, hit))
+            })
+            .min_by(|a, b| a.1.time_of_impact.total_cmp(&b.1.time_of_impact))?;
+        let met = Point3::from(vec_from_glam(ray.point_at(hit.time_of_impact)));
+        let to_part = pose_from_glam(self.part_at(i, false)).inverse();
+        let normal = vec_from_glam(hit.normal);
+        Some(SurfaceMet {
+            normal,
+            part: i,
+            point_in_part: to_part * met,
+            normal_in_part: to_part.rotation * normal,
+        })
     }
 
     /// Whether, under the rectangle `[lo, hi]` (x, y) of the plane of `frame` (world), the

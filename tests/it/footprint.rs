@@ -229,3 +229,77 @@ follow edge plate.edge(1) {{ force z 12 N; speed 20 mm/s; limit force 40 N }}
     let mu = sensed_mu(&plan.expect("a plan"));
     assert!(mu < 0.4, "the edge: μ {mu}");
 }
+
+/// A `hold in` a frame of one's own with a moment loop about x and y turns the tool flat
+/// onto the surface, and the tilt is measured against the frame: where the surface under
+/// the tool turns from the frame's plane by the tilt limit or more, the run stops while
+/// the tool lies flat (tester round 12: a hold after a spiral on a dome, 10.62° against a
+/// 10° limit). Refused (E120) with a face frame to press in instead; under a raised
+/// limit the run's tilt does pass 10°, and in the face frame offered the hold runs.
+#[test]
+fn a_hold_where_the_surface_turns_past_the_tilt_limit_is_refused() {
+    let script = |x_mm: u32, hold_in: &str, limit: &str| {
+        format!(
+            r#"task "hold on the casting's crown"
+robot rpy6 from "robots/rpy6.urdf"
+tool grinder {{ mass 0.8 kg; tcp (0, 0, 0.08) m; shape cylinder radius 0.02 m length 0.01 m; compliance stiffness 50000 N/m damping 400 Ns/m }}
+frame fixture at (0.62, 0, 0.10) m
+workpiece casting mesh "parts/casting.stl" units mm at fixture {{ friction 0.4 }}
+friction 0.4
+frame crown at casting.face(near (0, 0, 40) mm) rpy (0, 0, 180) deg
+HELD
+ready = joints (0, 30, 95, 0, -40, 0) deg
+move to ready speed 30 deg/s
+move to pose in {hold_in} (0.0{x_mm:02}, 0, -0.03) m speed 30 deg/s
+zero sensor
+contact in {hold_in} {{ approach +z speed 0.01 m/s; until force z >= 6 N within 8 s }}
+hold in {hold_in} {{ force z 10 N; moment x 0 Nm, y 0 Nm; for 1 s{limit} }}
+"#
+        )
+    };
+    let (plan, diags, shown) = compile(script(30, "crown", "").replace("HELD", ""));
+    assert!(plan.is_none(), "{shown}");
+    let refused = messages(&diags, Code::E120);
+    assert_eq!(refused.len(), 1, "{shown}");
+    assert!(
+        refused[0].contains("from the frame's plane, at or over this `hold`'s tilt limit of 10.0°"),
+        "{shown}"
+    );
+    let help = diags
+        .iter()
+        .find(|d| d.code == Code::E120)
+        .and_then(|d| d.help.clone())
+        .unwrap_or_default();
+    let offered = help
+        .split('`')
+        .find(|s| s.starts_with("frame F at casting.face(near ("))
+        .unwrap_or_else(|| panic!("no face frame offered: {help}"))
+        .to_string();
+    // The refusal was right: with the limit raised, the flat tool reads over 10°.
+    let (plan, _, shown) = compile(script(30, "crown", "; limit tilt 15 deg").replace("HELD", ""));
+    let summary = tactus::runtime::run(&plan.unwrap_or_else(|| panic!("{shown}")), RunOptions::default()).unwrap();
+    let hold = summary.steps.iter().find_map(|s| s.metrics.as_ref()).expect("the hold");
+    assert!(hold.peak_tilt().to_degrees() > 10.0, "{summary}");
+    // In the face frame offered (and approached in it), the hold runs under the 10° limit.
+    let (plan, diags, shown) = compile(script(0, "F", "").replace("HELD", &offered));
+    assert!(diags.iter().all(|d| d.code != Code::E120), "{shown}");
+    let summary = tactus::runtime::run(&plan.unwrap_or_else(|| panic!("{shown}")), RunOptions::default()).unwrap();
+    assert!(summary.ok(), "{summary}");
+    // Landed flat in `crown` on the slope and then held in the face frame: the tool
+    // arrives tilted from it by the slope, and the run would stop on its first tick.
+    let landed = script(30, "crown", "")
+        .replace("HELD", &offered)
+        .replace("hold in crown", "hold in F");
+    let (plan, diags, shown) = compile(landed);
+    assert!(plan.is_none(), "{shown}");
+    assert!(
+        messages(&diags, Code::E075)
+            .iter()
+            .any(|m| m.contains("with its face turned 11.")),
+        "{shown}"
+    );
+    // Nearer the crown the surface is turned 3.8°: not refused.
+    let (plan, _, shown) = compile(script(10, "crown", "").replace("HELD", ""));
+    let summary = tactus::runtime::run(&plan.unwrap_or_else(|| panic!("{shown}")), RunOptions::default()).unwrap();
+    assert!(summary.ok(), "{summary}");
+}

@@ -385,6 +385,19 @@ fn a_fast_approach_is_warned_about_its_strike() {
     // 10 N of room at 1 ms: 0.15 kg may approach at 0.0666 m/s.
     assert!(text.contains("approach at 0.0666 m/s or slower"), "{text}");
     clean(board(&contact("0.02")));
+    // A touch ends an `or` at its force term, whatever else the guard waits on: the strike
+    // is the same (tester round 12: warned without the `or`, silent with it, then stopped
+    // on the force limit).
+    for guard in [
+        "force z >= 30 N or distance >= 80 mm",
+        "force z >= 30 N or (distance >= 80 mm and time > 1 s)",
+    ] {
+        let (plan, src, diags) = board(&format!(
+            "contact in board {{ approach +z speed 0.1 m/s; until {guard} within 5 s; limit force 40 N }}\n"
+        ));
+        assert!(plan.is_some());
+        assert_eq!(the_warning(&diags, &src), (Code::E115, guard));
+    }
 }
 
 /// What a step leaves the tool pressing with reaches every next command that presses

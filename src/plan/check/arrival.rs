@@ -17,6 +17,48 @@ use nalgebra::{Isometry3, UnitQuaternion};
 pub(super) const MAX_ARRIVAL_TURN: f64 = 2.0 * std::f64::consts::PI / 180.0;
 
 impl Checker<'_> {
+    /// E075: the tool arrives with its face turned from the step's plane (`plane`: the
+    /// frame's orientation where the path starts, world) by the step's tilt limit or more.
+    /// The tilt is supervised from the step's first tick against that plane on the real
+    /// part (`sim::World::actual_surface`), so the run stops there, whatever a moment loop
+    /// would have done (a tool that landed flat in one frame, then held in a face frame on
+    /// the surface 11.5° from it, stopped after 0.11 s). A turn about a position-controlled
+    /// rotation is [`Checker::arrival_turn`]'s.
+    pub(super) fn arrival_tilt(
+        &mut self,
+        frame: &Isometry3<f64>,
+        plane: UnitQuaternion<f64>,
+        limits: &crate::plan::step::Limits,
+        (at, command): (Span, &str),
+    ) -> Checked<()> {
+        let Some(cursor) = self.cursor.as_ref() else {
+            return Ok(());
+        };
+        let face = cursor.pose.rotation * nalgebra::Vector3::z();
+        let moved = self
+            .part_moved(frame)
+            .map_or_else(UnitQuaternion::identity, |(_, m)| m.rotation);
+        let tilt = face.angle(&(moved * plane * nalgebra::Vector3::z()));
+        if tilt < limits.tilt {
+            return Ok(());
+        }
+        Err(self.error(
+            Diagnostic::error(
+                Code::E075,
+                at,
+                format!(
+                    "the tool arrives at this `{command}` with its face turned {:.1}° from the frame's plane, at or over its tilt limit of {:.1}°",
+                    tilt.to_degrees(),
+                    limits.tilt.to_degrees()
+                ),
+            )
+            .label("the tilt is supervised from the step's first tick: the run stops there")
+            .help(format!(
+                "arrive in this frame: make the approach (`move to pose in …`, `contact in …`) in the frame of this `{command}`, or raise `limit tilt`"
+            )),
+        ))
+    }
+
     /// E075: the tool arrives (where the previous motion left it) turned about a
     /// position-controlled rotation of the step by more than [`MAX_ARRIVAL_TURN`].
     /// `target` is the step's orientation in the world; `at` is the `orientation` clause's

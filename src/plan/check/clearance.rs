@@ -18,7 +18,7 @@ use nalgebra::Isometry3;
 
 /// How deep the tool may reach into a part on a free motion before it counts, m: contact
 /// at a motion's start (leaving a surface) and numerical touching are not collisions.
-const OVERLAP_TOLERANCE: f64 = 0.001;
+pub(super) const OVERLAP_TOLERANCE: f64 = 0.001;
 /// Largest joint step between two samples of a joint move, rad (1°).
 const JOINT_SAMPLE: f64 = std::f64::consts::PI / 180.0;
 /// Largest TCP step between two samples of a linear move, m.

@@ -358,6 +358,109 @@ impl Checker<'_> {
         );
     }
 
+    /// E120 for a `wipe in` or `hold in` a frame of one's own, with a moment loop about both
+    /// x and y, over a part whose surface under the tool turns from the frame's plane by the
+    /// step's tilt limit or more: the loop turns the tool onto the surface, the tilt is
+    /// measured against the frame (on the real part, `sim::World::actual_surface`), and the
+    /// run stops on the tilt limit while the tool lies flat (tester round 12: a `hold in
+    /// apex` after a spiral `wipe on apex` on a R 250 mm dome stopped at 10.62°, the dome's
+    /// slope 46 mm from its apex). The surface is the mean of its normals under the tool's
+    /// face (the rays of E119's walk), at every waypoint, on the parts where they stand.
+    /// A path laid on a face (`wipe on`) turns its frame with the surface and is not asked.
+    pub(super) fn surface_within_tilt(
+        &mut self,
+        (frame_name, frame): (&str, &Isometry3<f64>),
+        path: &PathPlan,
+        rot: UnitQuaternion<f64>,
+        limits: &crate::plan::step::Limits,
+        (span, command): (Span, &str),
+    ) -> Checked<()> {
+        let (Some(tool), false) = (self.tool.as_ref(), self.workpieces.is_empty()) else {
+            return Ok(());
+        };
+        let footprint: Vec<Vector3<f64>> = face_outline(&tool.shape, rot)
+            .iter()
+            .map(|p| Vector3::new(p[0], p[1], 0.0))
+            .collect();
+        let moved = self.part_moved(frame).map_or_else(Isometry3::identity, |(_, m)| m);
+        let Some(clearance) = self.clearance.as_ref() else {
+            return Ok(());
+        };
+        let down = frame.rotation * Vector3::z();
+        let believed = moved.rotation * down;
+        let mut worst: Option<(f64, [f64; 3], Option<crate::sim::clearance::SurfaceMet>)> = None;
+        for w in &path.waypoints {
+            let here = Vector3::from(*w);
+            let sum: Vector3<f64> = footprint
+                .iter()
+                .filter_map(|f| clearance.normal_along(&(frame * nalgebra::Point3::from(here + f)).coords, &down))
+                .map(|m| m.normal)
+                .sum();
+            // The outward normals face the tool; the tool's face turns onto their opposite:
+            // under its centre (where a flat face rests on a convex part) or their mean
+            // (where it rests on its rim), whichever turns it more. On a faceted mesh the two
+            // differ by about a facet's angle (a 1,664-triangle dome: 10.97° and 9.86°,
+            // the run's tool at 10.62°).
+            let centre = clearance.normal_along(&(frame * nalgebra::Point3::from(here)).coords, &down);
+            let tilt = [centre.map(|m| -m.normal), (-sum).try_normalize(1e-9)]
+                .into_iter()
+                .flatten()
+                .map(|into| into.angle(&believed))
+                .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.max(t))));
+            let Some(tilt) = tilt else { continue };
+            if worst.as_ref().is_none_or(|(t, _, _)| tilt > *t) {
+                worst = Some((tilt, *w, centre));
+            }
+        }
+        let Some((tilt, at, met)) = worst.filter(|(t, _, _)| *t >= limits.tilt) else {
+            return Ok(());
+        };
+        // The face frame that would press along the surface there, in the part's own
+        // coordinates (as `PART.face(near …)` takes them).
+        // Turned about its normal as the step's frame is, so that the tool arrives in it
+        // as it is (E075): the face frame's x is the part's x laid into the face.
+        let there = met.and_then(|m| {
+            let w = self.workpieces.get(m.part)?;
+            let z = -m.normal_in_part;
+            let laid = |e: Vector3<f64>| (e - z * z.dot(&e)).try_normalize(1e-3);
+            let x = laid(Vector3::x()).or_else(|| laid(Vector3::y()))?;
+            let part_rotation = crate::plan::from_pose(&w.actual).rotation;
+            let step_x = laid(part_rotation.inverse() * (frame.rotation * Vector3::x()))?;
+            let turn = x.cross(&step_x).dot(&z).atan2(x.dot(&step_x)).to_degrees();
+            let rpy = if turn.abs() >= 0.05 {
+                format!(" rpy (0, 0, {:.1}) deg", turn)
+            } else {
+                String::new()
+            };
+            let p = m.point_in_part;
+            Some(format!(
+                "`frame F at {}.face(near ({:.1}, {:.1}, {:.1}) mm){rpy}`",
+                w.name,
+                p.x * 1e3,
+                p.y * 1e3,
+                p.z * 1e3
+            ))
+        });
+        let d = Diagnostic::error(
+            Code::E120,
+            span,
+            format!(
+                "the surface under the tool at ({:.1}, {:.1}, {:.1}) mm in `{frame_name}` is turned {:.1}° from the frame's plane, at or over this `{command}`'s tilt limit of {:.1}°",
+                at[0] * 1e3,
+                at[1] * 1e3,
+                at[2] * 1e3,
+                tilt.to_degrees(),
+                limits.tilt.to_degrees()
+            ),
+        )
+        .label("the moment loop turns the tool flat onto the surface, and the tilt is measured against the frame: the run stops there")
+        .help(format!(
+            "press along the surface where the tool is: a frame on the face there ({}) and `{command} in F`, or lay the path on the face (`wipe on`); or raise `limit tilt`",
+            there.as_deref().unwrap_or("`frame F at PART.face(near (…))`")
+        ));
+        Err(self.error(d))
+    }
+
     /// E123 for a guarded `contact` from `from` (TCP, world) along `dir` (world) whose tool
     /// meets no part, where the parts stand, before the approach's distance bound (to the
     /// frame's plane and [`APPROACH_OVERTRAVEL`](crate::runtime::guard::APPROACH_OVERTRAVEL)

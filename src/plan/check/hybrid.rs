@@ -287,6 +287,9 @@ impl Checker<'_> {
             (speed, accel, speed_span),
             real,
         );
+        if let (Ok(p), None, true) = (&path, &face, selected[0] && selected[1]) {
+            self.surface_within_tilt((&h.frame.node, &frame), p, rot, &limits, (h.frame.span, kind.command()))?;
+        }
         let first_turn = match (&path, &face) {
             (Ok(p), _) => crate::plan::surface::turns(p).first().copied(),
             (Err(_), None) => None,
@@ -300,6 +303,10 @@ impl Checker<'_> {
             &switching,
             (at, has_clause, kind.command()),
         );
+        let arrival = arrival.and_then(|()| {
+            let plane = frame.rotation * first_turn.unwrap_or_else(UnitQuaternion::identity);
+            self.arrival_tilt(&frame, plane, &limits, (h.frame.span, kind.command()))
+        });
         self.cursor = walked;
         let path = path?;
         arrival?;

@@ -16,6 +16,47 @@ use crate::plan::step::from_pose;
 use crate::robot::dynamics::{JointVector, MAX_DOF};
 
 impl Checker<'_> {
+    /// The arm where the script starts it (`start joints …`), before any command: at a
+    /// singular configuration (E053) the controller stops it on the first tick, and with the
+    /// tool inside a part (E076) the simulator pushes them apart with a force past every
+    /// limit (tester round 12: `start joints (0, 0, 0, 0, 0, 0) deg` then `wait`, and a start
+    /// with the eraser inside the whiteboard, both stopped at t = 0 after a clean check).
+    /// The same tests as a joint move's end and a free motion's samples.
+    pub(super) fn start_clear(&mut self) {
+        let Some((Ok(q), span)) = self.start.clone() else {
+            return;
+        };
+        let q = super::reach::joint_vector(&q);
+        if self.joint_move_regular(&q, &q, span).is_err() {
+            return;
+        }
+        let (Some(tool), Some(cursor)) = (self.tool.as_ref(), self.cursor) else {
+            return;
+        };
+        if self.workpieces.is_empty() {
+            return;
+        }
+        let clearance = self
+            .clearance
+            .get_or_insert_with(|| crate::sim::clearance::Clearance::new(tool, &self.workpieces));
+        let Some((part, depth)) = clearance.overlap(&cursor.pose, super::clearance::OVERLAP_TOLERANCE) else {
+            return;
+        };
+        let name = self.workpieces[part].name.clone();
+        let p = cursor.pose.translation.vector;
+        self.error(
+            Diagnostic::error(Code::E076, span, format!("the tool starts inside workpiece `{name}`"))
+                .label(format!(
+                    "the TCP at ({:.3}, {:.3}, {:.3}) m in `world`, the tool {:.1} mm inside `{name}`",
+                    p.x,
+                    p.y,
+                    p.z,
+                    depth * 1e3
+                ))
+                .help("start the arm with the tool clear of the parts, and approach them with a `contact`"),
+        );
+    }
+
     /// E053 for the joint move from `q0` to `q1` when either end is singular (above the
     /// walk's threshold, a tenth of the runtime's).
     pub(super) fn joint_move_regular(&mut self, q0: &JointVector, q1: &JointVector, span: Span) -> Checked<()> {
@@ -39,21 +80,23 @@ impl Checker<'_> {
             } else {
                 "infinite".to_string()
             };
+            let what = if q0 == q1 && span == self.start.as_ref().map_or(Span::default(), |s| s.1) {
+                "the arm starts".to_string()
+            } else {
+                format!("the joint move {end}")
+            };
             return Err(self.error(
-                Diagnostic::error(
-                    Code::E053,
-                    span,
-                    format!("the joint move {end} at a singularity of `{robot}`"),
-                )
-                .label(format!(
-                    "at joints ({joints}) deg: Jacobian condition number {condition}; the controller stops \
+                Diagnostic::error(Code::E053, span, format!("{what} at a singularity of `{robot}`"))
+                    .label(format!(
+                        "at joints ({joints}) deg: Jacobian condition number {condition}; the controller stops \
                          the arm above {:.0e}, and it rests there",
-                    crate::robot::limits::SINGULAR_STOP_CONDITION
-                ))
-                .help(
-                    "the controller works in the tool's space in every motion, a joint move too: end it where \
+                        crate::robot::limits::SINGULAR_STOP_CONDITION
+                    ))
+                    .help(format!(
+                        "the controller works in the tool's space in every motion, a joint move too: {} where \
                          no joint axes line up (bend the elbow and the wrist: joint 5 of a six-axis arm away from 0)",
-                ),
+                        if what == "the arm starts" { "start it" } else { "end it" }
+                    )),
             ));
         }
         Ok(())

@@ -212,6 +212,7 @@ pub fn check_overridden(
     }
     c.declarations(&program.items);
     c.place_at_start();
+    c.start_clear();
     let steps = c.commands(&program.items, true);
     c.expectations_measurable(&steps);
     let frames = c.named_frames();

@@ -504,7 +504,7 @@ impl Checker<'_> {
         items: Option<&[LimitItem]>,
         limits: &Limits,
     ) -> Checked<()> {
-        let Some(needs) = guard.force_needed() else {
+        let Some(touch) = guard.force_on_touch() else {
             return Ok(());
         };
         let step = limit_span(items, "force");
@@ -512,7 +512,7 @@ impl Checker<'_> {
         let asked = Asked {
             what: "force",
             unit: "N",
-            settled: needs,
+            settled: touch,
             largest_clear: limit / (1.0 + GUARD_OVERSHOOT),
             limit,
             step,
@@ -520,9 +520,10 @@ impl Checker<'_> {
             transient: || format!("the force passes the guard by up to {} %", Num(GUARD_OVERSHOOT * 100.0)),
             axes: 1,
         };
-        if needs > asked.largest_clear {
-            return self.against_limit("contact", span, needs, &asked, true);
+        if guard.force_needed().is_some_and(|needs| needs > asked.largest_clear) {
+            return self.against_limit("contact", span, touch, &asked, true);
         }
+        let needs = touch;
         // The tool strikes the part with its momentum before the approach can stop.
         let mass = self.tool.as_ref().map_or(0.0, |t| t.mass);
         let strike = mass * approach_speed / IMPACT_TIME;

@@ -652,3 +652,30 @@ fn a_path_along_a_force_axis_is_reported_in_its_own_unit() {
         diags[0].label
     );
 }
+
+/// Where the script starts the arm is checked as a joint move's end and a free motion's
+/// sample are (tester round 12: both stopped at t = 0 after a clean check): a singular
+/// start is E053, a start with the tool inside a part E076; a start clear of both is clean.
+#[test]
+fn the_start_is_checked_for_singularity_and_clearance() {
+    let board = "workpiece whiteboard box (0.9, 1.2, 0.02) m at board { friction 0.35 }\n";
+    let script = |start: &str| format!("{ARM}{BOARD}{board}start joints ({start}) deg\nwait 1 s\n");
+    let (plan, diags) = compiled(&script("0, 0, 0, 0, 0, 0"));
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E053], "{diags:?}");
+    assert!(
+        diags[0].message.starts_with("the arm starts at a singularity"),
+        "{diags:?}"
+    );
+    let (plan, diags) = compiled(&script("0, 40, 42.5, 0, -35, 0"));
+    assert!(plan.is_none());
+    assert_eq!(codes(&diags), [Code::E076], "{diags:?}");
+    assert!(
+        diags[0]
+            .message
+            .contains("the tool starts inside workpiece `whiteboard`"),
+        "{diags:?}"
+    );
+    let (plan, diags) = compiled(&script("0, 40, 85, 0, -35, 0"));
+    assert!(plan.is_some() && diags.is_empty(), "{diags:?}");
+}
