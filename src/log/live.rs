@@ -38,7 +38,10 @@ impl LiveServer {
             .websocket_server()
             .name("tactus")
             .bind(HOST, port)
-            .listener(Arc::new(Latch { latched }))
+            .listener(Arc::new(Latch {
+                latched,
+                sent: Default::default(),
+            }))
             .start_blocking()
             .map_err(|source| LogError::Serve { port, source })?;
         Ok(LiveServer { handle })
@@ -67,9 +70,15 @@ impl LiveServer {
 }
 
 /// Sends `/plan`'s and `/parts`'s one message to each client that subscribes to them (and
-/// to that client only).
+/// to that client only), once per connection: each send queues a copy for the client (a
+/// mesh part's `/parts` can be tens of MB), and a client that subscribed and unsubscribed
+/// again and again without reading grew the server by 170 MB/s (tester round 12). A
+/// client that wants them again reconnects.
 struct Latch {
     latched: Vec<(Arc<RawChannel>, Arc<Vec<u8>>)>,
+    /// The (connection, channel) pairs already sent: at most one per latched channel and
+    /// connection.
+    sent: std::sync::Mutex<std::collections::HashSet<(foxglove::websocket::ClientId, foxglove::ChannelId)>>,
 }
 
 impl ServerListener for Latch {
@@ -79,7 +88,14 @@ impl ServerListener for Latch {
             return;
         };
         for (latched, bytes) in &self.latched {
-            if channel.id() == latched.id() {
+            if channel.id() != latched.id() {
+                continue;
+            }
+            let first = self
+                .sent
+                .lock()
+                .map_or(true, |mut sent| sent.insert((client.id(), channel.id())));
+            if first {
                 latched.log_with_meta_to_sink(bytes, PartialMetadata::with_log_time(0u64), Some(sink));
             }
         }

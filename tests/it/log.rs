@@ -507,6 +507,93 @@ fn the_live_view_serves_every_topic_to_a_websocket_client() {
     assert!(status.success());
 }
 
+/// `/plan` is latched: sent to a client when it subscribes, but once per connection. A
+/// client that subscribed and unsubscribed again and again without reading had a copy
+/// queued each time (tester round 12: a mesh part's `/parts`, 23 MB a copy, grew the
+/// server by 170 MB/s); subscribed five times, it gets one.
+#[test]
+fn a_latched_topic_is_sent_once_per_connection_however_often_it_is_subscribed() {
+    use tungstenite::client::IntoClientRequest;
+    use tungstenite::Message;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args(["run", WIPE, "--live", "--port", "0", "--realtime", "-q"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut url = None;
+    for _ in 0..20 {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap() == 0 {
+            break;
+        }
+        url = line
+            .split_whitespace()
+            .find(|w| w.starts_with("ws://127.0.0.1:"))
+            .map(str::to_string);
+        if url.is_some() {
+            break;
+        }
+    }
+    let url = url.expect("the live view's address on stderr");
+    std::thread::spawn(move || std::io::copy(&mut stderr, &mut std::io::sink()));
+    let mut request = url.as_str().into_client_request().unwrap();
+    request
+        .headers_mut()
+        .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+    let (mut socket, _) = tungstenite::connect(request).unwrap();
+    if let tungstenite::stream::MaybeTlsStream::Plain(tcp) = socket.get_ref() {
+        tcp.set_read_timeout(Some(Duration::from_millis(500))).unwrap();
+    }
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let mut subscribed = 0u32;
+    let mut plans = 0;
+    let mut quiet_since = None;
+    while Instant::now() < deadline {
+        match socket.read() {
+            Ok(Message::Text(text)) => {
+                let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+                if v["op"] != "advertise" || subscribed > 0 {
+                    continue;
+                }
+                let plan = v["channels"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .find(|c| c["topic"] == "/plan")
+                    .map(|c| c["id"].clone())
+                    .expect("/plan advertised");
+                for id in 1..=5u32 {
+                    let subscribe =
+                        serde_json::json!({"op": "subscribe", "subscriptions": [{"id": id, "channelId": plan}]});
+                    socket.send(Message::text(subscribe.to_string())).unwrap();
+                    let unsubscribe = serde_json::json!({"op": "unsubscribe", "subscriptionIds": [id]});
+                    if id < 5 {
+                        socket.send(Message::text(unsubscribe.to_string())).unwrap();
+                    }
+                    subscribed = id;
+                }
+            }
+            Ok(Message::Binary(data)) if data.first() == Some(&1) => plans += 1,
+            Ok(_) => {}
+            Err(_) if subscribed > 0 => {
+                // Half a second without a message after the subscriptions: all is in.
+                if *quiet_since.get_or_insert_with(Instant::now) <= Instant::now() {
+                    break;
+                }
+            }
+            Err(_) => {}
+        }
+    }
+    drop(socket);
+    let _ = child.kill();
+    let _ = child.wait();
+    assert_eq!(subscribed, 5);
+    assert_eq!(plans, 1, "one /plan message for five subscriptions");
+}
+
 /// `docs/foxglove-layout.json` plots fields that the log has: each path's topic is logged
 /// and each field name is in that topic's schema.
 #[test]
