@@ -75,6 +75,9 @@ pub(super) struct Guard {
     stale_for: usize,
     unreachable_for: usize,
     workspace: (Vector3<f64>, Vector3<f64>),
+    /// The box a joint move's own arc sweeps, grown as the workspace is, for that step:
+    /// the arc is planned motion, not a runaway ([`Guard::allow_arc`]).
+    arc: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl Guard {
@@ -90,12 +93,28 @@ impl Guard {
             stale_for: 0,
             unreachable_for: 0,
             workspace: workspace(plan),
+            arc: None,
         }
     }
 
     /// Supervise the next step with its effective force limit ([`step_force_limit`]).
     pub fn limit_force(&mut self, kind: &StepKind) {
         self.force_limit = step_force_limit(kind);
+        self.arc = None;
+    }
+
+    /// For this step, also the box around `tcps` (a joint move's arc, sampled): a joint
+    /// move between two poses inside the workspace can swing the tool outside the box of
+    /// the points the plan names (tester round 12: a 180° turn of joint 1 stopped on "the
+    /// tool left the workspace" after a clean check).
+    pub fn allow_arc(&mut self, tcps: impl Iterator<Item = Vector3<f64>>) {
+        let (lo, hi) = tcps.fold(
+            (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.inf(&p), hi.sup(&p)),
+        );
+        if lo.iter().chain(hi.iter()).all(|x| x.is_finite()) {
+            self.arc = Some((lo.add_scalar(-WORKSPACE_MARGIN), hi.add_scalar(WORKSPACE_MARGIN)));
+        }
     }
 
     /// Check the sensor before its reading is used: NaN and stale readings.
@@ -162,9 +181,9 @@ impl Guard {
         }
         self.joints(t)?;
         self.reach(t)?;
-        let (lo, hi) = &self.workspace;
         let p = t.tcp;
-        if (0..3).any(|i| p[i] < lo[i] || p[i] > hi[i]) {
+        let inside = |(lo, hi): &(Vector3<f64>, Vector3<f64>)| (0..3).all(|i| p[i] >= lo[i] && p[i] <= hi[i]);
+        if !inside(&self.workspace) && !self.arc.as_ref().is_some_and(inside) {
             return Err(StopReason::Workspace {
                 tcp: [p.x, p.y, p.z],
                 margin: WORKSPACE_MARGIN,
@@ -447,6 +466,7 @@ mod tests {
             stale_for: 0,
             unreachable_for: 0,
             workspace: (Vector3::zeros(), Vector3::zeros()),
+            arc: None,
         };
         for (step, effective) in [(None, 100.0), (Some(40.0), 40.0), (Some(150.0), 100.0)] {
             assert_eq!(effective_force_limit(step), effective, "{step:?}");

@@ -90,6 +90,18 @@ impl<P: Plant> Session<'_, P> {
         let profile = Profile::new(span, speed, accel);
         let dt = self.plant.period();
         let ticks = ((profile.duration() + MOVE_SETTLE) / dt).ceil() as usize;
+        // The arc's own box is supervised region too: one sample a degree of the largest
+        // joint's turn (at most 1,000), as the checker samples it for E076.
+        let samples = ((span / 1f64.to_radians()).ceil() as usize).clamp(1, 1000);
+        let arc: Vec<_> = (0..=samples)
+            .map(|i| {
+                let q = q0 + delta * (i as f64 / samples as f64);
+                (self.ctrl.model.tip_pose(&q.as_slice()[..n]) * self.tcp)
+                    .translation
+                    .vector
+            })
+            .collect();
+        self.guard.allow_arc(arc.into_iter());
         for k in 1..=ticks {
             let (s, v, a) = profile.at(k as f64 * dt);
             let scale = if span > 0.0 { 1.0 / span } else { 0.0 };

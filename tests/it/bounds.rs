@@ -153,3 +153,19 @@ fn the_workspace_floor_lies_under_the_plans_geometry() {
         depth * 1e3
     );
 }
+
+/// A joint move's own arc is supervised region: a half-turn of joint 1 between two poses
+/// the plan names swings the tool 0.7 m from both, outside the box around them (tester
+/// round 12: it stopped on "the tool left the workspace" after a clean check); it
+/// completes. A motion outside both still stops (the floor's test above).
+#[test]
+fn a_joint_moves_own_arc_is_inside_the_workspace() {
+    let plan = compile(
+        "task \"arc\"\nrobot rpy6 from \"robots/rpy6.urdf\"\n\
+         tool pen { mass 0.1 kg; tcp (0, 0, 0.05) m; shape cylinder radius 0.01 m length 0.05 m }\n\
+         start joints (90, 40, 85, 0, -35, 0) deg\n\
+         move to joints (-90, 40, 85, 0, -35, 0) deg speed 60 deg/s\n",
+    );
+    let summary = tactus::runtime::run(&plan, tactus::runtime::RunOptions::default()).unwrap();
+    assert!(summary.ok(), "{summary}");
+}
