@@ -242,10 +242,11 @@ codes! {
     E117 => "a moment about the edge a `follow edge` presses on, which a face on an edge cannot hold",
     E118 => "a moment loop across the edge a `follow edge` presses on, which lets the tool tilt",
     E119 => "a `wipe in` whose path takes the tool's face off the part, off its face or into a wall",
-    E120 => "a part declared tilted by a hybrid step's tilt limit or more, which stops it as it touches",
+    E120 => "a part declared tilted, or a surface under the tool turned from its frame, by a hybrid step's tilt limit or more",
     E122 => "a direct edge path's `rpy` that turns its feed off the edge",
     E123 => "a guarded approach that meets no part before its distance bound",
     E124 => "a `follow edge` whose tool's body runs into a part along its pass, or whose edge a declared deviation moves off it",
+    E125 => "a contact guard whose force terms no touch along its approach can make hold",
     // run time
     E060 => "run-time stop: a supervision limit was violated or the arm could not go on",
     E061 => "expectation not met",

@@ -657,3 +657,63 @@ wipe in tray {{ force z 10 N; path line to (-0.07, 0, 0) m{moment}; speed 40 mm/
     let help = stop.diagnostic().help.unwrap_or_default();
     assert!(help.contains("`deviation`") && help.contains("E053"), "{help}");
 }
+
+/// An approach whose guard holds without a touch (a `distance`, or a `time` at the
+/// approach's speed) before the tool can reach the surface ends in the air, and what
+/// presses next strikes the part (tester round 12: `or distance >= 10 mm` 30 mm above a
+/// plate, then a wipe at 236 N against its 60 N limit): E116. Here the board is 50 mm
+/// away; a distance or time that goes past it is clean.
+#[test]
+fn an_approach_that_ends_in_the_air_is_refused() {
+    let contact =
+        |guard: &str| format!("contact in board {{ approach +z speed 0.02 m/s; until {guard} within 5 s }}\n");
+    for (guard, term) in [
+        ("force z >= 8 N or distance >= 10 mm", "distance >= 10 mm"),
+        ("force z >= 8 N or time > 1 s", "time > 1 s"),
+    ] {
+        let (plan, src, diags) = board(&wipe("10 N", "").replace(CONTACT, &contact(guard)));
+        assert!(plan.is_none());
+        let (code, at, d) = the_error(&diags, &src);
+        assert_eq!((code, at), (Code::E116, guard), "{}", render_all(&diags, &src));
+        let message = &d.message;
+        assert!(message.contains(&format!("its `{term}` holds after")), "{message}");
+        assert!(message.contains("the surface is 50.0 mm away"), "{message}");
+    }
+    for guard in ["force z >= 8 N or distance >= 60 mm", "force z >= 8 N or time > 3 s"] {
+        let (plan, src, diags) = board(&wipe("10 N", "").replace(CONTACT, &contact(guard)));
+        assert!(plan.is_some(), "{}", render_all(&diags, &src));
+    }
+}
+
+/// A guard no touch along the approach can make hold is refused (E125): approaching +z a
+/// touch loads force z above 0 and leaves x and y near 0 (tester round 12: both pressed
+/// on to the 100 N limit after a clean check). The right sign, the magnitude, an `or`
+/// with a term that can hold, and a moment are clean.
+#[test]
+fn a_guard_no_touch_can_make_hold_is_refused() {
+    let contact =
+        |guard: &str| format!("contact in board {{ approach +z speed 0.02 m/s; until {guard} within 5 s }}\n");
+    for guard in [
+        "force z <= -8 N",
+        "force x >= 8 N",
+        "force y <= -3 N and force z >= 8 N",
+    ] {
+        let (plan, src, diags) = board(&contact(guard));
+        assert!(plan.is_none());
+        let (code, at, _) = the_error(&diags, &src);
+        assert_eq!((code, at), (Code::E125, guard), "{}", render_all(&diags, &src));
+    }
+    for guard in [
+        "force z >= 8 N",
+        "force >= 8 N",
+        "force x >= 8 N or force z >= 8 N",
+        "moment x >= 0.1 Nm",
+    ] {
+        let (plan, src, diags) = board(&contact(guard));
+        assert!(
+            plan.is_some() && diags.iter().all(|d| d.code != Code::E125),
+            "{guard}: {}",
+            render_all(&diags, &src)
+        );
+    }
+}

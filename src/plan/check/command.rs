@@ -571,24 +571,28 @@ impl Checker<'_> {
             let mut end = cur.pose;
             let p = end.translation.vector;
             let along = (frame.translation.vector - p).dot(&dir_world);
+            // The approach ends where it meets the real part: the frame's plane carried
+            // by the part's declared deviation (a tester's part 8 mm further away had
+            // checked clean and stopped on "no contact within 3.5 s").
+            let real = self.part_moved(&frame).and_then(|(i, moved)| {
+                let real = moved * frame;
+                let normal = real.rotation * axis;
+                let facing = dir_world.dot(&normal);
+                (moved != Isometry3::identity() && facing > 0.5).then(|| {
+                    (
+                        (real.translation.vector - p).dot(&normal) / facing,
+                        self.workpieces[i].name.clone(),
+                    )
+                })
+            });
+            let (way, declared) = real.map_or((along, None), |(r, part)| (r, Some(part)));
             if let (Some(within), Some(w)) = (timeout, &c.within) {
-                // The approach ends where it meets the real part: the frame's plane carried
-                // by the part's declared deviation (a tester's part 8 mm further away had
-                // checked clean and stopped on "no contact within 3.5 s").
-                let real = self.part_moved(&frame).and_then(|(i, moved)| {
-                    let real = moved * frame;
-                    let normal = real.rotation * axis;
-                    let facing = dir_world.dot(&normal);
-                    (moved != Isometry3::identity() && facing > 0.5).then(|| {
-                        (
-                            (real.translation.vector - p).dot(&normal) / facing,
-                            self.workpieces[i].name.clone(),
-                        )
-                    })
-                });
-                let (way, declared) = real.map_or((along, None), |(r, part)| (r, Some(part)));
                 self.approach_in_time((way, speed, declared.as_deref()), (within, w.span))?;
             }
+            if let Some(g) = &c.until {
+                self.approach_reaches_before_its_distance(&guard, (way, speed, declared.as_deref()), g.node.span)?;
+            }
+            let (axis_index, sign) = (direction.axis.index(), direction.sign);
             let direction = format!(
                 "{}{}",
                 if direction.sign < 0.0 { '-' } else { '+' },
@@ -600,6 +604,11 @@ impl Checker<'_> {
                 &guard,
                 (&cmd.frame.node, direction, span),
             )?;
+            // Something to touch: then whether a touch can make the guard hold.
+            if let Some(g) = &c.until {
+                let (limit, _) = super::supervision::force_limit(&limits);
+                self.guard_can_hold(&guard, (axis_index, sign), limit, g.node.span)?;
+            }
             end.translation.vector = p + dir_world * along;
             let place = Place {
                 span: cmd.frame.span,

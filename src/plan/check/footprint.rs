@@ -22,6 +22,32 @@ const BODY_OVERLAP: f64 = 1.5e-3;
 /// E124 warns, m: a deburring chamfer is 0.5–1 mm, so a touch 2 mm off the edge is on a face.
 const EDGE_MISS: f64 = 2e-3;
 
+/// Whether a touch along frame axis `axis` (direction `sign`) can make `g` hold: the force
+/// on that axis runs from 0 to `limit` (N) in the approach's direction, the other axes stay
+/// at 0; a moment, distance or time term may hold.
+fn touch_can_hold(g: &GuardSpec, axis: usize, sign: f64, limit: f64) -> bool {
+    match g {
+        GuardSpec::Force {
+            axis: Some(a),
+            cmp,
+            value,
+        } if *a == axis => {
+            // Some force between 0 and the limit along the approach holds the comparison.
+            let (lo, hi) = if sign < 0.0 { (-limit, 0.0) } else { (0.0, limit) };
+            [lo, hi, 0.5 * (lo + hi)].iter().any(|&f| cmp.holds(f, *value))
+        }
+        GuardSpec::Force {
+            axis: Some(_),
+            cmp,
+            value,
+        } => cmp.holds(0.0, *value),
+        GuardSpec::Force { axis: None, cmp, value } => [0.0, limit].iter().any(|&f| cmp.holds(f, *value)),
+        GuardSpec::Moment { .. } | GuardSpec::Distance { .. } | GuardSpec::Time { .. } => true,
+        GuardSpec::Any { of } => of.iter().any(|g| touch_can_hold(g, axis, sign, limit)),
+        GuardSpec::All { of } => of.iter().all(|g| touch_can_hold(g, axis, sign, limit)),
+    }
+}
+
 /// How an edge's pass misses the edge a deviation moved (E124).
 enum Miss {
     /// The edge lies `by` (m) beside the pressing line, past the face's `reach` (m).
@@ -459,6 +485,45 @@ impl Checker<'_> {
             there.as_deref().unwrap_or("`frame F at PART.face(near (…))`")
         ));
         Err(self.error(d))
+    }
+
+    /// E125 for a `contact` whose guard no touch can make hold, when only a force can end
+    /// it: a touch along the approach (its frame axis `axis`, `sign` ±1) loads that axis
+    /// from 0 up to the force limit in the approach's direction and leaves the others at
+    /// about 0 (an approach does not slide), so `force z <= -8 N` approaching +z (a sign
+    /// slip) or `force x >= 8 N` alone never holds, and the arm presses on until the force
+    /// limit stops it (tester round 12: 100 N after a clean check). Moment terms are taken
+    /// as holding (an off-centre touch turns the tool either way).
+    pub(super) fn guard_can_hold(
+        &mut self,
+        guard: &GuardSpec,
+        (axis, sign): (usize, f64),
+        limit: f64,
+        span: Span,
+    ) -> Checked<()> {
+        if !only_force_ends(guard) || touch_can_hold(guard, axis, sign, limit) {
+            return Ok(());
+        }
+        let letter = ['x', 'y', 'z'][axis];
+        let along = if sign < 0.0 {
+            format!("-{letter}")
+        } else {
+            format!("+{letter}")
+        };
+        let holds = if sign < 0.0 {
+            format!("`force {letter} <= -8 N`")
+        } else {
+            format!("`force {letter} >= 8 N`")
+        };
+        Err(self.error(
+            Diagnostic::error(Code::E125, span, "no touch can make this guard hold")
+                .label(format!(
+                    "approaching along {along}, a touch loads force {letter} {} and leaves the other axes near 0; the arm would press on until the {} N force limit",
+                    if sign < 0.0 { "below 0" } else { "above 0" },
+                    crate::number::Num::significant(limit, 3)
+                ))
+                .help(format!("guard on the force along the approach, e.g. {holds}, or on its magnitude (`force >= 8 N`)")),
+        ))
     }
 
     /// E123 for a guarded `contact` from `from` (TCP, world) along `dir` (world) whose tool

@@ -43,6 +43,30 @@ pub const GUARD_OVERSHOOT: f64 = 0.05;
 /// judged (E116), m: a deviation towards the tool shortens the way.
 pub const APPROACH_REACH_MARGIN: f64 = 0.005;
 
+/// The least way (m) after which `g` holds with no touch, and the term that holds: a
+/// `distance`, or a `time` at the approach's `speed` (an upper bound on the way: the
+/// approach ramps up to it), alone or as one of an `or`'s terms; `None` for a guard that
+/// only a touch can end (an `and` needs all its terms, a force among them).
+fn ends_without_touch(g: &GuardSpec, speed: f64) -> Option<(f64, String)> {
+    use crate::plan::step::Comparison;
+    let symbol = |c: &Comparison| if *c == Comparison::Ge { ">=" } else { ">" };
+    match g {
+        GuardSpec::Distance {
+            cmp: cmp @ (Comparison::Ge | Comparison::Gt),
+            value,
+        } => Some((*value, format!("distance {} {} mm", symbol(cmp), sig(value * 1e3)))),
+        GuardSpec::Time {
+            cmp: cmp @ (Comparison::Ge | Comparison::Gt),
+            value,
+        } => Some((value * speed, format!("time {} {} s", symbol(cmp), sig(*value)))),
+        GuardSpec::Any { of } => of
+            .iter()
+            .filter_map(|g| ends_without_touch(g, speed))
+            .min_by(|a, b| a.0.total_cmp(&b.0)),
+        _ => None,
+    }
+}
+
 /// Time in which the part stops the tool's momentum when it strikes, s: the impact adds
 /// up to `m v / IMPACT_TIME` to the guard's force before the approach stops. From
 /// `targets::approach_survey` (approaches at 5–100 mm/s, guards of 10 and 30 N): under
@@ -434,6 +458,11 @@ impl Checker<'_> {
                 .part_under(&frame.translation.vector),
         }?;
         let w = self.workpieces.get(part)?;
+        // Exactly the identity for a part with no deviation (the product rounds: it had
+        // named an undeclared deviation in E116's message).
+        if w.actual == w.nominal {
+            return Some((part, Isometry3::identity()));
+        }
         Some((part, from_pose(&w.actual) * from_pose(&w.nominal).inverse()))
     }
 
@@ -608,6 +637,44 @@ impl Checker<'_> {
             .help(format!(
                 "give it `within {:.0} s` or more, approach faster, or start the approach nearer the surface",
                 Num(along / speed + 1.0)
+            )),
+        ))
+    }
+
+    /// E116 for an approach whose guard holds without a touch (its `distance`, or its
+    /// `time` at the approach's speed) before the tool can reach the surface `along` m away
+    /// (the declared deviation's surface when there is one, else the frame's plane less
+    /// [`APPROACH_REACH_MARGIN`]): the contact ends in the air, and what presses next drives
+    /// the tool onto the part with its force loop (tester round 12: `or distance >= 10 mm`
+    /// 30 mm above the plate; the wipe after it struck at 236 N against a 60 N limit).
+    pub(super) fn approach_reaches_before_its_distance(
+        &mut self,
+        guard: &GuardSpec,
+        (along, speed, declared): (f64, f64, Option<&str>),
+        span: Span,
+    ) -> Checked<()> {
+        let margin = if declared.is_some() { 0.0 } else { APPROACH_REACH_MARGIN };
+        let Some((ends, term)) = ends_without_touch(guard, speed) else {
+            return Ok(());
+        };
+        if ends >= along - margin {
+            return Ok(());
+        }
+        Err(self.error(
+            Diagnostic::error(
+                Code::E116,
+                span,
+                format!(
+                    "the approach ends before it can reach the surface: its `{term}` holds after {:.1} mm, and the surface is {:.1} mm away{}",
+                    ends * 1e3,
+                    along * 1e3,
+                    declared.map_or(String::new(), |p| format!(" (where `{p}`'s declared deviation puts it)"))
+                ),
+            )
+            .label("the contact ends in the air, and the next pressing command strikes the part with its force loop")
+            .help(format!(
+                "let it go past the surface (`distance >= {:.0} mm` or more), or start the approach nearer the surface",
+                (along * 1e3 + 10.0).round()
             )),
         ))
     }
