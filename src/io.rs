@@ -306,6 +306,21 @@ pub struct Staged {
 
 static STAGED: AtomicU64 = AtomicU64::new(0);
 
+/// The flag a signal handler sets (`cli::signals`), read by the long output phases (every
+/// figure drawn, [`cancelled`]) so that SIGTERM or Ctrl-C while pictures are drawn stops the
+/// drawing, leaves no staged file behind and ends the command with 128 + the signal.
+static CANCEL: std::sync::OnceLock<&'static std::sync::atomic::AtomicBool> = std::sync::OnceLock::new();
+
+/// Have [`cancelled`] read `flag` (the signal handlers' flag; set once per process).
+pub fn cancel_on(flag: &'static std::sync::atomic::AtomicBool) {
+    let _ = CANCEL.set(flag);
+}
+
+/// Whether a signal asked the command to stop.
+pub fn cancelled() -> bool {
+    CANCEL.get().is_some_and(|f| f.load(Ordering::SeqCst))
+}
+
 impl Staged {
     pub fn new(dest: &Path, overwrite: Overwrite) -> Result<Staged, FileError> {
         check_output(dest, overwrite)?;

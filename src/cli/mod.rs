@@ -215,8 +215,8 @@ pub fn main() -> ExitCode {
         Command::Compile { file, output, force } => compile(&file, output.as_deref(), overwrite(force)),
         Command::Run(args) => run::run(&args),
         Command::Repl(args) => repl::run(&args),
-        Command::Plot(args) => plot::run(&args),
-        Command::Mesh(args) => mesh::run(&args),
+        Command::Plot(args) => signals::guarded(|| plot::run(&args)),
+        Command::Mesh(args) => signals::guarded(|| mesh::run(&args)),
         Command::Robot { what } => robot::run(what),
         Command::Bench { what } => bench::run(what),
     };

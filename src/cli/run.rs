@@ -246,8 +246,9 @@ pub fn run(args: &RunArgs) -> u8 {
         .stop
         .as_ref()
         .is_some_and(|s| s.reason == crate::runtime::StopReason::Interrupted);
+    // A signal while the figures were drawn, after the run, ends the command too.
     match signals::exit_code() {
-        Some(code) if interrupted => code,
+        Some(code) if interrupted || crate::io::cancelled() => code, // any signal
         _ => written.err().unwrap_or(outcome),
     }
 }

@@ -29,6 +29,7 @@ pub fn install() -> std::io::Result<&'static AtomicBool> {
         flag::register_usize(signal, &SIGNAL, signal as usize)?;
         flag::register(signal, &INTERRUPT)?;
     }
+    crate::io::cancel_on(&INTERRUPT);
     Ok(&INTERRUPT)
 }
 
@@ -60,7 +61,20 @@ pub fn install_repl() -> std::io::Result<&'static AtomicBool> {
         flag::register(signal, &TERMINATE)?;
         flag::register(signal, &INTERRUPT)?;
     }
+    crate::io::cancel_on(&INTERRUPT);
     Ok(&INTERRUPT)
+}
+
+/// Run `command` (`tactus plot`, `tactus mesh`: outputs drawn for seconds) with the
+/// handlers installed: a signal stops the drawing at the next figure, the staged files are
+/// removed, and the exit status is 128 + the signal, as after a run (a tester's SIGTERM
+/// during `mesh --out` left its staged 37 MB picture behind).
+pub fn guarded(command: impl FnOnce() -> u8) -> u8 {
+    if let Err(e) = install() {
+        tell!("warning: Ctrl-C cannot stop this cleanly: {e}");
+    }
+    let code = command();
+    exit_code().unwrap_or(code)
 }
 
 /// The flag SIGTERM sets under [`install_repl`].

@@ -226,9 +226,22 @@ pub(crate) fn write_svg_and_png(
             message: e.reason,
         })
     };
+    let interrupted = |path: &Path| {
+        crate::io::cancelled().then(|| PlotError::Draw {
+            path: path.to_path_buf(),
+            message: "interrupted by a signal: not drawn".to_string(),
+        })
+    };
+    if let Some(e) = interrupted(svg) {
+        return Err(e);
+    }
     // Both checked before either is drawn.
     let (staged_svg, staged_png) = (stage(svg)?, stage(png)?);
     draw_svg(staged_svg.temp_path())?;
+    // Dropped uncommitted, the staged files are removed.
+    if let Some(e) = interrupted(png) {
+        return Err(e);
+    }
     let mut canvas = raster::PngCanvas::new(SIZE);
     let draw_error = |message: String| PlotError::Draw {
         path: png.to_path_buf(),

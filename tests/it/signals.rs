@@ -195,3 +195,59 @@ fn a_sigkilled_run_leaves_a_log_readable_up_to_its_last_complete_chunk() {
     );
     let _ = std::fs::remove_dir_all(script.parent().unwrap());
 }
+
+/// SIGTERM while `run --plot` draws its figures, after the run: the drawing stops at the
+/// next figure, no staged file is left in the folder, and the exit status is 143 (tester
+/// round 12: the signal was swallowed, all 100 files drawn, exit 0; under `mesh --out` a
+/// staged 37 MB picture was left behind).
+#[test]
+fn a_signal_while_figures_are_drawn_stops_the_drawing_and_leaves_no_staged_file() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("tactus-signals-{}-figures", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("robots")).unwrap();
+    std::fs::copy(root.join("programs/robots/rpy6.urdf"), dir.join("robots/rpy6.urdf")).unwrap();
+    let holds = "hold in board { force z 10 N; for 0.2 s }\n".repeat(60);
+    let script = format!(
+        "{}contact in board {{ approach +z speed 0.02 m/s; until force z >= 8 N within 5 s }}\n{holds}",
+        crate::common::whiteboard_prelude("figures")
+    );
+    let path = dir.join("figures.tact");
+    std::fs::write(&path, script).unwrap();
+    let out = dir.join("plots");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .arg("run")
+        .arg(&path)
+        .args(["-q", "--plot"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let pngs = || {
+        std::fs::read_dir(&out).map_or(0, |d| {
+            d.filter_map(Result::ok)
+                .filter(|e| e.path().extension().is_some_and(|x| x == "png"))
+                .count()
+        })
+    };
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while pngs() == 0 {
+        assert!(Instant::now() < deadline, "no figure drawn");
+        assert!(child.try_wait().unwrap().is_none(), "ended before a figure was seen");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let pid = libc::pid_t::try_from(child.id()).unwrap();
+    // SAFETY: a signal to the child this test spawned and still owns.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGTERM) }, 0);
+    let status = child.wait().unwrap();
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(Result::ok)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(status.code(), Some(143));
+    assert!(names.iter().all(|n| !n.starts_with(".tactus-")), "{names:?}");
+    assert!(names.len() < 120, "every figure was still drawn: {}", names.len());
+}
