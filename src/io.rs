@@ -29,8 +29,11 @@ pub enum Input {
     Cell,
 }
 
-/// Largest log `tactus plot` reads: 256 MiB, about 40 minutes of a run at 1 kHz.
-pub const MAX_LOG_BYTES: usize = 256 << 20;
+/// Largest log `tactus plot` reads (into memory, whole): 2 GiB, about 40 minutes of the
+/// whiteboard's run at 1 kHz (0.87 MB a simulated second). It was 256 MiB, under five
+/// minutes, and `tactus plot` refused logs `tactus run --log` had written (tester round
+/// 12: a 411 s run's 363 MB, a 2-million-triangle part's 306 MB).
+pub const MAX_LOG_BYTES: usize = 2 << 30;
 /// Largest bench cell file `--collect` reads: 16 MiB (a traced cell's series is ~1 MiB).
 pub const MAX_CELL_BYTES: usize = 16 << 20;
 
