@@ -215,6 +215,7 @@ pub fn check_overridden(
     c.start_clear();
     let steps = c.commands(&program.items, true);
     c.expectations_measurable(&steps);
+    c.expectations_possible(&steps);
     let frames = c.named_frames();
     let mut diags = c.diags.into_vec();
     diags.sort_by_key(|d| (d.span.start, d.span.end));
@@ -730,6 +731,60 @@ impl Checker<'_> {
 impl Checker<'_> {
     /// A metric only a hybrid step measures, in a script without one, could never be
     /// evaluated: say so now, not "not measured" after the run.
+    /// E051 for an expectation that a completed run can never meet because a limit stops
+    /// the run first: `force`, `moment` or `tilt` above (or at) the largest limit any hybrid
+    /// step is supervised with (tester round 12: `expect max force > 200 N, max tilt > 90
+    /// deg` under `limit force 40 N, tilt 5 deg` checked clean and failed with exit 4). A
+    /// value over its limit stops the step; what a completed run measured stayed under it.
+    fn expectations_possible(&mut self, steps: &[Step]) {
+        use crate::plan::step::{Comparison, Metric};
+        let limits: Vec<&crate::plan::step::Limits> = steps
+            .iter()
+            .filter_map(|s| match &s.kind {
+                StepKind::Hybrid(h) => Some(&h.limits),
+                _ => None,
+            })
+            .collect();
+        if limits.is_empty() || self.diags.has_errors() {
+            return;
+        }
+        let largest = |f: &dyn Fn(&crate::plan::step::Limits) -> f64| limits.iter().map(|l| f(l)).fold(0.0, f64::max);
+        let force = largest(&|l| crate::runtime::effective_force_limit(Some(l.force)));
+        let moment = largest(&|l| l.moment);
+        let tilt = largest(&|l| l.tilt);
+        let never: Vec<_> = self
+            .expectations
+            .iter()
+            .filter(|e| matches!(e.cmp, Comparison::Gt | Comparison::Ge))
+            .filter_map(|e| {
+                let (limit, shown) = match e.metric {
+                    Metric::Force => (force, format!("{} N", crate::number::Num::significant(force, 4))),
+                    Metric::Moment => (moment, format!("{} Nm", crate::number::Num::significant(moment, 4))),
+                    Metric::Tilt => (
+                        tilt,
+                        format!("{}°", crate::number::Num::significant(tilt.to_degrees(), 4)),
+                    ),
+                    _ => return None,
+                };
+                (e.value >= limit).then(|| (e.span, e.metric, shown))
+            })
+            .collect();
+        for (at, metric, shown) in never {
+            self.error(
+                Diagnostic::error(
+                    Code::E051,
+                    Span::new(at.start, at.end),
+                    format!(
+                        "this expectation can never hold: every step stops when `{}` passes its limit, at most {shown} here",
+                        metric.name()
+                    ),
+                )
+                .label("a run that completes measured less")
+                .help("expect a bound under the steps' limits, or raise the limits (`limit force …`, `limit tilt …`)"),
+            );
+        }
+    }
+
     fn expectations_measurable(&mut self, steps: &[Step]) {
         // After an error a hybrid step may be missing only because it failed: stay silent.
         if self.diags.has_errors() || steps.iter().any(|s| matches!(s.kind, StepKind::Hybrid(_))) {

@@ -679,3 +679,23 @@ fn the_start_is_checked_for_singularity_and_clearance() {
     let (plan, diags) = compiled(&script("0, 40, 85, 0, -35, 0"));
     assert!(plan.is_some() && diags.is_empty(), "{diags:?}");
 }
+
+/// An expectation above every step's limit can never hold in a completed run (E051):
+/// tester round 12 wrote `max force > 200 N, max tilt > 90 deg` under 60 N and 5° limits.
+#[test]
+fn an_expectation_over_every_limit_is_refused() {
+    for (expect, refused) in [
+        ("max force > 200 N", true),
+        ("max tilt >= 90 deg", true),
+        ("max force > 5 N", false),
+        ("max tilt > 0.1 deg", false),
+    ] {
+        let (plan, diags) = compiled(&format!("{}\nexpect {expect}\n", grind_plate()));
+        assert_eq!(plan.is_none(), refused, "{expect}: {diags:?}");
+        assert_eq!(
+            diags.iter().any(|d| d.code == Code::E051),
+            refused,
+            "{expect}: {diags:?}"
+        );
+    }
+}
