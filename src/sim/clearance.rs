@@ -368,25 +368,38 @@ impl Clearance {
         into: &Vector3<f64>,
         back: f64,
     ) -> Option<(usize, f64)> {
+        let options = rapier3d_f64::parry::query::ShapeCastOptions::with_max_time_of_impact(back);
+        self.sweep_tool(tcp_pose, into, back, options, true)
+            .map(|(i, hit)| (i, back - hit.time_of_impact))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// Each part the tool meets, its TCP at `tcp_pose` moved `back` against `into` and cast
+    /// along `into` with `options`, where the script declares the parts or where they stand.
+    fn sweep_tool<'a>(
+        &'a self,
+        tcp_pose: &Isometry3<f64>,
+        into: &'a Vector3<f64>,
+        back: f64,
+        options: rapier3d_f64::parry::query::ShapeCastOptions,
+        declared: bool,
+    ) -> impl Iterator<Item = (usize, rapier3d_f64::parry::query::ShapeCastHit)> + 'a {
         let start = Isometry3::from_parts((tcp_pose.translation.vector - into * back).into(), tcp_pose.rotation);
         let tool_pose = self.tool_pose(&start);
-        let options = rapier3d_f64::parry::query::ShapeCastOptions::with_max_time_of_impact(back);
-        (0..self.parts.len())
-            .filter_map(|i| {
-                let hit = rapier3d_f64::parry::query::cast_shapes(
-                    &tool_pose,
-                    vec_to_glam(into),
-                    self.tool.shape(),
-                    self.part_at(i, true),
-                    vec_to_glam(&Vector3::zeros()),
-                    self.parts[i].shape(),
-                    options,
-                )
-                .ok()
-                .flatten()?;
-                Some((i, back - hit.time_of_impact))
-            })
-            .max_by(|a, b| a.1.total_cmp(&b.1))
+        (0..self.parts.len()).filter_map(move |i| {
+            let hit = rapier3d_f64::parry::query::cast_shapes(
+                &tool_pose,
+                vec_to_glam(into),
+                self.tool.shape(),
+                self.part_at(i, declared),
+                vec_to_glam(&Vector3::zeros()),
+                self.parts[i].shape(),
+                options,
+            )
+            .ok()
+            .flatten()?;
+            Some((i, hit))
+        })
     }
 
     /// Where the tool, its TCP at `tcp_pose` (world) moved `back` (m) against `into`
@@ -401,28 +414,13 @@ impl Clearance {
         into: &Vector3<f64>,
         back: f64,
     ) -> Option<(usize, Vector3<f64>)> {
-        let start = Isometry3::from_parts((tcp_pose.translation.vector - into * back).into(), tcp_pose.rotation);
-        let tool_pose = self.tool_pose(&start);
         let mut options = rapier3d_f64::parry::query::ShapeCastOptions::with_max_time_of_impact(2.0 * back);
         options.compute_impact_geometry_on_penetration = true;
-        (0..self.parts.len())
-            .filter_map(|i| {
-                let hit = rapier3d_f64::parry::query::cast_shapes(
-                    &tool_pose,
-                    vec_to_glam(into),
-                    self.tool.shape(),
-                    self.part_at(i, false),
-                    vec_to_glam(&Vector3::zeros()),
-                    self.parts[i].shape(),
-                    options,
-                )
-                .ok()
-                .flatten()?;
-                let declared = pose_from_glam(self.part_at(i, true)) * Point3::from(vec_from_glam(hit.witness2));
-                Some((i, hit.time_of_impact, declared.coords))
-            })
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|(i, _, p)| (i, p))
+        let (i, hit) = self
+            .sweep_tool(tcp_pose, into, back, options, false)
+            .min_by(|a, b| a.1.time_of_impact.total_cmp(&b.1.time_of_impact))?;
+        let declared = pose_from_glam(self.part_at(i, true)) * Point3::from(vec_from_glam(hit.witness2));
+        Some((i, declared.coords))
     }
 
     /// The part the tool, its TCP at `tcp_pose` (world), overlaps deepest, and by how much

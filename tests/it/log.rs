@@ -418,15 +418,20 @@ fn python_decodes_the_tick_messages_from_the_files_descriptors() {
     );
 }
 
-/// A Foxglove client's view of a live run: `tactus run --live --port 0 --realtime` prints
-/// its port, a client asking for `foxglove.sdk.v1` gets the channel advertisements,
-/// subscribes to all, receives a message on each, and the run ends by itself.
-#[test]
-fn the_live_view_serves_every_topic_to_a_websocket_client() {
+/// `tactus run WIPE --live --port 0 --realtime` plus `extra`, and a WebSocket client
+/// connected to the address it prints, asking for `foxglove.sdk.v1`; stderr is drained so
+/// the run never blocks on a full pipe.
+fn live_run(
+    extra: &[&str],
+) -> (
+    std::process::Child,
+    tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<std::net::TcpStream>>,
+    tungstenite::handshake::client::Response,
+) {
     use tungstenite::client::IntoClientRequest;
-    use tungstenite::Message;
     let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
         .args(["run", WIPE, "--live", "--port", "0", "--realtime"])
+        .args(extra)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -448,14 +453,22 @@ fn the_live_view_serves_every_topic_to_a_websocket_client() {
         }
     }
     let url = url.expect("the live view's address on stderr");
-    // Keep reading stderr so the run never blocks on a full pipe.
     std::thread::spawn(move || std::io::copy(&mut stderr, &mut std::io::sink()));
-
     let mut request = url.as_str().into_client_request().unwrap();
     request
         .headers_mut()
         .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
-    let (mut socket, response) = tungstenite::connect(request).unwrap();
+    let (socket, response) = tungstenite::connect(request).unwrap();
+    (child, socket, response)
+}
+
+/// A Foxglove client's view of a live run: `tactus run --live --port 0 --realtime` prints
+/// its port, a client asking for `foxglove.sdk.v1` gets the channel advertisements,
+/// subscribes to all, receives a message on each, and the run ends by itself.
+#[test]
+fn the_live_view_serves_every_topic_to_a_websocket_client() {
+    use tungstenite::Message;
+    let (mut child, mut socket, response) = live_run(&[]);
     assert_eq!(response.headers()["Sec-WebSocket-Protocol"], "foxglove.sdk.v1");
     if let tungstenite::stream::MaybeTlsStream::Plain(tcp) = socket.get_ref() {
         tcp.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
@@ -510,40 +523,12 @@ fn the_live_view_serves_every_topic_to_a_websocket_client() {
 /// `/plan` is latched: sent to a client when it subscribes, but once per connection. A
 /// client that subscribed and unsubscribed again and again without reading had a copy
 /// queued each time (tester round 12: a mesh part's `/parts`, 23 MB a copy, grew the
-/// server by 170 MB/s); subscribed five times, it gets one.
+/// server by 170 MB/s); subscribed five times, it gets one (and the run's own, if it
+/// subscribed before the run logged it).
 #[test]
 fn a_latched_topic_is_sent_once_per_connection_however_often_it_is_subscribed() {
-    use tungstenite::client::IntoClientRequest;
     use tungstenite::Message;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
-        .args(["run", WIPE, "--live", "--port", "0", "--realtime", "-q"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stderr = BufReader::new(child.stderr.take().unwrap());
-    let mut url = None;
-    for _ in 0..20 {
-        let mut line = String::new();
-        if stderr.read_line(&mut line).unwrap() == 0 {
-            break;
-        }
-        url = line
-            .split_whitespace()
-            .find(|w| w.starts_with("ws://127.0.0.1:"))
-            .map(str::to_string);
-        if url.is_some() {
-            break;
-        }
-    }
-    let url = url.expect("the live view's address on stderr");
-    std::thread::spawn(move || std::io::copy(&mut stderr, &mut std::io::sink()));
-    let mut request = url.as_str().into_client_request().unwrap();
-    request
-        .headers_mut()
-        .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
-    let (mut socket, _) = tungstenite::connect(request).unwrap();
+    let (mut child, mut socket, _) = live_run(&["-q"]);
     if let tungstenite::stream::MaybeTlsStream::Plain(tcp) = socket.get_ref() {
         tcp.set_read_timeout(Some(Duration::from_millis(500))).unwrap();
     }
@@ -591,7 +576,13 @@ fn a_latched_topic_is_sent_once_per_connection_however_often_it_is_subscribed() 
     let _ = child.kill();
     let _ = child.wait();
     assert_eq!(subscribed, 5);
-    assert_eq!(plans, 1, "one /plan message for five subscriptions");
+    // The latched copy once, and the run's own `/plan` too when the client subscribed
+    // before the run logged it (it is logged at t = 0, as the server starts): never one
+    // a subscription (5).
+    assert!(
+        (1..=2).contains(&plans),
+        "{plans} /plan messages for five subscriptions"
+    );
 }
 
 /// `docs/foxglove-layout.json` plots fields that the log has: each path's topic is logged
