@@ -766,7 +766,7 @@ impl Checker<'_> {
                     ),
                     _ => return None,
                 };
-                (e.value >= limit).then(|| (e.span, e.metric, shown))
+                (e.value >= limit).then_some((e.span, e.metric, shown))
             })
             .collect();
         for (at, metric, shown) in never {
