@@ -225,6 +225,9 @@ pub fn run(args: &RunArgs) -> u8 {
     } else {
         say!("{summary}");
     }
+    // A signal that stopped the run has done its work: the outputs are still written, and
+    // another signal stops their drawing.
+    signals::rearm();
     let written = outputs.write(&plan, &summary, args.quiet);
     if let Some(code) = finish_log(log, args) {
         return code;
@@ -248,7 +251,8 @@ pub fn run(args: &RunArgs) -> u8 {
         .is_some_and(|s| s.reason == crate::runtime::StopReason::Interrupted);
     // A signal while the figures were drawn, after the run, ends the command too.
     match signals::exit_code() {
-        Some(code) if interrupted || crate::io::cancelled() => code, // any signal
+        // Either the signal that stopped the run or one while the figures were drawn.
+        Some(code) if interrupted || crate::io::cancelled() => code,
         _ => written.err().unwrap_or(outcome),
     }
 }

@@ -33,6 +33,14 @@ pub fn install() -> std::io::Result<&'static AtomicBool> {
     Ok(&INTERRUPT)
 }
 
+/// After a run a signal stopped: the flag cleared, so that the outputs the README promises
+/// after an interrupted run (summary, plots, log) are still written, and a further signal
+/// while the figures are drawn stops the drawing ([`crate::io::cancelled`]). The exit
+/// status stays the first signal's.
+pub fn rearm() {
+    INTERRUPT.store(false, Ordering::SeqCst);
+}
+
 /// The exit status for the signal that interrupted the run: 128 + its number (130 for
 /// SIGINT, 143 for SIGTERM, 129 for SIGHUP); `None` when none arrived.
 pub fn exit_code() -> Option<u8> {

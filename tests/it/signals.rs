@@ -251,3 +251,54 @@ fn a_signal_while_figures_are_drawn_stops_the_drawing_and_leaves_no_staged_file(
     assert!(names.iter().all(|n| !n.starts_with(".tactus-")), "{names:?}");
     assert!(names.len() < 120, "every figure was still drawn: {}", names.len());
 }
+
+/// A signal that stops the run still leaves the figures of the steps that ran (README:
+/// "the summary, plots and log are still written"): Ctrl-C during a wait after the wipe,
+/// exit 130, the wipe's figure drawn whole.
+#[test]
+fn an_interrupted_run_still_draws_its_figures() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("tactus-signals-{}-drawn", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("robots")).unwrap();
+    std::fs::copy(root.join("programs/robots/rpy6.urdf"), dir.join("robots/rpy6.urdf")).unwrap();
+    let text = std::fs::read_to_string(root.join("programs/wipe_whiteboard.tact")).unwrap();
+    let path = dir.join("drawn.tact");
+    std::fs::write(&path, format!("{text}\nwait 600 s\n")).unwrap();
+    let out = dir.join("plots");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .arg("run")
+        .arg(&path)
+        .arg("--plot")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut seen = String::new();
+    while !seen.contains("wipe: done") {
+        let mut line = String::new();
+        assert!(stderr.read_line(&mut line).unwrap() > 0, "the run ended early:\n{seen}");
+        seen.push_str(&line);
+    }
+    std::thread::spawn(move || std::io::copy(&mut stderr, &mut std::io::sink()));
+    let pid = libc::pid_t::try_from(child.id()).unwrap();
+    // SAFETY: a signal to the child this test spawned and still owns.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let status = child.wait().unwrap();
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(status.code(), Some(130));
+    assert!(
+        names.iter().any(|n| n.contains("wipe") && n.ends_with(".png")),
+        "{names:?}"
+    );
+    assert!(names.iter().all(|n| !n.starts_with(".tactus-")), "{names:?}");
+}
