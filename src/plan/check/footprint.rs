@@ -242,26 +242,35 @@ impl Checker<'_> {
             for k in 1..=n {
                 let p = from.lerp(&here, k as f64 / n as f64);
                 let at = frame * Isometry3::from_parts(p.into(), rot);
-                if let Some((part, depth)) = clearance
+                if let Some((part, _)) = clearance
                     .past_touch_declared(&at, &into, 2.0 * BODY_OVERLAP)
                     .filter(|(_, d)| *d > BODY_OVERLAP)
                 {
-                    found = Some((p, part, depth));
+                    // How far short it is held, swept from a tool's size back (the run's
+                    // approach comes from its stand-off along the same line): the 3 mm of
+                    // the test itself understated a disc held 15 mm from a concave corner
+                    // (tester round 12).
+                    let back = tool.shape.largest() + tool.shape.depth() + 0.01;
+                    let depth = clearance
+                        .past_touch_declared(&at, &into, back)
+                        .map_or(2.0 * BODY_OVERLAP, |(_, d)| d);
+                    found = Some((p, part, depth, depth >= back - 1e-6));
                     break 'path;
                 }
             }
         }
-        let Some((p, part, depth)) = found else {
+        let Some((p, part, depth, inside)) = found else {
             self.warn_if_a_deviation_moves_the_edge((frame_name, frame), path, clause, rot);
             return;
         };
+        let more = if inside { " or more" } else { "" };
         let name = self.workpieces.get(part).map_or_else(String::new, |w| w.name.clone());
         self.diags.warn(
             Diagnostic::warning(
                 Code::E124,
                 clause.span,
                 format!(
-                    "the tool's body runs into `{name}` on this path: at ({:.1}, {:.1}, {:.1}) mm in `{frame_name}` it is held {:.1} mm or more short of where the path puts it",
+                    "the tool's body runs into `{name}` on this path: at ({:.1}, {:.1}, {:.1}) mm in `{frame_name}` it is held {:.1} mm{more} short of where the path puts it",
                     p.x * 1e3,
                     p.y * 1e3,
                     p.z * 1e3,
