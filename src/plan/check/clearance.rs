@@ -26,6 +26,17 @@ const LINE_SAMPLE: f64 = 0.002;
 /// Samples per motion at most (a 2 m line at 2 mm, a 180° joint move at 1° fit).
 const MAX_SAMPLES: usize = 1000;
 
+/// E076's label: where the TCP is (world) and how deep (m) the tool is inside `name`.
+pub(super) fn inside_label(p: &nalgebra::Vector3<f64>, depth: f64, name: &str) -> String {
+    format!(
+        "the TCP at ({:.3}, {:.3}, {:.3}) m in `world`, the tool {:.1} mm inside `{name}`",
+        p.x,
+        p.y,
+        p.z,
+        depth * 1e3
+    )
+}
+
 /// The deepest overlap of a motion: the part, the depth (m) and the TCP pose there.
 pub(super) type Overlap = Option<(usize, f64, Isometry3<f64>)>;
 
@@ -50,13 +61,7 @@ impl Checker<'_> {
         let p = at.translation.vector;
         Err(self.error(
             Diagnostic::error(Code::E076, span, format!("the tool passes through workpiece `{name}` on this `{command}`"))
-                .label(format!(
-                    "the TCP at ({:.3}, {:.3}, {:.3}) m in `world`, the tool {:.1} mm inside `{name}`",
-                    p.x,
-                    p.y,
-                    p.z,
-                    depth * 1e3
-                ))
+                .label(inside_label(&p, depth, &name))
                 .help(if command == "retreat" {
                     format!(
                         "a retreat backs away opposite the last approach, or `along` the direction it names: \

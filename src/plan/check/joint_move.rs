@@ -46,13 +46,7 @@ impl Checker<'_> {
         let p = cursor.pose.translation.vector;
         self.error(
             Diagnostic::error(Code::E076, span, format!("the tool starts inside workpiece `{name}`"))
-                .label(format!(
-                    "the TCP at ({:.3}, {:.3}, {:.3}) m in `world`, the tool {:.1} mm inside `{name}`",
-                    p.x,
-                    p.y,
-                    p.z,
-                    depth * 1e3
-                ))
+                .label(super::clearance::inside_label(&p, depth, &name))
                 .help("start the arm with the tool clear of the parts, and approach them with a `contact`"),
         );
     }
