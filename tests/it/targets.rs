@@ -717,3 +717,21 @@ fn a_guard_no_touch_can_make_hold_is_refused() {
         );
     }
 }
+
+/// E116 judges the whole way: the board is 50 mm away at 0.02 m/s, 2.5 s, plus half the
+/// 0.1 s ramp and the felt's 0.2 mm to 8 N (spring and damper): 2.56 s. `within 2.55 s` is refused (a 5 mm
+/// allowance had let up to 0.25 s short pass, then stop: tester round 12), and `within
+/// 2.6 s` is not, and its run touches and holds.
+#[test]
+fn an_approach_within_is_judged_on_the_whole_way() {
+    let contact = |within: &str| {
+        format!("contact in board {{ approach +z speed 0.02 m/s; until force z >= 8 N within {within} }}\n")
+    };
+    let (plan, src, diags) = board(&contact("2.55 s"));
+    assert!(plan.is_none());
+    assert_eq!(the_error(&diags, &src).0, Code::E116, "{}", render_all(&diags, &src));
+    let (plan, src, diags) = board(&contact("2.6 s"));
+    let plan = plan.unwrap_or_else(|| panic!("{}", render_all(&diags, &src)));
+    let summary = tactus::runtime::run(&plan, Default::default()).unwrap();
+    assert!(summary.ok(), "{summary}");
+}

@@ -587,7 +587,11 @@ impl Checker<'_> {
             });
             let (way, declared) = real.map_or((along, None), |(r, part)| (r, Some(part)));
             if let (Some(within), Some(w)) = (timeout, &c.within) {
-                self.approach_in_time((way, speed, declared.as_deref()), (within, w.span))?;
+                self.approach_in_time(
+                    (way, speed, declared.as_deref()),
+                    (within, w.span),
+                    guard.force_on_touch(),
+                )?;
             }
             if let Some(g) = &c.until {
                 self.approach_reaches_before_its_distance(&guard, (way, speed, declared.as_deref()), g.node.span)?;

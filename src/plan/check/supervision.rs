@@ -39,10 +39,6 @@ pub const OVERSHOOT: f64 = 0.40;
 /// fires: 0.3–1.8 % in the same survey (approaches at 10–20 mm/s).
 pub const GUARD_OVERSHOOT: f64 = 0.05;
 
-/// How much nearer than its frame declares a part may be when an approach's time is
-/// judged (E116), m: a deviation towards the tool shortens the way.
-pub const APPROACH_REACH_MARGIN: f64 = 0.005;
-
 /// The least way (m) after which `g` holds with no touch, and the term that holds: a
 /// `distance`, or a `time` at the approach's `speed` (an upper bound on the way: the
 /// approach ramps up to it), alone or as one of an `or`'s terms; `None` for a guard that
@@ -606,17 +602,27 @@ impl Checker<'_> {
     }
 
     /// E116 for an approach whose `within` ends before it can reach the surface the frame
-    /// declares: `along` m to go at `speed` m/s needs `along / speed` s (less
-    /// [`APPROACH_REACH_MARGIN`] for a part that deviates towards the tool); the run would stop
-    /// with "no contact within …".
+    /// declares: `along` m to go at `speed` m/s needs `along / speed` s; the run would stop
+    /// with "no contact within …". The way is exact: the simulated part stands where the
+    /// script declares it, its declared deviation included (a 5 mm allowance for a part
+    /// nearer than declared had let `within` too short by up to 5 mm pass, then stop:
+    /// tester round 12).
     pub(super) fn approach_in_time(
         &mut self,
         (along, speed, declared): (f64, f64, Option<&str>),
         (within, span): (f64, Span),
+        guard_force: Option<f64>,
     ) -> Checked<()> {
-        // Where the part's deviation is declared, the real surface is known: no margin.
-        let margin = if declared.is_some() { 0.0 } else { APPROACH_REACH_MARGIN };
-        let needs = (along - margin) / speed;
+        // The approach ramps up to its speed in APPROACH_RAMP (half of it lost), then the
+        // felt is compressed at that speed until spring and damper carry the guard's force,
+        // k x + c v = F (a 50 mm approach at 20 mm/s to 8 N on 20 kN/m and 200 Ns/m took
+        // 2.583 s, not 2.5: `within 2.55 s` had checked clean).
+        let ramp = 0.5 * crate::plan::profile::APPROACH_RAMP;
+        let press = match (guard_force, self.tool.as_ref().map(|t| &t.compliance)) {
+            (Some(f), Some(c)) if c.stiffness > 0.0 => (f - c.damping * speed).max(0.0) / c.stiffness / speed,
+            _ => 0.0,
+        };
+        let needs = along / speed + ramp + press;
         if needs <= within {
             return Ok(());
         }
@@ -643,8 +649,8 @@ impl Checker<'_> {
 
     /// E116 for an approach whose guard holds without a touch (its `distance`, or its
     /// `time` at the approach's speed) before the tool can reach the surface `along` m away
-    /// (the declared deviation's surface when there is one, else the frame's plane less
-    /// [`APPROACH_REACH_MARGIN`]): the contact ends in the air, and what presses next drives
+    /// (the declared deviation's surface when there is one, else the frame's plane): the
+    /// contact ends in the air, and what presses next drives
     /// the tool onto the part with its force loop (tester round 12: `or distance >= 10 mm`
     /// 30 mm above the plate; the wipe after it struck at 236 N against a 60 N limit).
     pub(super) fn approach_reaches_before_its_distance(
@@ -653,11 +659,10 @@ impl Checker<'_> {
         (along, speed, declared): (f64, f64, Option<&str>),
         span: Span,
     ) -> Checked<()> {
-        let margin = if declared.is_some() { 0.0 } else { APPROACH_REACH_MARGIN };
         let Some((ends, term)) = ends_without_touch(guard, speed) else {
             return Ok(());
         };
-        if ends >= along - margin {
+        if ends >= along {
             return Ok(());
         }
         Err(self.error(
