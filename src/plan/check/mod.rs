@@ -10,6 +10,7 @@
 //! - `hybrid`: wipe and follow edge, their gains and limits;
 //! - [`crate::plan::path`]: the path geometry itself.
 
+mod approach;
 mod arrival;
 mod clearance;
 mod command;
